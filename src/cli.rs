@@ -1,0 +1,125 @@
+//! The command line: `amr run`, `amr list`, `amr results`.
+
+use crate::error::{Error, Result};
+use crate::run::{run_scenario, RunOptions};
+use crate::scenario::{self, Seeds};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+/// Active memory reduction (AMR-PG) sandbox: train PG and AMR-PG recurrent policies,
+/// compare them, and write everything to a Rerun recording.
+#[derive(Parser, Debug)]
+#[command(name = "amr", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Train (and evaluate) PG and AMR-PG on a scenario and write a .rrd recording.
+    Run {
+        /// Scenario file, e.g. scenarios/grid.toml.
+        scenario: PathBuf,
+        /// Where to write the recording (default: the scenario's record.path).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Seeds to train: a count N (seeds 0..N) or a range A..B (A included, B excluded).
+        #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
+        seeds: Option<Seeds>,
+        /// Override the scenario's train.epochs.
+        #[arg(long, value_name = "N")]
+        epochs: Option<usize>,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// List the shipped scenarios with a one-line description each.
+    List {
+        /// Folder to look in.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+    },
+    /// Print the per-seed results stored in a recording (read back with rerun's reader).
+    Results {
+        /// A .rrd written by `amr run`.
+        recording: PathBuf,
+    },
+}
+
+/// Runs a parsed command line.
+pub fn execute(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            scenario: path,
+            out,
+            seeds,
+            epochs,
+            threads,
+            quiet,
+        } => {
+            let mut s = scenario::load(&path)?;
+            if let Some(out) = out {
+                if out.extension().and_then(|e| e.to_str()) != Some("rrd") {
+                    return Err(Error::Usage(format!(
+                        "--out {}: the recording file must end in .rrd",
+                        out.display()
+                    )));
+                }
+                s.record.path = out;
+            }
+            if let Some(seeds) = seeds {
+                s.seeds = seeds;
+            }
+            if let Some(e) = epochs {
+                if e == 0 {
+                    return Err(Error::Usage("--epochs must be at least 1".into()));
+                }
+                s.train.epochs = e;
+            }
+            run_scenario(&s, &RunOptions { quiet, threads })?;
+            Ok(())
+        }
+        Command::List { dir } => list(&dir),
+        Command::Results { recording } => results(&recording),
+    }
+}
+
+fn list(dir: &Path) -> Result<()> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| Error::Io {
+            path: dir.to_owned(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("toml"))
+        .collect();
+    files.sort();
+    for f in files {
+        match scenario::load(&f) {
+            Ok(s) => println!("{:<32} {}", f.display(), s.description),
+            Err(e) => println!("{:<32} (invalid: {e})", f.display()),
+        }
+    }
+    Ok(())
+}
+
+fn results(path: &Path) -> Result<()> {
+    let series = crate::record::reader::read_scalars(path, "results", crate::record::paths::SEED)?;
+    if series.is_empty() {
+        return Err(Error::Recording(format!(
+            "{}: no per-seed results under /results",
+            path.display()
+        )));
+    }
+    for (entity, values) in series {
+        let vals: Vec<String> = values.iter().map(|(s, v)| format!("{s}:{v}")).collect();
+        println!("{entity}  {}", vals.join(" "));
+    }
+    Ok(())
+}

@@ -1,0 +1,95 @@
+//! The crate's error type: every message names what was wrong and with what value.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Everything that can go wrong in a run, with enough context to act on.
+#[derive(Debug)]
+pub enum Error {
+    /// A scenario file could not be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// A scenario file is not valid TOML or does not fit the schema.
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (names the key and, for enums, the allowed values).
+        message: String,
+    },
+    /// A key has a value outside its allowed range.
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Dotted key, e.g. `train.learning_rate`.
+        key: String,
+        /// What is allowed, and what was given.
+        message: String,
+    },
+    /// A command-line option is out of range.
+    Usage(String),
+    /// Training produced NaN or infinity.
+    NonFinite {
+        /// Which run.
+        job: String,
+        /// Epoch at which it was detected.
+        epoch: usize,
+        /// Which quantity.
+        what: String,
+    },
+    /// An evaluation-only scenario found no trained policy.
+    MissingCheckpoint {
+        /// Where it looked.
+        path: PathBuf,
+        /// What to run first.
+        hint: String,
+    },
+    /// A checkpoint file exists but cannot be used.
+    BadCheckpoint {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// Writing or reading a recording failed.
+    Recording(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Io { path, source } => write!(f, "{}: cannot read: {source}", path.display()),
+            Error::Parse { path, message } => write!(f, "{}: {}", path.display(), message.trim_end()),
+            Error::Invalid { path, key, message } => {
+                write!(f, "{}: key `{key}`: {message}", path.display())
+            }
+            Error::Usage(m) => write!(f, "{m}"),
+            Error::NonFinite { job, epoch, what } => write!(
+                f,
+                "{job}: non-finite {what} at epoch {epoch}; training stopped (try a smaller learning rate)"
+            ),
+            Error::MissingCheckpoint { path, hint } => {
+                write!(f, "no trained policy at {}: {hint}", path.display())
+            }
+            Error::BadCheckpoint { path, message } => {
+                write!(f, "{}: unusable checkpoint: {message}", path.display())
+            }
+            Error::Recording(m) => write!(f, "recording: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Shorthand used across the crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Wraps any rerun error.
+    pub fn recording(e: impl fmt::Display) -> Self {
+        Error::Recording(e.to_string())
+    }
+}

@@ -1,0 +1,39 @@
+//! # amr: active memory reduction
+//!
+//! A sandbox for AMR-PG (Booker and Majumdar, CoRL 2020): REINFORCE on a recurrent
+//! policy with a group-LASSO penalty on the incoming weights of the memory layer, so
+//! that whole memory dimensions die out.
+//!
+//! Data flows `scenario -> run -> {env, policy, train} -> analysis -> report + record`:
+//! [`scenario`] parses a TOML file into a typed [`scenario::Scenario`]; [`run`] makes
+//! one deterministic job per (method, seed); [`train`] runs Algorithm 1 on an
+//! [`env::Env`] batch with a [`policy`] network; [`analysis`] reads saliency and
+//! Moore machines off the result; [`report`] prints tables and [`record`] writes the
+//! `.rrd` (it is the only module that knows rerun).
+//!
+//! | paper | code |
+//! |---|---|
+//! | `y_t`, observation | [`env::Env::observe`] |
+//! | `m_t = q^w(y_t, m_{t-1})` | [`policy::network::forward_step`] (cell layers) |
+//! | `W_m` (memory layer, no bias) | [`policy::Architecture::memory_weights`] |
+//! | `pi^w(u_t \| m_t)` | [`policy::ActionHead`] ([`policy::Categorical`], [`policy::Gaussian`]) |
+//! | `c_t`, `sum_t c_t` | [`env::Env::cost`] |
+//! | `\|\|W_m\|\|_{2,1}` (times `sqrt(g)`) | [`train::group_lasso`] |
+//! | Algorithm 1 | [`train::amr_pg`] ([`train::Learner::epoch`]) |
+//! | lambda | `train.lambda`, [`train::LearnerConfig::lambda`] |
+//! | memory saliency, 100x rule | [`analysis::saliency`] |
+//! | Moore machine from argmax | [`analysis::moore`] |
+
+pub mod analysis;
+pub mod cli;
+pub mod env;
+pub mod error;
+pub mod linalg;
+pub mod policy;
+pub mod record;
+pub mod report;
+pub mod run;
+pub mod scenario;
+pub mod train;
+
+pub use error::{Error, Result};

@@ -1,0 +1,18 @@
+//! `amr`: parse the command line, run, and turn errors into messages and exit codes.
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = amr::cli::Cli::parse();
+    match amr::cli::execute(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                amr::Error::NonFinite { .. } | amr::Error::Recording(_) => ExitCode::from(1),
+                _ => ExitCode::from(2),
+            }
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! Action distributions `pi(u | m)` parameterised by the network's head output.
+
+use crate::linalg::Real;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// A distribution over actions whose parameters are the head output `z`.
+pub trait ActionHead {
+    /// One action (a discrete index, or a continuous command).
+    type Action: Copy + Default + Send + Sync + std::fmt::Debug;
+    /// Width of `z`.
+    fn dim(&self) -> usize;
+    /// Draws `u ~ pi(. | z)`.
+    fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> Self::Action;
+    /// The most likely action (used for greedy evaluation).
+    fn mode<R: Real>(&self, z: &[R]) -> Self::Action;
+    /// `log pi(u | z)`.
+    fn log_prob<R: Real>(&self, z: &[R], u: Self::Action) -> R;
+    /// `dz += scale * d log pi(u | z) / dz`.
+    fn add_grad_log_prob<R: Real>(&self, z: &[R], u: Self::Action, scale: R, dz: &mut [R]);
+}
+
+/// Softmax over `n` discrete actions.
+#[derive(Clone, Copy, Debug)]
+pub struct Categorical {
+    /// Number of actions.
+    pub n: usize,
+}
+
+fn log_sum_exp<R: Real>(z: &[R]) -> R {
+    let max = z
+        .iter()
+        .copied()
+        .fold(z[0], |a, b| if b > a { b } else { a });
+    let s = z.iter().fold(R::ZERO, |s, &v| s + (v - max).exp());
+    max + s.ln()
+}
+
+impl ActionHead for Categorical {
+    type Action = usize;
+
+    fn dim(&self) -> usize {
+        self.n
+    }
+
+    fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> usize {
+        let lse = log_sum_exp(z);
+        let mut u: f64 = rng.random();
+        for (i, &v) in z.iter().enumerate() {
+            u -= (v - lse).exp().to_f64();
+            if u < 0.0 {
+                return i;
+            }
+        }
+        // Rounding left a sliver of probability mass: give it to the last action.
+        self.n - 1
+    }
+
+    fn mode<R: Real>(&self, z: &[R]) -> usize {
+        let mut best = 0;
+        for (i, &v) in z.iter().enumerate() {
+            if v > z[best] {
+                best = i;
+            }
+        }
+        best
+    }
+
+    fn log_prob<R: Real>(&self, z: &[R], u: usize) -> R {
+        z[u] - log_sum_exp(z)
+    }
+
+    fn add_grad_log_prob<R: Real>(&self, z: &[R], u: usize, scale: R, dz: &mut [R]) {
+        let lse = log_sum_exp(z);
+        for (i, (d, &v)) in dz.iter_mut().zip(z).enumerate() {
+            let p = (v - lse).exp();
+            let onehot = if i == u { R::ONE } else { R::ZERO };
+            *d += scale * (onehot - p);
+        }
+    }
+}
+
+/// One-dimensional Gaussian: `z = [mean_raw, log_var]`, mean `= mean_scale * mean_raw`,
+/// variance `= exp(log_var) + min_variance` (the authors' parameterisation).
+#[derive(Clone, Copy, Debug)]
+pub struct Gaussian {
+    /// Factor from the network output to the command's mean.
+    pub mean_scale: f64,
+    /// Floor added to the variance so that it cannot collapse to zero.
+    pub min_variance: f64,
+}
+
+impl Gaussian {
+    fn mean_var<R: Real>(&self, z: &[R]) -> (f64, f64, f64) {
+        let mean = self.mean_scale * z[0].to_f64();
+        let ev = z[1].to_f64().exp();
+        (mean, ev + self.min_variance, ev)
+    }
+}
+
+impl ActionHead for Gaussian {
+    /// The unclipped sample; the environment clips it to its command range.
+    type Action = f64;
+
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> f64 {
+        let (mean, var, _) = self.mean_var(z);
+        let eps: f64 = StandardNormal.sample(rng);
+        mean + var.sqrt() * eps
+    }
+
+    fn mode<R: Real>(&self, z: &[R]) -> f64 {
+        self.mean_var(z).0
+    }
+
+    fn log_prob<R: Real>(&self, z: &[R], u: f64) -> R {
+        let mean = R::from_f64(self.mean_scale) * z[0];
+        let var = z[1].exp() + R::from_f64(self.min_variance);
+        let d = R::from_f64(u) - mean;
+        let two_pi = R::from_f64(2.0 * std::f64::consts::PI);
+        -(two_pi * var).ln() / R::from_f64(2.0) - d * d / (R::from_f64(2.0) * var)
+    }
+
+    fn add_grad_log_prob<R: Real>(&self, z: &[R], u: f64, scale: R, dz: &mut [R]) {
+        let (mean, var, ev) = self.mean_var(z);
+        let d = u - mean;
+        let dmean = d / var;
+        let dvar = -0.5 / var + 0.5 * d * d / (var * var);
+        dz[0] += scale * R::from_f64(dmean * self.mean_scale);
+        dz[1] += scale * R::from_f64(dvar * ev);
+    }
+}

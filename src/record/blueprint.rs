@@ -1,0 +1,111 @@
+//! The layout a recording opens with: an overview tab (paths of every seed, training
+//! curves, results, summary) and one tab per seed comparing the methods side by side.
+
+use super::paths;
+use crate::scenario::Method;
+use rerun::blueprint::{
+    BarChartView, Blueprint, ContainerLike, GraphView, Grid, Horizontal, Spatial2DView, Tabs,
+    TensorView, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
+};
+
+/// How many seeds get their own tab (the rest are still in the entity tree).
+pub const MAX_SEED_TABS: usize = 20;
+
+/// What the layout shows.
+pub struct LayoutSpec<'a> {
+    /// Methods, in column order.
+    pub methods: &'a [Method],
+    /// Seeds trained.
+    pub seeds: &'a [u64],
+    /// Training curves: `(metric key under curves/, view title)`.
+    pub curves: &'a [(&'a str, &'a str)],
+    /// Whether runs have a recovered Moore machine to show.
+    pub machines: bool,
+}
+
+/// Builds the blueprint.
+pub fn layout(spec: &LayoutSpec) -> Blueprint {
+    let mut tabs: Vec<ContainerLike> = vec![overview(spec)];
+    for &seed in spec.seeds.iter().take(MAX_SEED_TABS) {
+        tabs.push(seed_tab(spec, seed));
+    }
+    Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
+}
+
+fn overview(spec: &LayoutSpec) -> ContainerLike {
+    let worlds: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            Spatial2DView::new(format!("{}: greedy paths, all seeds", m.label()))
+                .with_origin(paths::WORLD)
+                .with_contents([
+                    format!("+ /{}/**", paths::map()),
+                    format!("+ /{}/**", paths::world_method(m)),
+                ])
+                .into()
+        })
+        .collect();
+    let curves: Vec<ContainerLike> = spec
+        .curves
+        .iter()
+        .map(|(metric, title)| {
+            TimeSeriesView::new(*title)
+                .with_origin(paths::curve_root(metric))
+                .into()
+        })
+        .collect();
+    let side: Vec<ContainerLike> = vec![
+        TextDocumentView::new("Summary")
+            .with_origin(paths::SUMMARY)
+            .into(),
+        TimeSeriesView::new("Per-seed results (seed timeline)")
+            .with_origin("results")
+            .into(),
+    ];
+    Horizontal::new([
+        Vertical::new(worlds).into(),
+        Grid::new(curves).with_grid_columns(2).into(),
+        Vertical::new(side).with_row_shares([2.0, 1.0]).into(),
+    ])
+    .with_column_shares([1.0, 2.0, 1.3])
+    .with_name("Overview")
+    .into()
+}
+
+fn seed_tab(spec: &LayoutSpec, seed: u64) -> ContainerLike {
+    let columns: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            let who = format!("{} seed {seed}", m.label());
+            let mut views: Vec<ContainerLike> = vec![
+                Spatial2DView::new(format!("{who}: greedy path"))
+                    .with_origin(paths::WORLD)
+                    .with_contents([
+                        format!("+ /{}/**", paths::map()),
+                        format!("+ /{}", paths::path(m, seed)),
+                        format!("+ /{}", paths::robot(m, seed)),
+                    ])
+                    .into(),
+                TensorView::new(format!("{who}: memory activation (step x dim)"))
+                    .with_origin(paths::memory_activation(m, seed))
+                    .into(),
+                BarChartView::new(format!("{who}: memory saliency"))
+                    .with_origin(paths::saliency(m, seed))
+                    .into(),
+            ];
+            if spec.machines {
+                views.push(
+                    GraphView::new(format!("{who}: Moore machine"))
+                        .with_origin(paths::machine(m, seed))
+                        .into(),
+                );
+            }
+            Vertical::new(views).into()
+        })
+        .collect();
+    Horizontal::new(columns)
+        .with_name(format!("seed {seed}"))
+        .into()
+}

@@ -1,0 +1,287 @@
+//! The recording: the only module that knows rerun. It takes plain data (points,
+//! colours, numbers) and writes it to a `.rrd` file that appears under its final
+//! name only once it is complete.
+
+pub mod blueprint;
+pub mod paths;
+pub mod reader;
+
+use crate::error::{Error, Result};
+use rerun::{
+    BarChart, Color, GraphEdges, GraphNodes, LineStrips2D, Points2D, RecordingStream, Scalars,
+    SeriesLines, Tensor, TextDocument, TimeColumn,
+};
+use std::path::{Path, PathBuf};
+
+/// An RGB colour.
+pub type Rgb = [u8; 3];
+
+/// A node of a graph to draw: id, label, position, colour, radius.
+pub struct GraphNode {
+    /// Unique id within the graph.
+    pub id: String,
+    /// Text shown on the node.
+    pub label: String,
+    /// Fixed position (graph view coordinates).
+    pub position: [f32; 2],
+    /// Fill colour.
+    pub color: Rgb,
+    /// Radius in view units.
+    pub radius: f32,
+}
+
+/// A `.rrd` being written to a temporary file next to its destination.
+pub struct Recorder {
+    rec: Option<RecordingStream>,
+    partial: PathBuf,
+    destination: PathBuf,
+}
+
+/// The application id: stable across runs, because the viewer keys blueprints by it.
+pub const APPLICATION_ID: &str = "amr";
+
+impl Recorder {
+    /// Starts a recording that will end up at `destination` once [`Recorder::finish`] runs.
+    pub fn create(
+        destination: &Path,
+        name: &str,
+        layout: rerun::blueprint::Blueprint,
+    ) -> Result<Self> {
+        if let Some(dir) = destination.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Error::Recording(format!("cannot create {}: {e}", dir.display())))?;
+        }
+        let file_name = destination
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "recording.rrd".into());
+        let partial = destination.with_file_name(format!(".{file_name}.partial"));
+        let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_name(name)
+            .with_blueprint(layout)
+            // A user's RERUN=off must not silently turn a run into one without results.
+            .enabled(true)
+            .save(&partial)
+            .map_err(|e| Error::Recording(format!("cannot write {}: {e}", partial.display())))?;
+        rec.set_log_time_enabled(false);
+        Ok(Recorder {
+            rec: Some(rec),
+            partial,
+            destination: destination.to_owned(),
+        })
+    }
+
+    fn rec(&self) -> &RecordingStream {
+        self.rec.as_ref().expect("recorder used after finish")
+    }
+
+    /// Flushes, closes and moves the file to its final name.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let rec = self.rec.take().expect("finish runs once");
+        rec.flush_blocking().map_err(Error::recording)?;
+        // The footer is written when the last handle drops.
+        drop(rec);
+        std::fs::rename(&self.partial, &self.destination).map_err(|e| {
+            Error::Recording(format!(
+                "cannot move {} to {}: {e}",
+                self.partial.display(),
+                self.destination.display()
+            ))
+        })?;
+        Ok(self.destination.clone())
+    }
+
+    /// Logs static line strips (e.g. grid lines, walls outlines).
+    pub fn static_lines(
+        &self,
+        entity: &str,
+        strips: &[Vec<[f32; 2]>],
+        color: Rgb,
+        radius: f32,
+    ) -> Result<()> {
+        self.rec()
+            .log_static(
+                entity,
+                &LineStrips2D::new(strips.iter().cloned())
+                    .with_colors([Color::from_rgb(color[0], color[1], color[2])])
+                    .with_radii([radius]),
+            )
+            .map_err(Error::recording)
+    }
+
+    /// Logs static labelled points (e.g. start and goal markers).
+    pub fn static_points(
+        &self,
+        entity: &str,
+        points: &[[f32; 2]],
+        colors: &[Rgb],
+        radius: f32,
+        labels: &[&str],
+    ) -> Result<()> {
+        let mut p = Points2D::new(points.iter().copied())
+            .with_colors(colors.iter().map(|c| Color::from_rgb(c[0], c[1], c[2])))
+            .with_radii([radius]);
+        if !labels.is_empty() {
+            p = p.with_labels(labels.iter().copied()).with_show_labels(true);
+        }
+        self.rec().log_static(entity, &p).map_err(Error::recording)
+    }
+
+    /// Logs one point per step on the `step` timeline (a moving robot).
+    pub fn point_per_step(
+        &self,
+        entity: &str,
+        points: &[[f32; 2]],
+        color: Rgb,
+        radius: f32,
+    ) -> Result<()> {
+        let steps: Vec<i64> = (0..points.len() as i64).collect();
+        let color = Color::from_rgb(color[0], color[1], color[2]);
+        let archetype = Points2D::new(points.iter().copied())
+            .with_colors(std::iter::repeat_n(color, points.len()))
+            .with_radii(std::iter::repeat_n(radius, points.len()));
+        self.rec()
+            .send_columns(
+                entity,
+                [TimeColumn::new_sequence(paths::STEP, steps)],
+                archetype
+                    .columns_of_unit_batches()
+                    .map_err(Error::recording)?,
+            )
+            .map_err(Error::recording)
+    }
+
+    /// Logs a static heat map (`rows x cols`, row-major) as a tensor with named dimensions.
+    pub fn static_heatmap(
+        &self,
+        entity: &str,
+        rows: usize,
+        cols: usize,
+        data: &[f32],
+        dims: [&str; 2],
+        range: [f64; 2],
+    ) -> Result<()> {
+        let td = rerun::datatypes::TensorData::new(
+            vec![rows as u64, cols as u64],
+            rerun::datatypes::TensorBuffer::F32(data.to_vec().into()),
+        );
+        self.rec()
+            .log_static(
+                entity,
+                &Tensor::new(td).with_dim_names(dims).with_value_range(range),
+            )
+            .map_err(Error::recording)
+    }
+
+    /// Logs a static bar chart.
+    pub fn static_bars(&self, entity: &str, values: &[f64], color: Rgb) -> Result<()> {
+        self.rec()
+            .log_static(entity, &bars(values, color))
+            .map_err(Error::recording)
+    }
+
+    /// Logs one bar chart per epoch on the `epoch` timeline.
+    pub fn bars_per_epoch(
+        &self,
+        entity: &str,
+        epochs: &[i64],
+        values: &[Vec<f64>],
+        color: Rgb,
+    ) -> Result<()> {
+        for (&e, v) in epochs.iter().zip(values) {
+            self.rec().set_time_sequence(paths::EPOCH, e);
+            self.rec()
+                .log(entity, &bars(v, color))
+                .map_err(Error::recording)?;
+        }
+        self.rec().reset_time();
+        Ok(())
+    }
+
+    /// Logs a static directed graph with fixed node positions.
+    pub fn static_graph(
+        &self,
+        entity: &str,
+        nodes: &[GraphNode],
+        edges: &[(String, String)],
+    ) -> Result<()> {
+        let gn = GraphNodes::new(nodes.iter().map(|n| n.id.clone()))
+            .with_labels(nodes.iter().map(|n| n.label.clone()))
+            .with_positions(nodes.iter().map(|n| n.position))
+            .with_colors(
+                nodes
+                    .iter()
+                    .map(|n| Color::from_rgb(n.color[0], n.color[1], n.color[2])),
+            )
+            .with_radii(nodes.iter().map(|n| n.radius))
+            .with_show_labels(true);
+        let ge = GraphEdges::new(edges.iter().cloned()).with_directed_edges();
+        self.rec()
+            .log_static(entity, &[&gn as &dyn rerun::AsComponents, &ge])
+            .map_err(Error::recording)
+    }
+
+    /// Logs a whole curve against a sequence timeline, with its legend name and colour.
+    pub fn curve(
+        &self,
+        entity: &str,
+        timeline: &'static str,
+        times: &[i64],
+        values: &[f64],
+        name: &str,
+        color: Rgb,
+        width: f32,
+    ) -> Result<()> {
+        let rec = self.rec();
+        rec.log_static(
+            entity,
+            &SeriesLines::new()
+                .with_names([name])
+                .with_colors([Color::from_rgb(color[0], color[1], color[2])])
+                .with_widths([width]),
+        )
+        .map_err(Error::recording)?;
+        self.scalars(entity, timeline, times, values)
+    }
+
+    /// Logs scalars against a sequence timeline (no style).
+    pub fn scalars(
+        &self,
+        entity: &str,
+        timeline: &'static str,
+        times: &[i64],
+        values: &[f64],
+    ) -> Result<()> {
+        self.rec()
+            .send_columns(
+                entity,
+                [TimeColumn::new_sequence(timeline, times.to_vec())],
+                Scalars::new(values.to_vec())
+                    .columns_of_unit_batches()
+                    .map_err(Error::recording)?,
+            )
+            .map_err(Error::recording)
+    }
+
+    /// Logs a static markdown document.
+    pub fn markdown(&self, entity: &str, text: &str) -> Result<()> {
+        self.rec()
+            .log_static(entity, &TextDocument::from_markdown(text))
+            .map_err(Error::recording)
+    }
+}
+
+fn bars(values: &[f64], color: Rgb) -> BarChart {
+    BarChart::new(values.iter().map(|&v| v as f32).collect::<Vec<f32>>())
+        .with_color(Color::from_rgb(color[0], color[1], color[2]))
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        // Not finished: an error unwound past us. Close the stream and remove the partial file.
+        if let Some(rec) = self.rec.take() {
+            drop(rec);
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! Every entity path and timeline name of a recording, in one place (README documents them).
+
+use crate::scenario::Method;
+
+/// Training iterations.
+pub const EPOCH: &str = "epoch";
+/// Time steps within an episode.
+pub const STEP: &str = "step";
+/// Seeds, for per-seed results.
+pub const SEED: &str = "seed";
+
+/// Static world geometry (grid lines, start, goal, walls).
+pub const WORLD: &str = "world";
+/// The markdown summary.
+pub const SUMMARY: &str = "summary";
+
+/// `seed_07`: seeds sorted as text sort by number.
+pub fn seed_key(seed: u64) -> String {
+    format!("seed_{seed:02}")
+}
+
+/// `pg/seed_03`: the part of every per-run path that names the method and seed.
+pub fn run(method: Method, seed: u64) -> String {
+    format!("{}/{}", method.key(), seed_key(seed))
+}
+
+/// Static world geometry shared by every run: `world/map`.
+pub fn map() -> String {
+    format!("{WORLD}/map")
+}
+
+/// All spatial data of one method: `world/pg`.
+pub fn world_method(method: Method) -> String {
+    format!("{WORLD}/{}", method.key())
+}
+
+/// Greedy path of one run, in world coordinates: `world/pg/seed_03/path`.
+pub fn path(method: Method, seed: u64) -> String {
+    format!("{WORLD}/{}/path", run(method, seed))
+}
+
+/// The robot marker moving along the greedy path on the `step` timeline.
+pub fn robot(method: Method, seed: u64) -> String {
+    format!("{WORLD}/{}/robot", run(method, seed))
+}
+
+/// Memory activations of the greedy episode (steps x dims): `memory/pg/seed_03/activation`.
+pub fn memory_activation(method: Method, seed: u64) -> String {
+    format!("memory/{}/activation", run(method, seed))
+}
+
+/// Final memory saliency bars (static).
+pub fn saliency(method: Method, seed: u64) -> String {
+    format!("memory/{}/saliency", run(method, seed))
+}
+
+/// Memory saliency bars over the `epoch` timeline.
+pub fn saliency_over_epochs(method: Method, seed: u64) -> String {
+    format!("memory/{}/saliency_over_epochs", run(method, seed))
+}
+
+/// The recovered Moore machine: `machine/pg/seed_03`.
+pub fn machine(method: Method, seed: u64) -> String {
+    format!("machine/{}", run(method, seed))
+}
+
+/// One training curve of one run: `curves/cost/pg/seed_03`.
+pub fn curve(metric: &str, method: Method, seed: u64) -> String {
+    format!("curves/{metric}/{}/{}", method.key(), seed_key(seed))
+}
+
+/// Root of one training-curve metric: `curves/cost`.
+pub fn curve_root(metric: &str) -> String {
+    format!("curves/{metric}")
+}
+
+/// A per-seed result on the `seed` timeline: `results/amr/memory_states`
+/// (or `results/amr/{suite}/cost` when `suite` is given). Other tools read these.
+pub fn result(method: Method, suite: Option<&str>, metric: &str) -> String {
+    match suite {
+        Some(s) => format!("results/{}/{s}/{metric}", method.key()),
+        None => format!("results/{}/{metric}", method.key()),
+    }
+}

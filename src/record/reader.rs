@@ -1,0 +1,46 @@
+//! Reading scalars back from a `.rrd` with rerun's own decoder (tests and `amr results`).
+
+use crate::error::{Error, Result};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Every scalar series under `prefix` that has an index on `timeline`:
+/// entity path (with leading `/`) -> `(time, value)` sorted by time.
+pub fn read_scalars(
+    path: &Path,
+    prefix: &str,
+    timeline: &str,
+) -> Result<BTreeMap<String, Vec<(i64, f64)>>> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let err = |e: &dyn std::fmt::Display| Error::Recording(format!("{}: {e}", path.display()));
+    let component = rerun::Scalars::descriptor_scalars().component;
+    let timeline = rerun::TimelineName::try_new(timeline).map_err(|e| err(&e))?;
+    let prefix = rerun::EntityPath::from(prefix);
+    let file = std::fs::File::open(path).map_err(|e| err(&e))?;
+    let mut out: BTreeMap<String, Vec<(i64, f64)>> = BTreeMap::new();
+    for msg in DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| err(&e))? {
+        let LogMsg::ArrowMsg(store_id, arrow_msg) = msg.map_err(|e| err(&e))? else {
+            continue;
+        };
+        if !store_id.is_recording() {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow_msg).map_err(|e| err(&e))?;
+        if !chunk.entity_path().starts_with(&prefix) {
+            continue;
+        }
+        let rows = chunk
+            .iter_component_indices(timeline, component)
+            .zip(chunk.iter_slices::<f64>(component));
+        for ((t, _row), values) in rows {
+            out.entry(chunk.entity_path().to_string())
+                .or_default()
+                .extend(values.iter().map(|v| (t.as_i64(), *v)));
+        }
+    }
+    for v in out.values_mut() {
+        v.sort_by_key(|(t, _)| *t);
+    }
+    Ok(out)
+}

@@ -1,0 +1,150 @@
+//! Running a scenario: one independent, deterministic job per (method, seed), spread
+//! over worker threads, then reported and recorded.
+
+pub mod grid;
+
+use crate::error::Result;
+use crate::scenario::{EnvConfig, Method, Scenario};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Duration;
+
+/// How to run, beyond what the scenario says.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// No progress bar and no tables on stdout.
+    pub quiet: bool,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+}
+
+/// One result row: a method, a seed, and named metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeedResult {
+    /// The method.
+    pub method: Method,
+    /// The seed.
+    pub seed: u64,
+    /// `(metric, value)` exactly as recorded under `results/`.
+    pub metrics: Vec<(String, f64)>,
+}
+
+impl SeedResult {
+    /// The value of one metric.
+    pub fn get(&self, metric: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(k, _)| k == metric)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// Per-seed metrics.
+    pub results: Vec<SeedResult>,
+    /// One verdict line per method.
+    pub verdicts: Vec<String>,
+    /// Where the recording went.
+    pub recording: PathBuf,
+    /// Wall-clock time of the whole run.
+    pub elapsed: Duration,
+}
+
+/// Runs a validated scenario end to end.
+pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    match &scenario.env {
+        EnvConfig::Grid(_) => grid::run(scenario, options),
+    }
+}
+
+/// One unit of work: train one method on one seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Job {
+    /// The method.
+    pub method: Method,
+    /// The seed.
+    pub seed: u64,
+}
+
+impl Job {
+    /// `AMR-PG seed 3`.
+    pub fn label(&self) -> String {
+        format!("{} seed {}", self.method.label(), self.seed)
+    }
+}
+
+/// Every (method, seed) pair of a scenario, methods outermost.
+pub fn jobs(scenario: &Scenario) -> Vec<Job> {
+    scenario
+        .train
+        .methods
+        .iter()
+        .flat_map(|&method| scenario.seeds.iter().map(move |seed| Job { method, seed }))
+        .collect()
+}
+
+/// A progress bar over `total` epochs, or a hidden one.
+pub fn progress(total: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} epochs ({eta} left) {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Runs `work` on every job over `threads` workers; results come back in job order,
+/// so the outcome does not depend on the thread count or on scheduling.
+pub fn run_jobs<T: Send>(
+    jobs: &[Job],
+    threads: usize,
+    work: impl Fn(&Job) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+    .min(jobs.len().max(1));
+    let next = AtomicUsize::new(0);
+    let slots: Mutex<Vec<Option<Result<T>>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= jobs.len() {
+                    break;
+                }
+                let r = work(&jobs[i]);
+                let failed = r.is_err();
+                slots.lock().expect("no worker panicked holding the lock")[i] = Some(r);
+                if failed {
+                    // Stop handing out work; the first error is reported.
+                    next.store(jobs.len(), Ordering::Relaxed);
+                }
+            });
+        }
+    });
+    let slots = slots.into_inner().expect("workers finished");
+    let mut out = Vec::with_capacity(jobs.len());
+    let mut missing = false;
+    for r in slots {
+        match r {
+            Some(Ok(v)) => out.push(v),
+            Some(Err(e)) => return Err(e),
+            None => missing = true,
+        }
+    }
+    assert!(!missing, "every job ran unless one failed");
+    Ok(out)
+}

@@ -1,0 +1,256 @@
+//! AMR-PG, Algorithm 1 of the paper. PG is the same learner with `lambda = 0`.
+//!
+//! ```text
+//! repeat
+//!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> rollout()
+//!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised)        -> surrogate_gradient()
+//!            + lambda grad ||W_m||_{2,1}                                  -> group_lasso::add_gradient()
+//!   w <- Adam(w, grad J)                                                   -> Adam::step()
+//! until the epoch budget is spent
+//! ```
+
+use super::group_lasso;
+use super::rollout::{rollout, Actions, Rollouts};
+use crate::env::Env;
+use crate::linalg::Real;
+use crate::policy::network::{backward, Architecture, GradientReach, Tape, Workspace};
+use crate::policy::{ActionHead, Adam};
+use rand::Rng;
+
+/// Settings of one learner (one method, one seed).
+#[derive(Clone, Debug)]
+pub struct LearnerConfig {
+    /// Adam's step size.
+    pub learning_rate: f64,
+    /// Weight of the group-LASSO penalty; 0 gives plain PG.
+    pub lambda: f64,
+    /// How far the gradient flows back in time.
+    pub reach: GradientReach,
+}
+
+/// What one epoch did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpochStats {
+    /// Mean trajectory cost `mean_n sum_t c_t` of the sampled rollouts.
+    pub mean_cost: f64,
+    /// Fraction of sampled rollouts that reached the goal.
+    pub success: f64,
+    /// `sqrt(g) ||W_m||_{2,1}` before the update (no lambda, so PG and AMR-PG compare).
+    pub group_lasso: f64,
+    /// The surrogate loss `mean_n sum_t log pi(u_t^n) C_hat_n`.
+    pub surrogate: f64,
+    /// Euclidean norm of the full gradient.
+    pub grad_norm: f64,
+}
+
+/// The baseline: `(C_n - mean) / std` over the batch (sample std, as `torch.std`).
+///
+/// When every rollout costs the same there is nothing to learn from the batch, and
+/// the weights are all zero rather than 0/0.
+pub fn normalised_costs(costs: &[f64], out: &mut [f64]) {
+    let n = costs.len() as f64;
+    let mean = costs.iter().sum::<f64>() / n;
+    let var = costs.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    let std = var.sqrt();
+    for (o, c) in out.iter_mut().zip(costs) {
+        *o = if std > 1e-12 { (c - mean) / std } else { 0.0 };
+    }
+}
+
+/// A policy being trained: parameters, optimiser state and reusable buffers.
+pub struct Learner<R, H: ActionHead> {
+    /// Network shape.
+    pub arch: Architecture,
+    /// Flat parameters `w`.
+    pub params: Vec<R>,
+    /// The action distribution.
+    pub head: H,
+    /// Settings.
+    pub config: LearnerConfig,
+    /// `m_{-1}` for one episode.
+    pub initial_memory: Vec<R>,
+    adam: Adam<R>,
+    tape: Tape<R>,
+    ws: Workspace<R>,
+    grad: Vec<R>,
+    head_grad: Vec<R>,
+    weights: Vec<f64>,
+    rollouts: Rollouts<H::Action, R>,
+    batch_memory: Vec<R>,
+}
+
+impl<R: Real, H: ActionHead> Learner<R, H> {
+    /// A learner for batches of `batch` episodes of `horizon` steps.
+    pub fn new(
+        arch: Architecture,
+        params: Vec<R>,
+        head: H,
+        config: LearnerConfig,
+        initial_memory: Vec<R>,
+        batch: usize,
+        horizon: usize,
+    ) -> Self {
+        assert_eq!(params.len(), arch.num_params);
+        assert_eq!(initial_memory.len(), arch.memory_dim);
+        assert_eq!(head.dim(), arch.head_dim());
+        let batch_memory = initial_memory.repeat(batch);
+        Learner {
+            adam: Adam::new(arch.num_params, config.learning_rate),
+            tape: Tape::new(&arch, batch, horizon),
+            ws: Workspace::new(&arch, batch),
+            grad: vec![R::ZERO; arch.num_params],
+            head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
+            weights: vec![0.0; batch],
+            rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
+            batch_memory,
+            arch,
+            params,
+            head,
+            config,
+            initial_memory,
+        }
+    }
+
+    /// The memory layer's weights `W_m` (row-major, `memory_dim x inputs`).
+    pub fn memory_weights(&self) -> &[R] {
+        &self.params[self.arch.memory_weights()]
+    }
+
+    /// The last epoch's rollouts.
+    pub fn rollouts(&self) -> &Rollouts<H::Action, R> {
+        &self.rollouts
+    }
+
+    /// The gradient of the objective from the last call to [`Learner::gradient`].
+    pub fn grad(&self) -> &[R] {
+        &self.grad
+    }
+
+    /// The AMR objective's sampled value: surrogate loss + `lambda sqrt(g) ||W_m||_{2,1}`.
+    pub fn objective(&self, surrogate: f64) -> f64 {
+        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
+        surrogate + self.config.lambda * group_lasso::weighted_l21(self.memory_weights(), cols)
+    }
+
+    /// Lines 2 and 3 of Algorithm 1: roll out a batch with `actions` and leave the
+    /// gradient of the objective in [`Learner::grad`]. Returns the surrogate loss.
+    pub fn gradient<E: Env<Action = H::Action>, G: Rng>(
+        &mut self,
+        env: &mut E,
+        actions: Actions<G, H::Action>,
+    ) -> f64 {
+        // Line 2: roll out N trajectories with the current policy.
+        rollout(
+            env,
+            &self.head,
+            &self.arch,
+            &self.params,
+            &mut self.tape,
+            &self.batch_memory,
+            actions,
+            &mut self.rollouts,
+            |_, _| {},
+        );
+        // Line 3: the REINFORCE gradient with the normalised-cost baseline, by BPTT...
+        normalised_costs(&self.rollouts.costs, &mut self.weights);
+        self.grad.iter_mut().for_each(|g| *g = R::ZERO);
+        let surrogate = surrogate_head_gradient(
+            &self.arch,
+            &self.head,
+            &self.tape,
+            &self.rollouts,
+            &self.weights,
+            &mut self.head_grad,
+        );
+        backward(
+            &self.arch,
+            &self.params,
+            &self.tape,
+            &self.head_grad,
+            self.config.reach,
+            &mut self.ws,
+            &mut self.grad,
+        );
+        // ...plus lambda times the gradient of the AMR regulariser.
+        let wm = self.arch.memory_weights();
+        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
+        group_lasso::add_gradient(
+            &self.params[wm.clone()],
+            cols,
+            self.config.lambda,
+            &mut self.grad[wm],
+        );
+        surrogate
+    }
+
+    /// One iteration of Algorithm 1 on `env`, whose batch must match the learner's.
+    /// Returns the name of the quantity that became non-finite, if one did.
+    pub fn epoch<E: Env<Action = H::Action>>(
+        &mut self,
+        env: &mut E,
+        rng: &mut impl Rng,
+    ) -> std::result::Result<EpochStats, String> {
+        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
+        let group_lasso = group_lasso::weighted_l21(self.memory_weights(), cols);
+        let surrogate = self.gradient(env, Actions::Sample(rng));
+        let r = &self.rollouts;
+        let n = r.batch as f64;
+        let mean_cost = r.costs.iter().sum::<f64>() / n;
+        let success = r.at_goal.iter().filter(|&&g| g).count() as f64 / n;
+        let grad_norm = self
+            .grad
+            .iter()
+            .map(|g| g.to_f64() * g.to_f64())
+            .sum::<f64>()
+            .sqrt();
+        if !grad_norm.is_finite() || !surrogate.is_finite() {
+            return Err("gradient".into());
+        }
+        // Line 4: the Adam step.
+        self.adam.step(&mut self.params, &self.grad);
+        if !self.params.iter().all(|p| p.is_finite()) {
+            return Err("parameters".into());
+        }
+        Ok(EpochStats {
+            mean_cost,
+            success,
+            group_lasso,
+            surrogate,
+            grad_norm,
+        })
+    }
+}
+
+/// Fills `head_grad` with `d/dz` of `mean_n sum_t chosen * log pi(u_t^n | z_t^n) * w_n`
+/// and returns that surrogate loss. Forced actions (after the goal or a collision)
+/// were not drawn from the policy and contribute nothing.
+pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
+    arch: &Architecture,
+    head: &H,
+    tape: &Tape<R>,
+    rollouts: &Rollouts<H::Action, R>,
+    weights: &[f64],
+    head_grad: &mut [R],
+) -> f64 {
+    let b = tape.batch();
+    let hd = arch.head_dim();
+    let inv_n = 1.0 / b as f64;
+    let mut loss = 0.0;
+    for t in 0..tape.steps() {
+        let z = tape.head(arch, t);
+        let g = &mut head_grad[t * b * hd..(t + 1) * b * hd];
+        g.iter_mut().for_each(|v| *v = R::ZERO);
+        for i in 0..b {
+            let k = t * b + i;
+            if !rollouts.chosen[k] || weights[i] == 0.0 {
+                continue;
+            }
+            let zi = &z[i * hd..(i + 1) * hd];
+            let u = rollouts.actions[k];
+            let w = weights[i] * inv_n;
+            loss += head.log_prob(zi, u).to_f64() * w;
+            head.add_grad_log_prob(zi, u, R::from_f64(w), &mut g[i * hd..(i + 1) * hd]);
+        }
+    }
+    loss
+}

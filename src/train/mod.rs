@@ -1,0 +1,8 @@
+//! Training: Algorithm 1 (AMR-PG; PG with `lambda = 0`), rollouts, the group-LASSO penalty.
+
+pub mod amr_pg;
+pub mod group_lasso;
+pub mod rollout;
+
+pub use amr_pg::{EpochStats, Learner, LearnerConfig};
+pub use rollout::{rollout, Actions, Rollouts};

@@ -1,0 +1,110 @@
+//! Rolling a batch of episodes out with the policy, recording everything the update needs.
+
+use crate::env::Env;
+use crate::linalg::Real;
+use crate::policy::network::{forward_step, Architecture, Tape};
+use crate::policy::ActionHead;
+use rand::Rng;
+
+/// How actions are chosen.
+pub enum Actions<'r, G, A> {
+    /// `u_t ~ pi(. | m_t)` (training).
+    Sample(&'r mut G),
+    /// `u_t = argmax pi(. | m_t)` (evaluation, Moore-machine recovery).
+    Greedy,
+    /// The given actions, `[t * batch + n]` (re-evaluating a batch under other weights).
+    Replay(&'r [A]),
+}
+
+/// What a batch of episodes did: actions, which steps were the policy's own, costs.
+pub struct Rollouts<A, R> {
+    /// Episodes in the batch.
+    pub batch: usize,
+    /// Steps recorded.
+    pub steps: usize,
+    /// `actions[t * batch + n]`.
+    pub actions: Vec<A>,
+    /// `chosen[t * batch + n]`: false where the action was forced (episode over).
+    pub chosen: Vec<bool>,
+    /// Trajectory cost `sum_t c_t` per episode.
+    pub costs: Vec<f64>,
+    /// Whether each episode ended at the goal.
+    pub at_goal: Vec<bool>,
+    obs: Vec<f32>,
+    obs_r: Vec<R>,
+}
+
+impl<A: Copy + Default, R: Real> Rollouts<A, R> {
+    /// Buffers for `batch` episodes of `horizon` steps with `obs_dim` observations.
+    pub fn new(batch: usize, horizon: usize, obs_dim: usize) -> Self {
+        Rollouts {
+            batch,
+            steps: 0,
+            actions: vec![A::default(); batch * horizon],
+            chosen: vec![false; batch * horizon],
+            costs: vec![0.0; batch],
+            at_goal: vec![false; batch],
+            obs: vec![0.0; batch * obs_dim],
+            obs_r: vec![R::ZERO; batch * obs_dim],
+        }
+    }
+}
+
+/// Runs every episode of `env` for its horizon, recording the forward pass on `tape`.
+///
+/// `after_step` sees the environment after `reset` (with `t = 0`) and after each
+/// step `t + 1`, so callers can take snapshots (paths, sensor rays) without the
+/// trainer knowing about them.
+#[allow(clippy::too_many_arguments)]
+pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
+    env: &mut E,
+    head: &H,
+    arch: &Architecture,
+    params: &[R],
+    tape: &mut Tape<R>,
+    initial_memory: &[R],
+    mut actions: Actions<G, E::Action>,
+    out: &mut Rollouts<E::Action, R>,
+    mut after_step: impl FnMut(usize, &E),
+) {
+    let n = env.batch();
+    let od = env.obs_dim();
+    assert_eq!(n, out.batch);
+    for i in 0..n {
+        env.reset(i);
+    }
+    after_step(0, env);
+    tape.reset(initial_memory);
+    for t in 0..env.horizon() {
+        for i in 0..n {
+            env.observe(i, &mut out.obs[i * od..(i + 1) * od]);
+        }
+        for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
+            *r = R::from_f64(v as f64);
+        }
+        let z = forward_step(arch, params, tape, &out.obs_r);
+        let hd = arch.head_dim();
+        for i in 0..n {
+            let k = t * n + i;
+            let chosen = env.active(i);
+            let u = if !chosen {
+                E::Action::default()
+            } else {
+                match &mut actions {
+                    Actions::Sample(rng) => head.sample(&z[i * hd..(i + 1) * hd], *rng),
+                    Actions::Greedy => head.mode(&z[i * hd..(i + 1) * hd]),
+                    Actions::Replay(us) => us[k],
+                }
+            };
+            out.actions[k] = u;
+            out.chosen[k] = chosen;
+            env.step(i, u);
+        }
+        after_step(t + 1, env);
+    }
+    out.steps = env.horizon();
+    for i in 0..n {
+        out.costs[i] = env.cost(i);
+        out.at_goal[i] = env.at_goal(i);
+    }
+}

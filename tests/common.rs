@@ -1,0 +1,132 @@
+//! Helpers shared by the test modules.
+
+use amr::env::Env;
+use std::path::{Path, PathBuf};
+
+/// A temporary folder removed on drop (std only, no extra dependency).
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    pub fn new(tag: &str) -> Self {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let p = std::env::temp_dir().join(format!(
+            "amr-test-{tag}-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Compares an analytic gradient with central differences of `f`, failing with the
+/// parameter's name, index and both numbers.
+pub fn check_gradient(
+    name: &str,
+    params: &[f64],
+    analytic: &[f64],
+    mut f: impl FnMut(&[f64]) -> f64,
+    tol: f64,
+) {
+    assert_eq!(params.len(), analytic.len());
+    let h = 1e-6;
+    let mut p = params.to_vec();
+    let mut worst = 0.0f64;
+    for i in 0..p.len() {
+        let orig = p[i];
+        p[i] = orig + h;
+        let fp = f(&p);
+        p[i] = orig - h;
+        let fm = f(&p);
+        p[i] = orig;
+        let numeric = (fp - fm) / (2.0 * h);
+        let a = analytic[i];
+        // Relative error, with a floor so that round-off on near-zero entries does not count.
+        let err = (a - numeric).abs() / (a.abs() + numeric.abs()).max(1e-3);
+        worst = worst.max(err);
+        assert!(
+            err < tol,
+            "{name}: parameter {i}: analytic {a:.9e} vs finite difference {numeric:.9e} (relative error {err:.2e})"
+        );
+    }
+    // A check where every gradient is ~0 proves nothing.
+    assert!(
+        analytic.iter().any(|g| g.abs() > 1e-6),
+        "{name}: the analytic gradient is all zero; the check would be vacuous"
+    );
+}
+
+/// An environment that replays fixed observations and costs, with episodes that end
+/// at given steps, so the network's gradient can be checked apart from any physics.
+pub struct ScriptedEnv<A> {
+    pub obs_dim: usize,
+    pub horizon: usize,
+    pub observations: Vec<f32>, // [i][t][k]
+    pub ends_at: Vec<usize>,
+    pub costs: Vec<f64>,
+    pub t: Vec<usize>,
+    _a: std::marker::PhantomData<A>,
+}
+
+impl<A> ScriptedEnv<A> {
+    pub fn new(batch: usize, horizon: usize, obs_dim: usize, seed: u64) -> Self {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        ScriptedEnv {
+            obs_dim,
+            horizon,
+            observations: (0..batch * horizon * obs_dim)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect(),
+            // Some episodes stop early: their later actions are forced and must not count.
+            ends_at: (0..batch)
+                .map(|i| horizon - (i % 3).min(horizon - 1))
+                .collect(),
+            costs: (0..batch).map(|i| 1.0 + (i as f64 * 0.7).sin()).collect(),
+            t: vec![0; batch],
+            _a: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<A: Copy + Default> Env for ScriptedEnv<A> {
+    type Action = A;
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    fn horizon(&self) -> usize {
+        self.horizon
+    }
+    fn batch(&self) -> usize {
+        self.t.len()
+    }
+    fn reset(&mut self, i: usize) {
+        self.t[i] = 0;
+    }
+    fn observe(&self, i: usize, out: &mut [f32]) {
+        let k = (i * self.horizon + self.t[i].min(self.horizon - 1)) * self.obs_dim;
+        out.copy_from_slice(&self.observations[k..k + self.obs_dim]);
+    }
+    fn active(&self, i: usize) -> bool {
+        self.t[i] < self.ends_at[i]
+    }
+    fn step(&mut self, i: usize, _u: A) {
+        self.t[i] += 1;
+    }
+    fn cost(&self, i: usize) -> f64 {
+        self.costs[i]
+    }
+    fn at_goal(&self, _i: usize) -> bool {
+        false
+    }
+}

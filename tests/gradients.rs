@@ -1,0 +1,324 @@
+//! Finite-difference checks, in f64, of every hand-written gradient.
+
+use crate::common::{check_gradient, ScriptedEnv};
+use amr::env::{Env, GridBatch};
+use amr::policy::network::{forward_step, Tape};
+use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, GradientReach};
+use amr::scenario::{Border, GridConfig};
+use amr::train::amr_pg::normalised_costs;
+use amr::train::{group_lasso, Actions, Learner, LearnerConfig};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn grid_config() -> GridConfig {
+    GridConfig {
+        rows: 5,
+        cols: 5,
+        start: [5, 1],
+        goal: [1, 5],
+        horizon: 8,
+        obstacles: vec![[3, 3]],
+        border: Border::Wall,
+    }
+}
+
+/// Builds a learner, samples one batch, then checks the gradient of the objective
+/// on exactly that batch (replayed) against finite differences.
+fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
+    name: &str,
+    arch: Architecture,
+    head: H,
+    env: &mut E,
+    initial: Vec<f64>,
+    lambda: f64,
+    reach: GradientReach,
+    seed: u64,
+) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let params = arch.init_params::<f64>(&mut rng);
+    let (batch, horizon) = (env.batch(), env.horizon());
+    let mut learner = Learner::new(
+        arch,
+        params.clone(),
+        head,
+        LearnerConfig {
+            learning_rate: 0.1,
+            lambda,
+            reach,
+        },
+        initial,
+        batch,
+        horizon,
+    );
+    learner.gradient(env, Actions::Sample(&mut rng));
+    let actions = learner.rollouts().actions.clone();
+    let chosen = learner.rollouts().chosen.iter().filter(|&&c| c).count();
+    assert!(
+        chosen > 0,
+        "{name}: the batch should contain policy actions"
+    );
+    learner.gradient(env, Actions::<StdRng, _>::Replay(&actions));
+    let analytic = learner.grad().to_vec();
+    check_gradient(
+        name,
+        &params,
+        &analytic,
+        |p| {
+            learner.params.copy_from_slice(p);
+            let s = learner.gradient(env, Actions::<StdRng, _>::Replay(&actions));
+            learner.objective(s)
+        },
+        1e-5,
+    );
+}
+
+#[test]
+fn memory_layer_and_head_one_step() {
+    let g = GridConfig {
+        horizon: 1,
+        ..grid_config()
+    };
+    let arch = Architecture::new(5, &[], 6, Activation::Softmax { beta: 3.0 }, 5);
+    let mut env = GridBatch::new(&g, 16);
+    let mut init = vec![0.0; 6];
+    init[0] = 1.0;
+    check_learner(
+        "grid memory layer + head, T=1",
+        arch,
+        Categorical { n: 5 },
+        &mut env,
+        init,
+        0.0,
+        GradientReach::FullBptt,
+        1,
+    );
+}
+
+#[test]
+fn grid_bptt_surrogate_with_penalty() {
+    let arch = Architecture::new(5, &[], 10, Activation::Softmax { beta: 2.0 }, 5);
+    let mut env = GridBatch::new(&grid_config(), 12);
+    let mut init = vec![0.0; 10];
+    init[0] = 1.0;
+    check_learner(
+        "grid surrogate, BPTT over 8 steps, lambda 0.1",
+        arch,
+        Categorical { n: 5 },
+        &mut env,
+        init,
+        0.1,
+        GradientReach::FullBptt,
+        2,
+    );
+}
+
+fn maze_like_arch() -> Architecture {
+    Architecture::new(
+        4,
+        &[(7, Activation::Elu), (6, Activation::Tanh)],
+        5,
+        Activation::Tanh,
+        2,
+    )
+}
+
+#[test]
+fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
+    let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
+    check_learner(
+        "ELU/tanh cell + Gaussian head, BPTT over 5 steps, lambda 0.5",
+        maze_like_arch(),
+        Gaussian {
+            mean_scale: 20.0,
+            min_variance: 1e-3,
+        },
+        &mut env,
+        vec![0.0; 5],
+        0.5,
+        GradientReach::FullBptt,
+        3,
+    );
+}
+
+/// The one-step variant is the exact gradient of a different objective: every
+/// `log pi(u_t | q(y_t, m_{t-1}))` evaluated with the *recorded* `m_{t-1}` held fixed.
+#[test]
+fn one_step_truncation_is_the_gradient_with_detached_memory() {
+    let arch = maze_like_arch();
+    let head = Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    };
+    let (batch, horizon) = (5, 4);
+    let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 11);
+    let mut rng = StdRng::seed_from_u64(5);
+    let params = arch.init_params::<f64>(&mut rng);
+    let mut learner = Learner::new(
+        arch.clone(),
+        params.clone(),
+        head,
+        LearnerConfig {
+            learning_rate: 0.1,
+            lambda: 0.0,
+            reach: GradientReach::OneStep,
+        },
+        vec![0.0; 5],
+        batch,
+        horizon,
+    );
+    learner.gradient(&mut env, Actions::Sample(&mut rng));
+    let actions = learner.rollouts().actions.clone();
+    let chosen = learner.rollouts().chosen.clone();
+    learner.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
+    let analytic = learner.grad().to_vec();
+
+    // The recorded memories under the base parameters.
+    let obs_at = |t: usize| -> Vec<f64> {
+        (0..batch)
+            .flat_map(|i| {
+                let k = (i * horizon + t) * 4;
+                env.observations[k..k + 4]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let mut tape = Tape::new(&arch, batch, horizon);
+    tape.reset(&vec![0.0; batch * 5]);
+    for t in 0..horizon {
+        forward_step(&arch, &params, &mut tape, &obs_at(t));
+    }
+    let recorded: Vec<Vec<f64>> = (0..horizon)
+        .map(|t| {
+            if t == 0 {
+                vec![0.0; batch * 5]
+            } else {
+                tape.memory(&arch, t - 1).to_vec()
+            }
+        })
+        .collect();
+    let mut weights = vec![0.0; batch];
+    normalised_costs(&env.costs, &mut weights);
+    check_gradient(
+        "one-step truncation",
+        &params,
+        &analytic,
+        |p| {
+            let mut loss = 0.0;
+            for t in 0..horizon {
+                let mut one = Tape::new(&arch, batch, 1);
+                one.reset(&recorded[t]);
+                let z = forward_step(&arch, p, &mut one, &obs_at(t)).to_vec();
+                for i in 0..batch {
+                    if chosen[t * batch + i] {
+                        let lp: f64 = head.log_prob(&z[i * 2..i * 2 + 2], actions[t * batch + i]);
+                        loss += lp * weights[i] / batch as f64;
+                    }
+                }
+            }
+            loss
+        },
+        1e-5,
+    );
+    // And it is not the full gradient (the chain matters here).
+    let mut full = Learner::new(
+        arch,
+        params,
+        head,
+        LearnerConfig {
+            learning_rate: 0.1,
+            lambda: 0.0,
+            reach: GradientReach::FullBptt,
+        },
+        vec![0.0; 5],
+        batch,
+        horizon,
+    );
+    full.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
+    let diff: f64 = full
+        .grad()
+        .iter()
+        .zip(&analytic)
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    assert!(diff > 1e-6, "one-step and full BPTT gradients coincide");
+}
+
+#[test]
+fn group_lasso_penalty_gradient() {
+    let mut rng = StdRng::seed_from_u64(9);
+    let (rows, cols) = (4, 6);
+    let w: Vec<f64> = (0..rows * cols)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let lambda = 0.7;
+    let mut g = vec![0.0; w.len()];
+    group_lasso::add_gradient(&w, cols, lambda, &mut g);
+    check_gradient(
+        "lambda sqrt(g) ||W||_2,1",
+        &w,
+        &g,
+        |p| lambda * group_lasso::weighted_l21(p, cols),
+        1e-6,
+    );
+    // The documented subgradient at a dead row is 0.
+    let mut dead = w.clone();
+    dead[..cols].iter_mut().for_each(|v| *v = 0.0);
+    let mut g = vec![0.0; w.len()];
+    group_lasso::add_gradient(&dead, cols, lambda, &mut g);
+    assert!(g[..cols].iter().all(|&v| v == 0.0));
+    let expected = (cols as f64).sqrt()
+        * (0..rows)
+            .map(|r| {
+                w[r * cols..(r + 1) * cols]
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .sum::<f64>();
+    assert!((group_lasso::weighted_l21(&w, cols) - expected).abs() < 1e-12);
+}
+
+#[test]
+fn action_head_log_prob_gradients() {
+    let z = [0.3, -1.2, 0.8, 0.1, -0.4];
+    let cat = Categorical { n: 5 };
+    for u in 0..5 {
+        let mut g = vec![0.0; 5];
+        cat.add_grad_log_prob(&z, u, 1.0, &mut g);
+        check_gradient(
+            &format!("categorical, u = {u}"),
+            &z,
+            &g,
+            |p| cat.log_prob(p, u),
+            1e-6,
+        );
+    }
+    // Log-sum-exp keeps beta=100-sized logits finite.
+    let big = [1000.0, -1000.0, 999.0, 0.0, 0.0];
+    let lp: f64 = cat.log_prob(&big, 2);
+    // log p(u=2) = 999 - (1000 + ln(1 + e^-1)) = -1 - ln(1 + e^-1).
+    let expected = -1.0 - (1.0 + (-1.0f64).exp()).ln();
+    assert!(
+        lp.is_finite() && (lp - expected).abs() < 1e-9,
+        "log p = {lp}"
+    );
+    let gauss = Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    };
+    let z = [0.05, -0.7];
+    for u in [-3.0, 0.4, 2.5] {
+        let mut g = vec![0.0; 2];
+        gauss.add_grad_log_prob(&z, u, 1.0, &mut g);
+        check_gradient(
+            &format!("gaussian, u = {u}"),
+            &z,
+            &g,
+            |p| gauss.log_prob(p, u),
+            1e-6,
+        );
+    }
+}

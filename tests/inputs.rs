@@ -1,0 +1,170 @@
+//! Bad input: every class gives an error naming the file, the key and what is
+//! allowed, a non-zero exit, no panic, and no recording.
+
+use crate::common::TempDir;
+use amr::scenario;
+use std::path::Path;
+use std::process::Command;
+
+const GOOD: &str = r#"
+name = "t"
+description = "test"
+[grid]
+[train]
+epochs = 2
+rollouts = 4
+"#;
+
+fn parse_err(text: &str) -> String {
+    match scenario::parse(text, Path::new("bad.toml")) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message lacks `{p}`:\n{msg}");
+    }
+}
+
+#[test]
+fn a_good_file_parses_with_defaults() {
+    let s = scenario::parse(GOOD, Path::new("good.toml")).unwrap();
+    assert_eq!(s.train.learning_rate, 0.1);
+    assert_eq!(s.policy.memory_dim, 10);
+    assert_eq!(s.record.path, Path::new("recordings/t.rrd"));
+}
+
+#[test]
+fn unknown_keys_are_rejected_with_the_allowed_ones() {
+    let msg = parse_err(&GOOD.replace("epochs = 2", "epochs = 2\nlearnig_rate = 0.1"));
+    assert_mentions(&msg, &["bad.toml", "learnig_rate", "learning_rate"]);
+    let msg = parse_err(&format!("{GOOD}\n[tarin]\n"));
+    assert_mentions(&msg, &["bad.toml", "tarin"]);
+}
+
+#[test]
+fn wrong_types_and_enum_values_name_the_key() {
+    let msg = parse_err(&GOOD.replace("epochs = 2", "epochs = \"many\""));
+    assert_mentions(&msg, &["bad.toml", "epochs"]);
+    let msg = parse_err(&GOOD.replace("epochs = 2", "gradient = \"two-step\""));
+    assert_mentions(&msg, &["bad.toml", "two-step", "full-bptt", "one-step"]);
+    let msg = parse_err(&GOOD.replace("epochs = 2", "methods = [\"ppo\"]"));
+    assert_mentions(&msg, &["bad.toml", "ppo", "pg", "amr"]);
+    let msg = parse_err("name = \"t\"\ndescription = \"d\"\n[grid\n");
+    assert_mentions(&msg, &["bad.toml"]);
+}
+
+#[test]
+fn out_of_range_values_name_the_key_and_the_range() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("epochs = 2", "epochs = 0", &["train.epochs", ">= 1"]),
+        ("rollouts = 4", "rollouts = 1", &["train.rollouts", ">= 2"]),
+        (
+            "epochs = 2",
+            "learning_rate = -1.0",
+            &["train.learning_rate", "> 0"],
+        ),
+        ("epochs = 2", "lambda = nan", &["train.lambda", ">= 0"]),
+        ("epochs = 2", "methods = []", &["train.methods"]),
+        (
+            "epochs = 2",
+            "methods = [\"pg\", \"pg\"]",
+            &["train.methods", "twice"],
+        ),
+        (
+            "[grid]",
+            "[grid]\nstart = [6, 1]",
+            &["grid.start", "rows 1..=5"],
+        ),
+        (
+            "[grid]",
+            "[grid]\ngoal = [5, 1]",
+            &["grid.goal", "grid.start"],
+        ),
+        (
+            "[grid]",
+            "[grid]\nobstacles = [[1, 5]]",
+            &["grid.obstacles"],
+        ),
+        ("[grid]", "[grid]\nhorizon = 0", &["grid.horizon", ">= 1"]),
+        (
+            "[grid]",
+            "[grid]\n[policy]\nbeta = 0.0",
+            &["policy.beta", "> 0"],
+        ),
+        (
+            "[grid]",
+            "[grid]\n[record]\npath = \"out.txt\"",
+            &["record.path", ".rrd"],
+        ),
+        (
+            "[train]",
+            "[analysis]\nsaliency_cutoff = 0.5\n[train]",
+            &["analysis.saliency_cutoff", "> 1"],
+        ),
+    ];
+    for (from, to, parts) in cases {
+        let msg = parse_err(&GOOD.replace(from, to));
+        let mut all = vec!["bad.toml"];
+        all.extend_from_slice(parts);
+        assert_mentions(&msg, &all);
+    }
+    assert_mentions(
+        &parse_err("name = \"t\"\ndescription = \"d\"\n"),
+        &["bad.toml", "grid"],
+    );
+}
+
+fn amr(args: &[&str], cwd: &Path) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+#[test]
+fn the_binary_exits_non_zero_and_writes_no_recording() {
+    let dir = TempDir::new("inputs");
+    let d = dir.path();
+    let (code, err) = amr(&["run", "missing.toml"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["missing.toml", "cannot read"]);
+
+    std::fs::write(
+        d.join("bad.toml"),
+        GOOD.replace("rollouts = 4", "rollouts = 4\nfoo = 1"),
+    )
+    .unwrap();
+    let (code, err) = amr(&["run", "bad.toml", "--out", "r.rrd"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["bad.toml", "foo"]);
+
+    std::fs::write(d.join("good.toml"), GOOD).unwrap();
+    let (code, err) = amr(
+        &["run", "good.toml", "--seeds", "5..2", "--out", "r.rrd"],
+        d,
+    );
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["--seeds", "A..B"]);
+    let (code, err) = amr(&["run", "good.toml", "--out", "r.txt"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["--out", ".rrd"]);
+
+    let leftovers: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("rrd"))
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "recordings left behind: {leftovers:?}"
+    );
+    assert!(!d.join("recordings").exists());
+}

@@ -1,0 +1,8 @@
+//! One integration-test binary (so rerun and rapier link once), made of modules.
+
+mod common;
+mod gradients;
+mod grid;
+mod inputs;
+mod moore;
+mod optim;
