@@ -22,6 +22,7 @@ fn grid_config() -> GridConfig {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 /// Builds a learner, samples one batch, then checks the gradient of the objective
 /// on exactly that batch (replayed) against finite differences.
 fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(

@@ -21,6 +21,8 @@ pub struct LayoutSpec<'a> {
     pub curves: &'a [(&'a str, &'a str)],
     /// Whether runs have a recovered Moore machine to show.
     pub machines: bool,
+    /// Per-seed results shown as bar charts in the overview: `(metric, title)`.
+    pub result_bars: &'a [(&'a str, &'a str)],
 }
 
 /// Builds the blueprint.
@@ -55,18 +57,26 @@ fn overview(spec: &LayoutSpec) -> ContainerLike {
                 .into()
         })
         .collect();
-    let side: Vec<ContainerLike> = vec![
-        TextDocumentView::new("Summary")
-            .with_origin(paths::SUMMARY)
-            .into(),
-        TimeSeriesView::new("Per-seed results (seed timeline)")
-            .with_origin("results")
-            .into(),
-    ];
+    let mut side: Vec<ContainerLike> = vec![TextDocumentView::new("Summary")
+        .with_origin(paths::SUMMARY)
+        .into()];
+    for (metric, title) in spec.result_bars {
+        for &m in spec.methods {
+            side.push(
+                BarChartView::new(format!("{}: {title}", m.label()))
+                    .with_origin(paths::result_bars(metric, m))
+                    .into(),
+            );
+        }
+    }
+    let n_bars = side.len() - 1;
+    let shares: Vec<f32> = std::iter::once(2.0 * n_bars.max(1) as f32)
+        .chain(std::iter::repeat_n(1.0, n_bars))
+        .collect();
     Horizontal::new([
         Vertical::new(worlds).into(),
         Grid::new(curves).with_grid_columns(2).into(),
-        Vertical::new(side).with_row_shares([2.0, 1.0]).into(),
+        Vertical::new(side).with_row_shares(shares).into(),
     ])
     .with_column_shares([1.0, 2.0, 1.3])
     .with_name("Overview")

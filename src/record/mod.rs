@@ -30,6 +30,17 @@ pub struct GraphNode {
     pub radius: f32,
 }
 
+/// How a curve is drawn: its legend name (series with equal names share one legend
+/// entry), colour and line width.
+pub struct SeriesStyle {
+    /// Legend name.
+    pub name: String,
+    /// Line colour.
+    pub color: Rgb,
+    /// Line width in points.
+    pub width: f32,
+}
+
 /// A `.rrd` being written to a temporary file next to its destination.
 pub struct Recorder {
     rec: Option<RecordingStream>,
@@ -221,26 +232,25 @@ impl Recorder {
             .map_err(Error::recording)
     }
 
-    /// Logs a whole curve against a sequence timeline, with its legend name and colour.
+    /// Logs a whole curve against a sequence timeline, with its legend name, colour and width.
     pub fn curve(
         &self,
         entity: &str,
         timeline: &'static str,
         times: &[i64],
         values: &[f64],
-        name: &str,
-        color: Rgb,
-        width: f32,
+        style: &SeriesStyle,
     ) -> Result<()> {
-        let rec = self.rec();
-        rec.log_static(
-            entity,
-            &SeriesLines::new()
-                .with_names([name])
-                .with_colors([Color::from_rgb(color[0], color[1], color[2])])
-                .with_widths([width]),
-        )
-        .map_err(Error::recording)?;
+        let c = style.color;
+        self.rec()
+            .log_static(
+                entity,
+                &SeriesLines::new()
+                    .with_names([style.name.as_str()])
+                    .with_colors([Color::from_rgb(c[0], c[1], c[2])])
+                    .with_widths([style.width]),
+            )
+            .map_err(Error::recording)?;
         self.scalars(entity, timeline, times, values)
     }
 

@@ -64,6 +64,16 @@ pub fn machine(method: Method, seed: u64) -> String {
     format!("machine/{}", run(method, seed))
 }
 
+/// A per-seed result as a static bar chart (bar k = k-th seed): `charts/memory_states/pg`.
+pub fn result_bars(metric: &str, method: Method) -> String {
+    format!("charts/{metric}/{}", method.key())
+}
+
+/// The mean over seeds of one training curve: `curves/cost/pg/mean`.
+pub fn curve_mean(metric: &str, method: Method) -> String {
+    format!("curves/{metric}/{}/mean", method.key())
+}
+
 /// One training curve of one run: `curves/cost/pg/seed_03`.
 pub fn curve(metric: &str, method: Method, seed: u64) -> String {
     format!("curves/{metric}/{}/{}", method.key(), seed_key(seed))

@@ -8,7 +8,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::policy::{Activation, Architecture, Categorical, Tape};
 use crate::record::blueprint::{layout, LayoutSpec};
-use crate::record::{paths, GraphNode, Recorder, Rgb};
+use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
 use crate::report;
 use crate::scenario::{GridConfig, Method, Scenario};
 use crate::train::{rollout, Actions, Learner, LearnerConfig, Rollouts};
@@ -22,6 +22,11 @@ pub fn method_color(m: Method) -> Rgb {
         Method::Pg => [235, 130, 30],
         Method::Amr => [40, 110, 230],
     }
+}
+
+/// A lighter shade of a method's colour, for the per-seed curves behind the mean.
+fn faded(c: Rgb) -> Rgb {
+    c.map(|v| ((v as u16 + 2 * 255) / 3) as u8)
 }
 
 /// Training curves of a grid run: `(metric, title)`.
@@ -350,6 +355,7 @@ fn record(
             seeds: &seeds,
             curves: &CURVES,
             machines: true,
+            result_bars: &[("memory_states", "memory states per seed")],
         }),
     )?;
     record_map(&rec, grid)?;
@@ -366,7 +372,12 @@ fn record(
             .iter()
             .map(|c| [c[1] as f32 + shift, c[0] as f32 + shift])
             .collect();
-        rec.static_lines(&paths::path(m, seed), &[points.clone()], color, 0.04)?;
+        rec.static_lines(
+            &paths::path(m, seed),
+            std::slice::from_ref(&points),
+            color,
+            0.04,
+        )?;
         rec.point_per_step(&paths::robot(m, seed), &points, color, 0.18)?;
         let d = scenario.policy.memory_dim;
         rec.static_heatmap(
@@ -387,14 +398,36 @@ fn record(
         let (nodes, edges) = machine_graph(&run.greedy.machine, color);
         rec.static_graph(&paths::machine(m, seed), &nodes, &edges)?;
         for (i, (metric, _)) in CURVES.iter().enumerate() {
+            // One legend name per method: the plot legend groups series by name.
             rec.curve(
                 &paths::curve(metric, m, seed),
                 paths::EPOCH,
                 &run.epochs,
                 &run.curves[i],
-                &format!("{} seed {seed}", m.label()),
-                color,
-                1.5,
+                &SeriesStyle {
+                    name: m.label().to_string(),
+                    color: faded(color),
+                    width: 1.0,
+                },
+            )?;
+        }
+    }
+    for &m in &scenario.train.methods {
+        let mine: Vec<&TrainedRun> = runs.iter().filter(|r| r.job.method == m).collect();
+        for (i, (metric, _)) in CURVES.iter().enumerate() {
+            let mean: Vec<f64> = (0..mine[0].epochs.len())
+                .map(|e| mine.iter().map(|r| r.curves[i][e]).sum::<f64>() / mine.len() as f64)
+                .collect();
+            rec.curve(
+                &paths::curve_mean(metric, m),
+                paths::EPOCH,
+                &mine[0].epochs,
+                &mean,
+                &SeriesStyle {
+                    name: format!("{} mean over {} seeds", m.label(), mine.len()),
+                    color: method_color(m),
+                    width: 3.0,
+                },
             )?;
         }
     }
@@ -411,10 +444,13 @@ fn record(
                 paths::SEED,
                 &seeds,
                 &values,
-                &format!("{} {metric}", m.label()),
-                method_color(m),
-                2.0,
+                &SeriesStyle {
+                    name: format!("{} {metric}", m.label()),
+                    color: method_color(m),
+                    width: 2.0,
+                },
             )?;
+            rec.static_bars(&paths::result_bars(metric, m), &values, method_color(m))?;
         }
     }
     rec.markdown(paths::SUMMARY, summary_md)?;
