@@ -38,6 +38,12 @@ pub enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Train even where a trained policy is saved (maze; ignored by evaluation-only scenarios).
+        #[arg(long)]
+        retrain: bool,
+        /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
+        #[arg(long, value_name = "DIR")]
+        checkpoints: Option<PathBuf>,
     },
     /// List the shipped scenarios with a one-line description each.
     List {
@@ -62,6 +68,8 @@ pub fn execute(cli: Cli) -> Result<()> {
             epochs,
             threads,
             quiet,
+            retrain,
+            checkpoints,
         } => {
             let mut s = scenario::load(&path)?;
             if let Some(out) = out {
@@ -82,7 +90,17 @@ pub fn execute(cli: Cli) -> Result<()> {
                 }
                 s.train.epochs = e;
             }
-            run_scenario(&s, &RunOptions { quiet, threads })?;
+            if let Some(dir) = checkpoints {
+                s.checkpoints = dir;
+            }
+            run_scenario(
+                &s,
+                &RunOptions {
+                    quiet,
+                    threads,
+                    retrain,
+                },
+            )?;
             Ok(())
         }
         Command::List { dir } => list(&dir),
@@ -102,8 +120,8 @@ fn list(dir: &Path) -> Result<()> {
     files.sort();
     for f in files {
         match scenario::load(&f) {
-            Ok(s) => println!("{:<32} {}", f.display(), s.description),
-            Err(e) => println!("{:<32} (invalid: {e})", f.display()),
+            Ok(s) => println!("{:<38} {}", f.display(), s.description),
+            Err(e) => println!("{:<38} (invalid: {e})", f.display()),
         }
     }
     Ok(())

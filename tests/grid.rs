@@ -15,6 +15,7 @@ fn quiet(threads: usize) -> RunOptions {
     RunOptions {
         quiet: true,
         threads,
+        ..Default::default()
     }
 }
 

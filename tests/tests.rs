@@ -4,5 +4,6 @@ mod common;
 mod gradients;
 mod grid;
 mod inputs;
+mod maze;
 mod moore;
 mod optim;

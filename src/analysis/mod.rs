@@ -2,6 +2,7 @@
 //! machines, summary statistics. Plain data in, plain data out.
 
 pub mod moore;
+pub mod paths;
 pub mod saliency;
 pub mod stats;
 

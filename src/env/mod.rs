@@ -5,8 +5,13 @@
 //! trajectory costs; it knows nothing about the policy.
 
 pub mod grid;
+pub mod maze;
+pub mod physics;
+pub mod robot;
+pub mod sensor;
 
 pub use grid::{GridAction, GridBatch};
+pub use maze::MazeBatch;
 
 /// A batch of episodes of one environment.
 pub trait Env {

@@ -119,3 +119,103 @@ fn seed_tab(spec: &LayoutSpec, seed: u64) -> ContainerLike {
         .with_name(format!("seed {seed}"))
         .into()
 }
+
+/// What the maze layout shows.
+pub struct MazeLayoutSpec<'a> {
+    /// Methods, in column order.
+    pub methods: &'a [Method],
+    /// The seed shown in the per-suite tabs.
+    pub seed: u64,
+    /// Suite names, one tab each.
+    pub suites: &'a [&'a str],
+    /// Training curves: `(metric, title)`.
+    pub curves: &'a [(&'a str, &'a str)],
+}
+
+/// The maze blueprint: overview (curves, Table 1, saliency), training rollouts over
+/// epochs, then one tab per suite with maze 0 of the first seed, methods side by side.
+pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
+    let seed = spec.seed;
+    let curves: Vec<ContainerLike> = spec
+        .curves
+        .iter()
+        .map(|(metric, title)| {
+            TimeSeriesView::new(*title)
+                .with_origin(paths::curve_root(metric))
+                .into()
+        })
+        .collect();
+    let saliency: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
+                .with_origin(paths::saliency(m, seed))
+                .into()
+        })
+        .collect();
+    let overview = Horizontal::new([
+        Grid::new(curves).with_grid_columns(2).into(),
+        Vertical::new([
+            TextDocumentView::new("Table 1 and verdicts")
+                .with_origin(paths::SUMMARY)
+                .into(),
+            Horizontal::new(saliency).into(),
+        ])
+        .with_row_shares([2.0, 1.0])
+        .into(),
+    ])
+    .with_column_shares([1.2, 1.0])
+    .with_name("Overview")
+    .into();
+    let samples: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            Spatial2DView::new(format!(
+                "{} seed {seed}: sampled training rollouts (scrub the epoch timeline)",
+                m.label()
+            ))
+            .with_origin("/")
+            .with_contents([
+                format!("+ /{}/**", paths::TRAINING_MAP),
+                format!("+ /{}", paths::training_samples(m, seed)),
+            ])
+            .into()
+        })
+        .collect();
+    let mut tabs: Vec<ContainerLike> = vec![
+        overview,
+        Horizontal::new(samples)
+            .with_name("Training rollouts")
+            .into(),
+    ];
+    for suite in spec.suites {
+        let columns: Vec<ContainerLike> = spec
+            .methods
+            .iter()
+            .map(|&m| {
+                let who = format!("{} seed {seed}, {suite}, maze 0", m.label());
+                Vertical::new([
+                    Spatial2DView::new(format!("{who}: path, robot, rays (step timeline)"))
+                        .with_origin("/")
+                        .with_contents([
+                            format!("+ /{}/**", paths::suite_map(suite, 0)),
+                            format!("+ /{}/**", paths::episode(suite, 0, m, seed)),
+                        ])
+                        .into(),
+                    TensorView::new(format!("{who}: memory activation (step x dim)"))
+                        .with_origin(paths::episode_memory(suite, 0, m, seed))
+                        .into(),
+                    TimeSeriesView::new(format!("{who}: most salient memory dims (step timeline)"))
+                        .with_origin(paths::episode_salient(suite, 0, m, seed))
+                        .into(),
+                ])
+                .with_row_shares([2.0, 1.0, 1.0])
+                .into()
+            })
+            .collect();
+        tabs.push(Horizontal::new(columns).with_name(*suite).into());
+    }
+    Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
+}

@@ -138,23 +138,106 @@ impl Recorder {
         self.rec().log_static(entity, &p).map_err(Error::recording)
     }
 
-    /// Logs one point per step on the `step` timeline (a moving robot).
+    /// Logs static filled boxes (walls, obstacles) with one colour and label each.
+    pub fn static_boxes(
+        &self,
+        entity: &str,
+        centers: &[[f32; 2]],
+        half_sizes: &[[f32; 2]],
+        colors: &[Rgb],
+        labels: &[String],
+    ) -> Result<()> {
+        self.rec()
+            .log_static(
+                entity,
+                &rerun::Boxes2D::from_centers_and_half_sizes(
+                    centers.iter().copied(),
+                    half_sizes.iter().copied(),
+                )
+                .with_colors(colors.iter().map(|c| Color::from_rgb(c[0], c[1], c[2])))
+                .with_labels(labels.iter().cloned())
+                .with_show_labels(false),
+            )
+            .map_err(Error::recording)
+    }
+
+    /// Logs, at each step of the `step` timeline, a set of coloured segments (sensor rays).
+    pub fn segments_per_step(
+        &self,
+        entity: &str,
+        steps: &[Vec<([f32; 2], [f32; 2], Rgb)>],
+        radius: f32,
+        at_epoch: Option<i64>,
+    ) -> Result<()> {
+        let rec = self.rec();
+        for (t, segs) in steps.iter().enumerate() {
+            rec.set_time_sequence(paths::STEP, t as i64);
+            if let Some(e) = at_epoch {
+                rec.set_time_sequence(paths::EPOCH, e);
+            }
+            rec.log(
+                entity,
+                &LineStrips2D::new(segs.iter().map(|(a, b, _)| vec![*a, *b]))
+                    .with_colors(
+                        segs.iter()
+                            .map(|(_, _, c)| Color::from_rgb(c[0], c[1], c[2])),
+                    )
+                    .with_radii([radius]),
+            )
+            .map_err(Error::recording)?;
+        }
+        rec.reset_time();
+        Ok(())
+    }
+
+    /// Logs, at given epochs of the `epoch` timeline, a set of paths in one colour.
+    pub fn strips_per_epoch(
+        &self,
+        entity: &str,
+        epochs: &[i64],
+        strips: &[Vec<Vec<[f32; 2]>>],
+        color: Rgb,
+        radius: f32,
+    ) -> Result<()> {
+        let rec = self.rec();
+        for (&e, paths) in epochs.iter().zip(strips) {
+            rec.set_time_sequence(paths::EPOCH, e);
+            rec.log(
+                entity,
+                &LineStrips2D::new(paths.iter().cloned())
+                    .with_colors([Color::from_rgb(color[0], color[1], color[2])])
+                    .with_radii([radius]),
+            )
+            .map_err(Error::recording)?;
+        }
+        rec.reset_time();
+        Ok(())
+    }
+
+    /// Logs one point per step on the `step` timeline (a moving robot). With `at_epoch`,
+    /// the rows also carry that epoch, so the final pose shows on the `epoch` timeline too.
     pub fn point_per_step(
         &self,
         entity: &str,
         points: &[[f32; 2]],
         color: Rgb,
         radius: f32,
+        at_epoch: Option<i64>,
     ) -> Result<()> {
-        let steps: Vec<i64> = (0..points.len() as i64).collect();
+        let n = points.len();
+        let steps: Vec<i64> = (0..n as i64).collect();
         let color = Color::from_rgb(color[0], color[1], color[2]);
         let archetype = Points2D::new(points.iter().copied())
-            .with_colors(std::iter::repeat_n(color, points.len()))
-            .with_radii(std::iter::repeat_n(radius, points.len()));
+            .with_colors(std::iter::repeat_n(color, n))
+            .with_radii(std::iter::repeat_n(radius, n));
+        let mut times = vec![TimeColumn::new_sequence(paths::STEP, steps)];
+        if let Some(e) = at_epoch {
+            times.push(TimeColumn::new_sequence(paths::EPOCH, vec![e; n]));
+        }
         self.rec()
             .send_columns(
                 entity,
-                [TimeColumn::new_sequence(paths::STEP, steps)],
+                times,
                 archetype
                     .columns_of_unit_batches()
                     .map_err(Error::recording)?,

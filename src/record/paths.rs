@@ -92,3 +92,37 @@ pub fn result(method: Method, suite: Option<&str>, metric: &str) -> String {
         None => format!("results/{}/{metric}", method.key()),
     }
 }
+
+/// One evaluation maze's static map in a suite's colours: `world/testing/maze_03/map`.
+pub fn suite_map(suite: &str, maze: usize) -> String {
+    format!("{WORLD}/{suite}/maze_{maze:02}/map")
+}
+
+/// Root of one evaluation episode's spatial data: `world/testing/maze_03/amr/seed_01`.
+pub fn episode(suite: &str, maze: usize, method: Method, seed: u64) -> String {
+    format!("{WORLD}/{suite}/maze_{maze:02}/{}", run(method, seed))
+}
+
+/// Memory activations of one evaluation episode (steps x dims).
+pub fn episode_memory(suite: &str, maze: usize, method: Method, seed: u64) -> String {
+    format!(
+        "memory/{suite}/maze_{maze:02}/{}/activation",
+        run(method, seed)
+    )
+}
+
+/// The most salient memory dimensions of one evaluation episode, as lines over `step`.
+pub fn episode_salient(suite: &str, maze: usize, method: Method, seed: u64) -> String {
+    format!(
+        "memory/{suite}/maze_{maze:02}/{}/salient",
+        run(method, seed)
+    )
+}
+
+/// The arena without obstacles, under the sampled training rollouts: `training/map`.
+pub const TRAINING_MAP: &str = "training/map";
+
+/// Sampled training rollouts of one run on the `epoch` timeline.
+pub fn training_samples(method: Method, seed: u64) -> String {
+    format!("training/{}/samples", run(method, seed))
+}

@@ -10,7 +10,7 @@ use crate::policy::{Activation, Architecture, Categorical, Tape};
 use crate::record::blueprint::{layout, LayoutSpec};
 use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
 use crate::report;
-use crate::scenario::{GridConfig, Method, Scenario};
+use crate::scenario::{EnvConfig, GridConfig, Method, Scenario};
 use crate::train::{rollout, Actions, Learner, LearnerConfig, Rollouts};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
@@ -182,7 +182,9 @@ pub fn train_one(
     job: &Job,
     on_epoch: &(dyn Fn() + Sync),
 ) -> Result<TrainedRun> {
-    let crate::scenario::EnvConfig::Grid(grid) = &scenario.env;
+    let EnvConfig::Grid(grid) = &scenario.env else {
+        unreachable!("grid jobs run grid scenarios");
+    };
     let arch = architecture(scenario);
     let tc = &scenario.train;
     // The one RNG of this job: it draws the initial weights, then every action.
@@ -291,7 +293,9 @@ pub fn verdict(method: Method, runs: &[&TrainedRun]) -> String {
 /// Trains, reports and records the grid scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
-    let crate::scenario::EnvConfig::Grid(grid) = &scenario.env;
+    let EnvConfig::Grid(grid) = &scenario.env else {
+        unreachable!("run_scenario dispatches on the environment");
+    };
     let jobs = jobs(scenario);
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
@@ -378,7 +382,13 @@ fn record(
             color,
             0.04,
         )?;
-        rec.point_per_step(&paths::robot(m, seed), &points, color, 0.18)?;
+        rec.point_per_step(
+            &paths::robot(m, seed),
+            &points,
+            color,
+            0.18,
+            Some(scenario.train.epochs as i64 - 1),
+        )?;
         let d = scenario.policy.memory_dim;
         rec.static_heatmap(
             &paths::memory_activation(m, seed),

@@ -2,6 +2,7 @@
 //! over worker threads, then reported and recorded.
 
 pub mod grid;
+pub mod maze;
 
 use crate::error::Result;
 use crate::scenario::{EnvConfig, Method, Scenario};
@@ -18,6 +19,8 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Worker threads (0: one per core).
     pub threads: usize,
+    /// Train even where a checkpoint exists (maze).
+    pub retrain: bool,
 }
 
 /// One result row: a method, a seed, and named metrics.
@@ -58,6 +61,7 @@ pub struct RunSummary {
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     match &scenario.env {
         EnvConfig::Grid(_) => grid::run(scenario, options),
+        EnvConfig::Maze(_) => maze::run(scenario, options),
     }
 }
 

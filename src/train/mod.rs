@@ -1,6 +1,7 @@
 //! Training: Algorithm 1 (AMR-PG; PG with `lambda = 0`), rollouts, the group-LASSO penalty.
 
 pub mod amr_pg;
+pub mod checkpoint;
 pub mod group_lasso;
 pub mod rollout;
 

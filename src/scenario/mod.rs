@@ -1,6 +1,13 @@
 //! Scenario files: the TOML schema (unknown keys rejected), defaults, and validation
 //! into the typed [`Scenario`] the rest of the crate sees.
 
+mod maze;
+
+pub use maze::{
+    MazeConfig, MazeSet, ObstacleConfig, Range, RobotConfig, SensorConfig, StartConfig,
+    SuiteConfig, WallConfig,
+};
+
 use crate::error::{Error, Result};
 use crate::policy::GradientReach;
 use serde::Deserialize;
@@ -109,6 +116,18 @@ pub enum Border {
 pub enum EnvConfig {
     /// Discrete navigation.
     Grid(GridConfig),
+    /// Continuous navigation with an RGB-D ray array.
+    Maze(MazeConfig),
+}
+
+/// Whether a run trains or only evaluates saved policies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Train every method and seed (then evaluate, where the scenario has suites).
+    Train,
+    /// Load the trained policies from checkpoints and evaluate them; never train.
+    Evaluate,
 }
 
 /// Network shape.
@@ -118,6 +137,8 @@ pub struct PolicyConfig {
     pub memory_dim: usize,
     /// beta of the memory softmax (grid).
     pub beta: f64,
+    /// Widths of the hidden cell layers before the memory layer (maze: ELU, then tanh).
+    pub hidden: Vec<usize>,
 }
 
 /// Algorithm 1's settings, shared by both methods.
@@ -142,6 +163,18 @@ pub struct TrainConfig {
 pub struct AnalysisConfig {
     /// A memory dimension is cut when its saliency is at least this many times smaller than the largest.
     pub saliency_cutoff: f64,
+    /// Path classifier: a point is "along the wall" within this many metres of the left or top wall.
+    pub wall_band: f64,
+    /// Path classifier: a path is wall-following when at least this fraction of it runs along the wall.
+    pub wall_fraction: f64,
+    /// Path classifier: the corridor between the obstacles, `[x_lo, x_hi, y_lo, y_hi]` in metres.
+    pub corridor: [f64; 4],
+    /// Path classifier: x of the left wall's inner face.
+    pub left_wall_x: f64,
+    /// Path classifier: y of the top wall's inner face.
+    pub top_wall_y: f64,
+    /// Path classifier: only paths ending within this normalised distance get a strategy.
+    pub strategy_within: f64,
 }
 
 /// What goes into the recording besides the results.
@@ -151,6 +184,13 @@ pub struct RecordConfig {
     pub path: PathBuf,
     /// Epochs between two logged saliency bar charts.
     pub saliency_every: usize,
+    /// Epochs between two recorded samples of training rollouts (maze).
+    pub sample_every: usize,
+    /// Training rollouts recorded per sample.
+    pub sample_rollouts: usize,
+    /// Evaluation episodes per suite, method and seed recorded step by step (the
+    /// metrics always cover every episode).
+    pub episodes: usize,
 }
 
 /// A validated scenario.
@@ -164,6 +204,14 @@ pub struct Scenario {
     pub source: PathBuf,
     /// Seeds to train.
     pub seeds: Seeds,
+    /// Train, or only evaluate saved policies.
+    pub mode: Mode,
+    /// Folder of the trained-policy checkpoints.
+    pub checkpoints: PathBuf,
+    /// Evaluation suites (maze).
+    pub suites: Vec<SuiteConfig>,
+    /// The file named by `base`, if any (it trains what this one evaluates).
+    pub base: Option<PathBuf>,
     /// Environment.
     pub env: EnvConfig,
     /// Network.
@@ -181,6 +229,14 @@ pub struct Scenario {
 struct RawScenario {
     name: String,
     description: String,
+    #[serde(default)]
+    mode: Option<Mode>,
+    #[serde(default)]
+    checkpoints: Option<PathBuf>,
+    #[serde(default)]
+    maze: Option<maze::RawMaze>,
+    #[serde(default)]
+    suites: Vec<maze::RawSuite>,
     #[serde(default)]
     seeds: Option<u64>,
     #[serde(default)]
@@ -215,6 +271,7 @@ struct RawGrid {
 struct RawPolicy {
     memory_dim: Option<usize>,
     beta: Option<f64>,
+    hidden: Option<Vec<usize>>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -239,6 +296,12 @@ struct RawTrain {
 #[serde(deny_unknown_fields)]
 struct RawAnalysis {
     saliency_cutoff: Option<f64>,
+    wall_band: Option<f64>,
+    wall_fraction: Option<f64>,
+    corridor: Option<[f64; 4]>,
+    left_wall_x: Option<f64>,
+    top_wall_y: Option<f64>,
+    strategy_within: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -246,24 +309,124 @@ struct RawAnalysis {
 struct RawRecord {
     path: Option<PathBuf>,
     saliency_every: Option<usize>,
+    sample_every: Option<usize>,
+    sample_rollouts: Option<usize>,
+    episodes: Option<usize>,
 }
 
 /// Reads, parses and validates a scenario file.
+///
+/// A file may start from another with `base = "other.toml"` (relative to its own
+/// folder): tables merge key by key, anything else the file sets replaces the base's.
+/// The evaluation-only maze scenarios use this so that their training part, and so
+/// their checkpoints, are exactly those of `maze.toml`.
 pub fn load(path: &Path) -> Result<Scenario> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let text = read(path)?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
+    if !table.contains_key("base") {
+        return parse(&text, path);
+    }
+    let base = table
+        .get("base")
+        .and_then(|b| b.as_str())
+        .map(|b| path.parent().unwrap_or(Path::new(".")).join(b));
+    let merged = with_base(path, table, 0)?;
+    let raw: RawScenario = toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e| parse_error(path, e))?;
+    let mut s = Checker { path }.scenario(raw)?;
+    s.base = base;
+    Ok(s)
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_owned(),
         source,
-    })?;
-    parse(&text, path)
+    })
+}
+
+fn parse_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Parse {
+        path: path.to_owned(),
+        message: e.to_string(),
+    }
+}
+
+fn with_base(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::Table> {
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let Some(base) = base.as_str() else {
+        return Err(Error::Invalid {
+            path: path.to_owned(),
+            key: "base".into(),
+            message: "must be the path of another scenario file, as a string".into(),
+        });
+    };
+    if depth >= 4 {
+        return Err(Error::Invalid {
+            path: path.to_owned(),
+            key: "base".into(),
+            message: "bases nest more than 4 deep (is there a cycle?)".into(),
+        });
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    let base_text = read(&base_path)?;
+    let base_table: toml::Table =
+        toml::from_str(&base_text).map_err(|e| parse_error(&base_path, e))?;
+    let mut merged = with_base(&base_path, base_table, depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+fn merge(into: &mut toml::Table, from: toml::Table) {
+    for (k, v) in from {
+        match (into.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, v) => {
+                into.insert(k, v);
+            }
+        }
+    }
 }
 
 /// Parses and validates scenario text; `path` is used in messages and to resolve nothing else.
 pub fn parse(text: &str, path: &Path) -> Result<Scenario> {
-    let raw: RawScenario = toml::from_str(text).map_err(|e| Error::Parse {
-        path: path.to_owned(),
-        message: e.to_string(),
-    })?;
+    let raw: RawScenario = toml::from_str(text).map_err(|e| parse_error(path, e))?;
     Checker { path }.scenario(raw)
+}
+
+/// Per-environment defaults of the shared keys (the paper's appendix table).
+struct Defaults {
+    memory_dim: usize,
+    epochs: usize,
+    rollouts: usize,
+    learning_rate: f64,
+    lambda: f64,
+    saliency_every: usize,
+    sample_every: usize,
+}
+
+impl Defaults {
+    const GRID: Defaults = Defaults {
+        memory_dim: 10,
+        epochs: 300,
+        rollouts: 100,
+        learning_rate: 0.1,
+        lambda: 0.1,
+        saliency_every: 10,
+        sample_every: 10,
+    };
+    const MAZE: Defaults = Defaults {
+        memory_dim: 300,
+        epochs: 3000,
+        rollouts: 250,
+        learning_rate: 1e-4,
+        lambda: 0.5,
+        saliency_every: 50,
+        sample_every: 100,
+    };
 }
 
 struct Checker<'a> {
@@ -307,14 +470,28 @@ impl Checker<'_> {
         if raw.name.trim().is_empty() {
             return self.fail("name", "must not be empty");
         }
-        let env = match raw.grid {
-            Some(g) => EnvConfig::Grid(self.grid(g)?),
-            None => {
+        let (env, d) = match (raw.grid, raw.maze) {
+            (Some(g), None) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
+            (None, Some(m)) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
+            (Some(_), Some(_)) => {
+                return self.fail("maze", "give one of [grid] or [maze], not both")
+            }
+            (None, None) => {
                 return self.fail(
                     "grid",
-                    "an environment section is required; allowed: [grid]",
+                    "an environment section is required; allowed: [grid], [maze]",
                 )
             }
+        };
+        let suites = match &env {
+            EnvConfig::Maze(m) => self.suites(m, raw.suites)?,
+            EnvConfig::Grid(_) if !raw.suites.is_empty() => {
+                return self.fail(
+                    "suites",
+                    "evaluation suites exist only for [maze] scenarios",
+                )
+            }
+            EnvConfig::Grid(_) => Vec::new(),
         };
         let count = self.at_least("seeds", raw.seeds.unwrap_or(1) as usize, 1)? as u64;
         let seeds = Seeds {
@@ -322,9 +499,34 @@ impl Checker<'_> {
             count,
         };
         let p = raw.policy;
+        let memory_dim =
+            self.at_least("policy.memory_dim", p.memory_dim.unwrap_or(d.memory_dim), 1)?;
+        let obs_dim = match &env {
+            EnvConfig::Grid(_) => 0,
+            EnvConfig::Maze(m) => 4 * m.sensor.rays + 1,
+        };
+        let hidden = match (&env, p.hidden) {
+            (EnvConfig::Grid(_), None) => Vec::new(),
+            (EnvConfig::Grid(_), Some(_)) => {
+                return self.fail(
+                    "policy.hidden",
+                    "the grid's cell has no hidden layers (paper 5.1)",
+                )
+            }
+            // The authors' widths: as wide as the cell input [y; m].
+            (EnvConfig::Maze(_), None) => vec![obs_dim + memory_dim; 2],
+            (EnvConfig::Maze(_), Some(h)) => h,
+        };
+        if hidden.contains(&0) {
+            return self.fail(
+                "policy.hidden",
+                format!("layer widths must be >= 1, got {hidden:?}"),
+            );
+        }
         let policy = PolicyConfig {
-            memory_dim: self.at_least("policy.memory_dim", p.memory_dim.unwrap_or(10), 1)?,
+            memory_dim,
             beta: self.positive("policy.beta", p.beta.unwrap_or(100.0))?,
+            hidden,
         };
         let t = raw.train;
         let methods = t.methods.unwrap_or_else(|| vec![Method::Pg, Method::Amr]);
@@ -338,11 +540,14 @@ impl Checker<'_> {
             return self.fail("train.methods", "names a method twice");
         }
         let train = TrainConfig {
-            epochs: self.at_least("train.epochs", t.epochs.unwrap_or(300), 1)?,
+            epochs: self.at_least("train.epochs", t.epochs.unwrap_or(d.epochs), 1)?,
             // The baseline divides by the standard deviation over rollouts: it needs two.
-            rollouts: self.at_least("train.rollouts", t.rollouts.unwrap_or(100), 2)?,
-            learning_rate: self.positive("train.learning_rate", t.learning_rate.unwrap_or(0.1))?,
-            lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(0.1))?,
+            rollouts: self.at_least("train.rollouts", t.rollouts.unwrap_or(d.rollouts), 2)?,
+            learning_rate: self.positive(
+                "train.learning_rate",
+                t.learning_rate.unwrap_or(d.learning_rate),
+            )?,
+            lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
             gradient: match t.gradient.unwrap_or(RawGradient::FullBptt) {
                 RawGradient::FullBptt => GradientReach::FullBptt,
                 RawGradient::OneStep => GradientReach::OneStep,
@@ -356,6 +561,22 @@ impl Checker<'_> {
                 format!("must be a finite number > 1, got {cutoff}"),
             );
         }
+        let a = raw.analysis;
+        let wall_band = self.positive("analysis.wall_band", a.wall_band.unwrap_or(1.2))?;
+        let wall_fraction = a.wall_fraction.unwrap_or(0.5);
+        if !(wall_fraction > 0.0 && wall_fraction <= 1.0) {
+            return self.fail(
+                "analysis.wall_fraction",
+                format!("must be in (0, 1], got {wall_fraction}"),
+            );
+        }
+        let corridor = a.corridor.unwrap_or([-1.2, 1.4, 1.5, 8.5]);
+        if !(corridor[0] < corridor[1] && corridor[2] < corridor[3]) {
+            return self.fail(
+                "analysis.corridor",
+                format!("must be [x_lo, x_hi, y_lo, y_hi] with lo < hi, got {corridor:?}"),
+            );
+        }
         let r = raw.record;
         let record = RecordConfig {
             path: r
@@ -363,9 +584,16 @@ impl Checker<'_> {
                 .unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", raw.name))),
             saliency_every: self.at_least(
                 "record.saliency_every",
-                r.saliency_every.unwrap_or(10),
+                r.saliency_every.unwrap_or(d.saliency_every),
                 1,
             )?,
+            sample_every: self.at_least(
+                "record.sample_every",
+                r.sample_every.unwrap_or(d.sample_every),
+                1,
+            )?,
+            sample_rollouts: r.sample_rollouts.unwrap_or(8),
+            episodes: r.episodes.unwrap_or(3),
         };
         if record.path.extension().and_then(|e| e.to_str()) != Some("rrd") {
             return self.fail(
@@ -378,11 +606,24 @@ impl Checker<'_> {
             description: raw.description,
             source: self.path.to_owned(),
             seeds,
+            mode: raw.mode.unwrap_or(Mode::Train),
+            checkpoints: raw
+                .checkpoints
+                .unwrap_or_else(|| PathBuf::from("checkpoints")),
+            suites,
+            base: None,
             env,
             policy,
             train,
             analysis: AnalysisConfig {
                 saliency_cutoff: cutoff,
+                wall_band,
+                wall_fraction,
+                corridor,
+                left_wall_x: a.left_wall_x.unwrap_or(-4.9),
+                top_wall_y: a.top_wall_y.unwrap_or(9.9),
+                strategy_within: self
+                    .positive("analysis.strategy_within", a.strategy_within.unwrap_or(0.5))?,
             },
             record,
         })

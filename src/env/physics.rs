@@ -1,0 +1,97 @@
+//! The 2-D world: static rapier2d colliders for walls and obstacles, a sensor-only
+//! collider for the goal, and parry2d ray casts and point queries against them.
+//!
+//! This is the only module that sees rapier or parry types (glam vectors); the rest of
+//! the crate talks to it in plain `[f32; 2]` arrays.
+
+use parry2d::math::Vector;
+use parry2d::query::Ray;
+use rapier2d::geometry::{ColliderBuilder, ColliderSet};
+
+/// An axis-aligned box in the world: centre and half extents in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxSpec {
+    /// Index into the scenario's surface list (its colour is looked up by it).
+    pub surface: usize,
+    /// Centre.
+    pub center: [f32; 2],
+    /// Half extents.
+    pub half_extents: [f32; 2],
+}
+
+/// What a ray hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance from the ray's origin, in metres.
+    pub distance: f32,
+    /// The surface hit.
+    pub surface: usize,
+}
+
+/// One maze's static geometry.
+pub struct World {
+    /// Walls and obstacles as solid colliders, the goal as a sensor collider; each
+    /// collider's `user_data` is its surface index.
+    colliders: ColliderSet,
+}
+
+impl World {
+    /// Builds the world from boxes and a goal disc `(centre, radius, surface)`.
+    pub fn new(boxes: &[BoxSpec], goal: ([f32; 2], f32, usize)) -> Self {
+        let mut colliders = ColliderSet::new();
+        for b in boxes {
+            colliders.insert(
+                ColliderBuilder::cuboid(b.half_extents[0], b.half_extents[1])
+                    .translation(Vector::new(b.center[0], b.center[1]))
+                    .user_data(b.surface as u128),
+            );
+        }
+        // The robot drives through the goal; the sensor still sees it.
+        colliders.insert(
+            ColliderBuilder::ball(goal.1)
+                .translation(Vector::new(goal.0[0], goal.0[1]))
+                .sensor(true)
+                .user_data(goal.2 as u128),
+        );
+        World { colliders }
+    }
+
+    /// Number of colliders (walls, obstacles, goal).
+    pub fn len(&self) -> usize {
+        self.colliders.len()
+    }
+
+    /// True if the world has no colliders.
+    pub fn is_empty(&self) -> bool {
+        self.colliders.is_empty()
+    }
+
+    /// The nearest surface along `origin + s * dir` (`dir` of unit length) with `s <= max`.
+    pub fn cast_ray(&self, origin: [f32; 2], dir: [f32; 2], max: f32) -> Option<Hit> {
+        let ray = Ray::new(
+            Vector::new(origin[0], origin[1]),
+            Vector::new(dir[0], dir[1]),
+        );
+        let mut best: Option<Hit> = None;
+        for (_, c) in self.colliders.iter() {
+            let limit = best.map_or(max, |h| h.distance);
+            if let Some(toi) = c.shape().cast_ray(c.position(), &ray, limit, true) {
+                if best.is_none_or(|h| toi < h.distance) {
+                    best = Some(Hit {
+                        distance: toi,
+                        surface: c.user_data as usize,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// True if a disc at `center` touches a wall or an obstacle (the goal does not count).
+    pub fn disc_touches(&self, center: [f32; 2], radius: f32) -> bool {
+        let p = Vector::new(center[0], center[1]);
+        self.colliders.iter().any(|(_, c)| {
+            !c.is_sensor() && c.shape().distance_to_point(c.position(), p, true) <= radius
+        })
+    }
+}

@@ -1,0 +1,849 @@
+//! The maze scenario (paper section 5.2): train PG and AMR-PG (or load them from
+//! checkpoints), evaluate every suite, classify the paths, print Table 1, record.
+
+use super::{jobs, progress, run_jobs, Job, RunOptions, RunSummary, SeedResult};
+use crate::analysis::paths::{classify, PathClass, PathRule};
+use crate::analysis::{effective_dimension, saliency, stats};
+use crate::env::maze::{draw_layouts, draw_starts, palette, worlds, Layout, MazeBatch};
+use crate::env::physics::World;
+use crate::env::robot::Pose;
+use crate::env::sensor::RayReading;
+use crate::env::Env;
+use crate::error::{Error, Result};
+use crate::policy::{Activation, Architecture, Gaussian, GradientReach, Tape};
+use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
+use crate::record::{paths, Recorder, Rgb, SeriesStyle};
+use crate::report;
+use crate::scenario::{EnvConfig, MazeConfig, MazeSet, Method, Mode, Scenario, SuiteConfig};
+use crate::train::checkpoint::{self, Checkpoint};
+use crate::train::{rollout, Actions, Learner, LearnerConfig, Rollouts};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use std::time::Instant;
+
+/// Training curves of a maze run: `(metric, title)`, in checkpoint order.
+pub const CURVES: [(&str, &str); 5] = [
+    ("cost", "Mean trajectory cost (sampled rollouts)"),
+    ("final_distance", "Mean final normalised distance"),
+    ("success", "Fraction of rollouts reaching the goal"),
+    (
+        "group_lasso",
+        "sqrt(g) ||W_m||_2,1 (penalty without lambda)",
+    ),
+    ("effective_dims", "Effective memory dimension (100x rule)"),
+];
+
+/// Colour of each method (as in the grid).
+pub fn method_color(m: Method) -> Rgb {
+    super::grid::method_color(m)
+}
+
+/// The network of the appendix: `[y; m] -> ELU -> tanh -> tanh (W_m, no bias) = m -> Gaussian`.
+pub fn architecture(scenario: &Scenario, cfg: &MazeConfig) -> Architecture {
+    let hidden: Vec<(usize, Activation)> = scenario
+        .policy
+        .hidden
+        .iter()
+        .enumerate()
+        .map(|(i, &w)| {
+            (
+                w,
+                if i == 0 {
+                    Activation::Elu
+                } else {
+                    Activation::Tanh
+                },
+            )
+        })
+        .collect();
+    Architecture::new(
+        4 * cfg.sensor.rays + 1,
+        &hidden,
+        scenario.policy.memory_dim,
+        Activation::Tanh,
+        2,
+    )
+}
+
+/// The Gaussian turn-command head.
+pub fn head(cfg: &MazeConfig) -> Gaussian {
+    Gaussian {
+        mean_scale: cfg.robot.mean_scale,
+        min_variance: 1e-3,
+    }
+}
+
+/// Everything that decides what training produces for one method; its hash names the
+/// checkpoint folder, so any change to it trains anew.
+pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
+    let t = &scenario.train;
+    let lambda = match method {
+        Method::Pg => 0.0,
+        Method::Amr => t.lambda,
+    };
+    format!(
+        "amr maze training v1\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
+        scenario.policy, t.epochs, t.rollouts, t.learning_rate, t.gradient
+    )
+}
+
+fn gradient_name(g: GradientReach) -> &'static str {
+    match g {
+        GradientReach::FullBptt => "full-bptt",
+        GradientReach::OneStep => "one-step",
+    }
+}
+
+/// A trained policy and its training history (fresh or from a checkpoint).
+#[derive(Clone, Debug)]
+pub struct Trained {
+    /// The checkpoint contents.
+    pub checkpoint: Checkpoint,
+    /// Whether it was trained in this run.
+    pub fresh: bool,
+}
+
+fn train(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    job: &Job,
+    on_epoch: &(dyn Fn() + Sync),
+) -> Result<Trained> {
+    let started = Instant::now();
+    let arch = architecture(scenario, cfg);
+    let t = &scenario.train;
+    // The one RNG of this job: initial weights, start poses, every sampled command.
+    let mut rng = StdRng::seed_from_u64(job.seed);
+    let params = arch.init_params::<f32>(&mut rng);
+    let lambda = match job.method {
+        Method::Pg => 0.0,
+        Method::Amr => t.lambda,
+    };
+    let mut learner = Learner::new(
+        arch.clone(),
+        params,
+        head(cfg),
+        LearnerConfig {
+            learning_rate: t.learning_rate,
+            lambda,
+            reach: t.gradient,
+        },
+        vec![0.0; arch.memory_dim],
+        t.rollouts,
+        cfg.horizon,
+    );
+    let varied_start = cfg.start.x[0] != cfg.start.x[1]
+        || cfg.start.y[0] != cfg.start.y[1]
+        || cfg.start.theta_deg[0] != cfg.start.theta_deg[1];
+    let mut env = MazeBatch::new(
+        cfg,
+        worlds,
+        palette(cfg, None),
+        draw_starts(&cfg.start, t.rollouts, &mut rng),
+    );
+    let cols = arch.layers[arch.memory_layer()].inputs;
+    let cutoff = scenario.analysis.saliency_cutoff;
+    let mut curves: Vec<(String, Vec<f64>)> = CURVES
+        .iter()
+        .map(|(k, _)| (k.to_string(), Vec::with_capacity(t.epochs)))
+        .collect();
+    let (mut saliency_epochs, mut saliency_history, mut samples) =
+        (Vec::new(), Vec::new(), Vec::new());
+    let rec = &scenario.record;
+    for epoch in 0..t.epochs {
+        let last = epoch + 1 == t.epochs;
+        let sample = epoch % rec.sample_every == 0 || last;
+        if sample {
+            env.trace(rec.sample_rollouts);
+        }
+        if varied_start && epoch > 0 {
+            env.set_starts(draw_starts(&cfg.start, t.rollouts, &mut rng));
+        }
+        let stats = learner
+            .epoch(&mut env, &mut rng)
+            .map_err(|what| Error::NonFinite {
+                job: job.label(),
+                epoch,
+                what,
+            })?;
+        let n = env.batch();
+        let final_distance = (0..n)
+            .map(|i| env.normalised_distance(i) as f64)
+            .sum::<f64>()
+            / n as f64;
+        let sal = saliency(learner.memory_weights(), cols);
+        for (c, v) in curves.iter_mut().zip([
+            stats.mean_cost,
+            final_distance,
+            stats.success,
+            stats.group_lasso,
+            effective_dimension(&sal, cutoff) as f64,
+        ]) {
+            c.1.push(v);
+        }
+        if sample {
+            samples.push((
+                epoch as i64,
+                env.traces()
+                    .iter()
+                    .map(|p| p.iter().map(Pose::xy).collect())
+                    .collect(),
+            ));
+            env.trace(0);
+        }
+        if epoch % rec.saliency_every == 0 || last {
+            saliency_epochs.push(epoch as i64);
+            saliency_history.push(sal);
+        }
+        on_epoch();
+    }
+    Ok(Trained {
+        checkpoint: Checkpoint {
+            key: training_key(scenario, cfg, job.method),
+            method: job.method.key().into(),
+            seed: job.seed,
+            gradient: gradient_name(t.gradient).into(),
+            params: learner.params,
+            curves,
+            saliency_epochs,
+            saliency: saliency_history,
+            samples,
+            train_seconds: started.elapsed().as_secs_f64(),
+        },
+        fresh: true,
+    })
+}
+
+/// Loads the job's checkpoint, or trains (and saves) it.
+fn obtain(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    job: &Job,
+    options: &RunOptions,
+    on_epoch: &(dyn Fn() + Sync),
+) -> Result<Trained> {
+    let key = training_key(scenario, cfg, job.method);
+    let path = checkpoint::path(&scenario.checkpoints, &key, job.method.key(), job.seed);
+    let can_train = scenario.mode == Mode::Train;
+    if path.exists() && !(options.retrain && can_train) {
+        let c = Checkpoint::load(&path)?;
+        if c.key != key || c.method != job.method.key() || c.seed != job.seed {
+            return Err(Error::BadCheckpoint {
+                path,
+                message: "it was trained with another configuration (hash collision?); retrain with --retrain".into(),
+            });
+        }
+        (0..scenario.train.epochs).for_each(|_| on_epoch());
+        return Ok(Trained {
+            checkpoint: c,
+            fresh: false,
+        });
+    }
+    if !can_train {
+        let trainer = scenario.base.as_ref().map_or_else(
+            || "the scenario that trains these policies".to_owned(),
+            |b| b.display().to_string(),
+        );
+        return Err(Error::MissingCheckpoint {
+            path,
+            hint: format!(
+                "{} only evaluates trained policies; train them first with `amr run {trainer}` (same seeds)",
+                scenario.source.display()
+            ),
+        });
+    }
+    let trained = train(scenario, cfg, worlds, job, on_epoch)?;
+    trained.checkpoint.save(&path)?;
+    if let Some(dir) = path.parent() {
+        // For people browsing checkpoints/: what this folder was trained with.
+        let _ = std::fs::write(dir.join("training.txt"), &key);
+    }
+    Ok(trained)
+}
+
+/// One evaluation episode's outcome.
+#[derive(Clone, Debug)]
+pub struct Episode {
+    /// Positions `x_0 .. x_T`.
+    pub path: Vec<[f32; 2]>,
+    /// Trajectory cost.
+    pub cost: f64,
+    /// Final normalised distance.
+    pub final_distance: f64,
+    /// Reached the goal.
+    pub success: bool,
+    /// Stopped by a collision.
+    pub collided: bool,
+    /// Strategy label.
+    pub class: PathClass,
+}
+
+/// What an episode looked like step by step (recorded only for the first few).
+#[derive(Clone, Debug)]
+pub struct EpisodeDetail {
+    /// Pose per step.
+    pub poses: Vec<Pose>,
+    /// Ray readings per step.
+    pub rays: Vec<Vec<RayReading>>,
+    /// `m_t` per step, row-major `T x D`.
+    pub memory: Vec<f32>,
+}
+
+/// One suite's evaluation of one policy.
+#[derive(Clone, Debug)]
+pub struct SuiteRun {
+    /// Suite name.
+    pub suite: String,
+    /// Every episode (one per maze of the suite's set).
+    pub episodes: Vec<Episode>,
+    /// Step-by-step detail of the first `record.episodes` episodes.
+    pub details: Vec<EpisodeDetail>,
+}
+
+impl SuiteRun {
+    fn mean(&self, f: impl Fn(&Episode) -> f64) -> f64 {
+        self.episodes.iter().map(f).sum::<f64>() / self.episodes.len() as f64
+    }
+
+    /// The most frequent path class (ties: wall-following, then diagonal).
+    pub fn majority(&self) -> PathClass {
+        let count = |c| self.episodes.iter().filter(|e| e.class == c).count();
+        [
+            PathClass::WallFollowing,
+            PathClass::Diagonal,
+            PathClass::Other,
+        ]
+        .into_iter()
+        .max_by_key(|&c| (count(c), std::cmp::Reverse(c)))
+        .expect("three classes")
+    }
+}
+
+/// Start poses of a suite: the same for every method and seed.
+fn suite_starts(cfg: &MazeConfig, suite: &SuiteConfig, count: usize) -> Vec<Pose> {
+    let start = suite.start.as_ref().unwrap_or(&cfg.start);
+    let mut rng = StdRng::seed_from_u64(checkpoint::stable_hash(&suite.name) ^ cfg.maze_seed);
+    draw_starts(start, count, &mut rng)
+}
+
+/// Runs the greedy policy (mean command) once in every maze of the suite.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    suite: &SuiteConfig,
+    worlds: &[World],
+    arch: &Architecture,
+    params: &[f32],
+    detailed: usize,
+) -> SuiteRun {
+    let n = worlds.len();
+    let mut env = MazeBatch::new(
+        cfg,
+        worlds,
+        palette(cfg, Some(suite)),
+        suite_starts(cfg, suite, n),
+    );
+    env.trace(n);
+    let mut tape = Tape::new(arch, n, cfg.horizon);
+    let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
+    let k = detailed.min(n);
+    let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];
+    rollout(
+        &mut env,
+        &head(cfg),
+        arch,
+        params,
+        &mut tape,
+        &vec![0.0; n * arch.memory_dim],
+        Actions::<StdRng, f64>::Greedy,
+        &mut out,
+        |_, e| {
+            for (i, r) in rays.iter_mut().enumerate() {
+                r.push(e.rays(i));
+            }
+        },
+    );
+    let a = &scenario.analysis;
+    let rule = PathRule {
+        left_x: a.left_wall_x,
+        top_y: a.top_wall_y,
+        band: a.wall_band,
+        fraction: a.wall_fraction,
+        corridor: a.corridor,
+        within: a.strategy_within,
+    };
+    let episodes = (0..n)
+        .map(|i| {
+            let path: Vec<[f32; 2]> = env.traces()[i].iter().map(Pose::xy).collect();
+            let final_distance = env.normalised_distance(i) as f64;
+            Episode {
+                class: classify(&path, final_distance, &rule),
+                path,
+                cost: out.costs[i],
+                final_distance,
+                success: out.at_goal[i],
+                collided: env.collided(i),
+            }
+        })
+        .collect();
+    let d = arch.memory_dim;
+    let details = rays
+        .into_iter()
+        .enumerate()
+        .map(|(i, rays)| EpisodeDetail {
+            poses: env.traces()[i].clone(),
+            rays,
+            memory: (0..cfg.horizon)
+                .flat_map(|t| tape.memory(arch, t)[i * d..(i + 1) * d].to_vec())
+                .collect(),
+        })
+        .collect();
+    SuiteRun {
+        suite: suite.name.clone(),
+        episodes,
+        details,
+    }
+}
+
+/// One job's whole outcome.
+#[derive(Clone, Debug)]
+pub struct JobOutcome {
+    /// Which job.
+    pub job: Job,
+    /// The policy and its training history.
+    pub trained: Trained,
+    /// Final saliency per memory dimension.
+    pub saliency: Vec<f64>,
+    /// Effective memory dimension.
+    pub effective_dims: usize,
+    /// One evaluation per suite, in scenario order.
+    pub suites: Vec<SuiteRun>,
+}
+
+/// The fixed maze sets of a scenario.
+pub struct MazeSets {
+    /// Training layouts.
+    pub train: Vec<Layout>,
+    /// Test layouts.
+    pub test: Vec<Layout>,
+    /// Their worlds.
+    pub train_worlds: Vec<World>,
+    /// Their worlds.
+    pub test_worlds: Vec<World>,
+}
+
+impl MazeSets {
+    /// Draws both sets from `maze_seed`.
+    pub fn new(cfg: &MazeConfig) -> Self {
+        let train = draw_layouts(cfg, cfg.training_mazes, 0);
+        let test = draw_layouts(cfg, cfg.test_mazes, 1);
+        MazeSets {
+            train_worlds: worlds(cfg, &train),
+            test_worlds: worlds(cfg, &test),
+            train,
+            test,
+        }
+    }
+
+    /// Layouts and worlds of one set.
+    pub fn get(&self, set: MazeSet) -> (&[Layout], &[World]) {
+        match set {
+            MazeSet::Train => (&self.train, &self.train_worlds),
+            MazeSet::Test => (&self.test, &self.test_worlds),
+        }
+    }
+}
+
+/// Trains (or loads), evaluates, reports and records the maze scenario.
+pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    let started = Instant::now();
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        unreachable!("run_scenario dispatches on the environment");
+    };
+    let sets = MazeSets::new(cfg);
+    let arch = architecture(scenario, cfg);
+    let jobs = jobs(scenario);
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
+    let tick = || bar.inc(1);
+    let outcomes = run_jobs(&jobs, options.threads, |job| {
+        let trained = obtain(scenario, cfg, &sets.train_worlds, job, options, &tick)?;
+        let cols = arch.layers[arch.memory_layer()].inputs;
+        let wm = &trained.checkpoint.params[arch.memory_weights()];
+        let sal = saliency(wm, cols);
+        let suites = scenario
+            .suites
+            .iter()
+            .map(|s| {
+                let (_, w) = sets.get(s.mazes);
+                evaluate(
+                    scenario,
+                    cfg,
+                    s,
+                    w,
+                    &arch,
+                    &trained.checkpoint.params,
+                    scenario.record.episodes,
+                )
+            })
+            .collect();
+        Ok(JobOutcome {
+            job: *job,
+            effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
+            saliency: sal,
+            trained,
+            suites,
+        })
+    })?;
+    bar.finish_and_clear();
+
+    let results = seed_results(scenario, &outcomes);
+    let verdicts = verdicts(scenario, &arch, &outcomes);
+    let table = report::maze_table(scenario, &outcomes);
+    let elapsed = started.elapsed();
+    let summary_md = report::maze_markdown(scenario, &table, &verdicts, &outcomes, elapsed);
+    let recording = record(
+        scenario,
+        cfg,
+        &sets,
+        &arch,
+        &outcomes,
+        &results,
+        &summary_md,
+    )?;
+    let elapsed = started.elapsed();
+    if !options.quiet {
+        println!("{table}");
+        for v in &verdicts {
+            println!("{v}");
+        }
+        println!(
+            "recording: {}   (open with: rerun {})",
+            recording.display(),
+            recording.display()
+        );
+        println!("elapsed: {:.1} s", elapsed.as_secs_f64());
+    }
+    Ok(RunSummary {
+        results,
+        verdicts,
+        recording,
+        elapsed,
+    })
+}
+
+/// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.
+fn seed_results(scenario: &Scenario, outcomes: &[JobOutcome]) -> Vec<SeedResult> {
+    let _ = scenario;
+    outcomes
+        .iter()
+        .map(|o| {
+            let mut metrics = Vec::new();
+            for s in &o.suites {
+                let n = s.episodes.len() as f64;
+                metrics.push((format!("{}/cost", s.suite), s.mean(|e| e.cost)));
+                metrics.push((
+                    format!("{}/final_distance", s.suite),
+                    s.mean(|e| e.final_distance),
+                ));
+                metrics.push((
+                    format!("{}/success", s.suite),
+                    s.mean(|e| e.success as u8 as f64),
+                ));
+                metrics.push((
+                    format!("{}/collisions", s.suite),
+                    s.mean(|e| e.collided as u8 as f64) * n,
+                ));
+                metrics.push((
+                    format!("{}/wall_following", s.suite),
+                    s.mean(|e| (e.class == PathClass::WallFollowing) as u8 as f64),
+                ));
+                metrics.push((
+                    format!("{}/effective_dims", s.suite),
+                    o.effective_dims as f64,
+                ));
+            }
+            SeedResult {
+                method: o.job.method,
+                seed: o.job.seed,
+                metrics,
+            }
+        })
+        .collect()
+}
+
+/// The suite a verdict speaks about: `testing` if present, else the first.
+pub fn verdict_suite(scenario: &Scenario) -> usize {
+    scenario
+        .suites
+        .iter()
+        .position(|s| s.name == "testing")
+        .unwrap_or(0)
+}
+
+/// e.g. `AMR-PG: wall-following in 5/5 seeds (testing), 3 of 300 dims (median; per seed 3 4 3 2 3)`.
+fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome]) -> Vec<String> {
+    let si = verdict_suite(scenario);
+    scenario
+        .train
+        .methods
+        .iter()
+        .map(|&m| {
+            let mine: Vec<&JobOutcome> = outcomes.iter().filter(|o| o.job.method == m).collect();
+            let count = |c: PathClass| mine.iter().filter(|o| o.suites[si].majority() == c).count();
+            let mut dims: Vec<usize> = mine.iter().map(|o| o.effective_dims).collect();
+            let per_seed = dims.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(" ");
+            dims.sort();
+            format!(
+                "{}: wall-following in {}/{n} seeds, diagonal in {}/{n} ({}), {} of {} dims (median; per seed {per_seed}), gradient {}",
+                m.label(),
+                count(PathClass::WallFollowing),
+                count(PathClass::Diagonal),
+                scenario.suites[si].name,
+                dims[dims.len() / 2],
+                arch.memory_dim,
+                gradient_name(scenario.train.gradient),
+                n = mine.len(),
+            )
+        })
+        .collect()
+}
+
+fn rgb8(c: [f32; 3]) -> Rgb {
+    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    sets: &MazeSets,
+    arch: &Architecture,
+    outcomes: &[JobOutcome],
+    results: &[SeedResult],
+    summary_md: &str,
+) -> Result<std::path::PathBuf> {
+    let seeds: Vec<u64> = scenario.seeds.iter().collect();
+    let suites: Vec<&str> = scenario.suites.iter().map(|s| s.name.as_str()).collect();
+    let rec = Recorder::create(
+        &scenario.record.path,
+        &scenario.name,
+        maze_layout(&MazeLayoutSpec {
+            methods: &scenario.train.methods,
+            seed: seeds[0],
+            suites: &suites,
+            curves: &CURVES,
+        }),
+    )?;
+    let last_epoch = scenario.train.epochs as i64 - 1;
+    // Static maps: the bare arena for training samples, each recorded maze per suite.
+    let walls_only = Layout {
+        obstacles: Vec::new(),
+    };
+    record_map(
+        &rec,
+        paths::TRAINING_MAP,
+        cfg,
+        &walls_only,
+        &palette(cfg, None),
+        false,
+    )?;
+    let k = scenario.record.episodes;
+    for s in &scenario.suites {
+        let (layouts, _) = sets.get(s.mazes);
+        for (i, l) in layouts.iter().take(k).enumerate() {
+            record_map(
+                &rec,
+                &paths::suite_map(&s.name, i),
+                cfg,
+                l,
+                &palette(cfg, Some(s)),
+                true,
+            )?;
+        }
+    }
+    for o in outcomes {
+        let (m, seed) = (o.job.method, o.job.seed);
+        let color = method_color(m);
+        let c = &o.trained.checkpoint;
+        for (name, values) in &c.curves {
+            let epochs: Vec<i64> = (0..values.len() as i64).collect();
+            rec.curve(
+                &paths::curve(name, m, seed),
+                paths::EPOCH,
+                &epochs,
+                values,
+                &SeriesStyle {
+                    name: format!("{} seed {seed}", m.label()),
+                    color,
+                    width: 1.5,
+                },
+            )?;
+        }
+        rec.static_bars(&paths::saliency(m, seed), &o.saliency, color)?;
+        rec.bars_per_epoch(
+            &paths::saliency_over_epochs(m, seed),
+            &c.saliency_epochs,
+            &c.saliency,
+            color,
+        )?;
+        let (epochs, strips): (Vec<i64>, Vec<Vec<Vec<[f32; 2]>>>) =
+            c.samples.iter().cloned().unzip();
+        rec.strips_per_epoch(
+            &paths::training_samples(m, seed),
+            &epochs,
+            &strips,
+            color,
+            0.04,
+        )?;
+        let salient = top_dims(&o.saliency, 4);
+        let d = arch.memory_dim;
+        for s in &o.suites {
+            for (i, det) in s.details.iter().enumerate() {
+                let root = paths::episode(&s.suite, i, m, seed);
+                let pts: Vec<[f32; 2]> = det.poses.iter().map(Pose::xy).collect();
+                rec.static_lines(
+                    &format!("{root}/path"),
+                    std::slice::from_ref(&pts),
+                    color,
+                    0.05,
+                )?;
+                rec.point_per_step(
+                    &format!("{root}/robot"),
+                    &pts,
+                    color,
+                    cfg.robot.radius as f32,
+                    Some(last_epoch),
+                )?;
+                let segs: Vec<Vec<([f32; 2], [f32; 2], Rgb)>> = det
+                    .rays
+                    .iter()
+                    .zip(&det.poses)
+                    .map(|(rs, p)| {
+                        rs.iter()
+                            .map(|r| {
+                                (
+                                    p.xy(),
+                                    r.end,
+                                    if r.hit { rgb8(r.color) } else { [90, 90, 90] },
+                                )
+                            })
+                            .collect()
+                    })
+                    .collect();
+                rec.segments_per_step(&format!("{root}/rays"), &segs, 0.015, Some(last_epoch))?;
+                let steps = det.memory.len() / d;
+                rec.static_heatmap(
+                    &paths::episode_memory(&s.suite, i, m, seed),
+                    steps,
+                    d,
+                    &det.memory,
+                    ["step", "memory dim"],
+                    [-1.0, 1.0],
+                )?;
+                let times: Vec<i64> = (0..steps as i64).collect();
+                for (rank, &dim) in salient.iter().enumerate() {
+                    let v: Vec<f64> = (0..steps).map(|t| det.memory[t * d + dim] as f64).collect();
+                    rec.curve(
+                        &format!(
+                            "{}/dim_{dim:03}",
+                            paths::episode_salient(&s.suite, i, m, seed)
+                        ),
+                        paths::STEP,
+                        &times,
+                        &v,
+                        &SeriesStyle {
+                            name: format!("m[{dim}] (saliency {:.3})", o.saliency[dim]),
+                            color: SALIENT_COLORS[rank],
+                            width: 2.0,
+                        },
+                    )?;
+                }
+            }
+        }
+    }
+    for &m in &scenario.train.methods {
+        let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
+        let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
+        for (metric, _) in &rows[0].metrics {
+            let values: Vec<f64> = rows
+                .iter()
+                .map(|r| r.get(metric).unwrap_or(f64::NAN))
+                .collect();
+            let (suite, name) = metric.split_once('/').expect("suite/metric");
+            rec.curve(
+                &paths::result(m, Some(suite), name),
+                paths::SEED,
+                &seeds,
+                &values,
+                &SeriesStyle {
+                    name: format!("{} {metric}", m.label()),
+                    color: method_color(m),
+                    width: 2.0,
+                },
+            )?;
+        }
+    }
+    rec.markdown(paths::SUMMARY, summary_md)?;
+    rec.finish()
+}
+
+/// Line colours of the most salient memory dimensions, by rank.
+const SALIENT_COLORS: [Rgb; 4] = [
+    [230, 80, 80],
+    [80, 200, 120],
+    [90, 150, 250],
+    [230, 190, 60],
+];
+
+/// Indices of the `k` most salient dimensions, most salient first.
+pub fn top_dims(saliency: &[f64], k: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..saliency.len()).collect();
+    idx.sort_by(|&a, &b| saliency[b].total_cmp(&saliency[a]).then(a.cmp(&b)));
+    idx.truncate(k);
+    idx
+}
+
+fn record_map(
+    rec: &Recorder,
+    entity: &str,
+    cfg: &MazeConfig,
+    layout: &Layout,
+    colors: &[[f32; 3]],
+    with_obstacles: bool,
+) -> Result<()> {
+    let mut boxes = crate::env::maze::boxes(cfg, layout);
+    if !with_obstacles {
+        boxes.truncate(cfg.walls.len());
+    }
+    let names = crate::env::maze::surface_names(cfg);
+    rec.static_boxes(
+        &format!("{entity}/boxes"),
+        &boxes.iter().map(|b| b.center).collect::<Vec<_>>(),
+        &boxes.iter().map(|b| b.half_extents).collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|b| rgb8(colors[b.surface]))
+            .collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|b| names[b.surface].clone())
+            .collect::<Vec<_>>(),
+    )?;
+    let goal = [cfg.goal[0] as f32, cfg.goal[1] as f32];
+    rec.static_points(
+        &format!("{entity}/goal"),
+        &[goal],
+        &[rgb8(*colors.last().expect("goal colour"))],
+        cfg.goal_radius as f32,
+        &["goal"],
+    )
+}
+
+/// Mean and std over a flat list, for the tables.
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    stats::mean_std(v)
+}

@@ -1,0 +1,395 @@
+//! The maze section of a scenario file: arena, obstacles, goal, starts, robot,
+//! sensor, and the evaluation suites.
+
+use super::Checker;
+use crate::error::Result;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// An RGB colour with channels in 0..=1.
+pub type Rgb = [f64; 3];
+
+/// A range `[lo, hi]` from which a value is drawn uniformly (`lo == hi`: fixed).
+pub type Range = [f64; 2];
+
+/// A fixed box: a wall.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallConfig {
+    /// Name, used to address its colour in a suite (`left`, `top`, ...).
+    pub name: String,
+    /// Centre in metres.
+    pub center: [f64; 2],
+    /// Half extents in metres.
+    pub half_extents: [f64; 2],
+    /// Training colour.
+    pub color: Rgb,
+}
+
+/// A box whose centre is drawn once per maze.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObstacleConfig {
+    /// Name (`obstacle1`, ...).
+    pub name: String,
+    /// Range of the centre's x.
+    pub x: Range,
+    /// Range of the centre's y.
+    pub y: Range,
+    /// Half extents in metres.
+    pub half_extents: [f64; 2],
+    /// Training colour.
+    pub color: Rgb,
+}
+
+/// Where episodes start: pose ranges, drawn per episode (fixed when lo == hi).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartConfig {
+    /// x in metres.
+    pub x: Range,
+    /// y in metres.
+    pub y: Range,
+    /// Heading in degrees from +y, anticlockwise.
+    pub theta_deg: Range,
+}
+
+/// The differential-drive robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotConfig {
+    /// Disc radius in metres.
+    pub radius: f64,
+    /// Forward speed in m/s.
+    pub speed: f64,
+    /// Time step in seconds.
+    pub dt: f64,
+    /// Heading rate per unit of turn command, rad/s.
+    pub turn_gain: f64,
+    /// The turn command is clipped to `[-limit, limit]`.
+    pub command_limit: f64,
+    /// Turn command mean = `mean_scale` x network output.
+    pub mean_scale: f64,
+}
+
+/// The RGB-D ray array.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorConfig {
+    /// Number of rays.
+    pub rays: usize,
+    /// Field of view in degrees, centred on the heading.
+    pub fov_deg: f64,
+    /// Nearest depth in metres.
+    pub min_range: f64,
+    /// Farthest depth in metres: beyond it a ray sees nothing.
+    pub max_range: f64,
+}
+
+/// The continuous maze (paper section 5.2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MazeConfig {
+    /// Steps per episode T.
+    pub horizon: usize,
+    /// Number of fixed training mazes.
+    pub training_mazes: usize,
+    /// Number of fixed test mazes.
+    pub test_mazes: usize,
+    /// Seed of the maze draws (shared by every method and training seed).
+    pub maze_seed: u64,
+    /// Walls.
+    pub walls: Vec<WallConfig>,
+    /// Obstacles.
+    pub obstacles: Vec<ObstacleConfig>,
+    /// Goal centre.
+    pub goal: [f64; 2],
+    /// Goal disc radius (seen by the sensor, passable).
+    pub goal_radius: f64,
+    /// Goal colour.
+    pub goal_color: Rgb,
+    /// Normalised distance under which the goal counts as reached.
+    pub goal_distance: f64,
+    /// Training start distribution.
+    pub start: StartConfig,
+    /// Robot.
+    pub robot: RobotConfig,
+    /// Sensor.
+    pub sensor: SensorConfig,
+}
+
+/// Which fixed maze set a suite runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MazeSet {
+    /// The training mazes.
+    Train,
+    /// The test mazes.
+    Test,
+}
+
+/// One evaluation suite: a maze set, optional colour overrides, optional other starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteConfig {
+    /// Name used in entity paths and tables (`testing`, `swapped-colours`, ...).
+    pub name: String,
+    /// Maze set.
+    pub mazes: MazeSet,
+    /// Colour overrides by surface name.
+    pub colors: BTreeMap<String, Rgb>,
+    /// Start distribution, if not the training one.
+    pub start: Option<StartConfig>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWall {
+    name: String,
+    center: [f64; 2],
+    half_extents: [f64; 2],
+    color: Rgb,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObstacle {
+    name: String,
+    x: Range,
+    y: Range,
+    half_extents: [f64; 2],
+    color: Rgb,
+}
+
+#[derive(Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStart {
+    x: Range,
+    y: Range,
+    theta_deg: Range,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRobot {
+    radius: Option<f64>,
+    speed: Option<f64>,
+    dt: Option<f64>,
+    turn_gain: Option<f64>,
+    command_limit: Option<f64>,
+    mean_scale: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSensor {
+    rays: Option<usize>,
+    fov_deg: Option<f64>,
+    min_range: Option<f64>,
+    max_range: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMaze {
+    horizon: Option<usize>,
+    training_mazes: Option<usize>,
+    test_mazes: Option<usize>,
+    maze_seed: Option<u64>,
+    walls: Vec<RawWall>,
+    obstacles: Vec<RawObstacle>,
+    goal: [f64; 2],
+    goal_radius: Option<f64>,
+    goal_color: Option<Rgb>,
+    goal_distance: Option<f64>,
+    start: RawStart,
+    #[serde(default)]
+    robot: RawRobot,
+    #[serde(default)]
+    sensor: RawSensor,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSuite {
+    name: String,
+    mazes: MazeSet,
+    #[serde(default)]
+    colors: BTreeMap<String, Rgb>,
+    start: Option<RawStart>,
+}
+
+impl Checker<'_> {
+    fn color(&self, key: &str, c: Rgb) -> Result<Rgb> {
+        if c.iter().all(|v| (0.0..=1.0).contains(v)) {
+            Ok(c)
+        } else {
+            self.fail(key, format!("colour channels must be in 0..=1, got {c:?}"))
+        }
+    }
+
+    fn range(&self, key: &str, r: Range) -> Result<Range> {
+        if r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] {
+            Ok(r)
+        } else {
+            self.fail(key, format!("must be [lo, hi] with lo <= hi, got {r:?}"))
+        }
+    }
+
+    fn half_extents(&self, key: &str, h: [f64; 2]) -> Result<[f64; 2]> {
+        if h.iter().all(|v| v.is_finite() && *v > 0.0) {
+            Ok(h)
+        } else {
+            self.fail(key, format!("half extents must be > 0, got {h:?}"))
+        }
+    }
+
+    fn start(&self, key: &str, s: RawStart) -> Result<StartConfig> {
+        Ok(StartConfig {
+            x: self.range(&format!("{key}.x"), s.x)?,
+            y: self.range(&format!("{key}.y"), s.y)?,
+            theta_deg: self.range(&format!("{key}.theta_deg"), s.theta_deg)?,
+        })
+    }
+
+    pub(super) fn maze(&self, m: RawMaze) -> Result<MazeConfig> {
+        let mut names: Vec<String> = Vec::new();
+        let mut walls = Vec::new();
+        for (i, w) in m.walls.into_iter().enumerate() {
+            let key = format!("maze.walls[{i}]");
+            walls.push(WallConfig {
+                half_extents: self.half_extents(&format!("{key}.half_extents"), w.half_extents)?,
+                color: self.color(&format!("{key}.color"), w.color)?,
+                center: w.center,
+                name: w.name,
+            });
+        }
+        let mut obstacles = Vec::new();
+        for (i, o) in m.obstacles.into_iter().enumerate() {
+            let key = format!("maze.obstacles[{i}]");
+            obstacles.push(ObstacleConfig {
+                x: self.range(&format!("{key}.x"), o.x)?,
+                y: self.range(&format!("{key}.y"), o.y)?,
+                half_extents: self.half_extents(&format!("{key}.half_extents"), o.half_extents)?,
+                color: self.color(&format!("{key}.color"), o.color)?,
+                name: o.name,
+            });
+        }
+        for n in walls
+            .iter()
+            .map(|w| &w.name)
+            .chain(obstacles.iter().map(|o| &o.name))
+        {
+            if n == "goal" || names.contains(n) {
+                return self.fail(
+                    "maze.walls",
+                    format!("surface name `{n}` is used twice (or is the reserved `goal`)"),
+                );
+            }
+            names.push(n.clone());
+        }
+        let r = m.robot;
+        let robot = RobotConfig {
+            radius: self.positive("maze.robot.radius", r.radius.unwrap_or(0.3))?,
+            speed: self.positive("maze.robot.speed", r.speed.unwrap_or(2.0))?,
+            dt: self.positive("maze.robot.dt", r.dt.unwrap_or(0.1))?,
+            turn_gain: self.positive("maze.robot.turn_gain", r.turn_gain.unwrap_or(0.2))?,
+            command_limit: self
+                .positive("maze.robot.command_limit", r.command_limit.unwrap_or(20.0))?,
+            mean_scale: self.positive("maze.robot.mean_scale", r.mean_scale.unwrap_or(20.0))?,
+        };
+        let s = m.sensor;
+        let sensor = SensorConfig {
+            rays: self.at_least("maze.sensor.rays", s.rays.unwrap_or(17), 1)?,
+            fov_deg: self.positive("maze.sensor.fov_deg", s.fov_deg.unwrap_or(90.0))?,
+            min_range: self.non_negative("maze.sensor.min_range", s.min_range.unwrap_or(0.3))?,
+            max_range: self.positive("maze.sensor.max_range", s.max_range.unwrap_or(3.0))?,
+        };
+        if sensor.fov_deg >= 360.0 {
+            return self.fail(
+                "maze.sensor.fov_deg",
+                format!("must be < 360, got {}", sensor.fov_deg),
+            );
+        }
+        if sensor.min_range >= sensor.max_range {
+            return self.fail(
+                "maze.sensor.min_range",
+                format!(
+                    "must be below max_range = {}, got {}",
+                    sensor.max_range, sensor.min_range
+                ),
+            );
+        }
+        let goal_distance = self.positive("maze.goal_distance", m.goal_distance.unwrap_or(0.12))?;
+        Ok(MazeConfig {
+            horizon: self.at_least("maze.horizon", m.horizon.unwrap_or(80), 1)?,
+            training_mazes: self.at_least(
+                "maze.training_mazes",
+                m.training_mazes.unwrap_or(250),
+                1,
+            )?,
+            test_mazes: self.at_least("maze.test_mazes", m.test_mazes.unwrap_or(20), 1)?,
+            maze_seed: m.maze_seed.unwrap_or(2020),
+            walls,
+            obstacles,
+            goal: m.goal,
+            goal_radius: self.positive("maze.goal_radius", m.goal_radius.unwrap_or(0.5))?,
+            goal_color: self.color("maze.goal_color", m.goal_color.unwrap_or([0.0, 1.0, 0.0]))?,
+            goal_distance,
+            start: self.start("maze.start", m.start)?,
+            robot,
+            sensor,
+        })
+    }
+
+    pub(super) fn suites(&self, maze: &MazeConfig, raw: Vec<RawSuite>) -> Result<Vec<SuiteConfig>> {
+        let surfaces: Vec<&str> = maze
+            .walls
+            .iter()
+            .map(|w| w.name.as_str())
+            .chain(maze.obstacles.iter().map(|o| o.name.as_str()))
+            .chain(["goal"])
+            .collect();
+        let mut out: Vec<SuiteConfig> = Vec::new();
+        for (i, s) in raw.into_iter().enumerate() {
+            let key = format!("suites[{i}]");
+            let ok_name = !s.name.is_empty()
+                && s.name
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
+            if !ok_name {
+                return self.fail(
+                    &format!("{key}.name"),
+                    format!(
+                        "`{}`: use lowercase letters, digits, - and _ (it becomes an entity path)",
+                        s.name
+                    ),
+                );
+            }
+            if out.iter().any(|o| o.name == s.name) {
+                return self.fail(
+                    &format!("{key}.name"),
+                    format!("suite `{}` is defined twice", s.name),
+                );
+            }
+            for (surface, &c) in &s.colors {
+                if !surfaces.contains(&surface.as_str()) {
+                    return self.fail(
+                        &format!("{key}.colors.{surface}"),
+                        format!("no such surface; allowed: {}", surfaces.join(", ")),
+                    );
+                }
+                self.color(&format!("{key}.colors.{surface}"), c)?;
+            }
+            out.push(SuiteConfig {
+                start: match s.start {
+                    Some(st) => Some(self.start(&format!("{key}.start"), st)?),
+                    None => None,
+                },
+                name: s.name,
+                mazes: s.mazes,
+                colors: s.colors,
+            });
+        }
+        if out.is_empty() {
+            return self.fail(
+                "suites",
+                "a maze scenario needs at least one [[suites]] entry",
+            );
+        }
+        Ok(out)
+    }
+}

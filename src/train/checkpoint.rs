@@ -1,0 +1,245 @@
+//! Trained policies on disk: a versioned binary format keyed by the training part of
+//! the scenario and the seed, so evaluation-only scenarios reuse what `maze.toml` trained.
+//!
+//! Layout (little endian): magic `AMRCKPT\n`, format version `u32`, then sections of
+//! `u64` lengths followed by their contents: key text, method, seed, gradient reach,
+//! parameters (`f32`), curves, saliency snapshots, sampled training paths.
+
+use crate::error::{Error, Result};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 8] = b"AMRCKPT\n";
+/// Bumped whenever the layout changes; older files are refused with a clear message.
+pub const VERSION: u32 = 1;
+
+/// Everything a trained run leaves behind.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    /// The training configuration it was trained with (human-readable).
+    pub key: String,
+    /// `pg` or `amr`.
+    pub method: String,
+    /// Training seed.
+    pub seed: u64,
+    /// `full-bptt` or `one-step`.
+    pub gradient: String,
+    /// Flat network parameters.
+    pub params: Vec<f32>,
+    /// Training curves: `(name, value per epoch)`.
+    pub curves: Vec<(String, Vec<f64>)>,
+    /// Epochs of the saliency snapshots.
+    pub saliency_epochs: Vec<i64>,
+    /// Saliency snapshots.
+    pub saliency: Vec<Vec<f64>>,
+    /// Sampled training rollouts: `(epoch, paths)`, each path a list of `[x, y]`.
+    pub samples: Vec<(i64, Vec<Vec<[f32; 2]>>)>,
+    /// Training wall-clock seconds.
+    pub train_seconds: f64,
+}
+
+/// FNV-1a, 64 bit: a stable hash (unlike `std`'s), so checkpoint names survive rebuilds.
+pub fn stable_hash(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// `{dir}/{hash of key}/{method}-seed{seed}.ckpt`.
+pub fn path(dir: &Path, key: &str, method: &str, seed: u64) -> PathBuf {
+    dir.join(format!("{:016x}", stable_hash(key)))
+        .join(format!("{method}-seed{seed}.ckpt"))
+}
+
+struct W(Vec<u8>);
+
+impl W {
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f32(&mut self, v: f32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        v.iter().for_each(|&x| self.f64(x));
+    }
+}
+
+struct R<'a> {
+    data: &'a [u8],
+    at: usize,
+}
+
+impl R<'_> {
+    fn take(&mut self, n: usize) -> std::result::Result<&[u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.data.len());
+        let end = end.ok_or_else(|| "truncated file".to_string())?;
+        let s = &self.data[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u64(&mut self) -> std::result::Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn len(&mut self) -> std::result::Result<usize, String> {
+        let n = self.u64()? as usize;
+        if n > self.data.len() {
+            return Err(format!("corrupt length {n}"));
+        }
+        Ok(n)
+    }
+    fn f64(&mut self) -> std::result::Result<f64, String> {
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn f32(&mut self) -> std::result::Result<f32, String> {
+        Ok(f32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+    fn str(&mut self) -> std::result::Result<String, String> {
+        let n = self.len()?;
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| "invalid text".to_string())
+    }
+    fn f64s(&mut self) -> std::result::Result<Vec<f64>, String> {
+        let n = self.len()?;
+        (0..n).map(|_| self.f64()).collect()
+    }
+}
+
+impl Checkpoint {
+    /// Writes the checkpoint atomically (temporary file, then rename).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let io = |e: std::io::Error| Error::BadCheckpoint {
+            path: path.to_owned(),
+            message: format!("cannot write: {e}"),
+        };
+        let mut w = W(Vec::new());
+        w.0.extend_from_slice(MAGIC);
+        w.0.extend_from_slice(&VERSION.to_le_bytes());
+        w.str(&self.key);
+        w.str(&self.method);
+        w.u64(self.seed);
+        w.str(&self.gradient);
+        w.u64(self.params.len() as u64);
+        self.params.iter().for_each(|&p| w.f32(p));
+        w.u64(self.curves.len() as u64);
+        for (name, v) in &self.curves {
+            w.str(name);
+            w.f64s(v);
+        }
+        w.u64(self.saliency_epochs.len() as u64);
+        for (e, s) in self.saliency_epochs.iter().zip(&self.saliency) {
+            w.u64(*e as u64);
+            w.f64s(s);
+        }
+        w.u64(self.samples.len() as u64);
+        for (e, paths) in &self.samples {
+            w.u64(*e as u64);
+            w.u64(paths.len() as u64);
+            for p in paths {
+                w.u64(p.len() as u64);
+                for xy in p {
+                    w.f32(xy[0]);
+                    w.f32(xy[1]);
+                }
+            }
+        }
+        w.f64(self.train_seconds);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let tmp = path.with_extension("ckpt.partial");
+        let mut f = std::fs::File::create(&tmp).map_err(io)?;
+        f.write_all(&w.0).map_err(io)?;
+        f.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Reads a checkpoint, refusing other format versions and truncated files.
+    pub fn load(path: &Path) -> Result<Checkpoint> {
+        let bad = |message: String| Error::BadCheckpoint {
+            path: path.to_owned(),
+            message,
+        };
+        let mut data = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_to_end(&mut data))
+            .map_err(|e| bad(format!("cannot read: {e}")))?;
+        if data.len() < 12 || &data[..8] != MAGIC {
+            return Err(bad("not an amr checkpoint".into()));
+        }
+        let version = u32::from_le_bytes(data[8..12].try_into().expect("4 bytes"));
+        if version != VERSION {
+            return Err(bad(format!(
+                "format version {version}, this build reads version {VERSION}: retrain with --retrain"
+            )));
+        }
+        let mut r = R {
+            data: &data,
+            at: 12,
+        };
+        let parse = |r: &mut R| -> std::result::Result<Checkpoint, String> {
+            let key = r.str()?;
+            let method = r.str()?;
+            let seed = r.u64()?;
+            let gradient = r.str()?;
+            let n = r.len()?;
+            let params = (0..n)
+                .map(|_| r.f32())
+                .collect::<std::result::Result<_, _>>()?;
+            let n = r.len()?;
+            let mut curves = Vec::with_capacity(n);
+            for _ in 0..n {
+                curves.push((r.str()?, r.f64s()?));
+            }
+            let n = r.len()?;
+            let (mut saliency_epochs, mut saliency) = (Vec::new(), Vec::new());
+            for _ in 0..n {
+                saliency_epochs.push(r.u64()? as i64);
+                saliency.push(r.f64s()?);
+            }
+            let n = r.len()?;
+            let mut samples = Vec::with_capacity(n);
+            for _ in 0..n {
+                let e = r.u64()? as i64;
+                let np = r.len()?;
+                let mut paths = Vec::with_capacity(np);
+                for _ in 0..np {
+                    let len = r.len()?;
+                    let mut p = Vec::with_capacity(len);
+                    for _ in 0..len {
+                        p.push([r.f32()?, r.f32()?]);
+                    }
+                    paths.push(p);
+                }
+                samples.push((e, paths));
+            }
+            let train_seconds = r.f64()?;
+            Ok(Checkpoint {
+                key,
+                method,
+                seed,
+                gradient,
+                params,
+                curves,
+                saliency_epochs,
+                saliency,
+                samples,
+                train_seconds,
+            })
+        };
+        parse(&mut r).map_err(bad)
+    }
+}

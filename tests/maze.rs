@@ -1,0 +1,329 @@
+//! The maze: ray casts, sensor, kinematics, collision and goal stops, checkpoints,
+//! evaluation-only scenarios, and a reduced training run read back from the recording.
+
+use crate::common::TempDir;
+use amr::env::maze::MazeBatch;
+use amr::env::physics::{BoxSpec, World};
+use amr::env::robot::{DiffDrive, Pose};
+use amr::env::sensor::RaySensor;
+use amr::env::Env;
+use amr::record::{paths, reader::read_scalars};
+use amr::run::{run_scenario, RunOptions};
+use amr::scenario::{self, EnvConfig, MazeConfig, Scenario, Seeds};
+use amr::train::checkpoint::Checkpoint;
+use amr::Error;
+use std::f32::consts::FRAC_PI_2;
+use std::path::Path;
+
+fn load(name: &str) -> Scenario {
+    scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn maze_config() -> MazeConfig {
+    match load("maze.toml").env {
+        EnvConfig::Maze(m) => m,
+        _ => unreachable!(),
+    }
+}
+
+/// One box centred at (0, 2), 2 m wide and 1 m deep (surface 0), and a goal disc of
+/// radius 0.5 at (3, 0) (surface 1).
+fn world() -> World {
+    World::new(
+        &[BoxSpec {
+            surface: 0,
+            center: [0.0, 2.0],
+            half_extents: [1.0, 0.5],
+        }],
+        ([3.0, 0.0], 0.5, 1),
+    )
+}
+
+#[test]
+fn ray_casts_hit_the_nearest_surface_and_miss_beyond_range() {
+    let w = world();
+    let up = w
+        .cast_ray([0.0, 0.0], [0.0, 1.0], 3.0)
+        .expect("the box is 1.5 m ahead");
+    assert!((up.distance - 1.5).abs() < 1e-5, "{up:?}");
+    assert_eq!(up.surface, 0);
+    assert!(
+        w.cast_ray([0.0, 0.0], [0.0, 1.0], 1.4).is_none(),
+        "beyond range"
+    );
+    let right = w
+        .cast_ray([0.0, 0.0], [1.0, 0.0], 3.0)
+        .expect("the goal disc");
+    assert!((right.distance - 2.5).abs() < 1e-5, "{right:?}");
+    assert_eq!(right.surface, 1);
+    assert!(w.cast_ray([0.0, 0.0], [-1.0, 0.0], 3.0).is_none());
+    // 30 degrees right of +y: meets the bottom face y = 1.5 at x = 0.866, inside the box.
+    let (s30, c30) = (0.5f32, 3f32.sqrt() / 2.0);
+    let slanted = w.cast_ray([0.0, 0.0], [s30, c30], 3.0).unwrap();
+    assert!((slanted.distance - 1.5 / c30).abs() < 1e-4, "{slanted:?}");
+    // 45 degrees passes the box's corner (1, 1.5) on the outside.
+    let d = std::f32::consts::FRAC_1_SQRT_2;
+    assert!(w.cast_ray([0.0, 0.0], [d, d], 3.0).is_none());
+}
+
+#[test]
+fn the_sensor_reports_colour_and_linear_depth() {
+    let w = world();
+    let palette = [[0.2, 0.4, 0.6], [0.0, 1.0, 0.0]];
+    // Three rays over 180 degrees: left (-x), ahead (+y), right (+x).
+    let s = RaySensor::new(3, 180.0, 0.3, 3.0);
+    let mut out = [0.0f32; 12];
+    s.observe(&w, &palette, Pose::default(), &mut out);
+    assert_eq!(&out[0..3], &[0.0, 0.0, 0.0], "left sees nothing: black");
+    assert_eq!(&out[3..6], &palette[0], "ahead sees the box");
+    assert_eq!(&out[6..9], &palette[1], "right sees the goal");
+    assert_eq!(out[9], 1.0, "nothing in range: depth 1");
+    assert!((out[10] - 0.5).abs() < 1e-5, "1.5 m of 3 m");
+    assert!((out[11] - 2.5 / 3.0).abs() < 1e-5);
+    // A wall closer than the minimum range reads as the minimum.
+    let near = Pose {
+        x: 0.0,
+        y: 1.4,
+        theta: 0.0,
+    };
+    s.observe(&w, &palette, near, &mut out);
+    assert!(
+        (out[10] - 0.1).abs() < 1e-5,
+        "clamped to 0.3 m: {}",
+        out[10]
+    );
+}
+
+#[test]
+fn differential_drive_kinematics() {
+    let d = DiffDrive {
+        speed: 2.0,
+        dt: 0.1,
+        turn_gain: 0.2,
+        command_limit: 20.0,
+    };
+    let p = d.step(Pose::default(), 0.0);
+    assert!(
+        (p.x - 0.0).abs() < 1e-6 && (p.y - 0.2).abs() < 1e-6,
+        "theta 0 faces +y: {p:?}"
+    );
+    let p = d.step(
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: FRAC_PI_2,
+        },
+        0.0,
+    );
+    assert!(
+        (p.x + 0.2).abs() < 1e-6 && p.y.abs() < 1e-6,
+        "theta 90 deg faces -x: {p:?}"
+    );
+    let p = d.step(Pose::default(), 20.0);
+    assert!((p.theta - 0.4).abs() < 1e-6, "20 x 0.2 rad/s x 0.1 s");
+    assert_eq!(d.clip(35.0), 20.0);
+    assert_eq!(d.clip(-35.0), -20.0);
+}
+
+fn one_episode<'w>(cfg: &MazeConfig, worlds: &'w [World], start: Pose) -> MazeBatch<'w> {
+    MazeBatch::new(cfg, worlds, amr::env::maze::palette(cfg, None), vec![start])
+}
+
+#[test]
+fn a_collision_stops_the_robot_and_freezes_its_observation() {
+    let cfg = maze_config();
+    let worlds = [world()];
+    // Facing the box from 1 m below its face: 0.2 m per step, radius 0.3.
+    let mut env = one_episode(
+        &cfg,
+        &worlds,
+        Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        },
+    );
+    let mut before = vec![0.0; env.obs_dim()];
+    let mut steps = 0;
+    while env.active(0) {
+        env.observe(0, &mut before);
+        env.step(0, 0.0);
+        steps += 1;
+        assert!(steps < 20, "never collided");
+    }
+    assert!(env.collided(0) && !env.at_goal(0));
+    // Contact when the disc reaches the face: centre within 0.3 m of y = 1.5.
+    let stop = env.pose(0);
+    assert!(stop.y >= 1.2 - 1e-4 && stop.y <= 1.4 + 1e-4, "{stop:?}");
+    let cost = env.cost(0);
+    let mut after = vec![0.0; env.obs_dim()];
+    env.step(0, 15.0);
+    env.observe(0, &mut after);
+    assert_eq!(env.pose(0), stop, "it stays where it hit");
+    assert_eq!(before, after, "and keeps its last observation");
+    assert!(env.cost(0) > cost, "the cost keeps accumulating");
+}
+
+#[test]
+fn reaching_the_goal_stops_the_episode() {
+    let cfg = maze_config();
+    let worlds = [World::new(&[], ([3.0, 9.0], 0.5, 1))];
+    // Straight at the goal (3, 9) from 3 m below it: normalised distance 0.12 at 0.36 m.
+    let mut env = one_episode(
+        &cfg,
+        &worlds,
+        Pose {
+            x: 3.0,
+            y: 6.0,
+            theta: 0.0,
+        },
+    );
+    let mut steps = 0;
+    while env.active(0) {
+        env.step(0, 0.0);
+        steps += 1;
+    }
+    assert!(env.at_goal(0) && !env.collided(0));
+    assert_eq!(
+        steps, 14,
+        "after 14 steps of 0.2 m the distance is 0.2 m < 0.36 m"
+    );
+    let p = env.pose(0);
+    env.step(0, 0.0);
+    assert_eq!(env.pose(0), p);
+    assert!(env.normalised_distance(0) < 0.12);
+}
+
+#[test]
+fn checkpoints_round_trip_and_refuse_other_versions() {
+    let dir = TempDir::new("ckpt");
+    let c = Checkpoint {
+        key: "k".into(),
+        method: "amr".into(),
+        seed: 3,
+        gradient: "full-bptt".into(),
+        params: vec![0.5, -1.25, 3.0],
+        curves: vec![("cost".into(), vec![1.0, 2.0])],
+        saliency_epochs: vec![0, 9],
+        saliency: vec![vec![1.0], vec![0.5]],
+        samples: vec![(0, vec![vec![[0.0, 1.0], [2.0, 3.0]]])],
+        train_seconds: 1.5,
+    };
+    let p = dir.path().join("a/b.ckpt");
+    c.save(&p).unwrap();
+    assert_eq!(Checkpoint::load(&p).unwrap(), c);
+    let mut bytes = std::fs::read(&p).unwrap();
+    bytes[8] = 99;
+    std::fs::write(&p, &bytes).unwrap();
+    let e = Checkpoint::load(&p).unwrap_err().to_string();
+    assert!(e.contains("version 99") && e.contains("--retrain"), "{e}");
+    std::fs::write(&p, &bytes[..5]).unwrap();
+    assert!(matches!(
+        Checkpoint::load(&p),
+        Err(Error::BadCheckpoint { .. })
+    ));
+}
+
+fn quiet() -> RunOptions {
+    RunOptions {
+        quiet: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn evaluation_only_scenarios_refuse_cleanly_without_a_checkpoint() {
+    let dir = TempDir::new("eval-only");
+    for name in [
+        "maze-swapped-colours.toml",
+        "maze-new-colours.toml",
+        "maze-widened-starts.toml",
+    ] {
+        let mut s = load(name);
+        s.checkpoints = dir.path().join("none");
+        s.record.path = dir.path().join("out.rrd");
+        let e = run_scenario(&s, &quiet()).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, Error::MissingCheckpoint { .. }), "{msg}");
+        assert!(
+            msg.contains(name) && msg.contains("maze.toml") && msg.contains("amr run"),
+            "{msg}"
+        );
+        assert!(!s.record.path.exists());
+        assert!(!dir.path().join(".out.rrd.partial").exists());
+    }
+}
+
+/// A maze run small enough for CI: a narrower network, fewer rollouts and epochs.
+fn reduced(dir: &Path) -> Scenario {
+    let mut s = load("maze.toml");
+    s.seeds = Seeds { start: 0, count: 1 };
+    s.policy.memory_dim = 48;
+    s.policy.hidden = vec![64, 64];
+    s.train.epochs = 150;
+    s.train.rollouts = 48;
+    s.train.learning_rate = 1e-3;
+    s.checkpoints = dir.join("checkpoints");
+    s.record.path = dir.join("reduced.rrd");
+    s.record.sample_every = 50;
+    if let EnvConfig::Maze(m) = &mut s.env {
+        m.training_mazes = 48;
+        m.test_mazes = 5;
+    }
+    s
+}
+
+/// The recorded effective memory dimension of AMR-PG is well below PG's (paper: 300 -> at
+/// most 4), read back from the .rrd; then the evaluation-only path reuses the checkpoints.
+#[test]
+fn reduced_maze_amr_pg_keeps_far_fewer_memory_dimensions() {
+    let dir = TempDir::new("maze-reduced");
+    let s = reduced(dir.path());
+    run_scenario(&s, &quiet()).unwrap();
+    let series = read_scalars(&s.record.path, "results", paths::SEED).unwrap();
+    let dims = |m: &str| -> f64 {
+        series
+            .get(&format!("/results/{m}/testing/effective_dims"))
+            .unwrap_or_else(|| panic!("no {m} dims in {:?}", series.keys()))[0]
+            .1
+    };
+    let (pg, amr) = (dims("pg"), dims("amr"));
+    assert!(amr * 3.0 <= pg, "effective dims: AMR-PG {amr}, PG {pg}");
+    for suite in [
+        "training",
+        "testing",
+        "swapped-colours",
+        "new-colours",
+        "widened-starts",
+    ] {
+        for metric in [
+            "cost",
+            "final_distance",
+            "success",
+            "collisions",
+            "wall_following",
+        ] {
+            assert!(
+                series.contains_key(&format!("/results/amr/{suite}/{metric}")),
+                "missing {suite}/{metric}"
+            );
+        }
+    }
+    // Same training section: an evaluation-only scenario finds the checkpoints.
+    let mut eval = reduced(dir.path());
+    eval.mode = amr::scenario::Mode::Evaluate;
+    eval.suites.retain(|x| x.name == "swapped-colours");
+    eval.record.path = dir.path().join("eval.rrd");
+    let summary = run_scenario(&eval, &quiet()).unwrap();
+    assert_eq!(summary.results.len(), 2);
+    let again = read_scalars(&eval.record.path, "results", paths::SEED).unwrap();
+    assert_eq!(
+        again["/results/amr/swapped-colours/cost"], series["/results/amr/swapped-colours/cost"],
+        "evaluating a loaded policy gives the numbers of the run that trained it"
+    );
+}
