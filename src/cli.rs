@@ -51,6 +51,19 @@ pub enum Command {
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
     },
+    /// Time a paper-config maze epoch by phase, the GEMM peak, the full grid run and
+    /// (if PyTorch is installed) the same update in PyTorch.
+    Bench {
+        /// Timed repetitions after one warm-up.
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Folder with maze.toml and grid.toml.
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Do not run the PyTorch reference.
+        #[arg(long)]
+        no_torch: bool,
+    },
     /// Print the per-seed results stored in a recording (read back with rerun's reader).
     Results {
         /// A .rrd written by `amr run`.
@@ -104,6 +117,15 @@ pub fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::List { dir } => list(&dir),
+        Command::Bench {
+            reps,
+            scenarios,
+            no_torch,
+        } => crate::bench::run(&crate::bench::BenchOptions {
+            reps: reps.max(1),
+            scenarios,
+            no_torch,
+        }),
         Command::Results { recording } => results(&recording),
     }
 }

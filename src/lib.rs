@@ -25,6 +25,7 @@
 //! | Moore machine from argmax | [`analysis::moore`] |
 
 pub mod analysis;
+pub mod bench;
 pub mod cli;
 pub mod env;
 pub mod error;

@@ -28,6 +28,19 @@ pub struct LearnerConfig {
     pub reach: GradientReach,
 }
 
+/// Where one epoch's time went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Environment and sensor.
+    pub simulate: std::time::Duration,
+    /// Network forward pass and sampling during the rollout.
+    pub forward: std::time::Duration,
+    /// Baseline, head gradient, BPTT and penalty gradient.
+    pub backward: std::time::Duration,
+    /// Adam and the finiteness check.
+    pub optimiser: std::time::Duration,
+}
+
 /// What one epoch did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EpochStats {
@@ -41,6 +54,8 @@ pub struct EpochStats {
     pub surrogate: f64,
     /// Euclidean norm of the full gradient.
     pub grad_norm: f64,
+    /// Where the time went.
+    pub times: PhaseTimes,
 }
 
 /// The baseline: `(C_n - mean) / std` over the batch (sample std, as `torch.std`).
@@ -77,6 +92,7 @@ pub struct Learner<R, H: ActionHead> {
     weights: Vec<f64>,
     rollouts: Rollouts<H::Action, R>,
     batch_memory: Vec<R>,
+    backward_time: std::time::Duration,
 }
 
 impl<R: Real, H: ActionHead> Learner<R, H> {
@@ -103,6 +119,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             weights: vec![0.0; batch],
             rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
             batch_memory,
+            backward_time: std::time::Duration::ZERO,
             arch,
             params,
             head,
@@ -151,6 +168,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             &mut self.rollouts,
             |_, _| {},
         );
+        let clock = std::time::Instant::now();
         // Line 3: the REINFORCE gradient with the normalised-cost baseline, by BPTT...
         normalised_costs(&self.rollouts.costs, &mut self.weights);
         self.grad.iter_mut().for_each(|g| *g = R::ZERO);
@@ -180,6 +198,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             self.config.lambda,
             &mut self.grad[wm],
         );
+        self.backward_time = clock.elapsed();
         surrogate
     }
 
@@ -207,6 +226,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             return Err("gradient".into());
         }
         // Line 4: the Adam step.
+        let clock = std::time::Instant::now();
         self.adam.step(&mut self.params, &self.grad);
         if !self.params.iter().all(|p| p.is_finite()) {
             return Err("parameters".into());
@@ -217,6 +237,12 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             group_lasso,
             surrogate,
             grad_norm,
+            times: PhaseTimes {
+                simulate: r.simulate_time,
+                forward: r.forward_time,
+                backward: self.backward_time,
+                optimiser: clock.elapsed(),
+            },
         })
     }
 }

@@ -5,5 +5,5 @@ pub mod checkpoint;
 pub mod group_lasso;
 pub mod rollout;
 
-pub use amr_pg::{EpochStats, Learner, LearnerConfig};
+pub use amr_pg::{EpochStats, Learner, LearnerConfig, PhaseTimes};
 pub use rollout::{rollout, Actions, Rollouts};

@@ -5,6 +5,7 @@ use crate::linalg::Real;
 use crate::policy::network::{forward_step, Architecture, Tape};
 use crate::policy::ActionHead;
 use rand::Rng;
+use std::time::{Duration, Instant};
 
 /// How actions are chosen.
 pub enum Actions<'r, G, A> {
@@ -30,6 +31,10 @@ pub struct Rollouts<A, R> {
     pub costs: Vec<f64>,
     /// Whether each episode ended at the goal.
     pub at_goal: Vec<bool>,
+    /// Time spent in the environment (reset, observe, step) during the last rollout.
+    pub simulate_time: Duration,
+    /// Time spent in the network's forward pass and action sampling during the last rollout.
+    pub forward_time: Duration,
     obs: Vec<f32>,
     obs_r: Vec<R>,
 }
@@ -44,10 +49,19 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             chosen: vec![false; batch * horizon],
             costs: vec![0.0; batch],
             at_goal: vec![false; batch],
+            simulate_time: Duration::ZERO,
+            forward_time: Duration::ZERO,
             obs: vec![0.0; batch * obs_dim],
             obs_r: vec![R::ZERO; batch * obs_dim],
         }
     }
+}
+
+fn lap(clock: &mut Instant) -> Duration {
+    let now = Instant::now();
+    let d = now - *clock;
+    *clock = now;
+    d
 }
 
 /// Runs every episode of `env` for its horizon, recording the forward pass on `tape`.
@@ -70,6 +84,8 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
     let n = env.batch();
     let od = env.obs_dim();
     assert_eq!(n, out.batch);
+    let (mut sim, mut fwd) = (Duration::ZERO, Duration::ZERO);
+    let mut clock = Instant::now();
     for i in 0..n {
         env.reset(i);
     }
@@ -82,6 +98,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
             *r = R::from_f64(v as f64);
         }
+        sim += lap(&mut clock);
         let z = forward_step(arch, params, tape, &out.obs_r);
         let hd = arch.head_dim();
         for i in 0..n {
@@ -98,10 +115,16 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             };
             out.actions[k] = u;
             out.chosen[k] = chosen;
-            env.step(i, u);
+        }
+        fwd += lap(&mut clock);
+        for i in 0..n {
+            env.step(i, out.actions[t * n + i]);
         }
         after_step(t + 1, env);
+        sim += lap(&mut clock);
     }
+    out.simulate_time = sim;
+    out.forward_time = fwd;
     out.steps = env.horizon();
     for i in 0..n {
         out.costs[i] = env.cost(i);

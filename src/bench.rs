@@ -1,0 +1,269 @@
+//! `amr bench`: where a paper-config maze epoch spends its time, how close the network
+//! gets to the machine's GEMM peak, the full grid run, recording overhead, peak memory,
+//! and (when PyTorch is installed) the same update in PyTorch, all in one run.
+
+use crate::error::{Error, Result};
+use crate::linalg::{gemm, Mat};
+use crate::run::maze::{architecture, head, MazeSets};
+use crate::run::{run_scenario, RunOptions};
+use crate::scenario::{self, EnvConfig, Scenario};
+use crate::train::{Learner, LearnerConfig, PhaseTimes};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// Bench settings.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Timed repetitions after one warm-up.
+    pub reps: usize,
+    /// Folder holding maze.toml and grid.toml.
+    pub scenarios: std::path::PathBuf,
+    /// Skip the PyTorch reference even if torch is importable.
+    pub no_torch: bool,
+}
+
+fn secs(d: Duration) -> f64 {
+    d.as_secs_f64()
+}
+
+/// Median, min and max.
+fn summary(mut v: Vec<f64>) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    (v[v.len() / 2], v[0], v[v.len() - 1])
+}
+
+/// Floating-point operations of one update: forward `2 B T sum(in out)`, backward twice
+/// that (weight and input gradients), less the input gradient of layer 0 that one-step
+/// truncation skips (not counted here: full BPTT).
+pub fn update_flops(
+    arch: &crate::policy::Architecture,
+    batch: usize,
+    horizon: usize,
+) -> (f64, f64) {
+    let macs: f64 = arch.macs_per_step() as f64 * (batch * horizon) as f64;
+    (2.0 * macs, 4.0 * macs)
+}
+
+/// Peak f32 GEMM rate of our kernel at the first layer's shape (`B x in @ in x out`).
+fn gemm_peak(m: usize, k: usize, n: usize, reps: usize) -> f64 {
+    let a = vec![0.5f32; m * k];
+    let b = vec![0.25f32; k * n];
+    let mut c = vec![0.0f32; m * n];
+    gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+    let mut rates = Vec::new();
+    for _ in 0..reps.max(3) {
+        let t = Instant::now();
+        for _ in 0..20 {
+            gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+        }
+        rates.push(20.0 * 2.0 * (m * k * n) as f64 / secs(t.elapsed()) / 1e9);
+    }
+    summary(rates).2
+}
+
+fn peak_rss_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Runs the benchmark and prints its figures.
+pub fn run(options: &BenchOptions) -> Result<()> {
+    let maze_path = options.scenarios.join("maze.toml");
+    let s: Scenario = scenario::load(&maze_path)?;
+    let EnvConfig::Maze(cfg) = &s.env else {
+        return Err(Error::Usage(format!(
+            "{} is not a maze scenario",
+            maze_path.display()
+        )));
+    };
+    let arch = architecture(&s, cfg);
+    let (batch, horizon) = (s.train.rollouts, cfg.horizon);
+    let (f_fwd, f_bwd) = update_flops(&arch, batch, horizon);
+    println!(
+        "machine: {} logical cores; network {}-{:?}-{} memory, batch {batch}, horizon {horizon}, {} parameters",
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        arch.obs_dim,
+        s.policy.hidden,
+        arch.memory_dim,
+        arch.num_params
+    );
+    println!(
+        "one update: {:.1} GFLOP (forward {:.1} + BPTT backward {:.1})",
+        (f_fwd + f_bwd) / 1e9,
+        f_fwd / 1e9,
+        f_bwd / 1e9
+    );
+    let first = &arch.layers[0];
+    let peak = gemm_peak(batch, first.inputs, first.outputs, options.reps);
+    println!(
+        "GEMM peak (matrixmultiply sgemm, {batch}x{} @ {}x{}, this thread): {peak:.1} GFLOP/s",
+        first.inputs, first.inputs, first.outputs
+    );
+
+    let sets = MazeSets::new(cfg);
+    let mut rng = StdRng::seed_from_u64(0);
+    let params = arch.init_params::<f32>(&mut rng);
+    let mut learner = Learner::new(
+        arch.clone(),
+        params,
+        head(cfg),
+        LearnerConfig {
+            learning_rate: s.train.learning_rate,
+            lambda: s.train.lambda,
+            reach: s.train.gradient,
+        },
+        vec![0.0; arch.memory_dim],
+        batch,
+        horizon,
+    );
+    let starts = crate::env::maze::draw_starts(&cfg.start, batch, &mut rng);
+    let mut env = crate::env::MazeBatch::new(
+        cfg,
+        &sets.train_worlds,
+        crate::env::maze::palette(cfg, None),
+        starts,
+    );
+    let rss_before = peak_rss_mb();
+    let mut times: Vec<PhaseTimes> = Vec::new();
+    let mut totals = Vec::new();
+    for rep in 0..=options.reps {
+        let t = Instant::now();
+        let st = learner
+            .epoch(&mut env, &mut rng)
+            .map_err(|what| Error::Usage(format!("bench epoch produced non-finite {what}")))?;
+        if rep > 0 {
+            totals.push(secs(t.elapsed()));
+            times.push(st.times);
+        }
+    }
+    let rss_after = peak_rss_mb();
+    let phase =
+        |f: &dyn Fn(&PhaseTimes) -> Duration| summary(times.iter().map(|p| secs(f(p))).collect());
+    let rows: [(&str, (f64, f64, f64)); 4] = [
+        ("simulate (env + sensor)", phase(&|p| p.simulate)),
+        ("forward (rollout)", phase(&|p| p.forward)),
+        ("backward (BPTT + penalty)", phase(&|p| p.backward)),
+        ("optimiser (Adam)", phase(&|p| p.optimiser)),
+    ];
+    println!(
+        "\npaper-config maze epoch, one thread, median of {} after a warm-up (min, max):",
+        options.reps
+    );
+    for (name, (med, lo, hi)) in rows {
+        println!("  {name:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})");
+    }
+    let (med, lo, hi) = summary(totals.clone());
+    println!("  {:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})", "total");
+    let net = rows[1].1 .0 + rows[2].1 .0;
+    let rate = (f_fwd + f_bwd) / net / 1e9;
+    println!(
+        "  network part: {rate:.1} GFLOP/s = {:.0} % of the GEMM peak",
+        100.0 * rate / peak
+    );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    println!(
+        "  paper config ({} epochs): {:.0} min per (method, seed) job; {} jobs run side by side on {cores} cores",
+        s.train.epochs,
+        med * s.train.epochs as f64 / 60.0,
+        cores
+    );
+    if let (Some(a), Some(b)) = (rss_before, rss_after) {
+        println!("  peak RSS: {b:.0} MB (before the timed epochs: {a:.0} MB)");
+    }
+
+    // The full grid run, with and without its recording.
+    let grid_path = options.scenarios.join("grid.toml");
+    let mut g = scenario::load(&grid_path)?;
+    let dir = std::env::temp_dir().join(format!("amr-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| Error::Usage(format!("temp dir: {e}")))?;
+    g.record.path = dir.join("grid.rrd");
+    let quiet = RunOptions {
+        quiet: true,
+        ..Default::default()
+    };
+    let mut grid_times = Vec::new();
+    for _ in 0..options.reps.max(1) {
+        let t = Instant::now();
+        run_scenario(&g, &quiet)?;
+        grid_times.push(secs(t.elapsed()));
+    }
+    let (gm, glo, ghi) = summary(grid_times);
+    println!(
+        "\nfull grid run ({} seeds x {} methods x {} epochs x {} rollouts, recording included): {gm:.2} s ({glo:.2}, {ghi:.2})",
+        g.seeds.count,
+        g.train.methods.len(),
+        g.train.epochs,
+        g.train.rollouts
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+
+    if options.no_torch {
+        return Ok(());
+    }
+    torch_reference(
+        Path::new("benches/reference/torch_update.py"),
+        batch,
+        horizon,
+        &s,
+        med,
+    )
+}
+
+fn torch_reference(
+    script: &Path,
+    batch: usize,
+    horizon: usize,
+    s: &Scenario,
+    ours: f64,
+) -> Result<()> {
+    let has_torch = std::process::Command::new("python3")
+        .args(["-c", "import torch"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_torch {
+        println!("\nPyTorch reference: skipped (python3 -c 'import torch' fails; pip install torch to compare)");
+        return Ok(());
+    }
+    if !script.exists() {
+        println!(
+            "\nPyTorch reference: skipped ({} not found; run from the repository root)",
+            script.display()
+        );
+        return Ok(());
+    }
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .args([
+            "--batch",
+            &batch.to_string(),
+            "--horizon",
+            &horizon.to_string(),
+            "--memory",
+            &s.policy.memory_dim.to_string(),
+            "--hidden",
+            &s.policy.hidden.first().copied().unwrap_or(369).to_string(),
+        ])
+        .output()
+        .map_err(|e| Error::Usage(format!("cannot run {}: {e}", script.display())))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    print!("\nPyTorch reference ({}):\n{text}", script.display());
+    let update: Option<f64> = text
+        .lines()
+        .find_map(|l| l.strip_prefix("update_seconds "))
+        .and_then(|v| v.trim().parse().ok());
+    match update {
+        Some(t) => println!(
+            "  ratio ours (whole epoch) / PyTorch (update only): {:.2}",
+            ours / t
+        ),
+        None => println!(
+            "  (no update_seconds line: {})",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ),
+    }
+    Ok(())
+}
