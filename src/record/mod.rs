@@ -102,6 +102,15 @@ impl Recorder {
         Ok(self.destination.clone())
     }
 
+    /// Draws everything below `entity` with +y pointing up: 2-D views use image
+    /// coordinates (y down), so the subtree gets a static mirror transform. The logged
+    /// data keep their world coordinates.
+    pub fn y_up(&self, entity: &str) -> Result<()> {
+        self.rec()
+            .log_static(entity, &rerun::Transform3D::from_scale((1.0, -1.0, 1.0)))
+            .map_err(Error::recording)
+    }
+
     /// Logs static line strips (e.g. grid lines, walls outlines).
     pub fn static_lines(
         &self,

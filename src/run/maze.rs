@@ -639,6 +639,8 @@ fn record(
         }),
     )?;
     let last_epoch = scenario.train.epochs as i64 - 1;
+    rec.y_up(paths::WORLD)?;
+    rec.y_up("training")?;
     // Static maps: the bare arena for training samples, each recorded maze per suite.
     let walls_only = Layout {
         obstacles: Vec::new(),
