@@ -46,25 +46,19 @@ pub fn grid_tables(scenario: &Scenario, runs: &[TrainedRun]) -> Vec<String> {
         .collect()
 }
 
-/// The recording's summary: settings, the tables, the verdicts, the paper's claim.
-pub fn grid_markdown(
-    scenario: &Scenario,
-    tables: &[String],
-    verdicts: &[String],
-    elapsed: Duration,
-) -> String {
+/// Title, description, the training settings, the verdicts and the paper's claim.
+fn summary_header(scenario: &Scenario, extra: &str, verdicts: &[String], paper: &str) -> String {
     let tc = &scenario.train;
     let mut md = String::new();
     let _ = writeln!(md, "# {}\n\n{}\n", scenario.name, scenario.description);
     let _ = writeln!(
         md,
-        "epochs {}, rollouts {}, learning rate {}, lambda {}, memory {}, beta {}, gradient {:?}, seeds {}..{}\n",
+        "epochs {}, rollouts {}, learning rate {}, lambda {}, memory {}, {extra}, gradient {:?}, seeds {}..{}\n",
         tc.epochs,
         tc.rollouts,
         tc.learning_rate,
         tc.lambda,
         scenario.policy.memory_dim,
-        scenario.policy.beta,
         tc.gradient,
         scenario.seeds.start,
         scenario.seeds.start + scenario.seeds.count
@@ -73,9 +67,22 @@ pub fn grid_markdown(
     for v in verdicts {
         let _ = writeln!(md, "- {v}");
     }
-    let _ = writeln!(
-        md,
-        "- paper (20 seeds): PG always reaches the goal with 2 to 5 memory states; AMR-PG always finds the 2-state machine\n"
+    let _ = writeln!(md, "- paper: {paper}\n");
+    md
+}
+
+/// The recording's summary: settings, the tables, the verdicts, the paper's claim.
+pub fn grid_markdown(
+    scenario: &Scenario,
+    tables: &[String],
+    verdicts: &[String],
+    elapsed: Duration,
+) -> String {
+    let mut md = summary_header(
+        scenario,
+        &format!("beta {}", scenario.policy.beta),
+        verdicts,
+        "(20 seeds) PG always reaches the goal with 2 to 5 memory states; AMR-PG always finds the 2-state machine",
     );
     for t in tables {
         let _ = writeln!(md, "```\n{t}```\n");
@@ -174,29 +181,11 @@ pub fn maze_markdown(
     outcomes: &[crate::run::maze::JobOutcome],
     elapsed: Duration,
 ) -> String {
-    let tc = &scenario.train;
-    let mut md = String::new();
-    let _ = writeln!(md, "# {}\n\n{}\n", scenario.name, scenario.description);
-    let _ = writeln!(
-        md,
-        "epochs {}, rollouts {}, learning rate {}, lambda {}, memory {}, hidden {:?}, gradient {:?}, seeds {}..{}\n",
-        tc.epochs,
-        tc.rollouts,
-        tc.learning_rate,
-        tc.lambda,
-        scenario.policy.memory_dim,
-        scenario.policy.hidden,
-        tc.gradient,
-        scenario.seeds.start,
-        scenario.seeds.start + scenario.seeds.count
-    );
-    let _ = writeln!(md, "## Verdict\n");
-    for v in verdicts {
-        let _ = writeln!(md, "- {v}");
-    }
-    let _ = writeln!(
-        md,
-        "- paper (5 seeds): PG diagonal in 4/5, AMR-PG wall-following in 5/5 with at most 4 of 300 dims\n"
+    let mut md = summary_header(
+        scenario,
+        &format!("hidden {:?}", scenario.policy.hidden),
+        verdicts,
+        "(5 seeds) PG diagonal in 4/5, AMR-PG wall-following in 5/5 with at most 4 of 300 dims",
     );
     let _ = writeln!(md, "```\n{table}```\n");
     for o in outcomes {

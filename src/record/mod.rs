@@ -16,6 +16,12 @@ use std::path::{Path, PathBuf};
 /// An RGB colour.
 pub type Rgb = [u8; 3];
 
+/// A coloured segment `(from, to, colour)`, e.g. a sensor ray.
+pub type Segment = ([f32; 2], [f32; 2], Rgb);
+
+/// A polyline of `[x, y]` points.
+pub type Polyline = Vec<[f32; 2]>;
+
 /// A node of a graph to draw: id, label, position, colour, radius.
 pub struct GraphNode {
     /// Unique id within the graph.
@@ -174,7 +180,7 @@ impl Recorder {
     pub fn segments_per_step(
         &self,
         entity: &str,
-        steps: &[Vec<([f32; 2], [f32; 2], Rgb)>],
+        steps: &[Vec<Segment>],
         radius: f32,
         at_epoch: Option<i64>,
     ) -> Result<()> {

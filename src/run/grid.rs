@@ -11,7 +11,7 @@ use crate::record::blueprint::{layout, LayoutSpec};
 use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
 use crate::report;
 use crate::scenario::{EnvConfig, GridConfig, Method, Scenario};
-use crate::train::{rollout, Actions, Learner, LearnerConfig, Rollouts};
+use crate::train::{rollout, Actions, Learner, Rollouts};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use std::time::Instant;
@@ -191,21 +191,13 @@ pub fn train_one(
     let mut rng = StdRng::seed_from_u64(job.seed);
     let params = arch.init_params::<f32>(&mut rng);
     let initial = initial_memory(arch.memory_dim);
-    let lambda = match job.method {
-        Method::Pg => 0.0,
-        Method::Amr => tc.lambda,
-    };
     let mut learner = Learner::new(
         arch.clone(),
         params,
         Categorical {
             n: ACTION_NAMES.len(),
         },
-        LearnerConfig {
-            learning_rate: tc.learning_rate,
-            lambda,
-            reach: tc.gradient,
-        },
+        super::learner_config(tc, job.method),
         initial.clone(),
         tc.rollouts,
         grid.horizon,
@@ -441,28 +433,7 @@ fn record(
             )?;
         }
     }
-    for &m in &scenario.train.methods {
-        let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
-        let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
-        for (metric, _) in &rows[0].metrics {
-            let values: Vec<f64> = rows
-                .iter()
-                .map(|r| r.get(metric).unwrap_or(f64::NAN))
-                .collect();
-            rec.curve(
-                &paths::result(m, None, metric),
-                paths::SEED,
-                &seeds,
-                &values,
-                &SeriesStyle {
-                    name: format!("{} {metric}", m.label()),
-                    color: method_color(m),
-                    width: 2.0,
-                },
-            )?;
-            rec.static_bars(&paths::result_bars(metric, m), &values, method_color(m))?;
-        }
-    }
+    super::record_results(&rec, &scenario.train.methods, results, &["memory_states"])?;
     rec.markdown(paths::SUMMARY, summary_md)?;
     rec.finish()
 }

@@ -12,11 +12,11 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::policy::{Activation, Architecture, Gaussian, GradientReach, Tape};
 use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
-use crate::record::{paths, Recorder, Rgb, SeriesStyle};
+use crate::record::{paths, Polyline, Recorder, Rgb, Segment, SeriesStyle};
 use crate::report;
 use crate::scenario::{EnvConfig, MazeConfig, MazeSet, Method, Mode, Scenario, SuiteConfig};
 use crate::train::checkpoint::{self, Checkpoint};
-use crate::train::{rollout, Actions, Learner, LearnerConfig, Rollouts};
+use crate::train::{rollout, Actions, Learner, Rollouts};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use std::time::Instant;
@@ -77,10 +77,7 @@ pub fn head(cfg: &MazeConfig) -> Gaussian {
 /// checkpoint folder, so any change to it trains anew.
 pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
     let t = &scenario.train;
-    let lambda = match method {
-        Method::Pg => 0.0,
-        Method::Amr => t.lambda,
-    };
+    let lambda = super::learner_config(t, method).lambda;
     format!(
         "amr maze training v1\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
         scenario.policy, t.epochs, t.rollouts, t.learning_rate, t.gradient
@@ -116,19 +113,11 @@ fn train(
     // The one RNG of this job: initial weights, start poses, every sampled command.
     let mut rng = StdRng::seed_from_u64(job.seed);
     let params = arch.init_params::<f32>(&mut rng);
-    let lambda = match job.method {
-        Method::Pg => 0.0,
-        Method::Amr => t.lambda,
-    };
     let mut learner = Learner::new(
         arch.clone(),
         params,
         head(cfg),
-        LearnerConfig {
-            learning_rate: t.learning_rate,
-            lambda,
-            reach: t.gradient,
-        },
+        super::learner_config(t, job.method),
         vec![0.0; arch.memory_dim],
         t.rollouts,
         cfg.horizon,
@@ -597,19 +586,38 @@ fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome]) -
             let mut dims: Vec<usize> = mine.iter().map(|o| o.effective_dims).collect();
             let per_seed = dims.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(" ");
             dims.sort();
+            let late: Vec<String> = mine
+                .iter()
+                .map(|o| {
+                    let (med, lo, hi) = late_effective_dims(&o.trained.checkpoint);
+                    format!("{med:.0} ({lo:.0}-{hi:.0})")
+                })
+                .collect();
             format!(
-                "{}: wall-following in {}/{n} seeds, diagonal in {}/{n} ({}), {} of {} dims (median; per seed {per_seed}), gradient {}",
+                "{}: wall-following in {}/{n} seeds, diagonal in {}/{n} ({}), {} of {} dims (median of the final values {per_seed}; over the last 10% of epochs: median (range) {}), gradient {}",
                 m.label(),
                 count(PathClass::WallFollowing),
                 count(PathClass::Diagonal),
                 scenario.suites[si].name,
                 dims[dims.len() / 2],
                 arch.memory_dim,
+                late.join(", "),
                 gradient_name(scenario.train.gradient),
                 n = mine.len(),
             )
         })
         .collect()
+}
+
+/// Median, min and max of the effective-dimension curve over the last tenth of training:
+/// under Adam the dead rows jitter around zero, so one epoch's 100x count is noisy.
+pub fn late_effective_dims(c: &Checkpoint) -> (f64, f64, f64) {
+    let Some((_, v)) = c.curves.iter().find(|(n, _)| n == "effective_dims") else {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    };
+    let mut late: Vec<f64> = v[v.len() - (v.len() / 10).max(1)..].to_vec();
+    late.sort_by(f64::total_cmp);
+    (late[late.len() / 2], late[0], late[late.len() - 1])
 }
 
 fn rgb8(c: [f32; 3]) -> Rgb {
@@ -692,8 +700,7 @@ fn record(
             &c.saliency,
             color,
         )?;
-        let (epochs, strips): (Vec<i64>, Vec<Vec<Vec<[f32; 2]>>>) =
-            c.samples.iter().cloned().unzip();
+        let (epochs, strips): (Vec<i64>, Vec<Vec<Polyline>>) = c.samples.iter().cloned().unzip();
         rec.strips_per_epoch(
             &paths::training_samples(m, seed),
             &epochs,
@@ -720,7 +727,7 @@ fn record(
                     cfg.robot.radius as f32,
                     Some(last_epoch),
                 )?;
-                let segs: Vec<Vec<([f32; 2], [f32; 2], Rgb)>> = det
+                let segs: Vec<Vec<Segment>> = det
                     .rays
                     .iter()
                     .zip(&det.poses)
@@ -767,28 +774,7 @@ fn record(
             }
         }
     }
-    for &m in &scenario.train.methods {
-        let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
-        let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
-        for (metric, _) in &rows[0].metrics {
-            let values: Vec<f64> = rows
-                .iter()
-                .map(|r| r.get(metric).unwrap_or(f64::NAN))
-                .collect();
-            let (suite, name) = metric.split_once('/').expect("suite/metric");
-            rec.curve(
-                &paths::result(m, Some(suite), name),
-                paths::SEED,
-                &seeds,
-                &values,
-                &SeriesStyle {
-                    name: format!("{} {metric}", m.label()),
-                    color: method_color(m),
-                    width: 2.0,
-                },
-            )?;
-        }
-    }
+    super::record_results(&rec, &scenario.train.methods, results, &[])?;
     rec.markdown(paths::SUMMARY, summary_md)?;
     rec.finish()
 }

@@ -65,6 +65,21 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSumm
     }
 }
 
+/// Algorithm 1's settings for one method: PG is AMR-PG with `lambda = 0`.
+pub fn learner_config(
+    train: &crate::scenario::TrainConfig,
+    method: Method,
+) -> crate::train::LearnerConfig {
+    crate::train::LearnerConfig {
+        learning_rate: train.learning_rate,
+        lambda: match method {
+            Method::Pg => 0.0,
+            Method::Amr => train.lambda,
+        },
+        reach: train.gradient,
+    }
+}
+
 /// One unit of work: train one method on one seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Job {
@@ -151,4 +166,41 @@ pub fn run_jobs<T: Send>(
     }
     assert!(!missing, "every job ran unless one failed");
     Ok(out)
+}
+
+/// Logs every per-seed metric of `results` at `results/{method}/{metric}` on the `seed`
+/// timeline (metric names may carry a `suite/` prefix); also as static bars over seeds
+/// for the metrics named in `bars`.
+pub fn record_results(
+    rec: &crate::record::Recorder,
+    methods: &[Method],
+    results: &[SeedResult],
+    bars: &[&str],
+) -> Result<()> {
+    use crate::record::{paths, SeriesStyle};
+    for &m in methods {
+        let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
+        let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
+        let color = grid::method_color(m);
+        for (metric, _) in &rows[0].metrics {
+            let values: Vec<f64> = rows
+                .iter()
+                .map(|r| r.get(metric).unwrap_or(f64::NAN))
+                .collect();
+            let entity = match metric.split_once('/') {
+                Some((suite, name)) => paths::result(m, Some(suite), name),
+                None => paths::result(m, None, metric),
+            };
+            let style = SeriesStyle {
+                name: format!("{} {metric}", m.label()),
+                color,
+                width: 2.0,
+            };
+            rec.curve(&entity, paths::SEED, &seeds, &values, &style)?;
+            if bars.contains(&metric.as_str()) {
+                rec.static_bars(&paths::result_bars(metric, m), &values, color)?;
+            }
+        }
+    }
+    Ok(())
 }
