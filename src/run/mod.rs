@@ -3,6 +3,7 @@
 
 pub mod grid;
 pub mod maze;
+mod maze_record;
 
 use crate::error::Result;
 use crate::scenario::{EnvConfig, Method, Scenario};

@@ -1,0 +1,225 @@
+//! Writing a maze run to its recording: curves, saliency, sampled training rollouts,
+//! and each recorded evaluation episode step by step (path, pose, coloured rays,
+//! memory heat map, the most salient dimensions).
+
+use super::maze::{method_color, JobOutcome, MazeSets, CURVES};
+use super::SeedResult;
+use crate::env::maze::{palette, Layout};
+use crate::env::robot::Pose;
+use crate::error::Result;
+use crate::policy::Architecture;
+use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
+use crate::record::{paths, Polyline, Recorder, Rgb, Segment, SeriesStyle};
+use crate::scenario::{MazeConfig, Scenario};
+
+fn rgb8(c: [f32; 3]) -> Rgb {
+    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+}
+
+/// Writes the whole recording and moves it to its final name.
+#[allow(clippy::too_many_arguments)]
+pub fn record(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    sets: &MazeSets,
+    arch: &Architecture,
+    outcomes: &[JobOutcome],
+    results: &[SeedResult],
+    summary_md: &str,
+) -> Result<std::path::PathBuf> {
+    let seeds: Vec<u64> = scenario.seeds.iter().collect();
+    let suites: Vec<&str> = scenario.suites.iter().map(|s| s.name.as_str()).collect();
+    let rec = Recorder::create(
+        &scenario.record.path,
+        &scenario.name,
+        maze_layout(&MazeLayoutSpec {
+            methods: &scenario.train.methods,
+            seed: seeds[0],
+            suites: &suites,
+            curves: &CURVES,
+        }),
+    )?;
+    let last_epoch = scenario.train.epochs as i64 - 1;
+    rec.y_up(paths::WORLD)?;
+    rec.y_up("training")?;
+    // Static maps: the bare arena for training samples, each recorded maze per suite.
+    let walls_only = Layout {
+        obstacles: Vec::new(),
+    };
+    record_map(
+        &rec,
+        paths::TRAINING_MAP,
+        cfg,
+        &walls_only,
+        &palette(cfg, None),
+        false,
+    )?;
+    let k = scenario.record.episodes;
+    for s in &scenario.suites {
+        let (layouts, _) = sets.get(s.mazes);
+        for (i, l) in layouts.iter().take(k).enumerate() {
+            record_map(
+                &rec,
+                &paths::suite_map(&s.name, i),
+                cfg,
+                l,
+                &palette(cfg, Some(s)),
+                true,
+            )?;
+        }
+    }
+    for o in outcomes {
+        let (m, seed) = (o.job.method, o.job.seed);
+        let color = method_color(m);
+        let c = &o.trained.checkpoint;
+        for (name, values) in &c.curves {
+            let epochs: Vec<i64> = (0..values.len() as i64).collect();
+            rec.curve(
+                &paths::curve(name, m, seed),
+                paths::EPOCH,
+                &epochs,
+                values,
+                &SeriesStyle {
+                    name: format!("{} seed {seed}", m.label()),
+                    color,
+                    width: 1.5,
+                },
+            )?;
+        }
+        rec.static_bars(&paths::saliency(m, seed), &o.saliency, color)?;
+        rec.bars_per_epoch(
+            &paths::saliency_over_epochs(m, seed),
+            &c.saliency_epochs,
+            &c.saliency,
+            color,
+        )?;
+        let (epochs, strips): (Vec<i64>, Vec<Vec<Polyline>>) = c.samples.iter().cloned().unzip();
+        rec.strips_per_epoch(
+            &paths::training_samples(m, seed),
+            &epochs,
+            &strips,
+            color,
+            0.04,
+        )?;
+        let salient = top_dims(&o.saliency, 4);
+        let d = arch.memory_dim;
+        for s in &o.suites {
+            for (i, det) in s.details.iter().enumerate() {
+                let root = paths::episode(&s.suite, i, m, seed);
+                let pts: Vec<[f32; 2]> = det.poses.iter().map(Pose::xy).collect();
+                rec.static_lines(
+                    &format!("{root}/path"),
+                    std::slice::from_ref(&pts),
+                    color,
+                    0.05,
+                )?;
+                rec.point_per_step(
+                    &format!("{root}/robot"),
+                    &pts,
+                    color,
+                    cfg.robot.radius as f32,
+                    Some(last_epoch),
+                )?;
+                let segs: Vec<Vec<Segment>> = det
+                    .rays
+                    .iter()
+                    .zip(&det.poses)
+                    .map(|(rs, p)| {
+                        rs.iter()
+                            .map(|r| {
+                                (
+                                    p.xy(),
+                                    r.end,
+                                    if r.hit { rgb8(r.color) } else { [90, 90, 90] },
+                                )
+                            })
+                            .collect()
+                    })
+                    .collect();
+                rec.segments_per_step(&format!("{root}/rays"), &segs, 0.015, Some(last_epoch))?;
+                let steps = det.memory.len() / d;
+                rec.static_heatmap(
+                    &paths::episode_memory(&s.suite, i, m, seed),
+                    steps,
+                    d,
+                    &det.memory,
+                    ["step", "memory dim"],
+                    [-1.0, 1.0],
+                )?;
+                let times: Vec<i64> = (0..steps as i64).collect();
+                for (rank, &dim) in salient.iter().enumerate() {
+                    let v: Vec<f64> = (0..steps).map(|t| det.memory[t * d + dim] as f64).collect();
+                    rec.curve(
+                        &format!(
+                            "{}/dim_{dim:03}",
+                            paths::episode_salient(&s.suite, i, m, seed)
+                        ),
+                        paths::STEP,
+                        &times,
+                        &v,
+                        &SeriesStyle {
+                            name: format!("m[{dim}] (saliency {:.3})", o.saliency[dim]),
+                            color: SALIENT_COLORS[rank],
+                            width: 2.0,
+                        },
+                    )?;
+                }
+            }
+        }
+    }
+    super::record_results(&rec, &scenario.train.methods, results, &[])?;
+    rec.markdown(paths::SUMMARY, summary_md)?;
+    rec.finish()
+}
+
+/// Line colours of the most salient memory dimensions, by rank.
+const SALIENT_COLORS: [Rgb; 4] = [
+    [230, 80, 80],
+    [80, 200, 120],
+    [90, 150, 250],
+    [230, 190, 60],
+];
+
+/// Indices of the `k` most salient dimensions, most salient first.
+pub fn top_dims(saliency: &[f64], k: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..saliency.len()).collect();
+    idx.sort_by(|&a, &b| saliency[b].total_cmp(&saliency[a]).then(a.cmp(&b)));
+    idx.truncate(k);
+    idx
+}
+
+fn record_map(
+    rec: &Recorder,
+    entity: &str,
+    cfg: &MazeConfig,
+    layout: &Layout,
+    colors: &[[f32; 3]],
+    with_obstacles: bool,
+) -> Result<()> {
+    let mut boxes = crate::env::maze::boxes(cfg, layout);
+    if !with_obstacles {
+        boxes.truncate(cfg.walls.len());
+    }
+    let names = crate::env::maze::surface_names(cfg);
+    rec.static_boxes(
+        &format!("{entity}/boxes"),
+        &boxes.iter().map(|b| b.center).collect::<Vec<_>>(),
+        &boxes.iter().map(|b| b.half_extents).collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|b| rgb8(colors[b.surface]))
+            .collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|b| names[b.surface].clone())
+            .collect::<Vec<_>>(),
+    )?;
+    let goal = [cfg.goal[0] as f32, cfg.goal[1] as f32];
+    rec.static_points(
+        &format!("{entity}/goal"),
+        &[goal],
+        &[rgb8(*colors.last().expect("goal colour"))],
+        cfg.goal_radius as f32,
+        &["goal"],
+    )
+}
