@@ -7,7 +7,7 @@ use crate::linalg::{gemm, Mat};
 use crate::run::maze::{architecture, head, MazeSets};
 use crate::run::{run_scenario, RunOptions};
 use crate::scenario::{self, EnvConfig, Scenario};
-use crate::train::{Learner, LearnerConfig, PhaseTimes};
+use crate::train::{Learner, PhaseTimes};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use std::path::Path;
@@ -105,75 +105,58 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     );
 
     let sets = MazeSets::new(cfg);
-    let mut rng = StdRng::seed_from_u64(0);
-    let params = arch.init_params::<f32>(&mut rng);
-    let mut learner = Learner::new(
-        arch.clone(),
-        params,
-        head(cfg),
-        LearnerConfig {
-            learning_rate: s.train.learning_rate,
-            lambda: s.train.lambda,
-            reach: s.train.gradient,
-        },
-        vec![0.0; arch.memory_dim],
-        batch,
-        horizon,
-    );
-    let starts = crate::env::maze::draw_starts(&cfg.start, batch, &mut rng);
-    let mut env = crate::env::MazeBatch::new(
-        cfg,
-        &sets.train_worlds,
-        crate::env::maze::palette(cfg, None),
-        starts,
-    );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let rss_before = peak_rss_mb();
-    let mut times: Vec<PhaseTimes> = Vec::new();
-    let mut totals = Vec::new();
-    for rep in 0..=options.reps {
-        let t = Instant::now();
-        let st = learner
-            .epoch(&mut env, &mut rng)
-            .map_err(|what| Error::Usage(format!("bench epoch produced non-finite {what}")))?;
-        if rep > 0 {
-            totals.push(secs(t.elapsed()));
-            times.push(st.times);
+    let mut one_thread_median = 0.0;
+    let mut medians = Vec::new();
+    for shards in [1, cores] {
+        if shards == 1 && !medians.is_empty() {
+            break;
         }
+        let (times, totals) = time_epochs(&s, cfg, &arch, &sets, shards, options.reps)?;
+        let phase = |f: &dyn Fn(&PhaseTimes) -> Duration| {
+            summary(times.iter().map(|p| secs(f(p))).collect())
+        };
+        let rows: [(&str, (f64, f64, f64)); 4] = [
+            ("simulate (env + sensor)", phase(&|p| p.simulate)),
+            ("forward (rollout)", phase(&|p| p.forward)),
+            ("backward (BPTT + penalty)", phase(&|p| p.backward)),
+            ("optimiser (Adam)", phase(&|p| p.optimiser)),
+        ];
+        println!(
+            "\npaper-config maze epoch, {shards} thread(s) ({shards} row shard(s)), median of {} after a warm-up (min, max):",
+            options.reps
+        );
+        for (name, (med, lo, hi)) in rows {
+            println!("  {name:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})");
+        }
+        let (med, lo, hi) = summary(totals);
+        println!("  {:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})", "total");
+        let net = rows[1].1 .0 + rows[2].1 .0;
+        let rate = (f_fwd + f_bwd) / net / 1e9;
+        println!(
+            "  network part: {rate:.1} GFLOP/s = {:.0} % of the one-thread GEMM peak ({:.0} % of {shards} x peak)",
+            100.0 * rate / peak,
+            100.0 * rate / (peak * shards as f64)
+        );
+        if shards == 1 {
+            one_thread_median = med;
+        }
+        medians.push((shards, med));
     }
-    let rss_after = peak_rss_mb();
-    let phase =
-        |f: &dyn Fn(&PhaseTimes) -> Duration| summary(times.iter().map(|p| secs(f(p))).collect());
-    let rows: [(&str, (f64, f64, f64)); 4] = [
-        ("simulate (env + sensor)", phase(&|p| p.simulate)),
-        ("forward (rollout)", phase(&|p| p.forward)),
-        ("backward (BPTT + penalty)", phase(&|p| p.backward)),
-        ("optimiser (Adam)", phase(&|p| p.optimiser)),
-    ];
-    println!(
-        "\npaper-config maze epoch, one thread, median of {} after a warm-up (min, max):",
-        options.reps
-    );
-    for (name, (med, lo, hi)) in rows {
-        println!("  {name:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})");
+    if let [(1, a), (n, b)] = medians[..] {
+        println!("  speed-up with {n} threads: {:.2}x", a / b);
     }
-    let (med, lo, hi) = summary(totals.clone());
-    println!("  {:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})", "total");
-    let net = rows[1].1 .0 + rows[2].1 .0;
-    let rate = (f_fwd + f_bwd) / net / 1e9;
     println!(
-        "  network part: {rate:.1} GFLOP/s = {:.0} % of the GEMM peak",
-        100.0 * rate / peak
-    );
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-    println!(
-        "  paper config ({} epochs): {:.0} min per (method, seed) job; {} jobs run side by side on {cores} cores",
+        "  paper config ({} epochs): {:.0} min per (method, seed) job on one thread; jobs run side by side, one per core",
         s.train.epochs,
-        med * s.train.epochs as f64 / 60.0,
-        cores
+        one_thread_median * s.train.epochs as f64 / 60.0,
     );
+    let rss_after = peak_rss_mb();
     if let (Some(a), Some(b)) = (rss_before, rss_after) {
         println!("  peak RSS: {b:.0} MB (before the timed epochs: {a:.0} MB)");
     }
+    let med = medians.last().map_or(one_thread_median, |m| m.1);
 
     // The full grid run, with and without its recording.
     let grid_path = options.scenarios.join("grid.toml");
@@ -211,6 +194,49 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         &s,
         med,
     )
+}
+
+/// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row shards.
+fn time_epochs(
+    s: &Scenario,
+    cfg: &crate::scenario::MazeConfig,
+    arch: &crate::policy::Architecture,
+    sets: &MazeSets,
+    shards: usize,
+    reps: usize,
+) -> Result<(Vec<PhaseTimes>, Vec<f64>)> {
+    let (batch, horizon) = (s.train.rollouts, cfg.horizon);
+    let mut rng = StdRng::seed_from_u64(0);
+    let params = arch.init_params::<f32>(&mut rng);
+    let mut learner = Learner::new(
+        arch.clone(),
+        params,
+        head(cfg),
+        crate::run::learner_config(&s.train, crate::scenario::Method::Amr),
+        vec![0.0; arch.memory_dim],
+        batch,
+        horizon,
+    )
+    .with_shards(shards);
+    let starts = crate::env::maze::draw_starts(&cfg.start, batch, &mut rng);
+    let mut env = crate::env::MazeBatch::new(
+        cfg,
+        &sets.train_worlds,
+        crate::env::maze::palette(cfg, None),
+        starts,
+    );
+    let (mut times, mut totals) = (Vec::new(), Vec::new());
+    for rep in 0..=reps {
+        let t = Instant::now();
+        let st = learner
+            .epoch(&mut env, &mut rng)
+            .map_err(|what| Error::Usage(format!("bench epoch produced non-finite {what}")))?;
+        if rep > 0 {
+            totals.push(secs(t.elapsed()));
+            times.push(st.times);
+        }
+    }
+    Ok((times, totals))
 }
 
 fn torch_reference(

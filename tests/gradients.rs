@@ -323,3 +323,57 @@ fn action_head_log_prob_gradients() {
         );
     }
 }
+
+/// Row shards run the forward and backward passes of one batch on several threads:
+/// the forward pass (hence every sampled action) is bit-identical for any shard
+/// count, the gradient equal up to the order of one sum.
+#[test]
+fn sharded_batches_give_the_same_rollout_and_gradient() {
+    let arch = maze_like_arch();
+    let head = Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    };
+    let (batch, horizon) = (7, 5);
+    let params = arch.init_params::<f64>(&mut StdRng::seed_from_u64(21));
+    let mut results = Vec::new();
+    for shards in [1, 2, 3] {
+        let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
+        let mut learner = Learner::new(
+            arch.clone(),
+            params.clone(),
+            head,
+            LearnerConfig {
+                learning_rate: 0.1,
+                lambda: 0.5,
+                reach: GradientReach::FullBptt,
+            },
+            vec![0.0; 5],
+            batch,
+            horizon,
+        )
+        .with_shards(shards);
+        let mut rng = StdRng::seed_from_u64(8);
+        let loss = learner.gradient(&mut env, Actions::Sample(&mut rng));
+        results.push((
+            loss,
+            learner.rollouts().actions.clone(),
+            learner.grad().to_vec(),
+        ));
+    }
+    let (loss1, actions1, grad1) = &results[0];
+    for (loss, actions, grad) in &results[1..] {
+        assert_eq!(
+            actions, actions1,
+            "sampled actions differ across shard counts"
+        );
+        assert!((loss - loss1).abs() < 1e-12);
+        for (i, (a, b)) in grad.iter().zip(grad1).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "parameter {i}: {a} vs {b}"
+            );
+        }
+    }
+    assert!(grad1.iter().any(|g| g.abs() > 1e-6));
+}

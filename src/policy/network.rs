@@ -457,3 +457,142 @@ pub fn backward<R: Real>(
         }
     }
 }
+
+/// A batch's tape split into contiguous row shards, so that the forward and backward
+/// passes of one learner can run on several cores.
+///
+/// Every row's forward values are the same for any number of shards (each GEMM row
+/// is computed alone, with the same inner-dimension order); only the parameter
+/// gradient, a sum over rows, is added up shard by shard, so it matches across shard
+/// counts to rounding, and exactly for a given count.
+pub struct ShardedTape<R> {
+    tapes: Vec<Tape<R>>,
+    starts: Vec<usize>,
+    obs_dim: usize,
+}
+
+impl<R: Real> ShardedTape<R> {
+    /// `shards` shards (at least 1, at most one per rollout) for `batch` rollouts.
+    pub fn new(arch: &Architecture, batch: usize, horizon: usize, shards: usize) -> Self {
+        let s = shards.clamp(1, batch.max(1));
+        let starts: Vec<usize> = (0..=s).map(|k| k * batch / s).collect();
+        let tapes = starts
+            .windows(2)
+            .map(|w| Tape::new(arch, w[1] - w[0], horizon))
+            .collect();
+        ShardedTape {
+            tapes,
+            starts,
+            obs_dim: arch.obs_dim,
+        }
+    }
+
+    /// The shards.
+    pub fn shards(&self) -> &[Tape<R>] {
+        &self.tapes
+    }
+
+    /// First row of each shard, then the batch size.
+    pub fn starts(&self) -> &[usize] {
+        &self.starts
+    }
+
+    /// Steps recorded so far.
+    pub fn steps(&self) -> usize {
+        self.tapes[0].steps()
+    }
+
+    /// Starts a new episode batch (`initial_memory` is `batch x memory_dim`).
+    pub fn reset(&mut self, arch: &Architecture, initial_memory: &[R]) {
+        let d = arch.memory_dim;
+        for (k, tape) in self.tapes.iter_mut().enumerate() {
+            tape.reset(&initial_memory[self.starts[k] * d..self.starts[k + 1] * d]);
+        }
+    }
+
+    /// One forward step of every shard, the shards in parallel.
+    pub fn forward_step(&mut self, arch: &Architecture, params: &[R], obs: &[R]) {
+        let od = self.obs_dim;
+        let starts = &self.starts;
+        if self.tapes.len() == 1 {
+            forward_step(arch, params, &mut self.tapes[0], obs);
+            return;
+        }
+        std::thread::scope(|scope| {
+            let mut rest = self.tapes.iter_mut().enumerate();
+            let (_, first) = rest.next().expect("at least one shard");
+            for (k, tape) in rest {
+                let o = &obs[starts[k] * od..starts[k + 1] * od];
+                scope.spawn(move || {
+                    forward_step(arch, params, tape, o);
+                });
+            }
+            forward_step(arch, params, first, &obs[..starts[1] * od]);
+        });
+    }
+
+    fn locate(&self, i: usize) -> (usize, usize) {
+        let k = self.starts.partition_point(|&s| s <= i) - 1;
+        (k, i - self.starts[k])
+    }
+
+    /// The head output of rollout `i` at step `t`.
+    pub fn head_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
+        let (k, j) = self.locate(i);
+        let hd = arch.head_dim();
+        &self.tapes[k].head(arch, t)[j * hd..(j + 1) * hd]
+    }
+
+    /// The memory `m_t` of rollout `i`.
+    pub fn memory_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
+        let (k, j) = self.locate(i);
+        let d = arch.memory_dim;
+        &self.tapes[k].memory(arch, t)[j * d..(j + 1) * d]
+    }
+}
+
+/// BPTT of every shard in parallel; the shards' parameter gradients are then added to
+/// `grad` in shard order. `head_grads[k]` is shard k's `steps x rows x head_dim` gradient.
+#[allow(clippy::too_many_arguments)]
+pub fn backward_sharded<R: Real>(
+    arch: &Architecture,
+    params: &[R],
+    tape: &ShardedTape<R>,
+    head_grads: &[Vec<R>],
+    reach: GradientReach,
+    ws: &mut [Workspace<R>],
+    shard_grads: &mut [Vec<R>],
+    grad: &mut [R],
+) {
+    let shards = tape.shards();
+    if shards.len() == 1 {
+        backward(
+            arch,
+            params,
+            &shards[0],
+            &head_grads[0],
+            reach,
+            &mut ws[0],
+            grad,
+        );
+        return;
+    }
+    std::thread::scope(|scope| {
+        for (((t, hg), w), g) in shards
+            .iter()
+            .zip(head_grads)
+            .zip(ws.iter_mut())
+            .zip(shard_grads.iter_mut())
+        {
+            scope.spawn(move || {
+                g.iter_mut().for_each(|v| *v = R::ZERO);
+                backward(arch, params, t, hg, reach, w, g);
+            });
+        }
+    });
+    for g in shard_grads.iter() {
+        for (a, &b) in grad.iter_mut().zip(g) {
+            *a += b;
+        }
+    }
+}

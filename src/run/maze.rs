@@ -10,7 +10,7 @@ use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::policy::{Activation, Architecture, Gaussian, GradientReach, Tape};
+use crate::policy::{Activation, Architecture, Gaussian, GradientReach, ShardedTape};
 use crate::record::Rgb;
 use crate::report;
 use crate::scenario::{EnvConfig, MazeConfig, MazeSet, Method, Mode, Scenario, SuiteConfig};
@@ -104,6 +104,7 @@ fn train(
     cfg: &MazeConfig,
     worlds: &[World],
     job: &Job,
+    shards: usize,
     on_epoch: &(dyn Fn() + Sync),
 ) -> Result<Trained> {
     let started = Instant::now();
@@ -120,7 +121,8 @@ fn train(
         vec![0.0; arch.memory_dim],
         t.rollouts,
         cfg.horizon,
-    );
+    )
+    .with_shards(shards);
     let varied_start = cfg.start.x[0] != cfg.start.x[1]
         || cfg.start.y[0] != cfg.start.y[1]
         || cfg.start.theta_deg[0] != cfg.start.theta_deg[1];
@@ -210,6 +212,7 @@ fn obtain(
     worlds: &[World],
     job: &Job,
     options: &RunOptions,
+    shards: usize,
     on_epoch: &(dyn Fn() + Sync),
 ) -> Result<Trained> {
     let key = training_key(scenario, cfg, job.method);
@@ -242,7 +245,7 @@ fn obtain(
             ),
         });
     }
-    let trained = train(scenario, cfg, worlds, job, on_epoch)?;
+    let trained = train(scenario, cfg, worlds, job, shards, on_epoch)?;
     trained.checkpoint.save(&path)?;
     if let Some(dir) = path.parent() {
         // For people browsing checkpoints/: what this folder was trained with.
@@ -335,7 +338,7 @@ pub fn evaluate(
         suite_starts(cfg, suite, n),
     );
     env.trace(n);
-    let mut tape = Tape::new(arch, n, cfg.horizon);
+    let mut tape = ShardedTape::new(arch, n, cfg.horizon, 1);
     let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
     let k = detailed.min(n);
     let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];
@@ -377,7 +380,6 @@ pub fn evaluate(
             }
         })
         .collect();
-    let d = arch.memory_dim;
     let details = rays
         .into_iter()
         .enumerate()
@@ -385,7 +387,7 @@ pub fn evaluate(
             poses: env.traces()[i].clone(),
             rays,
             memory: (0..cfg.horizon)
-                .flat_map(|t| tape.memory(arch, t)[i * d..(i + 1) * d].to_vec())
+                .flat_map(|t| tape.memory_row(arch, t, i).to_vec())
                 .collect(),
         })
         .collect();
@@ -457,8 +459,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
-    let outcomes = run_jobs(&jobs, options.threads, |job| {
-        let trained = obtain(scenario, cfg, &sets.train_worlds, job, options, &tick)?;
+    let (workers, shards) = super::thread_split(options.threads, jobs.len());
+    let outcomes = run_jobs(&jobs, workers, |job| {
+        let trained = obtain(
+            scenario,
+            cfg,
+            &sets.train_worlds,
+            job,
+            options,
+            shards,
+            &tick,
+        )?;
         let cols = arch.layers[arch.memory_layer()].inputs;
         let wm = &trained.checkpoint.params[arch.memory_weights()];
         let sal = saliency(wm, cols);

@@ -123,19 +123,26 @@ pub fn progress(total: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
-/// Runs `work` on every job over `threads` workers; results come back in job order,
-/// so the outcome does not depend on the thread count or on scheduling.
-pub fn run_jobs<T: Send>(
-    jobs: &[Job],
-    threads: usize,
-    work: impl Fn(&Job) -> Result<T> + Sync,
-) -> Result<Vec<T>> {
+/// Splits `threads` (0: one per core) into job workers and, when there are fewer jobs
+/// than threads, row shards within each job: `(workers, shards)`.
+pub fn thread_split(threads: usize, jobs: usize) -> (usize, usize) {
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         threads
-    }
-    .min(jobs.len().max(1));
+    };
+    let workers = threads.min(jobs.max(1));
+    (workers, (threads / workers).max(1))
+}
+
+/// Runs `work` on every job over `workers` threads; results come back in job order,
+/// so the outcome does not depend on the number of workers or on scheduling.
+pub fn run_jobs<T: Send>(
+    jobs: &[Job],
+    workers: usize,
+    work: impl Fn(&Job) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    let threads = workers.clamp(1, jobs.len().max(1));
     let next = AtomicUsize::new(0);
     let slots: Mutex<Vec<Option<Result<T>>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|s| {

@@ -2,7 +2,7 @@
 
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::network::{forward_step, Architecture, Tape};
+use crate::policy::network::{Architecture, ShardedTape};
 use crate::policy::ActionHead;
 use rand::Rng;
 use std::time::{Duration, Instant};
@@ -64,7 +64,9 @@ fn lap(clock: &mut Instant) -> Duration {
     d
 }
 
-/// Runs every episode of `env` for its horizon, recording the forward pass on `tape`.
+/// Runs every episode of `env` for its horizon, recording the forward pass on `tape`
+/// (whose shards run in parallel; actions are drawn afterwards, in episode order, so
+/// the draws do not depend on the number of shards).
 ///
 /// `after_step` sees the environment after `reset` (with `t = 0`) and after each
 /// step `t + 1`, so callers can take snapshots (paths, sensor rays) without the
@@ -75,7 +77,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
     head: &H,
     arch: &Architecture,
     params: &[R],
-    tape: &mut Tape<R>,
+    tape: &mut ShardedTape<R>,
     initial_memory: &[R],
     mut actions: Actions<G, E::Action>,
     out: &mut Rollouts<E::Action, R>,
@@ -90,7 +92,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         env.reset(i);
     }
     after_step(0, env);
-    tape.reset(initial_memory);
+    tape.reset(arch, initial_memory);
     for t in 0..env.horizon() {
         for i in 0..n {
             env.observe(i, &mut out.obs[i * od..(i + 1) * od]);
@@ -99,17 +101,17 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             *r = R::from_f64(v as f64);
         }
         sim += lap(&mut clock);
-        let z = forward_step(arch, params, tape, &out.obs_r);
-        let hd = arch.head_dim();
+        tape.forward_step(arch, params, &out.obs_r);
         for i in 0..n {
+            let z = tape.head_row(arch, t, i);
             let k = t * n + i;
             let chosen = env.active(i);
             let u = if !chosen {
                 E::Action::default()
             } else {
                 match &mut actions {
-                    Actions::Sample(rng) => head.sample(&z[i * hd..(i + 1) * hd], *rng),
-                    Actions::Greedy => head.mode(&z[i * hd..(i + 1) * hd]),
+                    Actions::Sample(rng) => head.sample(z, *rng),
+                    Actions::Greedy => head.mode(z),
                     Actions::Replay(us) => us[k],
                 }
             };
