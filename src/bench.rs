@@ -168,19 +168,26 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         quiet: true,
         ..Default::default()
     };
-    let mut grid_times = Vec::new();
+    let (mut grid_times, mut record_share) = (Vec::new(), Vec::new());
     for _ in 0..options.reps.max(1) {
         let t = Instant::now();
-        run_scenario(&g, &quiet)?;
-        grid_times.push(secs(t.elapsed()));
+        let r = run_scenario(&g, &quiet)?;
+        let total = secs(t.elapsed());
+        grid_times.push(total);
+        record_share.push(secs(r.recording_time) / total);
     }
     let (gm, glo, ghi) = summary(grid_times);
+    let (rs, _, _) = summary(record_share);
     println!(
         "\nfull grid run ({} seeds x {} methods x {} epochs x {} rollouts, recording included): {gm:.2} s ({glo:.2}, {ghi:.2})",
         g.seeds.count,
         g.train.methods.len(),
         g.train.epochs,
         g.train.rollouts
+    );
+    println!(
+        "  of which writing the recording (every curve, path, heat map, machine): {:.1} %",
+        100.0 * rs
     );
     let _ = std::fs::remove_dir_all(&dir);
 

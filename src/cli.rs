@@ -32,7 +32,8 @@ pub enum Command {
         /// Override the scenario's train.epochs.
         #[arg(long, value_name = "N")]
         epochs: Option<usize>,
-        /// Worker threads (default: one per core). Results do not depend on it.
+        /// Threads (0: one per core): job workers, then row shards within a job when jobs are
+        /// fewer than threads (README, Determinism).
         #[arg(long, value_name = "N", default_value_t = 0)]
         threads: usize,
         /// Print nothing but errors.

@@ -311,7 +311,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let elapsed = started.elapsed();
     let summary_md = report::grid_markdown(scenario, &tables, &verdicts, elapsed);
 
+    let record_started = Instant::now();
     let recording = record(scenario, grid, &runs, &results, &summary_md)?;
+    let recording_time = record_started.elapsed();
     let elapsed = started.elapsed();
     if !options.quiet {
         for t in &tables {
@@ -325,13 +327,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             recording.display(),
             recording.display()
         );
-        println!("elapsed: {:.2} s", elapsed.as_secs_f64());
+        println!(
+            "elapsed: {:.2} s (writing the recording: {:.2} s)",
+            elapsed.as_secs_f64(),
+            recording_time.as_secs_f64()
+        );
     }
     Ok(RunSummary {
         results,
         verdicts,
         recording,
         elapsed,
+        recording_time,
     })
 }
 

@@ -504,6 +504,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let table = report::maze_table(scenario, &outcomes);
     let elapsed = started.elapsed();
     let summary_md = report::maze_markdown(scenario, &table, &verdicts, &outcomes, elapsed);
+    let record_started = Instant::now();
     let recording = super::maze_record::record(
         scenario,
         cfg,
@@ -513,6 +514,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         &results,
         &summary_md,
     )?;
+    let recording_time = record_started.elapsed();
     let elapsed = started.elapsed();
     if !options.quiet {
         println!("{table}");
@@ -524,13 +526,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             recording.display(),
             recording.display()
         );
-        println!("elapsed: {:.1} s", elapsed.as_secs_f64());
+        println!(
+            "elapsed: {:.1} s (writing the recording: {:.1} s)",
+            elapsed.as_secs_f64(),
+            recording_time.as_secs_f64()
+        );
     }
     Ok(RunSummary {
         results,
         verdicts,
         recording,
         elapsed,
+        recording_time,
     })
 }
 

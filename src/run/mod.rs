@@ -56,6 +56,8 @@ pub struct RunSummary {
     pub recording: PathBuf,
     /// Wall-clock time of the whole run.
     pub elapsed: Duration,
+    /// Of which writing the recording.
+    pub recording_time: Duration,
 }
 
 /// Runs a validated scenario end to end.
