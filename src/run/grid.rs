@@ -292,9 +292,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
-    let runs = run_jobs(&jobs, options.threads, |job| {
-        train_one(scenario, job, &tick)
-    })?;
+    // The grid's network is too small for row shards to pay: job workers only.
+    let (workers, _) = super::thread_split(options.threads, jobs.len());
+    let runs = run_jobs(&jobs, workers, |job| train_one(scenario, job, &tick))?;
     bar.finish_and_clear();
 
     let results: Vec<SeedResult> = runs.iter().map(seed_result).collect();
@@ -315,31 +315,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let recording = record(scenario, grid, &runs, &results, &summary_md)?;
     let recording_time = record_started.elapsed();
     let elapsed = started.elapsed();
-    if !options.quiet {
-        for t in &tables {
-            println!("{t}");
-        }
-        for v in &verdicts {
-            println!("{v}");
-        }
-        println!(
-            "recording: {}   (open with: rerun {})",
-            recording.display(),
-            recording.display()
-        );
-        println!(
-            "elapsed: {:.2} s (writing the recording: {:.2} s)",
-            elapsed.as_secs_f64(),
-            recording_time.as_secs_f64()
-        );
-    }
-    Ok(RunSummary {
+    let summary = RunSummary {
         results,
         verdicts,
         recording,
         elapsed,
         recording_time,
-    })
+    };
+    if !options.quiet {
+        summary.print(&tables);
+    }
+    Ok(summary)
 }
 
 fn record(

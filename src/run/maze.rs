@@ -516,29 +516,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     )?;
     let recording_time = record_started.elapsed();
     let elapsed = started.elapsed();
-    if !options.quiet {
-        println!("{table}");
-        for v in &verdicts {
-            println!("{v}");
-        }
-        println!(
-            "recording: {}   (open with: rerun {})",
-            recording.display(),
-            recording.display()
-        );
-        println!(
-            "elapsed: {:.1} s (writing the recording: {:.1} s)",
-            elapsed.as_secs_f64(),
-            recording_time.as_secs_f64()
-        );
-    }
-    Ok(RunSummary {
+    let summary = RunSummary {
         results,
         verdicts,
         recording,
         elapsed,
         recording_time,
-    })
+    };
+    if !options.quiet {
+        summary.print(std::slice::from_ref(&table));
+    }
+    Ok(summary)
 }
 
 /// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.

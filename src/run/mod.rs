@@ -60,6 +60,25 @@ pub struct RunSummary {
     pub recording_time: Duration,
 }
 
+impl RunSummary {
+    /// Prints the tables, the verdicts, where the recording is and how long it all took.
+    pub fn print(&self, tables: &[String]) {
+        for t in tables {
+            println!("{t}");
+        }
+        for v in &self.verdicts {
+            println!("{v}");
+        }
+        let r = self.recording.display();
+        println!("recording: {r}   (open with: rerun {r})");
+        println!(
+            "elapsed: {:.2} s (writing the recording: {:.2} s)",
+            self.elapsed.as_secs_f64(),
+            self.recording_time.as_secs_f64()
+        );
+    }
+}
+
 /// Runs a validated scenario end to end.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     match &scenario.env {
