@@ -25,6 +25,18 @@ pub struct LayoutSpec<'a> {
     pub result_bars: &'a [(&'a str, &'a str)],
 }
 
+/// One time-series view per training-curve metric: `(metric key, title)`.
+fn curve_views(curves: &[(&str, &str)]) -> Vec<ContainerLike> {
+    curves
+        .iter()
+        .map(|(metric, title)| {
+            TimeSeriesView::new(*title)
+                .with_origin(paths::curve_root(metric))
+                .into()
+        })
+        .collect()
+}
+
 /// Builds the blueprint.
 pub fn layout(spec: &LayoutSpec) -> Blueprint {
     let mut tabs: Vec<ContainerLike> = vec![overview(spec)];
@@ -48,15 +60,7 @@ fn overview(spec: &LayoutSpec) -> ContainerLike {
                 .into()
         })
         .collect();
-    let curves: Vec<ContainerLike> = spec
-        .curves
-        .iter()
-        .map(|(metric, title)| {
-            TimeSeriesView::new(*title)
-                .with_origin(paths::curve_root(metric))
-                .into()
-        })
-        .collect();
+    let curves = curve_views(spec.curves);
     let mut side: Vec<ContainerLike> = vec![TextDocumentView::new("Summary")
         .with_origin(paths::SUMMARY)
         .into()];
@@ -136,15 +140,7 @@ pub struct MazeLayoutSpec<'a> {
 /// epochs, then one tab per suite with maze 0 of the first seed, methods side by side.
 pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
     let seed = spec.seed;
-    let curves: Vec<ContainerLike> = spec
-        .curves
-        .iter()
-        .map(|(metric, title)| {
-            TimeSeriesView::new(*title)
-                .with_origin(paths::curve_root(metric))
-                .into()
-        })
-        .collect();
+    let curves = curve_views(spec.curves);
     let saliency: Vec<ContainerLike> = spec
         .methods
         .iter()
