@@ -229,9 +229,12 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
     ));
 }
 
+/// Two threads for two jobs: one worker each and no row shards, so the numbers are the
+/// single-thread ones on any machine.
 fn quiet() -> RunOptions {
     RunOptions {
         quiet: true,
+        threads: 2,
         ..Default::default()
     }
 }
