@@ -311,21 +311,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let elapsed = started.elapsed();
     let summary_md = report::grid_markdown(scenario, &tables, &verdicts, elapsed);
 
-    let record_started = Instant::now();
-    let recording = record(scenario, grid, &runs, &results, &summary_md)?;
-    let recording_time = record_started.elapsed();
-    let elapsed = started.elapsed();
-    let summary = RunSummary {
-        results,
-        verdicts,
-        recording,
-        elapsed,
-        recording_time,
-    };
-    if !options.quiet {
-        summary.print(&tables);
-    }
-    Ok(summary)
+    super::finish(started, results, verdicts, &tables, options.quiet, |r| {
+        record(scenario, grid, &runs, r, &summary_md)
+    })
 }
 
 fn record(

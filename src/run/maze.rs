@@ -504,29 +504,14 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let table = report::maze_table(scenario, &outcomes);
     let elapsed = started.elapsed();
     let summary_md = report::maze_markdown(scenario, &table, &verdicts, &outcomes, elapsed);
-    let record_started = Instant::now();
-    let recording = super::maze_record::record(
-        scenario,
-        cfg,
-        &sets,
-        &arch,
-        &outcomes,
-        &results,
-        &summary_md,
-    )?;
-    let recording_time = record_started.elapsed();
-    let elapsed = started.elapsed();
-    let summary = RunSummary {
+    super::finish(
+        started,
         results,
         verdicts,
-        recording,
-        elapsed,
-        recording_time,
-    };
-    if !options.quiet {
-        summary.print(std::slice::from_ref(&table));
-    }
-    Ok(summary)
+        std::slice::from_ref(&table),
+        options.quiet,
+        |r| super::maze_record::record(scenario, cfg, &sets, &arch, &outcomes, r, &summary_md),
+    )
 }
 
 /// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.

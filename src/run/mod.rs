@@ -79,6 +79,31 @@ impl RunSummary {
     }
 }
 
+/// Writes the recording with `write` (timed), assembles the summary and prints it
+/// unless `quiet`: the last step of every scenario driver.
+pub fn finish(
+    started: std::time::Instant,
+    results: Vec<SeedResult>,
+    verdicts: Vec<String>,
+    tables: &[String],
+    quiet: bool,
+    write: impl FnOnce(&[SeedResult]) -> Result<PathBuf>,
+) -> Result<RunSummary> {
+    let record_started = std::time::Instant::now();
+    let recording = write(&results)?;
+    let summary = RunSummary {
+        results,
+        verdicts,
+        recording,
+        elapsed: started.elapsed(),
+        recording_time: record_started.elapsed(),
+    };
+    if !quiet {
+        summary.print(tables);
+    }
+    Ok(summary)
+}
+
 /// Runs a validated scenario end to end.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     match &scenario.env {
