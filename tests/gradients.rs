@@ -22,6 +22,33 @@ fn grid_config() -> GridConfig {
     }
 }
 
+/// A learner with learning rate 0.1 (the update itself is not exercised here).
+#[allow(clippy::too_many_arguments)]
+fn new_learner<H: ActionHead>(
+    arch: Architecture,
+    params: Vec<f64>,
+    head: H,
+    lambda: f64,
+    reach: GradientReach,
+    initial: Vec<f64>,
+    batch: usize,
+    horizon: usize,
+) -> Learner<f64, H> {
+    Learner::new(
+        arch,
+        params,
+        head,
+        LearnerConfig {
+            learning_rate: 0.1,
+            lambda,
+            reach,
+        },
+        initial,
+        batch,
+        horizon,
+    )
+}
+
 #[allow(clippy::too_many_arguments)]
 /// Builds a learner, samples one batch, then checks the gradient of the objective
 /// on exactly that batch (replayed) against finite differences.
@@ -154,15 +181,12 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 11);
     let mut rng = StdRng::seed_from_u64(5);
     let params = arch.init_params::<f64>(&mut rng);
-    let mut learner = Learner::new(
+    let mut learner = new_learner(
         arch.clone(),
         params.clone(),
         head,
-        LearnerConfig {
-            learning_rate: 0.1,
-            lambda: 0.0,
-            reach: GradientReach::OneStep,
-        },
+        0.0,
+        GradientReach::OneStep,
         vec![0.0; 5],
         batch,
         horizon,
@@ -223,15 +247,12 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
         1e-5,
     );
     // And it is not the full gradient (the chain matters here).
-    let mut full = Learner::new(
+    let mut full = new_learner(
         arch,
         params,
         head,
-        LearnerConfig {
-            learning_rate: 0.1,
-            lambda: 0.0,
-            reach: GradientReach::FullBptt,
-        },
+        0.0,
+        GradientReach::FullBptt,
         vec![0.0; 5],
         batch,
         horizon,
@@ -339,15 +360,12 @@ fn sharded_batches_give_the_same_rollout_and_gradient() {
     let mut results = Vec::new();
     for shards in [1, 2, 3] {
         let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
-        let mut learner = Learner::new(
+        let mut learner = new_learner(
             arch.clone(),
             params.clone(),
             head,
-            LearnerConfig {
-                learning_rate: 0.1,
-                lambda: 0.5,
-                reach: GradientReach::FullBptt,
-            },
+            0.5,
+            GradientReach::FullBptt,
             vec![0.0; 5],
             batch,
             horizon,
