@@ -29,6 +29,7 @@ pub mod bench;
 pub mod cli;
 pub mod env;
 pub mod error;
+pub mod fastmath;
 pub mod linalg;
 pub mod policy;
 pub mod record;

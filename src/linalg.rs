@@ -37,6 +37,18 @@ pub trait Real:
     fn ln(self) -> Self;
     /// Hyperbolic tangent.
     fn tanh(self) -> Self;
+    /// `x <- tanh(x)` over a slice; `f32` uses the vectorised form of [`crate::fastmath`].
+    fn tanh_in_place(xs: &mut [Self]) {
+        xs.iter_mut().for_each(|v| *v = v.tanh());
+    }
+    /// `x <- x` for `x > 0`, `e^x - 1` otherwise, over a slice (vectorised for `f32`).
+    fn elu_in_place(xs: &mut [Self]) {
+        xs.iter_mut().for_each(|v| {
+            if *v <= Self::ZERO {
+                *v = v.exp() - Self::ONE;
+            }
+        });
+    }
     /// Square root.
     fn sqrt(self) -> Self;
     /// Absolute value.
@@ -68,8 +80,9 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $gemm:path) => {
+    ($t:ty, $gemm:path $(, $kernels:item)*) => {
         impl Real for $t {
+            $($kernels)*
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             #[inline]
@@ -126,15 +139,26 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f32, matrixmultiply::sgemm);
+// Training runs in f32 with the fast activations; the f64 gradient checks keep libm's.
+impl_real!(
+    f32,
+    matrixmultiply::sgemm,
+    fn tanh_in_place(xs: &mut [f32]) {
+        crate::fastmath::tanh_in_place(xs)
+    },
+    fn elu_in_place(xs: &mut [f32]) {
+        crate::fastmath::elu_in_place(xs)
+    }
+);
 impl_real!(f64, matrixmultiply::dgemm);
 
-/// A row-major matrix view: `rows x cols` with row stride `cols`, optionally transposed.
+/// A row-major matrix view: `rows x cols` with row stride `stride`, optionally transposed.
 #[derive(Clone, Copy)]
 pub struct Mat<'a, R> {
     data: &'a [R],
     rows: usize,
     cols: usize,
+    stride: usize,
     transposed: bool,
 }
 
@@ -150,7 +174,22 @@ impl<'a, R: Real> Mat<'a, R> {
             data,
             rows,
             cols,
+            stride: cols,
             transposed: false,
+        }
+    }
+
+    /// The columns `range` of an untransposed matrix, at no cost.
+    pub fn columns(self, range: std::ops::Range<usize>) -> Self {
+        assert!(!self.transposed, "columns of a transposed view");
+        assert!(
+            range.start <= range.end && range.end <= self.cols,
+            "column range out of bounds"
+        );
+        Mat {
+            data: &self.data[range.start..],
+            cols: range.len(),
+            ..self
         }
     }
 
@@ -172,9 +211,9 @@ impl<'a, R: Real> Mat<'a, R> {
 
     fn strides(&self) -> (isize, isize) {
         if self.transposed {
-            (1, self.cols as isize)
+            (1, self.stride as isize)
         } else {
-            (self.cols as isize, 1)
+            (self.stride as isize, 1)
         }
     }
 }
@@ -190,8 +229,9 @@ pub fn gemm<R: Real>(a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
     }
     let (rsa, csa) = a.strides();
     let (rsb, csb) = b.strides();
-    // SAFETY: the shapes and strides were checked against the slice lengths above,
-    // and `c` is a unique borrow, so it cannot alias `a` or `b`.
+    // SAFETY: every view's last element, `(rows - 1) * stride + cols - 1`, lies inside
+    // its slice (checked by `new` and `columns`), and `c` is a unique borrow of the
+    // product's size, so it cannot alias `a` or `b`.
     unsafe {
         R::gemm_raw(
             m,

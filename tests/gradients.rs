@@ -2,6 +2,7 @@
 
 use crate::common::{check_gradient, ScriptedEnv};
 use amr::env::{Env, GridBatch};
+use amr::linalg::Real;
 use amr::policy::network::{forward_step, Tape};
 use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, GradientReach};
 use amr::scenario::{Border, GridConfig};
@@ -210,9 +211,9 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
             .collect()
     };
     let mut tape = Tape::new(&arch, batch, horizon);
-    tape.reset(&vec![0.0; batch * 5]);
+    tape.reset(&arch, &params, &vec![0.0; batch * 5]);
     for t in 0..horizon {
-        forward_step(&arch, &params, &mut tape, &obs_at(t));
+        forward_step(&arch, &mut tape, &obs_at(t));
     }
     let recorded: Vec<Vec<f64>> = (0..horizon)
         .map(|t| {
@@ -233,8 +234,8 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
             let mut loss = 0.0;
             for t in 0..horizon {
                 let mut one = Tape::new(&arch, batch, 1);
-                one.reset(&recorded[t]);
-                let z = forward_step(&arch, p, &mut one, &obs_at(t)).to_vec();
+                one.reset(&arch, p, &recorded[t]);
+                let z = forward_step(&arch, &mut one, &obs_at(t)).to_vec();
                 for i in 0..batch {
                     if chosen[t * batch + i] {
                         let lp: f64 = head.log_prob(&z[i * 2..i * 2 + 2], actions[t * batch + i]);
@@ -345,53 +346,65 @@ fn action_head_log_prob_gradients() {
     }
 }
 
-/// Row shards run the forward and backward passes of one batch on several threads:
-/// the forward pass (hence every sampled action) is bit-identical for any shard
-/// count, the gradient equal up to the order of one sum.
-#[test]
-fn sharded_batches_give_the_same_rollout_and_gradient() {
-    let arch = maze_like_arch();
+/// One sampled batch's loss bits, actions and gradient bits with `shards` threads.
+fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
+    // Wide enough that the weight-gradient products are split across threads too.
+    let arch = Architecture::new(
+        4,
+        &[(96, Activation::Elu), (64, Activation::Tanh)],
+        40,
+        Activation::Tanh,
+        2,
+    );
     let head = Gaussian {
         mean_scale: 20.0,
         min_variance: 1e-3,
     };
     let (batch, horizon) = (7, 5);
-    let params = arch.init_params::<f64>(&mut StdRng::seed_from_u64(21));
-    let mut results = Vec::new();
-    for shards in [1, 2, 3] {
-        let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
-        let mut learner = new_learner(
-            arch.clone(),
-            params.clone(),
-            head,
-            0.5,
-            GradientReach::FullBptt,
-            vec![0.0; 5],
-            batch,
-            horizon,
-        )
-        .with_shards(shards);
-        let mut rng = StdRng::seed_from_u64(8);
-        let loss = learner.gradient(&mut env, Actions::Sample(&mut rng));
-        results.push((
-            loss,
-            learner.rollouts().actions.clone(),
-            learner.grad().to_vec(),
-        ));
-    }
-    let (loss1, actions1, grad1) = &results[0];
-    for (loss, actions, grad) in &results[1..] {
-        assert_eq!(
-            actions, actions1,
-            "sampled actions differ across shard counts"
-        );
-        assert!((loss - loss1).abs() < 1e-12);
-        for (i, (a, b)) in grad.iter().zip(grad1).enumerate() {
-            assert!(
-                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
-                "parameter {i}: {a} vs {b}"
+    let params = arch.init_params::<R>(&mut StdRng::seed_from_u64(21));
+    let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
+    let config = LearnerConfig {
+        learning_rate: 0.1,
+        lambda: 0.5,
+        reach: GradientReach::FullBptt,
+    };
+    let mut learner = Learner::new(
+        arch,
+        params,
+        head,
+        config,
+        vec![R::ZERO; 40],
+        batch,
+        horizon,
+    )
+    .with_shards(shards);
+    let loss = learner.gradient(&mut env, Actions::Sample(&mut StdRng::seed_from_u64(8)));
+    let grad = learner
+        .grad()
+        .iter()
+        .map(|g| g.to_f64().to_bits())
+        .collect();
+    (loss.to_bits(), learner.rollouts().actions.clone(), grad)
+}
+
+/// Row shards run the forward and backward passes of one batch on several threads:
+/// the sampled actions, the loss and the gradient are bit-identical for any shard count,
+/// in f64 and in the f32 that training uses.
+#[test]
+fn sharded_batches_give_the_same_rollout_and_gradient() {
+    for run in [sharded_run::<f64> as fn(usize) -> _, sharded_run::<f32>] {
+        let one = run(1);
+        assert!(one.2.iter().any(|&g| f64::from_bits(g).abs() > 1e-6));
+        for shards in [2, 3] {
+            let (loss, actions, grad) = run(shards);
+            assert_eq!(
+                actions, one.1,
+                "sampled actions differ with {shards} shards"
             );
+            assert_eq!(loss, one.0, "loss differs with {shards} shards");
+            for (i, (a, b)) in grad.iter().zip(&one.2).enumerate() {
+                assert_eq!(a, b, "parameter {i} differs with {shards} shards");
+            }
         }
     }
-    assert!(grad1.iter().any(|g| g.abs() > 1e-6));
 }

@@ -1,6 +1,7 @@
 //! One integration-test binary (so rerun and rapier link once), made of modules.
 
 mod common;
+mod fastmath;
 mod gradients;
 mod grid;
 mod inputs;

@@ -9,4 +9,4 @@ pub mod network;
 
 pub use adam::Adam;
 pub use heads::{ActionHead, Categorical, Gaussian};
-pub use network::{Activation, Architecture, GradientReach, ShardedTape, Tape, Workspace};
+pub use network::{Activation, Architecture, GradientReach, Tape, Workspace};

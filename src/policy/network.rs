@@ -157,22 +157,33 @@ impl Architecture {
 
 /// The forward pass of a batch over time, kept for BPTT.
 ///
-/// `inputs[t]` is `[y_t; m_{t-1}]` for every rollout; `outputs[l]` holds layer `l`'s
-/// activations for every step, so the update never recomputes the forward pass.
+/// Every buffer is `steps x batch x features`, row-major, whatever the number of row
+/// shards: a shard is a range of rollouts, whose rows are contiguous at each step, so
+/// shards compute disjoint pieces of the same buffers. `inputs[t]` is `[y_t; m_{t-1}]`;
+/// `outputs[l]` holds layer `l`'s activations, so the update never recomputes the
+/// forward pass.
 pub struct Tape<R> {
     batch: usize,
+    horizon: usize,
     steps: usize,
+    starts: Vec<usize>,
     inputs: Vec<R>,
     outputs: Vec<Vec<R>>,
     initial_memory: Vec<R>,
+    /// The parameters of this batch, each weight matrix transposed (`inputs x outputs`):
+    /// the GEMM packs a row-major right operand with a block copy, but gathers a
+    /// transposed one element by element, which cost a tenth of the forward pass.
+    params_t: Vec<R>,
 }
 
 impl<R: Real> Tape<R> {
-    /// An empty tape for `batch` rollouts of up to `horizon` steps.
+    /// An empty tape for `batch` rollouts of up to `horizon` steps, computed on one thread.
     pub fn new(arch: &Architecture, batch: usize, horizon: usize) -> Self {
         Tape {
             batch,
+            horizon,
             steps: 0,
+            starts: vec![0, batch],
             inputs: vec![R::ZERO; horizon * batch * arch.input_dim()],
             outputs: arch
                 .layers
@@ -180,18 +191,52 @@ impl<R: Real> Tape<R> {
                 .map(|l| vec![R::ZERO; horizon * batch * l.outputs])
                 .collect(),
             initial_memory: vec![R::ZERO; batch * arch.memory_dim],
+            params_t: vec![R::ZERO; arch.num_params],
         }
     }
 
-    /// Starts a new episode batch from the given initial memory (`batch x memory_dim`).
-    pub fn reset(&mut self, initial_memory: &[R]) {
+    /// Splits the rollouts into `shards` contiguous row ranges (at least 1, at most
+    /// one per rollout), each computed on its own thread.
+    ///
+    /// Every value on the tape, and the gradient of [`backward`], is bit-identical for
+    /// any shard count: each row's GEMM work is the same whichever thread does it, and
+    /// the sums over rows happen after the time loop in one fixed order.
+    pub fn with_shards(mut self, shards: usize) -> Self {
+        let s = shards.clamp(1, self.batch.max(1));
+        self.starts = (0..=s).map(|k| k * self.batch / s).collect();
+        self
+    }
+
+    /// Starts a new episode batch of the policy `params` from the given initial memory
+    /// (`batch x memory_dim`).
+    pub fn reset(&mut self, arch: &Architecture, params: &[R], initial_memory: &[R]) {
+        assert_eq!(
+            params.len(),
+            arch.num_params,
+            "parameter vector has the wrong size"
+        );
         self.initial_memory.copy_from_slice(initial_memory);
+        self.params_t.copy_from_slice(params);
+        for l in &arch.layers {
+            let w = &params[l.weight_offset..l.weight_offset + l.weight_len()];
+            let wt = &mut self.params_t[l.weight_offset..l.weight_offset + l.weight_len()];
+            for (o, row) in w.chunks_exact(l.inputs).enumerate() {
+                for (i, &v) in row.iter().enumerate() {
+                    wt[i * l.outputs + o] = v;
+                }
+            }
+        }
         self.steps = 0;
     }
 
     /// Number of rollouts.
     pub fn batch(&self) -> usize {
         self.batch
+    }
+
+    /// Number of threads the passes use.
+    pub fn shards(&self) -> usize {
+        self.starts.len() - 1
     }
 
     /// Number of steps recorded so far.
@@ -215,118 +260,158 @@ impl<R: Real> Tape<R> {
         self.output(arch, arch.layers.len() - 1, t)
     }
 
-    fn input(&self, arch: &Architecture, t: usize) -> &[R] {
-        let w = arch.input_dim() * self.batch;
-        &self.inputs[t * w..(t + 1) * w]
+    /// The memory `m_t` of rollout `i`.
+    pub fn memory_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
+        let d = arch.memory_dim;
+        &self.memory(arch, t)[i * d..(i + 1) * d]
     }
-}
 
-/// Scratch buffers for the backward pass, allocated once and reused every epoch.
-pub struct Workspace<R> {
-    upstream: Vec<Vec<R>>,
-    input_grad: Vec<R>,
-    carry: Vec<R>,
-}
+    /// The head output of rollout `i` at step `t`.
+    pub fn head_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
+        let hd = arch.head_dim();
+        &self.head(arch, t)[i * hd..(i + 1) * hd]
+    }
 
-impl<R: Real> Workspace<R> {
-    /// Buffers for `batch` rollouts.
-    pub fn new(arch: &Architecture, batch: usize) -> Self {
-        Workspace {
-            upstream: arch
-                .layers
-                .iter()
-                .map(|l| vec![R::ZERO; batch * l.outputs])
-                .collect(),
-            input_grad: vec![R::ZERO; batch * arch.input_dim()],
-            carry: vec![R::ZERO; batch * arch.memory_dim],
+    /// Layer `layer`'s input over every recorded step (`steps * batch x inputs`).
+    fn layer_inputs(&self, arch: &Architecture, layer: usize) -> &[R] {
+        let rows = self.steps * self.batch;
+        if layer == 0 {
+            &self.inputs[..rows * arch.input_dim()]
+        } else {
+            &self.outputs[layer - 1][..rows * arch.layers[layer].inputs]
         }
     }
+
+    /// Row range of shard `k`.
+    fn shard_rows(&self, k: usize) -> std::ops::Range<usize> {
+        self.starts[k]..self.starts[k + 1]
+    }
 }
 
-/// How far back the policy gradient flows through the memory chain.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GradientReach {
-    /// Exact gradient: backpropagation through the whole memory chain.
-    FullBptt,
-    /// The authors' maze code: `m_{t-1}` is treated as a recorded constant.
-    OneStep,
+/// Cuts `buf` into consecutive pieces of `rows[k] * width` elements.
+fn split_rows<'a, R>(mut buf: &'a mut [R], starts: &[usize], width: usize) -> Vec<&'a mut [R]> {
+    starts
+        .windows(2)
+        .map(|w| {
+            let (piece, rest) = std::mem::take(&mut buf).split_at_mut((w[1] - w[0]) * width);
+            buf = rest;
+            piece
+        })
+        .collect()
 }
 
-/// Runs one forward step for the whole batch and records it on the tape.
-///
-/// `obs` is `batch x obs_dim`. Returns the head output (`batch x head_dim`).
-pub fn forward_step<'t, R: Real>(
-    arch: &Architecture,
-    params: &[R],
-    tape: &'t mut Tape<R>,
-    obs: &[R],
-) -> &'t [R] {
-    let b = tape.batch;
-    let t = tape.steps;
+/// Runs one forward step of the policy given to [`Tape::reset`] for the whole batch
+/// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`.
+/// Returns the head output (`batch x head_dim`).
+pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs: &[R]) -> &'t [R] {
+    let (b, t) = (tape.batch, tape.steps);
     let (nin, nobs, nmem) = (arch.input_dim(), arch.obs_dim, arch.memory_dim);
+    let mem_layer = arch.memory_layer();
     assert_eq!(obs.len(), b * nobs, "observation batch has the wrong size");
-    assert!(
-        (t + 1) * b * nin <= tape.inputs.len(),
-        "tape horizon exceeded"
-    );
-    {
-        let mem_layer = arch.memory_layer();
-        let mem_width = b * nmem;
-        let (prev_outputs, input) = (&tape.outputs[mem_layer], &mut tape.inputs);
-        let prev: &[R] = if t == 0 {
-            &tape.initial_memory
-        } else {
-            &prev_outputs[(t - 1) * mem_width..t * mem_width]
-        };
-        let x = &mut input[t * b * nin..(t + 1) * b * nin];
-        for r in 0..b {
-            x[r * nin..r * nin + nobs].copy_from_slice(&obs[r * nobs..(r + 1) * nobs]);
-            x[r * nin + nobs..(r + 1) * nin].copy_from_slice(&prev[r * nmem..(r + 1) * nmem]);
+    assert!(t < tape.horizon, "tape horizon exceeded");
+    let Tape {
+        inputs,
+        outputs,
+        initial_memory,
+        starts,
+        params_t,
+        ..
+    } = tape;
+    let params: &[R] = params_t;
+    let x = &mut inputs[t * b * nin..(t + 1) * b * nin];
+    let mut prev: &[R] = initial_memory;
+    let mut outs: Vec<&mut [R]> = Vec::with_capacity(outputs.len());
+    for (li, o) in outputs.iter_mut().enumerate() {
+        let w = b * arch.layers[li].outputs;
+        let (before, rest) = o.split_at_mut(t * w);
+        if li == mem_layer && t > 0 {
+            prev = &before[(t - 1) * w..];
         }
+        outs.push(&mut rest[..w]);
     }
-    for (li, layer) in arch.layers.iter().enumerate() {
-        let (before, rest) = tape.outputs.split_at_mut(li);
-        let input: &[R] = if li == 0 {
-            &tape.inputs[t * b * nin..(t + 1) * b * nin]
-        } else {
-            let w = arch.layers[li - 1].outputs * b;
-            &before[li - 1][t * w..(t + 1) * w]
-        };
-        let out = &mut rest[0][t * b * layer.outputs..(t + 1) * b * layer.outputs];
-        dense_forward(layer, params, input, out, b);
+    if starts.len() == 2 {
+        forward_rows(arch, params, obs, prev, x, &mut outs);
+    } else {
+        let mut xs = split_rows(x, starts, nin);
+        let mut per_layer: Vec<Vec<&mut [R]>> = outs
+            .into_iter()
+            .zip(&arch.layers)
+            .map(|(o, l)| split_rows(o, starts, l.outputs))
+            .collect();
+        std::thread::scope(|scope| {
+            for k in (0..starts.len() - 1).rev() {
+                let rows = starts[k]..starts[k + 1];
+                let mut outs_k: Vec<&mut [R]> = per_layer
+                    .iter_mut()
+                    .map(|v| v.pop().expect("one piece per shard"))
+                    .collect();
+                let xk = xs.pop().expect("one piece per shard");
+                let obs_k = &obs[rows.start * nobs..rows.end * nobs];
+                let prev_k = &prev[rows.start * nmem..rows.end * nmem];
+                if k == 0 {
+                    forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k);
+                } else {
+                    scope.spawn(move || forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k));
+                }
+            }
+        });
     }
     tape.steps += 1;
     tape.head(arch, t)
 }
 
-fn dense_forward<R: Real>(layer: &Layer, params: &[R], input: &[R], out: &mut [R], batch: usize) {
-    let w = Mat::new(
+/// One step of the cell and head for a block of rows: `x <- [obs; prev]`, then every
+/// layer from `x` into `outs[l]`.
+fn forward_rows<R: Real>(
+    arch: &Architecture,
+    params: &[R],
+    obs: &[R],
+    prev: &[R],
+    x: &mut [R],
+    outs: &mut [&mut [R]],
+) {
+    let (nin, nobs, nmem) = (arch.input_dim(), arch.obs_dim, arch.memory_dim);
+    let rows = x.len() / nin;
+    for r in 0..rows {
+        x[r * nin..r * nin + nobs].copy_from_slice(&obs[r * nobs..(r + 1) * nobs]);
+        x[r * nin + nobs..(r + 1) * nin].copy_from_slice(&prev[r * nmem..(r + 1) * nmem]);
+    }
+    for (li, layer) in arch.layers.iter().enumerate() {
+        let (before, rest) = outs.split_at_mut(li);
+        let input: &[R] = if li == 0 { x } else { before[li - 1] };
+        dense_forward(layer, params, input, rest[0], rows);
+    }
+}
+
+fn weights<'p, R: Real>(layer: &Layer, params: &'p [R]) -> Mat<'p, R> {
+    Mat::new(
         &params[layer.weight_offset..layer.weight_offset + layer.weight_len()],
         layer.outputs,
         layer.inputs,
+    )
+}
+
+/// `out = act(input W^T + b)`, with `params_t` holding `W^T` (see [`Tape`]).
+fn dense_forward<R: Real>(layer: &Layer, params_t: &[R], input: &[R], out: &mut [R], batch: usize) {
+    let wt = Mat::new(
+        &params_t[layer.weight_offset..layer.weight_offset + layer.weight_len()],
+        layer.inputs,
+        layer.outputs,
     );
-    gemm(Mat::new(input, batch, layer.inputs), w.t(), R::ZERO, out);
-    if let Some(bo) = layer.bias_offset {
-        let bias = &params[bo..bo + layer.outputs];
-        for row in out.chunks_exact_mut(layer.outputs) {
-            for (o, &bv) in row.iter_mut().zip(bias) {
-                *o += bv;
-            }
+    gemm(Mat::new(input, batch, layer.inputs), wt, R::ZERO, out);
+    // Bias and activation row by row, while the row is still in L1.
+    let bias = layer
+        .bias_offset
+        .map(|bo| &params_t[bo..bo + layer.outputs]);
+    for row in out.chunks_exact_mut(layer.outputs) {
+        if let Some(bias) = bias {
+            row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
         }
-    }
-    match layer.activation {
-        Activation::Identity => {}
-        Activation::Tanh => out.iter_mut().for_each(|v| *v = v.tanh()),
-        Activation::Elu => out.iter_mut().for_each(|v| {
-            if *v <= R::ZERO {
-                *v = v.exp() - R::ONE;
-            }
-        }),
-        Activation::Softmax { beta } => {
-            let beta = R::from_f64(beta);
-            for row in out.chunks_exact_mut(layer.outputs) {
-                softmax_in_place(row, beta);
-            }
+        match layer.activation {
+            Activation::Identity => {}
+            Activation::Tanh => R::tanh_in_place(row),
+            Activation::Elu => R::elu_in_place(row),
+            Activation::Softmax { beta } => softmax_in_place(row, R::from_f64(beta)),
         }
     }
 }
@@ -373,11 +458,45 @@ fn activation_backward<R: Real>(act: Activation, out: &[R], grad: &mut [R], widt
     }
 }
 
-/// Backpropagation through time.
+/// Scratch buffers for the backward pass, allocated once and reused every epoch.
+pub struct Workspace<R> {
+    /// `dL/d(pre-activation)` of every cell layer at every step (`horizon x batch x
+    /// outputs`), kept so that each weight gradient is one GEMM after the time loop.
+    dz: Vec<Vec<R>>,
+    /// `dL/dm_t` arriving from step `t + 1` through the next cell input (`batch x memory_dim`).
+    carry: Vec<R>,
+}
+
+impl<R: Real> Workspace<R> {
+    /// Buffers for `batch` rollouts of up to `horizon` steps.
+    pub fn new(arch: &Architecture, batch: usize, horizon: usize) -> Self {
+        let cell = &arch.layers[..arch.layers.len() - 1];
+        Workspace {
+            dz: cell
+                .iter()
+                .map(|l| vec![R::ZERO; horizon * batch * l.outputs])
+                .collect(),
+            carry: vec![R::ZERO; batch * arch.memory_dim],
+        }
+    }
+}
+
+/// How far back the policy gradient flows through the memory chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GradientReach {
+    /// Exact gradient: backpropagation through the whole memory chain.
+    FullBptt,
+    /// The authors' maze code: `m_{t-1}` is treated as a recorded constant.
+    OneStep,
+}
+
+/// Backpropagation through time, on as many threads as the tape has shards.
 ///
 /// `head_grad` holds `dL/d(head output)` for every recorded step (`steps x batch x
-/// head_dim`); the parameter gradient is *added* to `grad`, because every weight is
-/// used at every step.
+/// head_dim`); the parameter gradient is *added* to `grad`. The time loop carries
+/// only the gradients w.r.t. activations (rows are independent, so shards run it in
+/// parallel); every weight gradient `sum_t dZ_t^T X_t` is then one GEMM over all
+/// `steps * batch` rows, split by output rows across the threads.
 pub fn backward<R: Real>(
     arch: &Architecture,
     params: &[R],
@@ -387,212 +506,173 @@ pub fn backward<R: Real>(
     ws: &mut Workspace<R>,
     grad: &mut [R],
 ) {
-    let b = tape.batch;
-    let steps = tape.steps;
-    let hd = arch.head_dim();
-    let nmem = arch.memory_dim;
-    let nobs = arch.obs_dim;
-    let nin = arch.input_dim();
-    let mem_layer = arch.memory_layer();
-    let nl = arch.layers.len();
+    let (b, steps) = (tape.batch, tape.steps);
+    let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
     assert_eq!(
         head_grad.len(),
         steps * b * hd,
         "head gradient has the wrong size"
     );
     ws.carry.iter_mut().for_each(|v| *v = R::ZERO);
+    let shards = tape.shards();
     for t in (0..steps).rev() {
-        ws.upstream[nl - 1].copy_from_slice(&head_grad[t * b * hd..(t + 1) * b * hd]);
-        for li in (0..nl).rev() {
-            let layer = &arch.layers[li];
-            let (lower, upper) = ws.upstream.split_at_mut(li);
-            let dz = &mut upper[0];
-            if li == mem_layer {
-                for (g, &c) in dz.iter_mut().zip(&ws.carry) {
-                    *g += c;
-                }
-            }
-            activation_backward(
-                layer.activation,
-                tape.output(arch, li, t),
-                dz,
-                layer.outputs,
-            );
-            let input: &[R] = if li == 0 {
-                tape.input(arch, t)
-            } else {
-                tape.output(arch, li - 1, t)
-            };
-            let dz_mat = Mat::new(dz.as_slice(), b, layer.outputs);
-            let gw = &mut grad[layer.weight_offset..layer.weight_offset + layer.weight_len()];
-            gemm(dz_mat.t(), Mat::new(input, b, layer.inputs), R::ONE, gw);
-            if let Some(bo) = layer.bias_offset {
-                let gb = &mut grad[bo..bo + layer.outputs];
-                for row in dz.chunks_exact(layer.outputs) {
-                    for (g, &d) in gb.iter_mut().zip(row) {
-                        *g += d;
-                    }
-                }
-            }
-            let w = Mat::new(
-                &params[layer.weight_offset..layer.weight_offset + layer.weight_len()],
-                layer.outputs,
-                layer.inputs,
-            );
-            let din: &mut Vec<R> = if li > 0 {
-                &mut lower[li - 1]
-            } else if reach == GradientReach::FullBptt {
-                &mut ws.input_grad
-            } else {
-                continue; // one-step truncation: m_{t-1} is a constant
-            };
-            gemm(dz_mat, w, R::ZERO, din);
-        }
-        if reach == GradientReach::FullBptt {
-            let dx = &ws.input_grad;
-            for r in 0..b {
-                ws.carry[r * nmem..(r + 1) * nmem]
-                    .copy_from_slice(&dx[r * nin + nobs..(r + 1) * nin]);
-            }
-        }
-    }
-}
-
-/// A batch's tape split into contiguous row shards, so that the forward and backward
-/// passes of one learner can run on several cores.
-///
-/// Every row's forward values are the same for any number of shards (each GEMM row
-/// is computed alone, with the same inner-dimension order); only the parameter
-/// gradient, a sum over rows, is added up shard by shard, so it matches across shard
-/// counts to rounding, and exactly for a given count.
-pub struct ShardedTape<R> {
-    tapes: Vec<Tape<R>>,
-    starts: Vec<usize>,
-    obs_dim: usize,
-}
-
-impl<R: Real> ShardedTape<R> {
-    /// `shards` shards (at least 1, at most one per rollout) for `batch` rollouts.
-    pub fn new(arch: &Architecture, batch: usize, horizon: usize, shards: usize) -> Self {
-        let s = shards.clamp(1, batch.max(1));
-        let starts: Vec<usize> = (0..=s).map(|k| k * batch / s).collect();
-        let tapes = starts
-            .windows(2)
-            .map(|w| Tape::new(arch, w[1] - w[0], horizon))
+        let mut dz: Vec<&mut [R]> = ws
+            .dz
+            .iter_mut()
+            .zip(&arch.layers)
+            .map(|(d, l)| &mut d[t * b * l.outputs..(t + 1) * b * l.outputs])
             .collect();
-        ShardedTape {
-            tapes,
-            starts,
-            obs_dim: arch.obs_dim,
+        let hg = &head_grad[t * b * hd..(t + 1) * b * hd];
+        if shards == 1 {
+            backward_rows(
+                arch,
+                params,
+                tape,
+                t,
+                0..b,
+                hg,
+                &mut dz,
+                &mut ws.carry,
+                reach,
+            );
+            continue;
         }
-    }
-
-    /// The shards.
-    pub fn shards(&self) -> &[Tape<R>] {
-        &self.tapes
-    }
-
-    /// First row of each shard, then the batch size.
-    pub fn starts(&self) -> &[usize] {
-        &self.starts
-    }
-
-    /// Steps recorded so far.
-    pub fn steps(&self) -> usize {
-        self.tapes[0].steps()
-    }
-
-    /// Starts a new episode batch (`initial_memory` is `batch x memory_dim`).
-    pub fn reset(&mut self, arch: &Architecture, initial_memory: &[R]) {
-        let d = arch.memory_dim;
-        for (k, tape) in self.tapes.iter_mut().enumerate() {
-            tape.reset(&initial_memory[self.starts[k] * d..self.starts[k + 1] * d]);
-        }
-    }
-
-    /// One forward step of every shard, the shards in parallel.
-    pub fn forward_step(&mut self, arch: &Architecture, params: &[R], obs: &[R]) {
-        let od = self.obs_dim;
-        let starts = &self.starts;
-        if self.tapes.len() == 1 {
-            forward_step(arch, params, &mut self.tapes[0], obs);
-            return;
-        }
+        let mut carries = split_rows(&mut ws.carry, &tape.starts, nmem);
+        let mut per_layer: Vec<Vec<&mut [R]>> = dz
+            .into_iter()
+            .zip(&arch.layers)
+            .map(|(d, l)| split_rows(d, &tape.starts, l.outputs))
+            .collect();
         std::thread::scope(|scope| {
-            let mut rest = self.tapes.iter_mut().enumerate();
-            let (_, first) = rest.next().expect("at least one shard");
-            for (k, tape) in rest {
-                let o = &obs[starts[k] * od..starts[k + 1] * od];
-                scope.spawn(move || {
-                    forward_step(arch, params, tape, o);
-                });
+            for k in (0..shards).rev() {
+                let rows = tape.shard_rows(k);
+                let mut dz_k: Vec<&mut [R]> = per_layer
+                    .iter_mut()
+                    .map(|v| v.pop().expect("one piece per shard"))
+                    .collect();
+                let carry_k = carries.pop().expect("one piece per shard");
+                let hg_k = &hg[rows.start * hd..rows.end * hd];
+                if k == 0 {
+                    backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach);
+                } else {
+                    scope.spawn(move || {
+                        backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach)
+                    });
+                }
             }
-            forward_step(arch, params, first, &obs[..starts[1] * od]);
         });
     }
+    weight_gradients(arch, tape, head_grad, ws, grad);
+}
 
-    fn locate(&self, i: usize) -> (usize, usize) {
-        let k = self.starts.partition_point(|&s| s <= i) - 1;
-        (k, i - self.starts[k])
-    }
-
-    /// The head output of rollout `i` at step `t`.
-    pub fn head_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
-        let (k, j) = self.locate(i);
-        let hd = arch.head_dim();
-        &self.tapes[k].head(arch, t)[j * hd..(j + 1) * hd]
-    }
-
-    /// The memory `m_t` of rollout `i`.
-    pub fn memory_row(&self, arch: &Architecture, t: usize, i: usize) -> &[R] {
-        let (k, j) = self.locate(i);
-        let d = arch.memory_dim;
-        &self.tapes[k].memory(arch, t)[j * d..(j + 1) * d]
+/// Step `t` of BPTT for the rows `rows`: from the head gradient and the carry to every
+/// cell layer's `dz` at `t`, and the new carry `dL/dm_{t-1}`.
+#[allow(clippy::too_many_arguments)]
+fn backward_rows<R: Real>(
+    arch: &Architecture,
+    params: &[R],
+    tape: &Tape<R>,
+    t: usize,
+    rows: std::ops::Range<usize>,
+    head_grad: &[R],
+    dz: &mut [&mut [R]],
+    carry: &mut [R],
+    reach: GradientReach,
+) {
+    let n = rows.len();
+    let nl = arch.layers.len();
+    let head = arch.head();
+    gemm(
+        Mat::new(head_grad, n, head.outputs),
+        weights(head, params),
+        R::ZERO,
+        dz[nl - 2],
+    );
+    for li in (0..nl - 1).rev() {
+        let layer = &arch.layers[li];
+        let (lower, upper) = dz.split_at_mut(li);
+        let d = &mut *upper[0];
+        if li == arch.memory_layer() {
+            d.iter_mut().zip(carry.iter()).for_each(|(g, &c)| *g += c);
+        }
+        let w = layer.outputs;
+        let out = &tape.output(arch, li, t)[rows.start * w..rows.end * w];
+        activation_backward(layer.activation, out, d, w);
+        let d = Mat::new(&*d, n, w);
+        if li > 0 {
+            gemm(d, weights(layer, params), R::ZERO, lower[li - 1]);
+        } else if reach == GradientReach::FullBptt {
+            // Only the memory half of the cell input needs a gradient.
+            let wm = weights(layer, params).columns(arch.obs_dim..layer.inputs);
+            gemm(d, wm, R::ZERO, carry);
+        }
     }
 }
 
-/// BPTT of every shard in parallel; the shards' parameter gradients are then added to
-/// `grad` in shard order. `head_grads[k]` is shard k's `steps x rows x head_dim` gradient.
-#[allow(clippy::too_many_arguments)]
-pub fn backward_sharded<R: Real>(
+/// `grad_W += sum_t dZ_t^T X_t` and `grad_b += sum_t 1^T dZ_t` for every layer, each as
+/// one product over all recorded rows, split by output rows across the tape's shards.
+fn weight_gradients<R: Real>(
     arch: &Architecture,
-    params: &[R],
-    tape: &ShardedTape<R>,
-    head_grads: &[Vec<R>],
-    reach: GradientReach,
-    ws: &mut [Workspace<R>],
-    shard_grads: &mut [Vec<R>],
+    tape: &Tape<R>,
+    head_grad: &[R],
+    ws: &Workspace<R>,
     grad: &mut [R],
 ) {
-    let shards = tape.shards();
-    if shards.len() == 1 {
-        backward(
-            arch,
-            params,
-            &shards[0],
-            &head_grads[0],
-            reach,
-            &mut ws[0],
-            grad,
-        );
-        return;
-    }
-    std::thread::scope(|scope| {
-        for (((t, hg), w), g) in shards
-            .iter()
-            .zip(head_grads)
-            .zip(ws.iter_mut())
-            .zip(shard_grads.iter_mut())
-        {
-            scope.spawn(move || {
-                g.iter_mut().for_each(|v| *v = R::ZERO);
-                backward(arch, params, t, hg, reach, w, g);
+    let rows = tape.steps * tape.batch;
+    for (li, layer) in arch.layers.iter().enumerate() {
+        let out = layer.outputs;
+        let dz = if li + 1 == arch.layers.len() {
+            head_grad
+        } else {
+            &ws.dz[li][..rows * out]
+        };
+        let x = tape.layer_inputs(arch, li);
+        let (gw, gb) = {
+            let (w, rest) = grad[layer.weight_offset..].split_at_mut(layer.weight_len());
+            let b = layer.bias_offset.map(|bo| {
+                let off = bo - layer.weight_offset - layer.weight_len();
+                &mut rest[off..off + out]
             });
+            (w, b)
+        };
+        // Blocks of at least 32 output rows, so that the head is not split.
+        let parts = tape.shards().min(out / 32).max(1);
+        let starts: Vec<usize> = (0..=parts).map(|k| k * out / parts).collect();
+        let gws = split_rows(gw, &starts, layer.inputs);
+        let mut gbs: Vec<Option<&mut [R]>> = match gb {
+            Some(g) => split_rows(g, &starts, 1).into_iter().map(Some).collect(),
+            None => (0..parts).map(|_| None).collect(),
+        };
+        let job = |k: usize, gw_k: &mut [R], gb_k: Option<&mut [R]>| {
+            let cols = starts[k]..starts[k + 1];
+            let dz_cols = Mat::new(dz, rows, out).columns(cols.clone());
+            gemm(dz_cols.t(), Mat::new(x, rows, layer.inputs), R::ONE, gw_k);
+            if let Some(gb_k) = gb_k {
+                for row in dz.chunks_exact(out) {
+                    gb_k.iter_mut()
+                        .zip(&row[cols.clone()])
+                        .for_each(|(g, &d)| *g += d);
+                }
+            }
+        };
+        if parts == 1 {
+            job(
+                0,
+                gws.into_iter().next().expect("one part"),
+                gbs.pop().flatten(),
+            );
+            continue;
         }
-    });
-    for g in shard_grads.iter() {
-        for (a, &b) in grad.iter_mut().zip(g) {
-            *a += b;
-        }
+        std::thread::scope(|scope| {
+            let job = &job;
+            for (k, gw_k) in gws.into_iter().enumerate().rev() {
+                let gb_k = gbs.pop().flatten();
+                if k == 0 {
+                    job(k, gw_k, gb_k);
+                } else {
+                    scope.spawn(move || job(k, gw_k, gb_k));
+                }
+            }
+        });
     }
 }

@@ -6,7 +6,7 @@ use crate::analysis::{effective_dimension, saliency, stats, MooreMachine, TraceS
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::policy::{Activation, Architecture, Categorical, ShardedTape};
+use crate::policy::{Activation, Architecture, Categorical, Tape};
 use crate::record::blueprint::{layout, LayoutSpec};
 use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
 use crate::report;
@@ -84,7 +84,7 @@ pub fn greedy_episode(
 ) -> GreedyEpisode {
     let mut env = GridBatch::new(grid, 1);
     let horizon = env.horizon();
-    let mut tape = ShardedTape::new(arch, 1, horizon, 1);
+    let mut tape = Tape::new(arch, 1, horizon);
     let mut out = Rollouts::new(1, horizon, OBS_DIM);
     let mut cells = Vec::with_capacity(horizon + 1);
     let mut labels = Vec::with_capacity(horizon + 1);

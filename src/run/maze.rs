@@ -10,7 +10,7 @@ use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::policy::{Activation, Architecture, Gaussian, GradientReach, ShardedTape};
+use crate::policy::{Activation, Architecture, Gaussian, GradientReach, Tape};
 use crate::record::Rgb;
 use crate::report;
 use crate::scenario::{EnvConfig, MazeConfig, MazeSet, Method, Mode, Scenario, SuiteConfig};
@@ -73,12 +73,13 @@ pub fn head(cfg: &MazeConfig) -> Gaussian {
 }
 
 /// Everything that decides what training produces for one method; its hash names the
-/// checkpoint folder, so any change to it trains anew.
+/// checkpoint folder, so any change to it trains anew. The version counts changes to
+/// the trainer's numerics (v2: vectorised tanh/ELU and whole-batch weight gradients).
 pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
     let t = &scenario.train;
     let lambda = super::learner_config(t, method).lambda;
     format!(
-        "amr maze training v1\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
+        "amr maze training v2\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
         scenario.policy, t.epochs, t.rollouts, t.learning_rate, t.gradient
     )
 }
@@ -338,7 +339,7 @@ pub fn evaluate(
         suite_starts(cfg, suite, n),
     );
     env.trace(n);
-    let mut tape = ShardedTape::new(arch, n, cfg.horizon, 1);
+    let mut tape = Tape::new(arch, n, cfg.horizon);
     let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
     let k = detailed.min(n);
     let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];

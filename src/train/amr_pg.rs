@@ -13,9 +13,7 @@ use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::network::{
-    backward_sharded, Architecture, GradientReach, ShardedTape, Workspace,
-};
+use crate::policy::network::{backward, Architecture, GradientReach, Tape, Workspace};
 use crate::policy::{ActionHead, Adam};
 use rand::Rng;
 
@@ -87,11 +85,10 @@ pub struct Learner<R, H: ActionHead> {
     /// `m_{-1}` for one episode.
     pub initial_memory: Vec<R>,
     adam: Adam<R>,
-    tape: ShardedTape<R>,
-    ws: Vec<Workspace<R>>,
+    tape: Tape<R>,
+    ws: Workspace<R>,
     grad: Vec<R>,
-    shard_grads: Vec<Vec<R>>,
-    head_grads: Vec<Vec<R>>,
+    head_grad: Vec<R>,
     horizon: usize,
     weights: Vec<f64>,
     rollouts: Rollouts<H::Action, R>,
@@ -116,11 +113,10 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         let batch_memory = initial_memory.repeat(batch);
         Learner {
             adam: Adam::new(arch.num_params, config.learning_rate),
-            tape: ShardedTape::new(&arch, batch, horizon, 1),
-            ws: vec![Workspace::new(&arch, batch)],
+            tape: Tape::new(&arch, batch, horizon),
+            ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
-            shard_grads: Vec::new(),
-            head_grads: vec![vec![R::ZERO; horizon * batch * arch.head_dim()]],
+            head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
             horizon,
             weights: vec![0.0; batch],
             rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
@@ -134,26 +130,10 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         }
     }
 
-    /// Splits every batch into `shards` row blocks whose forward and backward passes
-    /// run on their own threads (see [`ShardedTape`] for what stays identical).
+    /// Runs the forward and backward passes on `shards` threads, each a block of rows
+    /// (see [`Tape::with_shards`]: the results do not depend on the count).
     pub fn with_shards(mut self, shards: usize) -> Self {
-        let batch = self.rollouts.batch;
-        self.tape = ShardedTape::new(&self.arch, batch, self.horizon, shards);
-        let rows: Vec<usize> = self.tape.starts().windows(2).map(|w| w[1] - w[0]).collect();
-        self.ws = rows
-            .iter()
-            .map(|&r| Workspace::new(&self.arch, r))
-            .collect();
-        let hd = self.arch.head_dim();
-        self.head_grads = rows
-            .iter()
-            .map(|&r| vec![R::ZERO; self.horizon * r * hd])
-            .collect();
-        self.shard_grads = if rows.len() > 1 {
-            vec![vec![R::ZERO; self.arch.num_params]; rows.len()]
-        } else {
-            Vec::new()
-        };
+        self.tape = Tape::new(&self.arch, self.rollouts.batch, self.horizon).with_shards(shards);
         self
     }
 
@@ -207,16 +187,15 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             &self.tape,
             &self.rollouts,
             &self.weights,
-            &mut self.head_grads,
+            &mut self.head_grad,
         );
-        backward_sharded(
+        backward(
             &self.arch,
             &self.params,
             &self.tape,
-            &self.head_grads,
+            &self.head_grad[..self.tape.steps() * self.rollouts.batch * self.arch.head_dim()],
             self.config.reach,
             &mut self.ws,
-            &mut self.shard_grads,
             &mut self.grad,
         );
         // ...plus lambda times the gradient of the AMR regulariser.
@@ -277,41 +256,36 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     }
 }
 
-/// Fills each shard's head gradient with `d/dz` of
+/// Fills the head gradient (`steps x batch x head_dim`) with `d/dz` of
 /// `mean_n sum_t chosen * log pi(u_t^n | z_t^n) * w_n` and returns that surrogate loss.
 /// Forced actions (after the goal or a collision) were not drawn from the policy and
 /// contribute nothing.
 pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
     arch: &Architecture,
     head: &H,
-    tape: &ShardedTape<R>,
+    tape: &Tape<R>,
     rollouts: &Rollouts<H::Action, R>,
     weights: &[f64],
-    head_grads: &mut [Vec<R>],
+    head_grad: &mut [R],
 ) -> f64 {
     let b = rollouts.batch;
     let hd = arch.head_dim();
     let inv_n = 1.0 / b as f64;
     let mut loss = 0.0;
-    let starts = tape.starts();
-    for (k, (shard, g)) in tape.shards().iter().zip(head_grads.iter_mut()).enumerate() {
-        let rows = starts[k + 1] - starts[k];
-        for t in 0..shard.steps() {
-            let z = shard.head(arch, t);
-            let g = &mut g[t * rows * hd..(t + 1) * rows * hd];
-            g.iter_mut().for_each(|v| *v = R::ZERO);
-            for j in 0..rows {
-                let i = starts[k] + j;
-                let idx = t * b + i;
-                if !rollouts.chosen[idx] || weights[i] == 0.0 {
-                    continue;
-                }
-                let zi = &z[j * hd..(j + 1) * hd];
-                let u = rollouts.actions[idx];
-                let w = weights[i] * inv_n;
-                loss += head.log_prob(zi, u).to_f64() * w;
-                head.add_grad_log_prob(zi, u, R::from_f64(w), &mut g[j * hd..(j + 1) * hd]);
+    for t in 0..tape.steps() {
+        let z = tape.head(arch, t);
+        let g = &mut head_grad[t * b * hd..(t + 1) * b * hd];
+        g.iter_mut().for_each(|v| *v = R::ZERO);
+        for i in 0..b {
+            let idx = t * b + i;
+            if !rollouts.chosen[idx] || weights[i] == 0.0 {
+                continue;
             }
+            let zi = &z[i * hd..(i + 1) * hd];
+            let u = rollouts.actions[idx];
+            let w = weights[i] * inv_n;
+            loss += head.log_prob(zi, u).to_f64() * w;
+            head.add_grad_log_prob(zi, u, R::from_f64(w), &mut g[i * hd..(i + 1) * hd]);
         }
     }
     loss

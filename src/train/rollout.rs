@@ -2,7 +2,7 @@
 
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::network::{Architecture, ShardedTape};
+use crate::policy::network::{forward_step, Architecture, Tape};
 use crate::policy::ActionHead;
 use rand::Rng;
 use std::time::{Duration, Instant};
@@ -77,7 +77,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
     head: &H,
     arch: &Architecture,
     params: &[R],
-    tape: &mut ShardedTape<R>,
+    tape: &mut Tape<R>,
     initial_memory: &[R],
     mut actions: Actions<G, E::Action>,
     out: &mut Rollouts<E::Action, R>,
@@ -92,7 +92,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         env.reset(i);
     }
     after_step(0, env);
-    tape.reset(arch, initial_memory);
+    tape.reset(arch, params, initial_memory);
     for t in 0..env.horizon() {
         for i in 0..n {
             env.observe(i, &mut out.obs[i * od..(i + 1) * od]);
@@ -101,7 +101,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             *r = R::from_f64(v as f64);
         }
         sim += lap(&mut clock);
-        tape.forward_step(arch, params, &out.obs_r);
+        forward_step(arch, tape, &out.obs_r);
         for i in 0..n {
             let z = tape.head_row(arch, t, i);
             let k = t * n + i;

@@ -1,0 +1,89 @@
+//! The vectorised f32 activations against f64 references over their whole range.
+
+use amr::fastmath;
+
+/// Distance in units in the last place of `want` (rounded to f32).
+fn ulps(got: f32, want: f64) -> f64 {
+    let w = want as f32;
+    let spacing = (f32::from_bits(w.abs().to_bits() + 1) - w.abs()) as f64;
+    (got as f64 - want).abs() / spacing
+}
+
+/// Every 97th f32 from -20 to 20, plus the neighbourhood of 0 at all scales.
+fn samples() -> Vec<f32> {
+    let mut xs: Vec<f32> = (-20_000_000..=20_000_000)
+        .step_by(97)
+        .map(|i| i as f32 * 1e-6)
+        .collect();
+    for e in -40..0 {
+        let x = 2f32.powi(e) * 1.37;
+        xs.push(x);
+        xs.push(-x);
+    }
+    xs
+}
+
+#[test]
+fn tanh_is_within_three_ulp_and_saturates_to_one() {
+    let mut worst = (0.0, 0.0f32);
+    let xs = samples();
+    let mut got = xs.clone();
+    fastmath::tanh_in_place(&mut got);
+    for (&x, &y) in xs.iter().zip(&got) {
+        let e = ulps(y, (x as f64).tanh());
+        if e > worst.0 {
+            worst = (e, x);
+        }
+        assert_eq!(y, fastmath::tanh(x), "slice and scalar forms differ at {x}");
+    }
+    eprintln!("tanh: worst {} ulp at {}", worst.0, worst.1);
+    assert!(worst.0 <= 3.0, "tanh off by {} ulp at {}", worst.0, worst.1);
+    assert_eq!(fastmath::tanh(30.0), 1.0);
+    assert_eq!(fastmath::tanh(-f32::INFINITY), -1.0);
+    assert_eq!(fastmath::tanh(0.0), 0.0);
+    assert!(
+        fastmath::tanh(f32::NAN).is_nan(),
+        "NaN must survive for the finiteness checks"
+    );
+}
+
+#[test]
+fn elu_is_within_three_ulp_and_exact_for_positive_inputs() {
+    let xs = samples();
+    let mut got = xs.clone();
+    fastmath::elu_in_place(&mut got);
+    let mut worst = (0.0, 0.0f32);
+    for (&x, &y) in xs.iter().zip(&got) {
+        if x > 0.0 {
+            assert_eq!(y, x);
+            continue;
+        }
+        let e = ulps(y, (x as f64).exp_m1());
+        if e > worst.0 {
+            worst = (e, x);
+        }
+    }
+    eprintln!("elu: worst {} ulp at {}", worst.0, worst.1);
+    assert!(worst.0 <= 3.0, "elu off by {} ulp at {}", worst.0, worst.1);
+    assert_eq!(fastmath::elu(-200.0), -1.0);
+    assert!(fastmath::elu(f32::NAN).is_nan());
+}
+
+#[test]
+fn expm1_is_within_three_ulp_between_the_clamps() {
+    let mut worst = (0.0, 0.0f32);
+    for i in -87_000..88_000 {
+        let x = i as f32 * 1e-3 + 3.1e-4;
+        let e = ulps(fastmath::expm1(x), (x as f64).exp_m1());
+        if e > worst.0 {
+            worst = (e, x);
+        }
+    }
+    eprintln!("expm1: worst {} ulp at {}", worst.0, worst.1);
+    assert!(
+        worst.0 <= 3.0,
+        "expm1 off by {} ulp at {}",
+        worst.0,
+        worst.1
+    );
+}
