@@ -22,6 +22,8 @@ pub struct BenchOptions {
     pub scenarios: std::path::PathBuf,
     /// Skip the PyTorch reference even if torch is importable.
     pub no_torch: bool,
+    /// The Python interpreter that runs the PyTorch reference.
+    pub python: std::path::PathBuf,
 }
 
 fn secs(d: Duration) -> f64 {
@@ -195,6 +197,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         return Ok(());
     }
     torch_reference(
+        &options.python,
         Path::new("benches/reference/torch_update.py"),
         batch,
         horizon,
@@ -247,18 +250,22 @@ fn time_epochs(
 }
 
 fn torch_reference(
+    python: &Path,
     script: &Path,
     batch: usize,
     horizon: usize,
     s: &Scenario,
     ours: f64,
 ) -> Result<()> {
-    let has_torch = std::process::Command::new("python3")
+    let has_torch = std::process::Command::new(python)
         .args(["-c", "import torch"])
         .output()
         .is_ok_and(|o| o.status.success());
     if !has_torch {
-        println!("\nPyTorch reference: skipped (python3 -c 'import torch' fails; pip install torch to compare)");
+        println!(
+            "\nPyTorch reference: skipped ({} -c 'import torch' fails; pip install torch, or pass --python)",
+            python.display()
+        );
         return Ok(());
     }
     if !script.exists() {
@@ -268,7 +275,7 @@ fn torch_reference(
         );
         return Ok(());
     }
-    let out = std::process::Command::new("python3")
+    let out = std::process::Command::new(python)
         .arg(script)
         .args([
             "--batch",
@@ -290,8 +297,9 @@ fn torch_reference(
         .and_then(|v| v.trim().parse().ok());
     match update {
         Some(t) => println!(
-            "  ratio ours (whole epoch) / PyTorch (update only): {:.2}",
-            ours / t
+            "  ours, whole epoch on every core: {ours:.3} s; PyTorch, update alone (forward with autograd, backward, Adam): {t:.3} s\n  ours / PyTorch = {:.2} (PyTorch takes {:.2}x our time)",
+            ours / t,
+            t / ours
         ),
         None => println!(
             "  (no update_seconds line: {})",

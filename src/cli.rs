@@ -64,6 +64,9 @@ pub enum Command {
         /// Do not run the PyTorch reference.
         #[arg(long)]
         no_torch: bool,
+        /// Python interpreter for the PyTorch reference (one with torch installed).
+        #[arg(long, default_value = "python3")]
+        python: PathBuf,
     },
     /// Print the per-seed results stored in a recording (read back with rerun's reader).
     Results {
@@ -122,10 +125,12 @@ pub fn execute(cli: Cli) -> Result<()> {
             reps,
             scenarios,
             no_torch,
+            python,
         } => crate::bench::run(&crate::bench::BenchOptions {
             reps: reps.max(1),
             scenarios,
             no_torch,
+            python,
         }),
         Command::Results { recording } => results(&recording),
     }

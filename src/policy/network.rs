@@ -174,6 +174,8 @@ pub struct Tape<R> {
     /// the GEMM packs a row-major right operand with a block copy, but gathers a
     /// transposed one element by element, which cost a tenth of the forward pass.
     params_t: Vec<R>,
+    /// Threads for shards 1.. (shard 0 runs on the caller); `None` with one shard.
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl<R: Real> Tape<R> {
@@ -192,6 +194,7 @@ impl<R: Real> Tape<R> {
                 .collect(),
             initial_memory: vec![R::ZERO; batch * arch.memory_dim],
             params_t: vec![R::ZERO; arch.num_params],
+            pool: None,
         }
     }
 
@@ -204,6 +207,14 @@ impl<R: Real> Tape<R> {
     pub fn with_shards(mut self, shards: usize) -> Self {
         let s = shards.clamp(1, self.batch.max(1));
         self.starts = (0..=s).map(|k| k * self.batch / s).collect();
+        self.pool = (s > 1).then(|| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(s - 1)
+                .thread_name(|i| format!("amr-shard-{}", i + 1))
+                .build()
+                .expect("cannot start the row-shard threads");
+            std::sync::Arc::new(pool)
+        });
         self
     }
 
@@ -315,6 +326,7 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         initial_memory,
         starts,
         params_t,
+        pool,
         ..
     } = tape;
     let params: &[R] = params_t;
@@ -338,7 +350,8 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
             .zip(&arch.layers)
             .map(|(o, l)| split_rows(o, starts, l.outputs))
             .collect();
-        std::thread::scope(|scope| {
+        let pool = pool.as_ref().expect("several shards have a pool");
+        pool.in_place_scope(|scope| {
             for k in (0..starts.len() - 1).rev() {
                 let rows = starts[k]..starts[k + 1];
                 let mut outs_k: Vec<&mut [R]> = per_layer
@@ -351,7 +364,8 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
                 if k == 0 {
                     forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k);
                 } else {
-                    scope.spawn(move || forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k));
+                    scope
+                        .spawn(move |_| forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k));
                 }
             }
         });
@@ -543,7 +557,8 @@ pub fn backward<R: Real>(
             .zip(&arch.layers)
             .map(|(d, l)| split_rows(d, &tape.starts, l.outputs))
             .collect();
-        std::thread::scope(|scope| {
+        let pool = tape.pool.as_ref().expect("several shards have a pool");
+        pool.in_place_scope(|scope| {
             for k in (0..shards).rev() {
                 let rows = tape.shard_rows(k);
                 let mut dz_k: Vec<&mut [R]> = per_layer
@@ -555,7 +570,7 @@ pub fn backward<R: Real>(
                 if k == 0 {
                     backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach);
                 } else {
-                    scope.spawn(move || {
+                    scope.spawn(move |_| {
                         backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach)
                     });
                 }
@@ -663,14 +678,15 @@ fn weight_gradients<R: Real>(
             );
             continue;
         }
-        std::thread::scope(|scope| {
+        let pool = tape.pool.as_ref().expect("several shards have a pool");
+        pool.in_place_scope(|scope| {
             let job = &job;
             for (k, gw_k) in gws.into_iter().enumerate().rev() {
                 let gb_k = gbs.pop().flatten();
                 if k == 0 {
                     job(k, gw_k, gb_k);
                 } else {
-                    scope.spawn(move || job(k, gw_k, gb_k));
+                    scope.spawn(move |_| job(k, gw_k, gb_k));
                 }
             }
         });
