@@ -65,9 +65,10 @@ fn gemm_peak(m: usize, k: usize, n: usize, reps: usize) -> f64 {
     summary(rates).2
 }
 
-fn peak_rss_mb() -> Option<f64> {
+/// A `/proc/self/status` memory figure (`VmHWM`: peak, `VmRSS`: now) in MB.
+fn status_mb(field: &str) -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = s.lines().find(|l| l.starts_with(field))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
 }
@@ -108,14 +109,20 @@ pub fn run(options: &BenchOptions) -> Result<()> {
 
     let sets = MazeSets::new(cfg);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let rss_before = peak_rss_mb();
+    let rss_before = status_mb("VmHWM:");
+    let mut growth = Vec::new();
     let mut one_thread_median = 0.0;
     let mut medians = Vec::new();
     for shards in [1, cores] {
         if shards == 1 && !medians.is_empty() {
             break;
         }
-        let (times, totals) = time_epochs(&s, cfg, &arch, &sets, shards, options.reps)?;
+        let Timed {
+            phases: times,
+            totals,
+            rss,
+        } = time_epochs(&s, cfg, &arch, &sets, shards, options.reps)?;
+        growth.push(rss);
         let phase = |f: &dyn Fn(&PhaseTimes) -> Duration| {
             summary(times.iter().map(|p| secs(f(p))).collect())
         };
@@ -154,9 +161,16 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         s.train.epochs,
         one_thread_median * s.train.epochs as f64 / 60.0,
     );
-    let rss_after = peak_rss_mb();
+    let rss_after = status_mb("VmHWM:");
     if let (Some(a), Some(b)) = (rss_before, rss_after) {
-        println!("  peak RSS: {b:.0} MB (before the timed epochs: {a:.0} MB)");
+        println!("  peak RSS: {b:.0} MB (before the first learner existed: {a:.0} MB)");
+    }
+    for (shards, (warm, last)) in [1, cores].iter().zip(&growth) {
+        if let (Some(w), Some(l)) = (warm, last) {
+            println!(
+                "  resident memory, {shards} thread(s): {w:.0} MB after the warm-up epoch, {l:.0} MB after the timed ones"
+            );
+        }
     }
     let med = medians.last().map_or(one_thread_median, |m| m.1);
 
@@ -206,7 +220,16 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     )
 }
 
-/// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row shards.
+/// What [`time_epochs`] measured.
+struct Timed {
+    phases: Vec<PhaseTimes>,
+    totals: Vec<f64>,
+    /// Resident MB after the warm-up epoch and after the last one.
+    rss: (Option<f64>, Option<f64>),
+}
+
+/// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row
+/// shards; also the resident memory after the warm-up and after the last epoch.
 fn time_epochs(
     s: &Scenario,
     cfg: &crate::scenario::MazeConfig,
@@ -214,7 +237,7 @@ fn time_epochs(
     sets: &MazeSets,
     shards: usize,
     reps: usize,
-) -> Result<(Vec<PhaseTimes>, Vec<f64>)> {
+) -> Result<Timed> {
     let (batch, horizon) = (s.train.rollouts, cfg.horizon);
     let mut rng = StdRng::seed_from_u64(0);
     let params = arch.init_params::<f32>(&mut rng);
@@ -236,6 +259,7 @@ fn time_epochs(
         starts,
     );
     let (mut times, mut totals) = (Vec::new(), Vec::new());
+    let mut warm = None;
     for rep in 0..=reps {
         let t = Instant::now();
         let st = learner
@@ -244,9 +268,15 @@ fn time_epochs(
         if rep > 0 {
             totals.push(secs(t.elapsed()));
             times.push(st.times);
+        } else {
+            warm = status_mb("VmRSS:");
         }
     }
-    Ok((times, totals))
+    Ok(Timed {
+        phases: times,
+        totals,
+        rss: (warm, status_mb("VmRSS:")),
+    })
 }
 
 fn torch_reference(

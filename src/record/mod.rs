@@ -297,14 +297,23 @@ impl Recorder {
         values: &[Vec<f64>],
         color: Rgb,
     ) -> Result<()> {
-        for (&e, v) in epochs.iter().zip(values) {
-            self.rec().set_time_sequence(paths::EPOCH, e);
-            self.rec()
-                .log(entity, &bars(v, color))
-                .map_err(Error::recording)?;
-        }
-        self.rec().reset_time();
-        Ok(())
+        // One columnar call: a `log` per snapshot cost more than all the other grid data.
+        let n = epochs.len().min(values.len());
+        let color = Color::from_rgb(color[0], color[1], color[2]);
+        let charts = BarChart::update_fields()
+            .with_many_values(
+                values[..n]
+                    .iter()
+                    .map(|v| v.iter().map(|&x| x as f32).collect::<Vec<f32>>()),
+            )
+            .with_many_color(std::iter::repeat_n(color, n));
+        self.rec()
+            .send_columns(
+                entity,
+                [TimeColumn::new_sequence(paths::EPOCH, epochs[..n].to_vec())],
+                charts.columns_of_unit_batches().map_err(Error::recording)?,
+            )
+            .map_err(Error::recording)
     }
 
     /// Logs a static directed graph with fixed node positions.
