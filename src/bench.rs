@@ -216,8 +216,22 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         batch,
         horizon,
         &s,
-        med,
+        Ours {
+            epoch: med,
+            flops: f_fwd + f_bwd,
+            peak_all_cores: peak * cores as f64,
+        },
     )
+}
+
+/// Our side of the comparison with PyTorch.
+struct Ours {
+    /// Median epoch on every core, seconds.
+    epoch: f64,
+    /// Floating-point operations of one update.
+    flops: f64,
+    /// The one-thread GEMM peak times the number of cores, GFLOP/s.
+    peak_all_cores: f64,
 }
 
 /// What [`time_epochs`] measured.
@@ -285,7 +299,7 @@ fn torch_reference(
     batch: usize,
     horizon: usize,
     s: &Scenario,
-    ours: f64,
+    ours: Ours,
 ) -> Result<()> {
     let has_torch = std::process::Command::new(python)
         .args(["-c", "import torch"])
@@ -325,12 +339,21 @@ fn torch_reference(
         .lines()
         .find_map(|l| l.strip_prefix("update_seconds "))
         .and_then(|v| v.trim().parse().ok());
+    let ours_epoch = ours.epoch;
     match update {
-        Some(t) => println!(
-            "  ours, whole epoch on every core: {ours:.3} s; PyTorch, update alone (forward with autograd, backward, Adam): {t:.3} s\n  ours / PyTorch = {:.2} (PyTorch takes {:.2}x our time)",
-            ours / t,
-            t / ours
-        ),
+        Some(t) => {
+            println!(
+            "  ours, whole epoch on every core: {ours_epoch:.3} s; PyTorch, update alone (forward with autograd, backward, Adam): {t:.3} s\n  ours / PyTorch = {:.2} (PyTorch takes {:.2}x our time)",
+                ours_epoch / t,
+                t / ours_epoch
+            );
+            // Half of PyTorch's time, at our FLOP count, against what the cores can do.
+            let needed = ours.flops / (t / 2.0) / 1e9;
+            println!(
+                "  twice PyTorch's speed would need {needed:.0} GFLOP/s in the update alone; the cores' GEMM peak is {:.0} GFLOP/s",
+                ours.peak_all_cores
+            );
+        }
         None => println!(
             "  (no update_seconds line: {})",
             String::from_utf8_lossy(&out.stderr).trim()
