@@ -329,7 +329,7 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         pool,
         ..
     } = tape;
-    let params: &[R] = params_t;
+    let params_t: &[R] = params_t;
     let x = &mut inputs[t * b * nin..(t + 1) * b * nin];
     let mut prev: &[R] = initial_memory;
     let mut outs: Vec<&mut [R]> = Vec::with_capacity(outputs.len());
@@ -342,7 +342,7 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         outs.push(&mut rest[..w]);
     }
     if starts.len() == 2 {
-        forward_rows(arch, params, obs, prev, x, &mut outs);
+        forward_rows(arch, params_t, obs, prev, x, &mut outs);
     } else {
         let mut xs = split_rows(x, starts, nin);
         let mut per_layer: Vec<Vec<&mut [R]>> = outs
@@ -362,10 +362,11 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
                 let obs_k = &obs[rows.start * nobs..rows.end * nobs];
                 let prev_k = &prev[rows.start * nmem..rows.end * nmem];
                 if k == 0 {
-                    forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k);
+                    forward_rows(arch, params_t, obs_k, prev_k, xk, &mut outs_k);
                 } else {
-                    scope
-                        .spawn(move |_| forward_rows(arch, params, obs_k, prev_k, xk, &mut outs_k));
+                    scope.spawn(move |_| {
+                        forward_rows(arch, params_t, obs_k, prev_k, xk, &mut outs_k)
+                    });
                 }
             }
         });
@@ -375,10 +376,10 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
 }
 
 /// One step of the cell and head for a block of rows: `x <- [obs; prev]`, then every
-/// layer from `x` into `outs[l]`.
+/// layer from `x` into `outs[l]`, with the transposed weights `params_t` (see [`Tape`]).
 fn forward_rows<R: Real>(
     arch: &Architecture,
-    params: &[R],
+    params_t: &[R],
     obs: &[R],
     prev: &[R],
     x: &mut [R],
@@ -393,7 +394,7 @@ fn forward_rows<R: Real>(
     for (li, layer) in arch.layers.iter().enumerate() {
         let (before, rest) = outs.split_at_mut(li);
         let input: &[R] = if li == 0 { x } else { before[li - 1] };
-        dense_forward(layer, params, input, rest[0], rows);
+        dense_forward(layer, params_t, input, rest[0], rows);
     }
 }
 
