@@ -5,7 +5,9 @@
 //! layer is the memory layer, whose bias-free weight matrix is `W_m`; a linear head
 //! maps `m_t` to the parameters of the action distribution. Every matrix is
 //! row-major `outputs x inputs`, and every batch is row-major `rollouts x features`,
-//! so each layer at each step is one GEMM over the whole batch.
+//! so each layer at each step is one GEMM over the whole batch. BPTT carries only the
+//! activation gradients through time; each weight gradient is one GEMM over every
+//! recorded row afterwards, which is both faster and independent of the row shards.
 
 use crate::linalg::{gemm, Mat, Real};
 use rand::Rng;
