@@ -206,7 +206,7 @@ impl<R: Real> Tape<R> {
     /// Every value on the tape, and the gradient of [`backward`], is bit-identical for
     /// any shard count: each row's GEMM work is the same whichever thread does it, and
     /// the sums over rows happen after the time loop in one fixed order.
-    pub fn with_shards(mut self, shards: usize) -> Self {
+    pub fn set_shards(&mut self, shards: usize) {
         let s = shards.clamp(1, self.batch.max(1));
         self.starts = (0..=s).map(|k| k * self.batch / s).collect();
         self.pool = (s > 1).then(|| {
@@ -217,7 +217,6 @@ impl<R: Real> Tape<R> {
                 .expect("cannot start the row-shard threads");
             std::sync::Arc::new(pool)
         });
-        self
     }
 
     /// Starts a new episode batch of the policy `params` from the given initial memory
@@ -313,6 +312,45 @@ fn split_rows<'a, R>(mut buf: &'a mut [R], starts: &[usize], width: usize) -> Ve
         .collect()
 }
 
+/// Regroups one list of row pieces per layer into one list of layer pieces per shard.
+fn by_shard<'a, R>(per_layer: Vec<Vec<&'a mut [R]>>, shards: usize) -> Vec<Vec<&'a mut [R]>> {
+    let mut out: Vec<Vec<&mut [R]>> = (0..shards)
+        .map(|_| Vec::with_capacity(per_layer.len()))
+        .collect();
+    for layer in per_layer {
+        for (k, piece) in layer.into_iter().enumerate() {
+            out[k].push(piece);
+        }
+    }
+    out
+}
+
+/// Runs `job(k, piece)` for every shard's piece: piece 0 on the calling thread, the
+/// others on the tape's pool (all on the caller when there is no pool).
+fn on_shards<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    pieces: Vec<T>,
+    job: impl Fn(usize, T) + Sync,
+) {
+    let mut pieces = pieces.into_iter().enumerate();
+    let Some((_, first)) = pieces.next() else {
+        return;
+    };
+    match pool {
+        Some(pool) if pieces.len() > 0 => pool.in_place_scope(|scope| {
+            let job = &job;
+            for (k, piece) in pieces {
+                scope.spawn(move |_| job(k, piece));
+            }
+            job(0, first);
+        }),
+        _ => {
+            job(0, first);
+            pieces.for_each(|(k, piece)| job(k, piece));
+        }
+    }
+}
+
 /// Runs one forward step of the policy given to [`Tape::reset`] for the whole batch
 /// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`.
 /// Returns the head output (`batch x head_dim`).
@@ -343,36 +381,22 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         }
         outs.push(&mut rest[..w]);
     }
-    if starts.len() == 2 {
-        forward_rows(arch, params_t, obs, prev, x, &mut outs);
-    } else {
-        let mut xs = split_rows(x, starts, nin);
-        let mut per_layer: Vec<Vec<&mut [R]>> = outs
-            .into_iter()
+    let starts: &[usize] = starts;
+    let xs = split_rows(x, starts, nin);
+    let outs = by_shard(
+        outs.into_iter()
             .zip(&arch.layers)
             .map(|(o, l)| split_rows(o, starts, l.outputs))
-            .collect();
-        let pool = pool.as_ref().expect("several shards have a pool");
-        pool.in_place_scope(|scope| {
-            for k in (0..starts.len() - 1).rev() {
-                let rows = starts[k]..starts[k + 1];
-                let mut outs_k: Vec<&mut [R]> = per_layer
-                    .iter_mut()
-                    .map(|v| v.pop().expect("one piece per shard"))
-                    .collect();
-                let xk = xs.pop().expect("one piece per shard");
-                let obs_k = &obs[rows.start * nobs..rows.end * nobs];
-                let prev_k = &prev[rows.start * nmem..rows.end * nmem];
-                if k == 0 {
-                    forward_rows(arch, params_t, obs_k, prev_k, xk, &mut outs_k);
-                } else {
-                    scope.spawn(move |_| {
-                        forward_rows(arch, params_t, obs_k, prev_k, xk, &mut outs_k)
-                    });
-                }
-            }
-        });
-    }
+            .collect(),
+        starts.len() - 1,
+    );
+    let pieces: Vec<_> = xs.into_iter().zip(outs).collect();
+    on_shards(pool.as_deref(), pieces, |k, (x_k, mut outs_k)| {
+        let rows = starts[k]..starts[k + 1];
+        let obs_k = &obs[rows.start * nobs..rows.end * nobs];
+        let prev_k = &prev[rows.start * nmem..rows.end * nmem];
+        forward_rows(arch, params_t, obs_k, prev_k, x_k, &mut outs_k);
+    });
     tape.steps += 1;
     tape.head(arch, t)
 }
@@ -531,53 +555,27 @@ pub fn backward<R: Real>(
         "head gradient has the wrong size"
     );
     ws.carry.iter_mut().for_each(|v| *v = R::ZERO);
-    let shards = tape.shards();
     for t in (0..steps).rev() {
-        let mut dz: Vec<&mut [R]> = ws
+        let dz: Vec<&mut [R]> = ws
             .dz
             .iter_mut()
             .zip(&arch.layers)
             .map(|(d, l)| &mut d[t * b * l.outputs..(t + 1) * b * l.outputs])
             .collect();
         let hg = &head_grad[t * b * hd..(t + 1) * b * hd];
-        if shards == 1 {
-            backward_rows(
-                arch,
-                params,
-                tape,
-                t,
-                0..b,
-                hg,
-                &mut dz,
-                &mut ws.carry,
-                reach,
-            );
-            continue;
-        }
-        let mut carries = split_rows(&mut ws.carry, &tape.starts, nmem);
-        let mut per_layer: Vec<Vec<&mut [R]>> = dz
-            .into_iter()
-            .zip(&arch.layers)
-            .map(|(d, l)| split_rows(d, &tape.starts, l.outputs))
-            .collect();
-        let pool = tape.pool.as_ref().expect("several shards have a pool");
-        pool.in_place_scope(|scope| {
-            for k in (0..shards).rev() {
-                let rows = tape.shard_rows(k);
-                let mut dz_k: Vec<&mut [R]> = per_layer
-                    .iter_mut()
-                    .map(|v| v.pop().expect("one piece per shard"))
-                    .collect();
-                let carry_k = carries.pop().expect("one piece per shard");
-                let hg_k = &hg[rows.start * hd..rows.end * hd];
-                if k == 0 {
-                    backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach);
-                } else {
-                    scope.spawn(move |_| {
-                        backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach)
-                    });
-                }
-            }
+        let dz = by_shard(
+            dz.into_iter()
+                .zip(&arch.layers)
+                .map(|(d, l)| split_rows(d, &tape.starts, l.outputs))
+                .collect(),
+            tape.shards(),
+        );
+        let carries = split_rows(&mut ws.carry, &tape.starts, nmem);
+        let pieces: Vec<_> = dz.into_iter().zip(carries).collect();
+        on_shards(tape.pool.as_deref(), pieces, |k, (mut dz_k, carry_k)| {
+            let rows = tape.shard_rows(k);
+            let hg_k = &hg[rows.start * hd..rows.end * hd];
+            backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach);
         });
     }
     weight_gradients(arch, tape, head_grad, ws, grad);
@@ -657,11 +655,12 @@ fn weight_gradients<R: Real>(
         let parts = tape.shards().min(out / 32).max(1);
         let starts: Vec<usize> = (0..=parts).map(|k| k * out / parts).collect();
         let gws = split_rows(gw, &starts, layer.inputs);
-        let mut gbs: Vec<Option<&mut [R]>> = match gb {
+        let gbs: Vec<Option<&mut [R]>> = match gb {
             Some(g) => split_rows(g, &starts, 1).into_iter().map(Some).collect(),
             None => (0..parts).map(|_| None).collect(),
         };
-        let job = |k: usize, gw_k: &mut [R], gb_k: Option<&mut [R]>| {
+        let pieces: Vec<_> = gws.into_iter().zip(gbs).collect();
+        on_shards(tape.pool.as_deref(), pieces, |k, (gw_k, gb_k)| {
             let cols = starts[k]..starts[k + 1];
             let dz_cols = Mat::new(dz, rows, out).columns(cols.clone());
             gemm(dz_cols.t(), Mat::new(x, rows, layer.inputs), R::ONE, gw_k);
@@ -670,26 +669,6 @@ fn weight_gradients<R: Real>(
                     gb_k.iter_mut()
                         .zip(&row[cols.clone()])
                         .for_each(|(g, &d)| *g += d);
-                }
-            }
-        };
-        if parts == 1 {
-            job(
-                0,
-                gws.into_iter().next().expect("one part"),
-                gbs.pop().flatten(),
-            );
-            continue;
-        }
-        let pool = tape.pool.as_ref().expect("several shards have a pool");
-        pool.in_place_scope(|scope| {
-            let job = &job;
-            for (k, gw_k) in gws.into_iter().enumerate().rev() {
-                let gb_k = gbs.pop().flatten();
-                if k == 0 {
-                    job(k, gw_k, gb_k);
-                } else {
-                    scope.spawn(move |_| job(k, gw_k, gb_k));
                 }
             }
         });

@@ -89,7 +89,6 @@ pub struct Learner<R, H: ActionHead> {
     ws: Workspace<R>,
     grad: Vec<R>,
     head_grad: Vec<R>,
-    horizon: usize,
     weights: Vec<f64>,
     rollouts: Rollouts<H::Action, R>,
     batch_memory: Vec<R>,
@@ -117,7 +116,6 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
             head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
-            horizon,
             weights: vec![0.0; batch],
             rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
             batch_memory,
@@ -131,9 +129,9 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     }
 
     /// Runs the forward and backward passes on `shards` threads, each a block of rows
-    /// (see [`Tape::with_shards`]: the results do not depend on the count).
+    /// (see [`Tape::set_shards`]: the results do not depend on the count).
     pub fn with_shards(mut self, shards: usize) -> Self {
-        self.tape = Tape::new(&self.arch, self.rollouts.batch, self.horizon).with_shards(shards);
+        self.tape.set_shards(shards);
         self
     }
 
