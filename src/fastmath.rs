@@ -4,8 +4,8 @@
 //! epoch evaluates 13 M tanh and 7 M ELU, which made the activations a fifth of the
 //! forward pass. These branch-free forms let the compiler emit 8-wide AVX2 code.
 //! They use plain multiplies and adds (no FMA), so SSE2 and AVX2 give the same bits.
-//! Accuracy against `f64` (tests/fastmath.rs, which holds them to 3 ulp): expm1 within
-//! 1.5 ulp, ELU 0.8 ulp, tanh 2.2 ulp, over the whole range.
+//! Accuracy against `f64`, measured by tests/fastmath.rs (which holds expm1 and ELU to
+//! 2 ulp, tanh to 3, bounds derived there): expm1 1.5 ulp, ELU 0.8, tanh 2.2.
 
 const LOG2_E: f32 = std::f32::consts::LOG2_E;
 // ln 2 split so that `n * LN2_HI` (9 significant bits) is exact for every |n| <= 128

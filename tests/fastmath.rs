@@ -23,6 +23,13 @@ fn samples() -> Vec<f32> {
     xs
 }
 
+// Bounds from the construction, not from the measurement: expm1 is a Cody-Waite
+// reduction plus a polynomial whose truncation error is below 1e-8, so its error is
+// the rounding of a few operations, within 2 ulp; tanh = t / (t + 2) adds one rounding
+// for the sum and one for the quotient: 2 + 0.5 + 0.5 ulp at the most.
+const EXPM1_ULP: f64 = 2.0;
+const TANH_ULP: f64 = 3.0;
+
 #[test]
 fn tanh_is_within_three_ulp_and_saturates_to_one() {
     let mut worst = (0.0, 0.0f32);
@@ -37,7 +44,12 @@ fn tanh_is_within_three_ulp_and_saturates_to_one() {
         assert_eq!(y, fastmath::tanh(x), "slice and scalar forms differ at {x}");
     }
     eprintln!("tanh: worst {} ulp at {}", worst.0, worst.1);
-    assert!(worst.0 <= 3.0, "tanh off by {} ulp at {}", worst.0, worst.1);
+    assert!(
+        worst.0 <= TANH_ULP,
+        "tanh off by {} ulp at {}",
+        worst.0,
+        worst.1
+    );
     assert_eq!(fastmath::tanh(30.0), 1.0);
     assert_eq!(fastmath::tanh(-f32::INFINITY), -1.0);
     assert_eq!(fastmath::tanh(0.0), 0.0);
@@ -48,7 +60,7 @@ fn tanh_is_within_three_ulp_and_saturates_to_one() {
 }
 
 #[test]
-fn elu_is_within_three_ulp_and_exact_for_positive_inputs() {
+fn elu_is_within_two_ulp_and_exact_for_positive_inputs() {
     let xs = samples();
     let mut got = xs.clone();
     fastmath::elu_in_place(&mut got);
@@ -64,13 +76,18 @@ fn elu_is_within_three_ulp_and_exact_for_positive_inputs() {
         }
     }
     eprintln!("elu: worst {} ulp at {}", worst.0, worst.1);
-    assert!(worst.0 <= 3.0, "elu off by {} ulp at {}", worst.0, worst.1);
+    assert!(
+        worst.0 <= EXPM1_ULP,
+        "elu off by {} ulp at {}",
+        worst.0,
+        worst.1
+    );
     assert_eq!(fastmath::elu(-200.0), -1.0);
     assert!(fastmath::elu(f32::NAN).is_nan());
 }
 
 #[test]
-fn expm1_is_within_three_ulp_between_the_clamps() {
+fn expm1_is_within_two_ulp_between_the_clamps() {
     let mut worst = (0.0, 0.0f32);
     for i in -87_000..88_000 {
         let x = i as f32 * 1e-3 + 3.1e-4;
@@ -81,7 +98,7 @@ fn expm1_is_within_three_ulp_between_the_clamps() {
     }
     eprintln!("expm1: worst {} ulp at {}", worst.0, worst.1);
     assert!(
-        worst.0 <= 3.0,
+        worst.0 <= EXPM1_ULP,
         "expm1 off by {} ulp at {}",
         worst.0,
         worst.1

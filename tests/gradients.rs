@@ -25,16 +25,16 @@ fn grid_config() -> GridConfig {
 
 /// A learner with learning rate 0.1 (the update itself is not exercised here).
 #[allow(clippy::too_many_arguments)]
-fn new_learner<H: ActionHead>(
+fn new_learner<R: Real, H: ActionHead>(
     arch: Architecture,
-    params: Vec<f64>,
+    params: Vec<R>,
     head: H,
     lambda: f64,
     reach: GradientReach,
-    initial: Vec<f64>,
+    initial: Vec<R>,
     batch: usize,
     horizon: usize,
-) -> Learner<f64, H> {
+) -> Learner<R, H> {
     Learner::new(
         arch,
         params,
@@ -66,15 +66,12 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
     let mut rng = StdRng::seed_from_u64(seed);
     let params = arch.init_params::<f64>(&mut rng);
     let (batch, horizon) = (env.batch(), env.horizon());
-    let mut learner = Learner::new(
+    let mut learner = new_learner(
         arch,
         params.clone(),
         head,
-        LearnerConfig {
-            learning_rate: 0.1,
-            lambda,
-            reach,
-        },
+        lambda,
+        reach,
         initial,
         batch,
         horizon,
@@ -363,16 +360,12 @@ fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
     let (batch, horizon) = (7, 5);
     let params = arch.init_params::<R>(&mut StdRng::seed_from_u64(21));
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
-    let config = LearnerConfig {
-        learning_rate: 0.1,
-        lambda: 0.5,
-        reach: GradientReach::FullBptt,
-    };
-    let mut learner = Learner::new(
+    let mut learner = new_learner(
         arch,
         params,
         head,
-        config,
+        0.5,
+        GradientReach::FullBptt,
         vec![R::ZERO; 40],
         batch,
         horizon,

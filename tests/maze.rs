@@ -229,8 +229,8 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
     ));
 }
 
-/// Two threads for two jobs: one worker each and no row shards, so the numbers are the
-/// single-thread ones on any machine.
+/// Two threads for two jobs: one worker each, so the run takes the same time on any
+/// machine (the numbers do not depend on the thread count).
 fn quiet() -> RunOptions {
     RunOptions {
         quiet: true,

@@ -313,7 +313,7 @@ fn split_rows<'a, R>(mut buf: &'a mut [R], starts: &[usize], width: usize) -> Ve
 }
 
 /// Regroups one list of row pieces per layer into one list of layer pieces per shard.
-fn by_shard<'a, R>(per_layer: Vec<Vec<&'a mut [R]>>, shards: usize) -> Vec<Vec<&'a mut [R]>> {
+fn by_shard<R>(per_layer: Vec<Vec<&mut [R]>>, shards: usize) -> Vec<Vec<&mut [R]>> {
     let mut out: Vec<Vec<&mut [R]>> = (0..shards)
         .map(|_| Vec::with_capacity(per_layer.len()))
         .collect();
