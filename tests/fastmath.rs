@@ -30,26 +30,29 @@ fn samples() -> Vec<f32> {
 const EXPM1_ULP: f64 = 2.0;
 const TANH_ULP: f64 = 3.0;
 
+/// Asserts that every `(x, got)` lies within `bound` ulp of `reference(x)`.
+fn assert_within(
+    name: &str,
+    pairs: impl Iterator<Item = (f32, f32)>,
+    reference: fn(f64) -> f64,
+    bound: f64,
+) {
+    let (worst, at) = pairs
+        .map(|(x, y)| (ulps(y, reference(x as f64)), x))
+        .fold((0.0, 0.0f32), |a, b| if b.0 > a.0 { b } else { a });
+    eprintln!("{name}: worst {worst} ulp at {at}");
+    assert!(worst <= bound, "{name} off by {worst} ulp at {at}");
+}
+
 #[test]
 fn tanh_is_within_three_ulp_and_saturates_to_one() {
-    let mut worst = (0.0, 0.0f32);
     let xs = samples();
     let mut got = xs.clone();
     fastmath::tanh_in_place(&mut got);
     for (&x, &y) in xs.iter().zip(&got) {
-        let e = ulps(y, (x as f64).tanh());
-        if e > worst.0 {
-            worst = (e, x);
-        }
         assert_eq!(y, fastmath::tanh(x), "slice and scalar forms differ at {x}");
     }
-    eprintln!("tanh: worst {} ulp at {}", worst.0, worst.1);
-    assert!(
-        worst.0 <= TANH_ULP,
-        "tanh off by {} ulp at {}",
-        worst.0,
-        worst.1
-    );
+    assert_within("tanh", xs.iter().copied().zip(got), f64::tanh, TANH_ULP);
     assert_eq!(fastmath::tanh(30.0), 1.0);
     assert_eq!(fastmath::tanh(-f32::INFINITY), -1.0);
     assert_eq!(fastmath::tanh(0.0), 0.0);
@@ -64,43 +67,20 @@ fn elu_is_within_two_ulp_and_exact_for_positive_inputs() {
     let xs = samples();
     let mut got = xs.clone();
     fastmath::elu_in_place(&mut got);
-    let mut worst = (0.0, 0.0f32);
-    for (&x, &y) in xs.iter().zip(&got) {
-        if x > 0.0 {
-            assert_eq!(y, x);
-            continue;
-        }
-        let e = ulps(y, (x as f64).exp_m1());
-        if e > worst.0 {
-            worst = (e, x);
-        }
+    for (&x, &y) in xs.iter().zip(&got).filter(|(&x, _)| x > 0.0) {
+        assert_eq!(y, x);
     }
-    eprintln!("elu: worst {} ulp at {}", worst.0, worst.1);
-    assert!(
-        worst.0 <= EXPM1_ULP,
-        "elu off by {} ulp at {}",
-        worst.0,
-        worst.1
-    );
+    let negative = xs.iter().copied().zip(got).filter(|&(x, _)| x <= 0.0);
+    assert_within("elu", negative, f64::exp_m1, EXPM1_ULP);
     assert_eq!(fastmath::elu(-200.0), -1.0);
     assert!(fastmath::elu(f32::NAN).is_nan());
 }
 
 #[test]
 fn expm1_is_within_two_ulp_between_the_clamps() {
-    let mut worst = (0.0, 0.0f32);
-    for i in -87_000..88_000 {
+    let pairs = (-87_000..88_000).map(|i| {
         let x = i as f32 * 1e-3 + 3.1e-4;
-        let e = ulps(fastmath::expm1(x), (x as f64).exp_m1());
-        if e > worst.0 {
-            worst = (e, x);
-        }
-    }
-    eprintln!("expm1: worst {} ulp at {}", worst.0, worst.1);
-    assert!(
-        worst.0 <= EXPM1_ULP,
-        "expm1 off by {} ulp at {}",
-        worst.0,
-        worst.1
-    );
+        (x, fastmath::expm1(x))
+    });
+    assert_within("expm1", pairs, f64::exp_m1, EXPM1_ULP);
 }
