@@ -113,16 +113,23 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     let mut growth = Vec::new();
     let mut one_thread_median = 0.0;
     let mut medians = Vec::new();
-    for shards in [1, cores] {
-        if shards == 1 && !medians.is_empty() {
-            break;
-        }
+    // The last configuration computes the finished episodes' steps too, as a plain
+    // batched implementation does, to show what skipping them saves.
+    let mut configs = vec![(1, true)];
+    if cores > 1 {
+        configs.push((cores, true));
+    }
+    configs.push((cores, false));
+    let mut skipped_median = 0.0;
+    let mut fingerprints = Vec::new();
+    for (shards, skip) in configs {
         let Timed {
             phases: times,
             totals,
+            live,
             rss,
-        } = time_epochs(&s, cfg, &arch, &sets, shards, options.reps)?;
-        growth.push(rss);
+            fingerprint,
+        } = time_epochs(&s, cfg, &arch, &sets, shards, skip, options.reps)?;
         let phase = |f: &dyn Fn(&PhaseTimes) -> Duration| {
             summary(times.iter().map(|p| secs(f(p))).collect())
         };
@@ -132,8 +139,12 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             ("backward (BPTT + penalty)", phase(&|p| p.backward)),
             ("optimiser (Adam)", phase(&|p| p.optimiser)),
         ];
+        let finished = match skip {
+            true => "finished episodes skipped",
+            false => "finished episodes computed",
+        };
         println!(
-            "\npaper-config maze epoch, {shards} thread(s) ({shards} row shard(s)), median of {} after a warm-up (min, max):",
+            "\npaper-config maze epoch, {shards} thread(s) ({shards} row shard(s)), {finished}, median of {} after a warm-up (min, max):",
             options.reps
         );
         for (name, (med, lo, hi)) in rows {
@@ -141,18 +152,47 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         }
         let (med, lo, hi) = summary(totals);
         println!("  {:<28} {med:>7.3} s   ({lo:.3}, {hi:.3})", "total");
-        let net = rows[1].1 .0 + rows[2].1 .0;
-        let rate = (f_fwd + f_bwd) / net / 1e9;
+        let (lm, llo, lhi) = summary(live);
         println!(
-            "  network part: {rate:.1} GFLOP/s = {:.0} % of the one-thread GEMM peak ({:.0} % of {shards} x peak)",
+            "  steps of episodes still running: {:.1} % of {batch} x {horizon} ({:.1}, {:.1})",
+            100.0 * lm,
+            100.0 * llo,
+            100.0 * lhi
+        );
+        // The weight gradients run over every row; the forward pass and BPTT's input
+        // gradients over the running ones only, when skipping.
+        let share = if skip { lm } else { 1.0 };
+        let done = f_fwd * share + f_bwd / 2.0 * share + f_bwd / 2.0;
+        let net = rows[1].1 .0 + rows[2].1 .0;
+        let rate = done / net / 1e9;
+        println!(
+            "  network part: {:.1} GFLOP done, {rate:.1} GFLOP/s = {:.0} % of the one-thread GEMM peak ({:.0} % of {shards} x peak)",
+            done / 1e9,
             100.0 * rate / peak,
             100.0 * rate / (peak * shards as f64)
         );
-        if shards == 1 {
-            one_thread_median = med;
+        if skip {
+            if shards == 1 {
+                one_thread_median = med;
+            }
+            skipped_median = med;
+            growth.push((shards, rss));
+            medians.push((shards, med));
+        } else {
+            println!(
+                "  skipping the finished episodes' steps makes the epoch {:.2}x faster ({skipped_median:.3} s vs {med:.3} s)",
+                med / skipped_median
+            );
         }
-        medians.push((shards, med));
+        fingerprints.push(fingerprint);
     }
+    // Every configuration trained from the same seed on the same mazes.
+    let same = fingerprints.windows(2).all(|w| w[0] == w[1]);
+    println!(
+        "  parameters after the {} epochs bit-identical across these configurations: {}",
+        options.reps + 1,
+        if same { "yes" } else { "NO" }
+    );
     if let [(1, a), (n, b)] = medians[..] {
         println!("  speed-up with {n} threads: {:.2}x", a / b);
     }
@@ -165,7 +205,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     if let (Some(a), Some(b)) = (rss_before, rss_after) {
         println!("  peak RSS: {b:.0} MB (before the first learner existed: {a:.0} MB)");
     }
-    for (shards, (warm, last)) in [1, cores].iter().zip(&growth) {
+    for (shards, (warm, last)) in &growth {
         if let (Some(w), Some(l)) = (warm, last) {
             println!(
                 "  resident memory, {shards} thread(s): {w:.0} MB after the warm-up epoch, {l:.0} MB after the timed ones"
@@ -238,18 +278,23 @@ struct Ours {
 struct Timed {
     phases: Vec<PhaseTimes>,
     totals: Vec<f64>,
+    /// Per timed epoch, the fraction of `batch x horizon` steps whose episode was still running.
+    live: Vec<f64>,
+    /// The bits of the parameters after the last epoch, hashed.
+    fingerprint: u64,
     /// Resident MB after the warm-up epoch and after the last one.
     rss: (Option<f64>, Option<f64>),
 }
 
 /// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row
-/// shards; also the resident memory after the warm-up and after the last epoch.
+/// shards (skipping the steps of finished episodes or not); also the resident memory after the warm-up and after the last epoch.
 fn time_epochs(
     s: &Scenario,
     cfg: &crate::scenario::MazeConfig,
     arch: &crate::policy::Architecture,
     sets: &MazeSets,
     shards: usize,
+    skip_finished: bool,
     reps: usize,
 ) -> Result<Timed> {
     let (batch, horizon) = (s.train.rollouts, cfg.horizon);
@@ -265,6 +310,9 @@ fn time_epochs(
         horizon,
     )
     .with_shards(shards);
+    if !skip_finished {
+        learner = learner.computing_finished_episodes();
+    }
     let starts = crate::env::maze::draw_starts(&cfg.start, batch, &mut rng);
     let mut env = crate::env::MazeBatch::new(
         cfg,
@@ -272,7 +320,7 @@ fn time_epochs(
         crate::env::maze::palette(cfg, None),
         starts,
     );
-    let (mut times, mut totals) = (Vec::new(), Vec::new());
+    let (mut times, mut totals, mut live) = (Vec::new(), Vec::new(), Vec::new());
     let mut warm = None;
     for rep in 0..=reps {
         let t = Instant::now();
@@ -282,6 +330,8 @@ fn time_epochs(
         if rep > 0 {
             totals.push(secs(t.elapsed()));
             times.push(st.times);
+            let chosen = &learner.rollouts().chosen;
+            live.push(chosen.iter().filter(|&&c| c).count() as f64 / chosen.len() as f64);
         } else {
             warm = status_mb("VmRSS:");
         }
@@ -289,6 +339,13 @@ fn time_epochs(
     Ok(Timed {
         phases: times,
         totals,
+        live,
+        fingerprint: {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            learner.params.iter().for_each(|p| p.to_bits().hash(&mut h));
+            h.finish()
+        },
         rss: (warm, status_mb("VmRSS:")),
     })
 }

@@ -210,7 +210,7 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
     let mut tape = Tape::new(&arch, batch, horizon);
     tape.reset(&arch, &params, &vec![0.0; batch * 5]);
     for t in 0..horizon {
-        forward_step(&arch, &mut tape, &obs_at(t));
+        forward_step(&arch, &mut tape, &obs_at(t), &vec![true; batch]);
     }
     let recorded: Vec<Vec<f64>> = (0..horizon)
         .map(|t| {
@@ -232,7 +232,7 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
             for t in 0..horizon {
                 let mut one = Tape::new(&arch, batch, 1);
                 one.reset(&arch, p, &recorded[t]);
-                let z = forward_step(&arch, &mut one, &obs_at(t)).to_vec();
+                let z = forward_step(&arch, &mut one, &obs_at(t), &vec![true; batch]).to_vec();
                 for i in 0..batch {
                     if chosen[t * batch + i] {
                         let lp: f64 = head.log_prob(&z[i * 2..i * 2 + 2], actions[t * batch + i]);
@@ -343,8 +343,9 @@ fn action_head_log_prob_gradients() {
     }
 }
 
-/// One sampled batch's loss bits, actions and gradient bits with `shards` threads.
-fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
+/// One sampled batch's loss bits, actions and gradient bits with `shards` threads,
+/// skipping the steps after an episode ends unless `compute_finished`.
+fn sharded_run<R: Real>(shards: usize, compute_finished: bool) -> (u64, Vec<f64>, Vec<u64>) {
     // Wide enough that the weight-gradient products are split across threads too.
     let arch = Architecture::new(
         4,
@@ -360,6 +361,8 @@ fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
     let (batch, horizon) = (7, 5);
     let params = arch.init_params::<R>(&mut StdRng::seed_from_u64(21));
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
+    // Episodes end at every step; with 3 shards, rows 2-3 are all finished from step 3.
+    env.ends_at = vec![5, 1, 3, 2, 1, 4, 5];
     let mut learner = new_learner(
         arch,
         params,
@@ -371,6 +374,9 @@ fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
         horizon,
     )
     .with_shards(shards);
+    if compute_finished {
+        learner = learner.computing_finished_episodes();
+    }
     let loss = learner.gradient(&mut env, Actions::Sample(&mut StdRng::seed_from_u64(8)));
     let grad = learner
         .grad()
@@ -380,23 +386,25 @@ fn sharded_run<R: Real>(shards: usize) -> (u64, Vec<f64>, Vec<u64>) {
     (loss.to_bits(), learner.rollouts().actions.clone(), grad)
 }
 
-/// Row shards run the forward and backward passes of one batch on several threads:
-/// the sampled actions, the loss and the gradient are bit-identical for any shard count,
-/// in f64 and in the f32 that training uses.
+/// Row shards run the forward and backward passes of one batch on several threads,
+/// and the steps after an episode has ended are skipped: the sampled actions, the loss
+/// and the gradient are bit-identical for any shard count and with those steps
+/// computed, in f64 and in the f32 that training uses.
 #[test]
-fn sharded_batches_give_the_same_rollout_and_gradient() {
-    for run in [sharded_run::<f64> as fn(usize) -> _, sharded_run::<f32>] {
-        let one = run(1);
+fn sharded_and_skipping_batches_give_the_same_rollout_and_gradient() {
+    for run in [
+        sharded_run::<f64> as fn(usize, bool) -> _,
+        sharded_run::<f32>,
+    ] {
+        let one = run(1, true);
         assert!(one.2.iter().any(|&g| f64::from_bits(g).abs() > 1e-6));
-        for shards in [2, 3] {
-            let (loss, actions, grad) = run(shards);
-            assert_eq!(
-                actions, one.1,
-                "sampled actions differ with {shards} shards"
-            );
-            assert_eq!(loss, one.0, "loss differs with {shards} shards");
+        for (shards, compute) in [(1, false), (2, true), (2, false), (3, true), (3, false)] {
+            let how = format!("{shards} shards, finished episodes computed: {compute}");
+            let (loss, actions, grad) = run(shards, compute);
+            assert_eq!(actions, one.1, "sampled actions differ with {how}");
+            assert_eq!(loss, one.0, "loss differs with {how}");
             for (i, (a, b)) in grad.iter().zip(&one.2).enumerate() {
-                assert_eq!(a, b, "parameter {i} differs with {shards} shards");
+                assert_eq!(a, b, "parameter {i} differs with {how}");
             }
         }
     }

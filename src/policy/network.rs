@@ -8,6 +8,9 @@
 //! so each layer at each step is one GEMM over the whole batch. BPTT carries only the
 //! activation gradients through time; each weight gradient is one GEMM over every
 //! recorded row afterwards, which is both faster and independent of the row shards.
+//! A training tape skips the steps of episodes that have ended (their actions are
+//! forced, their gradient is zero): the live rows of such a step are packed into one
+//! block, computed, and unpacked.
 
 use crate::linalg::{gemm, Mat, Real};
 use rand::Rng;
@@ -172,6 +175,13 @@ pub struct Tape<R> {
     inputs: Vec<R>,
     outputs: Vec<Vec<R>>,
     initial_memory: Vec<R>,
+    /// `live[t * batch + n]`: whether rollout `n`'s episode was still running at step `t`.
+    live: Vec<bool>,
+    /// Whether rows of finished episodes are skipped (see [`Tape::set_skip_finished`]).
+    skip_finished: bool,
+    /// The live rows of a step, packed (`batch x (inputs + every layer's outputs)`),
+    /// allocated only when finished rows are skipped.
+    packed: Vec<R>,
     /// The parameters of this batch, each weight matrix transposed (`inputs x outputs`):
     /// the GEMM packs a row-major right operand with a block copy, but gathers a
     /// transposed one element by element, which cost a tenth of the forward pass.
@@ -195,9 +205,29 @@ impl<R: Real> Tape<R> {
                 .map(|l| vec![R::ZERO; horizon * batch * l.outputs])
                 .collect(),
             initial_memory: vec![R::ZERO; batch * arch.memory_dim],
+            live: vec![true; horizon * batch],
+            skip_finished: false,
+            packed: Vec::new(),
             params_t: vec![R::ZERO; arch.num_params],
             pool: None,
         }
+    }
+
+    /// With `skip`, the forward step and BPTT compute only the rollouts whose episode
+    /// is still running; the rows of finished ones read zero. Their actions are forced, so they have no
+    /// log-probability in the loss, and their gradient is exactly zero either way:
+    /// skipping them leaves the gradient bit for bit as it was and saves the forward
+    /// and BPTT work of every step after an episode ends (goal or collision).
+    /// Evaluation tapes keep computing them, so that recordings show the memory to the
+    /// last step.
+    pub fn set_skip_finished(&mut self, arch: &Architecture, skip: bool) {
+        self.skip_finished = skip;
+        let width = arch.input_dim() + arch.layers.iter().map(|l| l.outputs).sum::<usize>();
+        self.packed = if skip {
+            vec![R::ZERO; self.batch * width]
+        } else {
+            Vec::new()
+        };
     }
 
     /// Splits the rollouts into `shards` contiguous row ranges (at least 1, at most
@@ -352,14 +382,30 @@ fn on_shards<T: Send>(
 }
 
 /// Runs one forward step of the policy given to [`Tape::reset`] for the whole batch
-/// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`.
-/// Returns the head output (`batch x head_dim`).
-pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs: &[R]) -> &'t [R] {
+/// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`;
+/// `live[n]` says whether rollout `n`'s episode is still running (once false, it stays
+/// false). Returns the head output (`batch x head_dim`).
+pub fn forward_step<'t, R: Real>(
+    arch: &Architecture,
+    tape: &'t mut Tape<R>,
+    obs: &[R],
+    live: &[bool],
+) -> &'t [R] {
     let (b, t) = (tape.batch, tape.steps);
     let (nin, nobs, nmem) = (arch.input_dim(), arch.obs_dim, arch.memory_dim);
     let mem_layer = arch.memory_layer();
     assert_eq!(obs.len(), b * nobs, "observation batch has the wrong size");
+    assert_eq!(live.len(), b, "live mask has the wrong size");
     assert!(t < tape.horizon, "tape horizon exceeded");
+    if t > 0 {
+        let before = &tape.live[(t - 1) * b..t * b];
+        // A skipped row has no memory to continue from.
+        assert!(
+            live.iter().zip(before).all(|(&now, &was)| was || !now),
+            "an episode continued after it had finished"
+        );
+    }
+    tape.live[t * b..(t + 1) * b].copy_from_slice(live);
     let Tape {
         inputs,
         outputs,
@@ -367,9 +413,11 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         starts,
         params_t,
         pool,
+        skip_finished,
+        packed,
         ..
     } = tape;
-    let params_t: &[R] = params_t;
+    let (params_t, skip): (&[R], bool) = (params_t, *skip_finished);
     let x = &mut inputs[t * b * nin..(t + 1) * b * nin];
     let mut prev: &[R] = initial_memory;
     let mut outs: Vec<&mut [R]> = Vec::with_capacity(outputs.len());
@@ -382,45 +430,133 @@ pub fn forward_step<'t, R: Real>(arch: &Architecture, tape: &'t mut Tape<R>, obs
         outs.push(&mut rest[..w]);
     }
     let starts: &[usize] = starts;
+    let shards = starts.len() - 1;
     let xs = split_rows(x, starts, nin);
     let outs = by_shard(
         outs.into_iter()
             .zip(&arch.layers)
             .map(|(o, l)| split_rows(o, starts, l.outputs))
             .collect(),
-        starts.len() - 1,
+        shards,
     );
-    let pieces: Vec<_> = xs.into_iter().zip(outs).collect();
-    on_shards(pool.as_deref(), pieces, |k, (x_k, mut outs_k)| {
+    let pack_width = packed.len() / b.max(1);
+    let packs = split_rows(packed, starts, pack_width);
+    let pieces: Vec<_> = xs.into_iter().zip(outs).zip(packs).collect();
+    on_shards(pool.as_deref(), pieces, |k, ((x_k, mut outs_k), pack_k)| {
         let rows = starts[k]..starts[k + 1];
         let obs_k = &obs[rows.start * nobs..rows.end * nobs];
         let prev_k = &prev[rows.start * nmem..rows.end * nmem];
-        forward_rows(arch, params_t, obs_k, prev_k, x_k, &mut outs_k);
+        let live_k = &live[rows];
+        if !skip || live_k.iter().all(|&l| l) {
+            fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
+            layer_chain(arch, params_t, x_k, &mut outs_k);
+        } else {
+            forward_live_rows(
+                arch,
+                params_t,
+                obs_k,
+                prev_k,
+                live_k,
+                x_k,
+                &mut outs_k,
+                pack_k,
+            );
+        }
     });
     tape.steps += 1;
     tape.head(arch, t)
 }
 
-/// One step of the cell and head for a block of rows: `x <- [obs; prev]`, then every
-/// layer from `x` into `outs[l]`, with the transposed weights `params_t` (see [`Tape`]).
-fn forward_rows<R: Real>(
+/// Writes `[obs_r; prev_r]` for each row `r` of `rows`, in order, into `x`.
+fn fill_inputs<R: Real>(
     arch: &Architecture,
-    params_t: &[R],
     obs: &[R],
     prev: &[R],
+    rows: impl Iterator<Item = usize>,
     x: &mut [R],
-    outs: &mut [&mut [R]],
 ) {
-    let (nin, nobs, nmem) = (arch.input_dim(), arch.obs_dim, arch.memory_dim);
-    let rows = x.len() / nin;
-    for r in 0..rows {
-        x[r * nin..r * nin + nobs].copy_from_slice(&obs[r * nobs..(r + 1) * nobs]);
-        x[r * nin + nobs..(r + 1) * nin].copy_from_slice(&prev[r * nmem..(r + 1) * nmem]);
+    let (nobs, nmem) = (arch.obs_dim, arch.memory_dim);
+    for (row, r) in x.chunks_exact_mut(nobs + nmem).zip(rows) {
+        row[..nobs].copy_from_slice(&obs[r * nobs..(r + 1) * nobs]);
+        row[nobs..].copy_from_slice(&prev[r * nmem..(r + 1) * nmem]);
     }
+}
+
+/// Every layer of the cell and the head for a block of rows, from the cell input `x`
+/// into `outs[l]`, with the transposed weights `params_t` (see [`Tape`]).
+fn layer_chain<R: Real>(arch: &Architecture, params_t: &[R], x: &[R], outs: &mut [&mut [R]]) {
+    let rows = x.len() / arch.input_dim();
     for (li, layer) in arch.layers.iter().enumerate() {
         let (before, rest) = outs.split_at_mut(li);
         let input: &[R] = if li == 0 { x } else { before[li - 1] };
         dense_forward(layer, params_t, input, rest[0], rows);
+    }
+}
+
+/// The forward step of a block where some episodes have finished: the live rows are
+/// packed into `pack`, computed as one block (a row's GEMM result does not depend on
+/// the other rows, so the values are those of the full block), and unpacked; finished
+/// rows are set to zero.
+#[allow(clippy::too_many_arguments)]
+fn forward_live_rows<R: Real>(
+    arch: &Architecture,
+    params_t: &[R],
+    obs: &[R],
+    prev: &[R],
+    live: &[bool],
+    x: &mut [R],
+    outs: &mut [&mut [R]],
+    pack: &mut [R],
+) {
+    let n = live.iter().filter(|&&l| l).count();
+    let nin = arch.input_dim();
+    let (x_p, rest) = pack.split_at_mut(n * nin);
+    let widths: Vec<usize> = arch.layers.iter().map(|l| l.outputs).collect();
+    let mut outs_p = split_consecutive(rest, n, &widths);
+    if n > 0 {
+        let rows = live.iter().enumerate().filter(|(_, &l)| l).map(|(r, _)| r);
+        fill_inputs(arch, obs, prev, rows, x_p);
+        layer_chain(arch, params_t, x_p, &mut outs_p);
+    }
+    unpack_rows(x_p, live, nin, x);
+    for ((o_p, o), &w) in outs_p.iter().zip(outs.iter_mut()).zip(&widths) {
+        unpack_rows(o_p, live, w, o);
+    }
+}
+
+/// Consecutive pieces of `buf`, `rows * widths[i]` elements each.
+fn split_consecutive<'a, R>(
+    mut buf: &'a mut [R],
+    rows: usize,
+    widths: &[usize],
+) -> Vec<&'a mut [R]> {
+    widths
+        .iter()
+        .map(|&w| {
+            let (piece, rest) = std::mem::take(&mut buf).split_at_mut(rows * w);
+            buf = rest;
+            piece
+        })
+        .collect()
+}
+
+/// Copies the packed rows of `packed` to the live rows of `full` (in order) and
+/// zeroes the others.
+fn unpack_rows<R: Real>(packed: &[R], live: &[bool], width: usize, full: &mut [R]) {
+    let mut src = packed.chunks_exact(width);
+    for (row, &l) in full.chunks_exact_mut(width).zip(live) {
+        match l {
+            true => row.copy_from_slice(src.next().expect("one packed row per live row")),
+            false => row.fill(R::ZERO),
+        }
+    }
+}
+
+/// Copies the live rows of `full` (in order) into `packed`.
+fn pack_rows<R: Real>(full: &[R], live: &[bool], width: usize, packed: &mut [R]) {
+    let rows = full.chunks_exact(width).zip(live).filter(|(_, &l)| l);
+    for (dst, (row, _)) in packed.chunks_exact_mut(width).zip(rows) {
+        dst.copy_from_slice(row);
     }
 }
 
@@ -506,18 +642,24 @@ pub struct Workspace<R> {
     dz: Vec<Vec<R>>,
     /// `dL/dm_t` arriving from step `t + 1` through the next cell input (`batch x memory_dim`).
     carry: Vec<R>,
+    /// The live rows of a step, packed: head gradient, carry and every cell layer's
+    /// `dz` (`batch x (head_dim + memory_dim + cell outputs)`).
+    packed: Vec<R>,
 }
 
 impl<R: Real> Workspace<R> {
     /// Buffers for `batch` rollouts of up to `horizon` steps.
     pub fn new(arch: &Architecture, batch: usize, horizon: usize) -> Self {
         let cell = &arch.layers[..arch.layers.len() - 1];
+        let width =
+            arch.head_dim() + arch.memory_dim + cell.iter().map(|l| l.outputs).sum::<usize>();
         Workspace {
             dz: cell
                 .iter()
                 .map(|l| vec![R::ZERO; horizon * batch * l.outputs])
                 .collect(),
             carry: vec![R::ZERO; batch * arch.memory_dim],
+            packed: vec![R::ZERO; batch * width],
         }
     }
 }
@@ -534,10 +676,13 @@ pub enum GradientReach {
 /// Backpropagation through time, on as many threads as the tape has shards.
 ///
 /// `head_grad` holds `dL/d(head output)` for every recorded step (`steps x batch x
-/// head_dim`); the parameter gradient is *added* to `grad`. The time loop carries
-/// only the gradients w.r.t. activations (rows are independent, so shards run it in
-/// parallel); every weight gradient `sum_t dZ_t^T X_t` is then one GEMM over all
-/// `steps * batch` rows, split by output rows across the threads.
+/// head_dim`), zero wherever the tape recorded a finished episode; the parameter
+/// gradient is *added* to `grad`. The time loop carries only the gradients w.r.t.
+/// activations (rows are independent, so shards run it in parallel, and a tape that
+/// skips finished episodes skips their rows here too: their gradient is zero); every
+/// weight gradient `sum_t dZ_t^T X_t` is then one GEMM over all `steps * batch` rows
+/// (finished rows included, so that the sum runs in one fixed order), split by output
+/// rows across the threads.
 pub fn backward<R: Real>(
     arch: &Architecture,
     params: &[R],
@@ -554,7 +699,17 @@ pub fn backward<R: Real>(
         steps * b * hd,
         "head gradient has the wrong size"
     );
+    let skip = tape.skip_finished;
+    debug_assert!(
+        !skip
+            || head_grad
+                .chunks_exact(hd)
+                .zip(&tape.live)
+                .all(|(g, &l)| l || g.iter().all(|&v| v == R::ZERO)),
+        "a finished episode has a nonzero head gradient"
+    );
     ws.carry.iter_mut().for_each(|v| *v = R::ZERO);
+    let width = ws.packed.len() / b.max(1);
     for t in (0..steps).rev() {
         let dz: Vec<&mut [R]> = ws
             .dz
@@ -563,6 +718,7 @@ pub fn backward<R: Real>(
             .map(|(d, l)| &mut d[t * b * l.outputs..(t + 1) * b * l.outputs])
             .collect();
         let hg = &head_grad[t * b * hd..(t + 1) * b * hd];
+        let live = &tape.live[t * b..(t + 1) * b];
         let dz = by_shard(
             dz.into_iter()
                 .zip(&arch.layers)
@@ -571,31 +727,48 @@ pub fn backward<R: Real>(
             tape.shards(),
         );
         let carries = split_rows(&mut ws.carry, &tape.starts, nmem);
-        let pieces: Vec<_> = dz.into_iter().zip(carries).collect();
-        on_shards(tape.pool.as_deref(), pieces, |k, (mut dz_k, carry_k)| {
-            let rows = tape.shard_rows(k);
-            let hg_k = &hg[rows.start * hd..rows.end * hd];
-            backward_rows(arch, params, tape, t, rows, hg_k, &mut dz_k, carry_k, reach);
-        });
+        let packs = split_rows(&mut ws.packed, &tape.starts, width);
+        let pieces: Vec<_> = dz.into_iter().zip(carries).zip(packs).collect();
+        on_shards(
+            tape.pool.as_deref(),
+            pieces,
+            |k, ((mut dz_k, carry_k), pack_k)| {
+                let rows = tape.shard_rows(k);
+                let hg_k = &hg[rows.start * hd..rows.end * hd];
+                let live_k = &live[rows.clone()];
+                let out = |li: usize, r: usize| {
+                    let w = arch.layers[li].outputs;
+                    &tape.output(arch, li, t)[(rows.start + r) * w..(rows.start + r + 1) * w]
+                };
+                if !skip || live_k.iter().all(|&l| l) {
+                    let all = 0..live_k.len();
+                    backward_chain(arch, params, &out, all, hg_k, &mut dz_k, carry_k, reach);
+                } else {
+                    backward_live_rows(
+                        arch, params, &out, live_k, hg_k, &mut dz_k, carry_k, reach, pack_k,
+                    );
+                }
+            },
+        );
     }
     weight_gradients(arch, tape, head_grad, ws, grad);
 }
 
-/// Step `t` of BPTT for the rows `rows`: from the head gradient and the carry to every
-/// cell layer's `dz` at `t`, and the new carry `dL/dm_{t-1}`.
+/// Step `t` of BPTT for a block of rows: from the head gradient and the carry to every
+/// cell layer's `dz`, and the new carry `dL/dm_{t-1}`. Row `j` of the block is row
+/// `rows[j]` of the shard, whose cached output of layer `l` is `out(l, rows[j])`.
 #[allow(clippy::too_many_arguments)]
-fn backward_rows<R: Real>(
+fn backward_chain<'o, R: Real>(
     arch: &Architecture,
     params: &[R],
-    tape: &Tape<R>,
-    t: usize,
-    rows: std::ops::Range<usize>,
+    out: &impl Fn(usize, usize) -> &'o [R],
+    rows: impl Iterator<Item = usize> + Clone,
     head_grad: &[R],
     dz: &mut [&mut [R]],
     carry: &mut [R],
     reach: GradientReach,
 ) {
-    let n = rows.len();
+    let n = carry.len() / arch.memory_dim;
     let nl = arch.layers.len();
     let head = arch.head();
     gemm(
@@ -612,8 +785,9 @@ fn backward_rows<R: Real>(
             d.iter_mut().zip(carry.iter()).for_each(|(g, &c)| *g += c);
         }
         let w = layer.outputs;
-        let out = &tape.output(arch, li, t)[rows.start * w..rows.end * w];
-        activation_backward(layer.activation, out, d, w);
+        for (d_row, r) in d.chunks_exact_mut(w).zip(rows.clone()) {
+            activation_backward(layer.activation, out(li, r), d_row, w);
+        }
         let d = Mat::new(&*d, n, w);
         if li > 0 {
             gemm(d, weights(layer, params), R::ZERO, lower[li - 1]);
@@ -622,6 +796,47 @@ fn backward_rows<R: Real>(
             let wm = weights(layer, params).columns(arch.obs_dim..layer.inputs);
             gemm(d, wm, R::ZERO, carry);
         }
+    }
+}
+
+/// The BPTT step of a block where some episodes have finished: the live rows' head
+/// gradient and carry are packed into `pack`, run through [`backward_chain`] as one
+/// block, and their `dz` and new carry unpacked; finished rows get zero, which is
+/// what the full block computes for them.
+#[allow(clippy::too_many_arguments)]
+fn backward_live_rows<'o, R: Real>(
+    arch: &Architecture,
+    params: &[R],
+    out: &impl Fn(usize, usize) -> &'o [R],
+    live: &[bool],
+    head_grad: &[R],
+    dz: &mut [&mut [R]],
+    carry: &mut [R],
+    reach: GradientReach,
+    pack: &mut [R],
+) {
+    let n = live.iter().filter(|&&l| l).count();
+    let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
+    let cell = &arch.layers[..arch.layers.len() - 1];
+    let mut widths = vec![hd, nmem];
+    widths.extend(cell.iter().map(|l| l.outputs));
+    let mut pieces = split_consecutive(pack, n, &widths);
+    let mut dz_p = pieces.split_off(2);
+    let (hg_p, carry_p) = match &mut pieces[..] {
+        [h, c] => (h, c),
+        _ => unreachable!("two pieces before the cell layers"),
+    };
+    if n > 0 {
+        pack_rows(head_grad, live, hd, hg_p);
+        pack_rows(carry, live, nmem, carry_p);
+        let rows = live.iter().enumerate().filter(|(_, &l)| l).map(|(r, _)| r);
+        backward_chain(arch, params, out, rows, hg_p, &mut dz_p, carry_p, reach);
+    }
+    for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(cell) {
+        unpack_rows(d_p, live, l.outputs, d);
+    }
+    if reach == GradientReach::FullBptt {
+        unpack_rows(carry_p, live, nmem, carry);
     }
 }
 

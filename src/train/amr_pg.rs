@@ -110,9 +110,11 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         assert_eq!(initial_memory.len(), arch.memory_dim);
         assert_eq!(head.dim(), arch.head_dim());
         let batch_memory = initial_memory.repeat(batch);
+        let mut tape = Tape::new(&arch, batch, horizon);
+        tape.set_skip_finished(&arch, true);
         Learner {
             adam: Adam::new(arch.num_params, config.learning_rate),
-            tape: Tape::new(&arch, batch, horizon),
+            tape,
             ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
             head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
@@ -132,6 +134,14 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     /// (see [`Tape::set_shards`]: the results do not depend on the count).
     pub fn with_shards(mut self, shards: usize) -> Self {
         self.tape.set_shards(shards);
+        self
+    }
+
+    /// Computes the network for the steps after an episode has ended too, as a plain
+    /// batched implementation would: the gradient is bit-identical, only slower (for
+    /// the benchmark and the tests that show it).
+    pub fn computing_finished_episodes(mut self) -> Self {
+        self.tape.set_skip_finished(&self.arch, false);
         self
     }
 

@@ -66,7 +66,8 @@ fn lap(clock: &mut Instant) -> Duration {
 
 /// Runs every episode of `env` for its horizon, recording the forward pass on `tape`
 /// (whose shards run in parallel; actions are drawn afterwards, in episode order, so
-/// the draws do not depend on the number of shards).
+/// the draws do not depend on the number of shards). Episodes that are over are
+/// passed to the tape as finished, so a training tape skips them.
 ///
 /// `after_step` sees the environment after `reset` (with `t = 0`) and after each
 /// step `t + 1`, so callers can take snapshots (paths, sensor rays) without the
@@ -100,13 +101,15 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
             *r = R::from_f64(v as f64);
         }
+        for i in 0..n {
+            out.chosen[t * n + i] = env.active(i);
+        }
         sim += lap(&mut clock);
-        forward_step(arch, tape, &out.obs_r);
+        forward_step(arch, tape, &out.obs_r, &out.chosen[t * n..(t + 1) * n]);
         for i in 0..n {
             let z = tape.head_row(arch, t, i);
             let k = t * n + i;
-            let chosen = env.active(i);
-            let u = if !chosen {
+            let u = if !out.chosen[k] {
                 E::Action::default()
             } else {
                 match &mut actions {
@@ -116,7 +119,6 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
                 }
             };
             out.actions[k] = u;
-            out.chosen[k] = chosen;
         }
         fwd += lap(&mut clock);
         for i in 0..n {
