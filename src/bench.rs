@@ -120,7 +120,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         configs.push((cores, true));
     }
     configs.push((cores, false));
-    let mut skipped_median = 0.0;
+    let (mut skipped_median, mut dense_median, mut skipped_flops) = (0.0, 0.0, 0.0);
     let mut fingerprints = Vec::new();
     for (shards, skip) in configs {
         let Timed {
@@ -176,9 +176,11 @@ pub fn run(options: &BenchOptions) -> Result<()> {
                 one_thread_median = med;
             }
             skipped_median = med;
+            skipped_flops = done;
             growth.push((shards, rss));
             medians.push((shards, med));
         } else {
+            dense_median = med;
             println!(
                 "  skipping the finished episodes' steps makes the epoch {:.2}x faster ({skipped_median:.3} s vs {med:.3} s)",
                 med / skipped_median
@@ -258,7 +260,8 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         &s,
         Ours {
             epoch: med,
-            flops: f_fwd + f_bwd,
+            dense_epoch: dense_median,
+            flops: skipped_flops,
             peak_all_cores: peak * cores as f64,
         },
     )
@@ -268,7 +271,9 @@ pub fn run(options: &BenchOptions) -> Result<()> {
 struct Ours {
     /// Median epoch on every core, seconds.
     epoch: f64,
-    /// Floating-point operations of one update.
+    /// The same with the finished episodes' steps computed, as PyTorch's batched code does.
+    dense_epoch: f64,
+    /// Floating-point operations of one update, as done (finished episodes skipped).
     flops: f64,
     /// The one-thread GEMM peak times the number of cores, GFLOP/s.
     peak_all_cores: f64,
@@ -392,22 +397,35 @@ fn torch_reference(
         .map_err(|e| Error::Usage(format!("cannot run {}: {e}", script.display())))?;
     let text = String::from_utf8_lossy(&out.stdout);
     print!("\nPyTorch reference ({}):\n{text}", script.display());
-    let update: Option<f64> = text
-        .lines()
-        .find_map(|l| l.strip_prefix("update_seconds "))
-        .and_then(|v| v.trim().parse().ok());
-    let ours_epoch = ours.epoch;
+    let figure = |key: &str| -> Option<f64> {
+        text.lines()
+            .find_map(|l| l.strip_prefix(key))
+            .and_then(|v| v.trim().parse().ok())
+    };
+    let (update, rollout) = (
+        figure("update_seconds "),
+        figure("rollout_forward_seconds "),
+    );
     match update {
         Some(t) => {
+            let (ours_epoch, dense) = (ours.epoch, ours.dense_epoch);
             println!(
-            "  ours, whole epoch on every core: {ours_epoch:.3} s; PyTorch, update alone (forward with autograd, backward, Adam): {t:.3} s\n  ours / PyTorch = {:.2} (PyTorch takes {:.2}x our time)",
-                ours_epoch / t,
-                t / ours_epoch
+                "  PyTorch, update alone (forward with autograd, backward, Adam): {t:.3} s; ours, whole epoch on every core: {ours_epoch:.3} s\n  PyTorch takes {:.2}x our time ({:.2}x our time with the finished episodes computed, {dense:.3} s, as its batched code does)",
+                t / ours_epoch,
+                t / dense
             );
-            // Half of PyTorch's time, at our FLOP count, against what the cores can do.
+            if let Some(f) = rollout {
+                println!(
+                    "  PyTorch's epoch without simulation (rollout forward {f:.3} s + update): {:.3} s, {:.2}x our whole epoch",
+                    f + t,
+                    (f + t) / ours_epoch
+                );
+            }
+            // Half of PyTorch's update time, at the arithmetic we do, against the cores.
             let needed = ours.flops / (t / 2.0) / 1e9;
             println!(
-                "  twice PyTorch's speed would need {needed:.0} GFLOP/s in the update alone; the cores' GEMM peak is {:.0} GFLOP/s",
+                "  twice PyTorch's update speed needs {needed:.0} GFLOP/s over our {:.1} GFLOP; the cores' GEMM peak is {:.0} GFLOP/s",
+                ours.flops / 1e9,
                 ours.peak_all_cores
             );
         }
