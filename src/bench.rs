@@ -55,7 +55,8 @@ fn gemm_peak(m: usize, k: usize, n: usize, reps: usize) -> f64 {
     let mut c = vec![0.0f32; m * n];
     gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
     let mut rates = Vec::new();
-    for _ in 0..reps.max(3) {
+    // The best of many short runs: on a shared machine a single run can be disturbed.
+    for _ in 0..reps.max(10) {
         let t = Instant::now();
         for _ in 0..20 {
             gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
