@@ -409,3 +409,67 @@ fn sharded_and_skipping_batches_give_the_same_rollout_and_gradient() {
         }
     }
 }
+
+/// A tape that skips finished episodes computes the live rows exactly as a full tape
+/// does and leaves the finished ones at zero; a full tape computes every row.
+#[test]
+fn a_skipping_tape_computes_the_live_rows_only() {
+    let arch = maze_like_arch();
+    let (batch, horizon) = (4, 3);
+    let params = arch.init_params::<f32>(&mut StdRng::seed_from_u64(2));
+    let mut rng = StdRng::seed_from_u64(3);
+    let obs: Vec<f32> = (0..batch * arch.obs_dim)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let live = [
+        [true, true, true, true],
+        [true, false, true, true],
+        [false, false, true, true],
+    ];
+    let initial = vec![0.0; batch * arch.memory_dim];
+    let mut full = Tape::new(&arch, batch, horizon);
+    let mut skipping = Tape::new(&arch, batch, horizon);
+    skipping.set_skip_finished(&arch, true);
+    full.reset(&arch, &params, &initial);
+    skipping.reset(&arch, &params, &initial);
+    for mask in &live {
+        forward_step(&arch, &mut full, &obs, mask);
+        forward_step(&arch, &mut skipping, &obs, mask);
+    }
+    for (t, mask) in live.iter().enumerate() {
+        for (i, &alive) in mask.iter().enumerate() {
+            let (f, s) = (
+                full.memory_row(&arch, t, i),
+                skipping.memory_row(&arch, t, i),
+            );
+            assert!(
+                f.iter().any(|&v| v != 0.0),
+                "full tape: step {t}, rollout {i}"
+            );
+            if alive {
+                assert_eq!(f, s, "live row: step {t}, rollout {i}");
+                assert_eq!(full.head_row(&arch, t, i), skipping.head_row(&arch, t, i));
+            } else {
+                assert!(
+                    s.iter().all(|&v| v == 0.0),
+                    "finished row: step {t}, rollout {i}"
+                );
+            }
+        }
+    }
+}
+
+/// An episode cannot come back once its rows were skipped: there is no memory to
+/// continue from, so the tape refuses.
+#[test]
+#[should_panic(expected = "an episode continued after it had finished")]
+fn a_finished_episode_cannot_continue() {
+    let arch = maze_like_arch();
+    let params = arch.init_params::<f32>(&mut StdRng::seed_from_u64(2));
+    let mut tape = Tape::new(&arch, 2, 2);
+    tape.set_skip_finished(&arch, true);
+    tape.reset(&arch, &params, &vec![0.0; 2 * arch.memory_dim]);
+    let obs = vec![0.5; 2 * arch.obs_dim];
+    forward_step(&arch, &mut tape, &obs, &[true, false]);
+    forward_step(&arch, &mut tape, &obs, &[true, true]);
+}
