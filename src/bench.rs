@@ -66,6 +66,42 @@ fn gemm_peak(m: usize, k: usize, n: usize, reps: usize) -> f64 {
     summary(rates).2
 }
 
+/// Peak f32 GEMM rate of `threads` threads multiplying at once, each its own matrices
+/// (the best of several trials, timed from a common start to the last one's finish):
+/// two vCPUs may share one core's vector units, so this is not `threads` x the
+/// one-thread peak.
+fn gemm_peak_together(m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
+    let barrier = std::sync::Barrier::new(threads);
+    let mut best = 0.0f64;
+    for _ in 0..reps.max(10) {
+        let start = std::sync::Mutex::new(None::<Instant>);
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| {
+                    let a = vec![0.5f32; m * k];
+                    let b = vec![0.25f32; k * n];
+                    let mut c = vec![0.0f32; m * n];
+                    gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+                    barrier.wait();
+                    start
+                        .lock()
+                        .expect("timer")
+                        .get_or_insert_with(Instant::now);
+                    for _ in 0..20 {
+                        gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+                    }
+                });
+            }
+        });
+        let took = start
+            .lock()
+            .expect("timer")
+            .map_or(f64::INFINITY, |t| secs(t.elapsed()));
+        best = best.max(threads as f64 * 20.0 * 2.0 * (m * k * n) as f64 / took / 1e9);
+    }
+    best
+}
+
 /// A `/proc/self/status` memory figure (`VmHWM`: peak, `VmRSS`: now) in MB.
 fn status_mb(field: &str) -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -107,9 +143,19 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         "GEMM peak (matrixmultiply sgemm, {batch}x{} @ {}x{}, this thread): {peak:.1} GFLOP/s",
         first.inputs, first.inputs, first.outputs
     );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let peak_all = if cores > 1 {
+        let p = gemm_peak_together(batch, first.inputs, first.outputs, cores, options.reps);
+        println!(
+            "GEMM peak, {cores} threads at once: {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
+            p / peak
+        );
+        p
+    } else {
+        peak
+    };
 
     let sets = MazeSets::new(cfg);
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let rss_before = status_mb("VmHWM:");
     let mut growth = Vec::new();
     let mut one_thread_median = 0.0;
@@ -166,11 +212,14 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         let done = f_fwd * share + f_bwd / 2.0 * share + f_bwd / 2.0;
         let net = rows[1].1 .0 + rows[2].1 .0;
         let rate = done / net / 1e9;
+        let (limit, whose) = match shards {
+            1 => (peak, "the one-thread GEMM peak".to_string()),
+            n => (peak_all, format!("the {n}-thread GEMM peak")),
+        };
         println!(
-            "  network part: {:.1} GFLOP done, {rate:.1} GFLOP/s = {:.0} % of the one-thread GEMM peak ({:.0} % of {shards} x peak)",
+            "  network part: {:.1} GFLOP done, {rate:.1} GFLOP/s = {:.0} % of {whose}",
             done / 1e9,
-            100.0 * rate / peak,
-            100.0 * rate / (peak * shards as f64)
+            100.0 * rate / limit
         );
         if skip {
             if shards == 1 {
@@ -263,7 +312,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             epoch: med,
             dense_epoch: dense_median,
             flops: skipped_flops,
-            peak_all_cores: peak * cores as f64,
+            peak_all_cores: peak_all,
         },
     )
 }
@@ -276,7 +325,7 @@ struct Ours {
     dense_epoch: f64,
     /// Floating-point operations of one update, as done (finished episodes skipped).
     flops: f64,
-    /// The one-thread GEMM peak times the number of cores, GFLOP/s.
+    /// The GEMM peak of every core multiplying at once, GFLOP/s.
     peak_all_cores: f64,
 }
 
