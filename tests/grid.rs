@@ -138,7 +138,7 @@ fn mean(v: &[f64]) -> f64 {
 /// Paper section 5.1, figure 4a: over 20 seeds AMR-PG always finds the 2-state
 /// machine, PG needs 2 to 5 states. Asserted as the issue states it: AMR-PG's
 /// 2-state machine (reaching the goal) in at least 18 of 20 seeds, PG's mean above
-/// AMR-PG's. It does NOT reproduce (README, "Grid results": 10/20, and PG collapses
+/// AMR-PG's. It does NOT reproduce (README, "Grid results": 17/20, and PG collapses
 /// to a memoryless stochastic policy), so it is kept, unweakened, out of the default
 /// run; `cargo test --release -- --ignored` shows the numbers.
 #[test]
