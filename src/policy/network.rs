@@ -214,10 +214,11 @@ impl<R: Real> Tape<R> {
     }
 
     /// With `skip`, the forward step and BPTT compute only the rollouts whose episode
-    /// is still running; the rows of finished ones read zero. Their actions are forced, so they have no
-    /// log-probability in the loss, and their gradient is exactly zero either way:
-    /// skipping them leaves the gradient bit for bit as it was and saves the forward
-    /// and BPTT work of every step after an episode ends (goal or collision).
+    /// is still running; the rows of finished ones read zero. Their actions are
+    /// forced, so they have no log-probability in the loss, and their gradient is
+    /// exactly zero either way: skipping them leaves the gradient bit for bit as it
+    /// was and saves the forward and BPTT work of every step after an episode ends
+    /// (goal or collision).
     /// Evaluation tapes keep computing them, so that recordings show the memory to the
     /// last step.
     pub fn set_skip_finished(&mut self, arch: &Architecture, skip: bool) {
@@ -447,7 +448,7 @@ pub fn forward_step<'t, R: Real>(
         let obs_k = &obs[rows.start * nobs..rows.end * nobs];
         let prev_k = &prev[rows.start * nmem..rows.end * nmem];
         let live_k = &live[rows];
-        if !skip || live_k.iter().all(|&l| l) {
+        if !needs_packing(skip, live_k) {
             fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
             layer_chain(arch, params_t, x_k, &mut outs_k);
         } else {
@@ -508,36 +509,44 @@ fn forward_live_rows<R: Real>(
     outs: &mut [&mut [R]],
     pack: &mut [R],
 ) {
-    let n = live.iter().filter(|&&l| l).count();
+    let n = live_rows(live).count();
     let nin = arch.input_dim();
     let (x_p, rest) = pack.split_at_mut(n * nin);
-    let widths: Vec<usize> = arch.layers.iter().map(|l| l.outputs).collect();
-    let mut outs_p = split_consecutive(rest, n, &widths);
+    let mut outs_p = split_consecutive(rest, n, &arch.layers);
     if n > 0 {
-        let rows = live.iter().enumerate().filter(|(_, &l)| l).map(|(r, _)| r);
-        fill_inputs(arch, obs, prev, rows, x_p);
+        fill_inputs(arch, obs, prev, live_rows(live), x_p);
         layer_chain(arch, params_t, x_p, &mut outs_p);
     }
     unpack_rows(x_p, live, nin, x);
-    for ((o_p, o), &w) in outs_p.iter().zip(outs.iter_mut()).zip(&widths) {
-        unpack_rows(o_p, live, w, o);
+    for ((o_p, o), l) in outs_p.iter().zip(outs.iter_mut()).zip(&arch.layers) {
+        unpack_rows(o_p, live, l.outputs, o);
     }
 }
 
-/// Consecutive pieces of `buf`, `rows * widths[i]` elements each.
+/// Consecutive pieces of `buf`, one per layer, `rows x outputs` elements each.
 fn split_consecutive<'a, R>(
     mut buf: &'a mut [R],
     rows: usize,
-    widths: &[usize],
+    layers: &[Layer],
 ) -> Vec<&'a mut [R]> {
-    widths
+    layers
         .iter()
-        .map(|&w| {
-            let (piece, rest) = std::mem::take(&mut buf).split_at_mut(rows * w);
+        .map(|l| {
+            let (piece, rest) = std::mem::take(&mut buf).split_at_mut(rows * l.outputs);
             buf = rest;
             piece
         })
         .collect()
+}
+
+/// Indices of the live rows, in order.
+fn live_rows(live: &[bool]) -> impl Iterator<Item = usize> + Clone + '_ {
+    live.iter().enumerate().filter(|(_, &l)| l).map(|(r, _)| r)
+}
+
+/// Whether a block must be packed: its tape skips finished episodes and some are.
+fn needs_packing(skip: bool, live: &[bool]) -> bool {
+    skip && live.iter().any(|&l| !l)
 }
 
 /// Copies the packed rows of `packed` to the live rows of `full` (in order) and
@@ -740,7 +749,7 @@ pub fn backward<R: Real>(
                     let w = arch.layers[li].outputs;
                     &tape.output(arch, li, t)[(rows.start + r) * w..(rows.start + r + 1) * w]
                 };
-                if !skip || live_k.iter().all(|&l| l) {
+                if !needs_packing(skip, live_k) {
                     let all = 0..live_k.len();
                     backward_chain(arch, params, &out, all, hg_k, &mut dz_k, carry_k, reach);
                 } else {
@@ -815,22 +824,25 @@ fn backward_live_rows<'o, R: Real>(
     reach: GradientReach,
     pack: &mut [R],
 ) {
-    let n = live.iter().filter(|&&l| l).count();
+    let n = live_rows(live).count();
     let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
     let cell = &arch.layers[..arch.layers.len() - 1];
-    let mut widths = vec![hd, nmem];
-    widths.extend(cell.iter().map(|l| l.outputs));
-    let mut pieces = split_consecutive(pack, n, &widths);
-    let mut dz_p = pieces.split_off(2);
-    let (hg_p, carry_p) = match &mut pieces[..] {
-        [h, c] => (h, c),
-        _ => unreachable!("two pieces before the cell layers"),
-    };
+    let (hg_p, rest) = pack.split_at_mut(n * hd);
+    let (carry_p, rest) = rest.split_at_mut(n * nmem);
+    let mut dz_p = split_consecutive(rest, n, cell);
     if n > 0 {
         pack_rows(head_grad, live, hd, hg_p);
         pack_rows(carry, live, nmem, carry_p);
-        let rows = live.iter().enumerate().filter(|(_, &l)| l).map(|(r, _)| r);
-        backward_chain(arch, params, out, rows, hg_p, &mut dz_p, carry_p, reach);
+        backward_chain(
+            arch,
+            params,
+            out,
+            live_rows(live),
+            hg_p,
+            &mut dz_p,
+            carry_p,
+            reach,
+        );
     }
     for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(cell) {
         unpack_rows(d_p, live, l.outputs, d);
