@@ -48,29 +48,12 @@ pub fn update_flops(
     (2.0 * macs, 4.0 * macs)
 }
 
-/// Peak f32 GEMM rate of our kernel at the first layer's shape (`B x in @ in x out`).
-fn gemm_peak(m: usize, k: usize, n: usize, reps: usize) -> f64 {
-    let a = vec![0.5f32; m * k];
-    let b = vec![0.25f32; k * n];
-    let mut c = vec![0.0f32; m * n];
-    gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
-    let mut rates = Vec::new();
-    // The best of many short runs: on a shared machine a single run can be disturbed.
-    for _ in 0..reps.max(10) {
-        let t = Instant::now();
-        for _ in 0..20 {
-            gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
-        }
-        rates.push(20.0 * 2.0 * (m * k * n) as f64 / secs(t.elapsed()) / 1e9);
-    }
-    summary(rates).2
-}
-
-/// Peak f32 GEMM rate of `threads` threads multiplying at once, each its own matrices
-/// (the best of several trials, timed from a common start to the last one's finish):
-/// two vCPUs may share one core's vector units, so this is not `threads` x the
-/// one-thread peak.
-fn gemm_peak_together(m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
+/// Peak f32 GEMM rate of our kernel at the first layer's shape (`B x in @ in x out`)
+/// with `threads` threads multiplying at once, each its own matrices: the best of many
+/// short trials (on a shared machine one can be disturbed), each timed from a common
+/// start to the last thread's finish. Two vCPUs may share one core's vector units, so
+/// two threads are not twice one.
+fn gemm_peak(m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
     let barrier = std::sync::Barrier::new(threads);
     let mut best = 0.0f64;
     for _ in 0..reps.max(10) {
@@ -138,14 +121,14 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         f_bwd / 1e9
     );
     let first = &arch.layers[0];
-    let peak = gemm_peak(batch, first.inputs, first.outputs, options.reps);
+    let peak = gemm_peak(batch, first.inputs, first.outputs, 1, options.reps);
     println!(
-        "GEMM peak (matrixmultiply sgemm, {batch}x{} @ {}x{}, this thread): {peak:.1} GFLOP/s",
+        "GEMM peak (matrixmultiply sgemm, {batch}x{} @ {}x{}, one thread): {peak:.1} GFLOP/s",
         first.inputs, first.inputs, first.outputs
     );
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let peak_all = if cores > 1 {
-        let p = gemm_peak_together(batch, first.inputs, first.outputs, cores, options.reps);
+        let p = gemm_peak(batch, first.inputs, first.outputs, cores, options.reps);
         println!(
             "GEMM peak, {cores} threads at once: {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
             p / peak
@@ -158,8 +141,8 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     let sets = MazeSets::new(cfg);
     let rss_before = status_mb("VmHWM:");
     let mut growth = Vec::new();
-    let mut one_thread_median = 0.0;
-    let mut medians = Vec::new();
+    // (shards, median epoch) of the configurations that skip finished episodes.
+    let mut medians: Vec<(usize, f64)> = Vec::new();
     // The last configuration computes the finished episodes' steps too, as a plain
     // batched implementation does, to show what skipping them saves.
     let mut configs = vec![(1, true)];
@@ -167,7 +150,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         configs.push((cores, true));
     }
     configs.push((cores, false));
-    let (mut skipped_median, mut dense_median, mut skipped_flops) = (0.0, 0.0, 0.0);
+    let (mut dense_median, mut skipped_flops) = (0.0, 0.0);
     let mut fingerprints = Vec::new();
     for (shards, skip) in configs {
         let Timed {
@@ -222,18 +205,15 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             100.0 * rate / limit
         );
         if skip {
-            if shards == 1 {
-                one_thread_median = med;
-            }
-            skipped_median = med;
             skipped_flops = done;
             growth.push((shards, rss));
             medians.push((shards, med));
         } else {
             dense_median = med;
+            let skipped = medians.last().map_or(med, |m| m.1);
             println!(
-                "  skipping the finished episodes' steps makes the epoch {:.2}x faster ({skipped_median:.3} s vs {med:.3} s)",
-                med / skipped_median
+                "  skipping the finished episodes' steps makes the epoch {:.2}x faster ({skipped:.3} s vs {med:.3} s)",
+                med / skipped
             );
         }
         fingerprints.push(fingerprint);
@@ -248,6 +228,8 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     if let [(1, a), (n, b)] = medians[..] {
         println!("  speed-up with {n} threads: {:.2}x", a / b);
     }
+    // The first configuration runs on one thread; the last skipping one on every core.
+    let (one_thread_median, med) = (medians[0].1, medians[medians.len() - 1].1);
     println!(
         "  paper config ({} epochs): {:.0} min per (method, seed) job on one thread; jobs run side by side, one per core",
         s.train.epochs,
@@ -264,7 +246,6 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             );
         }
     }
-    let med = medians.last().map_or(one_thread_median, |m| m.1);
 
     // The full grid run, with and without its recording.
     let grid_path = options.scenarios.join("grid.toml");
@@ -342,7 +323,8 @@ struct Timed {
 }
 
 /// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row
-/// shards (skipping the steps of finished episodes or not); also the resident memory after the warm-up and after the last epoch.
+/// shards (skipping the steps of finished episodes or not); also the resident memory
+/// after the warm-up and after the last epoch.
 fn time_epochs(
     s: &Scenario,
     cfg: &crate::scenario::MazeConfig,
