@@ -36,16 +36,19 @@ fn summary(mut v: Vec<f64>) -> (f64, f64, f64) {
     (v[v.len() / 2], v[0], v[v.len() - 1])
 }
 
-/// Floating-point operations of one update: forward `2 B T sum(in out)`, backward twice
-/// that (weight and input gradients), less the input gradient of layer 0 that one-step
-/// truncation skips (not counted here: full BPTT).
+/// Floating-point operations of one dense update (every row computed): forward
+/// `2 B T sum(in out)`; backward the weight gradients (as much again) and the input
+/// gradients, which for the first layer cover only the memory half of its input
+/// (full BPTT; one-step truncation would skip that too).
 pub fn update_flops(
     arch: &crate::policy::Architecture,
     batch: usize,
     horizon: usize,
 ) -> (f64, f64) {
-    let macs: f64 = arch.macs_per_step() as f64 * (batch * horizon) as f64;
-    (2.0 * macs, 4.0 * macs)
+    let rows = (batch * horizon) as f64;
+    let macs = arch.macs_per_step() as f64 * rows;
+    let first_obs_part = (arch.layers[0].outputs * arch.obs_dim) as f64 * rows;
+    (2.0 * macs, 2.0 * (2.0 * macs - first_obs_part))
 }
 
 /// Peak f32 GEMM rate of our kernel at the first layer's shape (`B x in @ in x out`)
@@ -189,10 +192,10 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             100.0 * llo,
             100.0 * lhi
         );
-        // The weight gradients run over every row; the forward pass and BPTT's input
-        // gradients over the running ones only, when skipping.
+        // Skipping, the forward pass, BPTT and the weight gradients run over the
+        // running episodes' rows only.
         let share = if skip { lm } else { 1.0 };
-        let done = f_fwd * share + f_bwd / 2.0 * share + f_bwd / 2.0;
+        let done = (f_fwd + f_bwd) * share;
         let net = rows[1].1 .0 + rows[2].1 .0;
         let rate = done / net / 1e9;
         let (limit, whose) = match shards {

@@ -343,9 +343,43 @@ fn action_head_log_prob_gradients() {
     }
 }
 
+/// A batch shape and when each of its episodes ends.
+struct BatchCase {
+    batch: usize,
+    horizon: usize,
+    ends_at: Vec<usize>,
+}
+
+impl BatchCase {
+    /// 7 x 5 rows, episodes ending at every step; with 3 shards, rows 2-3 are all
+    /// finished from step 3.
+    fn ragged() -> Self {
+        BatchCase {
+            batch: 7,
+            horizon: 5,
+            ends_at: vec![5, 1, 3, 2, 1, 4, 5],
+        }
+    }
+
+    /// 40 x 20 = 800 rows, more than three weight-gradient blocks of 256: the first
+    /// block is all live (every episode runs for 7 to 12 steps), the second mixed, the
+    /// last two all finished.
+    fn long() -> Self {
+        BatchCase {
+            batch: 40,
+            horizon: 20,
+            ends_at: (0..40).map(|i| 7 + (i * 5) % 6).collect(),
+        }
+    }
+}
+
 /// One sampled batch's loss bits, actions and gradient bits with `shards` threads,
 /// skipping the steps after an episode ends unless `compute_finished`.
-fn sharded_run<R: Real>(shards: usize, compute_finished: bool) -> (u64, Vec<f64>, Vec<u64>) {
+fn sharded_run<R: Real>(
+    case: &BatchCase,
+    shards: usize,
+    compute_finished: bool,
+) -> (u64, Vec<f64>, Vec<u64>) {
     // Wide enough that the weight-gradient products are split across threads too.
     let arch = Architecture::new(
         4,
@@ -358,11 +392,10 @@ fn sharded_run<R: Real>(shards: usize, compute_finished: bool) -> (u64, Vec<f64>
         mean_scale: 20.0,
         min_variance: 1e-3,
     };
-    let (batch, horizon) = (7, 5);
+    let (batch, horizon) = (case.batch, case.horizon);
     let params = arch.init_params::<R>(&mut StdRng::seed_from_u64(21));
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);
-    // Episodes end at every step; with 3 shards, rows 2-3 are all finished from step 3.
-    env.ends_at = vec![5, 1, 3, 2, 1, 4, 5];
+    env.ends_at = case.ends_at.clone();
     let mut learner = new_learner(
         arch,
         params,
@@ -387,20 +420,29 @@ fn sharded_run<R: Real>(shards: usize, compute_finished: bool) -> (u64, Vec<f64>
 }
 
 /// Row shards run the forward and backward passes of one batch on several threads,
-/// and the steps after an episode has ended are skipped: the sampled actions, the loss
-/// and the gradient are bit-identical for any shard count and with those steps
-/// computed, in f64 and in the f32 that training uses.
+/// and the steps after an episode has ended are skipped (in the weight gradients too,
+/// block by block): the sampled actions, the loss and the gradient are bit-identical
+/// for any shard count and with those steps computed, in f64 and in the f32 that
+/// training uses.
 #[test]
 fn sharded_and_skipping_batches_give_the_same_rollout_and_gradient() {
-    for run in [
-        sharded_run::<f64> as fn(usize, bool) -> _,
-        sharded_run::<f32>,
+    for (case, run) in [
+        (
+            BatchCase::ragged(),
+            sharded_run::<f64> as fn(&BatchCase, usize, bool) -> _,
+        ),
+        (BatchCase::ragged(), sharded_run::<f32>),
+        (BatchCase::long(), sharded_run::<f64>),
+        (BatchCase::long(), sharded_run::<f32>),
     ] {
-        let one = run(1, true);
+        let one = run(&case, 1, true);
         assert!(one.2.iter().any(|&g| f64::from_bits(g).abs() > 1e-6));
         for (shards, compute) in [(1, false), (2, true), (2, false), (3, true), (3, false)] {
-            let how = format!("{shards} shards, finished episodes computed: {compute}");
-            let (loss, actions, grad) = run(shards, compute);
+            let how = format!(
+                "{} x {} rows, {shards} shards, finished episodes computed: {compute}",
+                case.horizon, case.batch
+            );
+            let (loss, actions, grad) = run(&case, shards, compute);
             assert_eq!(actions, one.1, "sampled actions differ with {how}");
             assert_eq!(loss, one.0, "loss differs with {how}");
             for (i, (a, b)) in grad.iter().zip(&one.2).enumerate() {

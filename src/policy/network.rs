@@ -6,11 +6,11 @@
 //! maps `m_t` to the parameters of the action distribution. Every matrix is
 //! row-major `outputs x inputs`, and every batch is row-major `rollouts x features`,
 //! so each layer at each step is one GEMM over the whole batch. BPTT carries only the
-//! activation gradients through time; each weight gradient is one GEMM over every
+//! activation gradients through time; each weight gradient is one sum over every
 //! recorded row afterwards, which is both faster and independent of the row shards.
 //! A training tape skips the steps of episodes that have ended (their actions are
 //! forced, their gradient is zero): the live rows of such a step are packed into one
-//! block, computed, and unpacked.
+//! block, computed, and unpacked, and the weight gradients leave them out too.
 
 use crate::linalg::{gemm, Mat, Real};
 use rand::Rng;
@@ -689,9 +689,8 @@ pub enum GradientReach {
 /// gradient is *added* to `grad`. The time loop carries only the gradients w.r.t.
 /// activations (rows are independent, so shards run it in parallel, and a tape that
 /// skips finished episodes skips their rows here too: their gradient is zero); every
-/// weight gradient `sum_t dZ_t^T X_t` is then one GEMM over all `steps * batch` rows
-/// (finished rows included, so that the sum runs in one fixed order), split by output
-/// rows across the threads.
+/// weight gradient `sum_t dZ_t^T X_t` is then one sum over all `steps * batch` rows in
+/// one fixed order (see [`weight_gradients`]), split by output rows across the threads.
 pub fn backward<R: Real>(
     arch: &Architecture,
     params: &[R],
@@ -852,8 +851,19 @@ fn backward_live_rows<'o, R: Real>(
     }
 }
 
-/// `grad_W += sum_t dZ_t^T X_t` and `grad_b += sum_t 1^T dZ_t` for every layer, each as
-/// one product over all recorded rows, split by output rows across the tape's shards.
+/// Rows per weight-gradient block when finished rows are skipped: the GEMM's own
+/// k-block (matrixmultiply's `KC`, 256 for f32 and f64). Inside one k-block each
+/// element of the product is a single sequential fused multiply-add chain, so leaving
+/// out rows that are zero in both factors changes no bit; summing the blocks one after
+/// the other is what the GEMM does across its k-blocks. A different `KC` would still
+/// be deterministic, only no longer equal to the one-product sum, which
+/// `sharded_and_skipping_batches_give_the_same_rollout_and_gradient` would report.
+const GRAD_BLOCK_ROWS: usize = 256;
+
+/// `grad_W += sum_t dZ_t^T X_t` and `grad_b += sum_t 1^T dZ_t` for every layer, split by
+/// output rows across the tape's shards. A full tape does each as one product over all
+/// recorded rows; a skipping one sums blocks of [`GRAD_BLOCK_ROWS`] rows in order,
+/// each over its live rows only (finished rows are zero in `dZ` and in `X`).
 fn weight_gradients<R: Real>(
     arch: &Architecture,
     tape: &Tape<R>,
@@ -862,8 +872,9 @@ fn weight_gradients<R: Real>(
     grad: &mut [R],
 ) {
     let rows = tape.steps * tape.batch;
+    let live = &tape.live[..rows];
     for (li, layer) in arch.layers.iter().enumerate() {
-        let out = layer.outputs;
+        let (inp, out) = (layer.inputs, layer.outputs);
         let dz = if li + 1 == arch.layers.len() {
             head_grad
         } else {
@@ -881,7 +892,7 @@ fn weight_gradients<R: Real>(
         // Blocks of at least 32 output rows, so that the head is not split.
         let parts = tape.shards().min(out / 32).max(1);
         let starts: Vec<usize> = (0..=parts).map(|k| k * out / parts).collect();
-        let gws = split_rows(gw, &starts, layer.inputs);
+        let gws = split_rows(gw, &starts, inp);
         let gbs: Vec<Option<&mut [R]>> = match gb {
             Some(g) => split_rows(g, &starts, 1).into_iter().map(Some).collect(),
             None => (0..parts).map(|_| None).collect(),
@@ -889,8 +900,33 @@ fn weight_gradients<R: Real>(
         let pieces: Vec<_> = gws.into_iter().zip(gbs).collect();
         on_shards(tape.pool.as_deref(), pieces, |k, (gw_k, gb_k)| {
             let cols = starts[k]..starts[k + 1];
-            let dz_cols = Mat::new(dz, rows, out).columns(cols.clone());
-            gemm(dz_cols.t(), Mat::new(x, rows, layer.inputs), R::ONE, gw_k);
+            let dz_cols = |r: std::ops::Range<usize>| {
+                Mat::new(&dz[r.start * out..r.end * out], r.len(), out).columns(cols.clone())
+            };
+            if !tape.skip_finished {
+                gemm(dz_cols(0..rows).t(), Mat::new(x, rows, inp), R::ONE, gw_k);
+            } else {
+                let mut pack = vec![R::ZERO; GRAD_BLOCK_ROWS.min(rows) * (inp + cols.len())];
+                for r0 in (0..rows).step_by(GRAD_BLOCK_ROWS) {
+                    let block = r0..(r0 + GRAD_BLOCK_ROWS).min(rows);
+                    let live_b = &live[block.clone()];
+                    let n = live_rows(live_b).count();
+                    let x_b = &x[block.start * inp..block.end * inp];
+                    if n == block.len() {
+                        gemm(dz_cols(block).t(), Mat::new(x_b, n, inp), R::ONE, gw_k);
+                    } else if n > 0 {
+                        let (x_p, dz_p) = pack.split_at_mut(n * inp);
+                        let dz_p = &mut dz_p[..n * cols.len()];
+                        pack_rows(x_b, live_b, inp, x_p);
+                        let dz_live = live_rows(live_b).map(|r| r + block.start);
+                        for (dst, r) in dz_p.chunks_exact_mut(cols.len()).zip(dz_live) {
+                            dst.copy_from_slice(&dz[r * out..(r + 1) * out][cols.clone()]);
+                        }
+                        let dz_m = Mat::new(&*dz_p, n, cols.len());
+                        gemm(dz_m.t(), Mat::new(&*x_p, n, inp), R::ONE, gw_k);
+                    }
+                }
+            }
             if let Some(gb_k) = gb_k {
                 for row in dz.chunks_exact(out) {
                     gb_k.iter_mut()
