@@ -3,7 +3,7 @@
 //! and (when PyTorch is installed) the same update in PyTorch, all in one run.
 
 use crate::error::{Error, Result};
-use crate::linalg::{gemm, Mat};
+use crate::linalg::{gemm, gemm_packed, Mat, PackedB};
 use crate::run::maze::{architecture, head, MazeSets};
 use crate::run::{run_scenario, RunOptions};
 use crate::scenario::{self, EnvConfig, Scenario};
@@ -51,12 +51,21 @@ pub fn update_flops(
     (2.0 * macs, 2.0 * (2.0 * macs - first_obs_part))
 }
 
-/// Peak f32 GEMM rate of our kernel at the first layer's shape (`B x in @ in x out`)
-/// with `threads` threads multiplying at once, each its own matrices: the best of many
-/// short trials (on a shared machine one can be disturbed), each timed from a common
-/// start to the last thread's finish. Two vCPUs may share one core's vector units, so
-/// two threads are not twice one.
-fn gemm_peak(m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
+/// Which product [`gemm_peak`] times.
+#[derive(Clone, Copy, PartialEq)]
+enum Product {
+    /// matrixmultiply's GEMM, packing both operands on every call.
+    Gemm,
+    /// [`gemm_packed`] with the right operand packed once beforehand, as the layers use it.
+    Packed,
+}
+
+/// Peak f32 product rate at a layer's shape (`m x k @ k x n`) with `threads` threads
+/// multiplying at once, each its own matrices: the best of many short trials (on a
+/// shared machine one can be disturbed), each timed from a common start to the last
+/// thread's finish. Two vCPUs may share one core's vector units, so two threads are
+/// not twice one.
+fn gemm_peak(product: Product, m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
     let barrier = std::sync::Barrier::new(threads);
     let mut best = 0.0f64;
     for _ in 0..reps.max(10) {
@@ -67,14 +76,20 @@ fn gemm_peak(m: usize, k: usize, n: usize, threads: usize, reps: usize) -> f64 {
                     let a = vec![0.5f32; m * k];
                     let b = vec![0.25f32; k * n];
                     let mut c = vec![0.0f32; m * n];
-                    gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+                    let mut packed = PackedB::default();
+                    packed.pack(Mat::new(&b, n, k).t());
+                    let multiply = |c: &mut [f32]| match product {
+                        Product::Gemm => gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, c),
+                        Product::Packed => gemm_packed(Mat::new(&a, m, k), &packed, c),
+                    };
+                    multiply(&mut c);
                     barrier.wait();
                     start
                         .lock()
                         .expect("timer")
                         .get_or_insert_with(Instant::now);
                     for _ in 0..20 {
-                        gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, &mut c);
+                        multiply(&mut c);
                     }
                 });
             }
@@ -124,16 +139,36 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         f_bwd / 1e9
     );
     let first = &arch.layers[0];
-    let peak = gemm_peak(batch, first.inputs, first.outputs, 1, options.reps);
-    println!(
-        "GEMM peak (matrixmultiply sgemm, {batch}x{} @ {}x{}, one thread): {peak:.1} GFLOP/s",
-        first.inputs, first.inputs, first.outputs
-    );
+    let (k, n) = (first.inputs, first.outputs);
+    let kernel = if PackedB::<f32>::kernel_available() {
+        "our AVX-512 kernel"
+    } else {
+        "no AVX-512: the GEMM on a plain copy"
+    };
+    // The live blocks shrink as episodes end, and the packed operand pays off there.
+    println!("f32 product rates, one thread, {k}x{n} right operand, GFLOP/s (best of 10 trials):");
+    println!("  rows   matrixmultiply (packs both operands per call)   packed once ({kernel})");
+    let mut peaks = (0.0f64, 0.0f64);
+    for m in [batch, batch * 2 / 5, batch / 8] {
+        let g = gemm_peak(Product::Gemm, m, k, n, 1, options.reps);
+        let p = gemm_peak(Product::Packed, m, k, n, 1, options.reps);
+        println!("  {m:>4}   {g:>6.1}{:47}{p:>6.1}", "");
+        if m == batch {
+            peaks = (g, p);
+        }
+    }
+    // The network part runs both: the packed product for the forward pass and BPTT,
+    // the GEMM for the weight gradients.
+    let (product, peak) = match peaks.1 > peaks.0 {
+        true => (Product::Packed, peaks.1),
+        false => (Product::Gemm, peaks.0),
+    };
+    println!("one-thread peak: {peak:.1} GFLOP/s (the faster of the two at {batch} rows)");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let peak_all = if cores > 1 {
-        let p = gemm_peak(batch, first.inputs, first.outputs, cores, options.reps);
+        let p = gemm_peak(product, batch, k, n, cores, options.reps);
         println!(
-            "GEMM peak, {cores} threads at once: {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
+            "peak, {cores} threads at once (same product): {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
             p / peak
         );
         p
@@ -199,8 +234,8 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         let net = rows[1].1 .0 + rows[2].1 .0;
         let rate = done / net / 1e9;
         let (limit, whose) = match shards {
-            1 => (peak, "the one-thread GEMM peak".to_string()),
-            n => (peak_all, format!("the {n}-thread GEMM peak")),
+            1 => (peak, "the one-thread peak".to_string()),
+            n => (peak_all, format!("the {n}-thread peak")),
         };
         println!(
             "  network part: {:.1} GFLOP done, {rate:.1} GFLOP/s = {:.0} % of {whose}",
@@ -309,7 +344,7 @@ struct Ours {
     dense_epoch: f64,
     /// Floating-point operations of one update, as done (finished episodes skipped).
     flops: f64,
-    /// The GEMM peak of every core multiplying at once, GFLOP/s.
+    /// The product peak of every core multiplying at once, GFLOP/s.
     peak_all_cores: f64,
 }
 
@@ -459,7 +494,7 @@ fn torch_reference(
             // Half of PyTorch's update time, at the arithmetic we do, against the cores.
             let needed = ours.flops / (t / 2.0) / 1e9;
             println!(
-                "  twice PyTorch's update speed needs {needed:.0} GFLOP/s over our {:.1} GFLOP; the cores' GEMM peak is {:.0} GFLOP/s",
+                "  twice PyTorch's update speed needs {needed:.0} GFLOP/s over our {:.1} GFLOP; the cores' product peak is {:.0} GFLOP/s",
                 ours.flops / 1e9,
                 ours.peak_all_cores
             );

@@ -5,6 +5,7 @@ mod fastmath;
 mod gradients;
 mod grid;
 mod inputs;
+mod linalg;
 mod maze;
 mod moore;
 mod optim;

@@ -12,7 +12,7 @@
 //! forced, their gradient is zero): the live rows of such a step are packed into one
 //! block, computed, and unpacked, and the weight gradients leave them out too.
 
-use crate::linalg::{gemm, Mat, Real};
+use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 
@@ -182,12 +182,22 @@ pub struct Tape<R> {
     /// The live rows of a step, packed (`batch x (inputs + every layer's outputs)`),
     /// allocated only when finished rows are skipped.
     packed: Vec<R>,
-    /// The parameters of this batch, each weight matrix transposed (`inputs x outputs`):
-    /// the GEMM packs a row-major right operand with a block copy, but gathers a
-    /// transposed one element by element, which cost a tenth of the forward pass.
-    params_t: Vec<R>,
+    /// The parameters of this batch, as the passes use them.
+    weights: Weights<R>,
     /// Threads for shards 1.. (shard 0 runs on the caller); `None` with one shard.
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+}
+
+/// The parameters of one episode batch, as the passes use them: a layer's weights
+/// are the same at every step, so they are packed for the products once per batch.
+struct Weights<R> {
+    /// The parameter vector (the biases are read from it).
+    params: Vec<R>,
+    /// Each layer's `W^T` (`inputs x outputs`), the right operand of its forward product.
+    forward: Vec<PackedB<R>>,
+    /// Each layer's `W` (`outputs x inputs`; for the first layer only the memory
+    /// columns), the right operand of BPTT's input gradient.
+    backward: Vec<PackedB<R>>,
 }
 
 impl<R: Real> Tape<R> {
@@ -208,7 +218,11 @@ impl<R: Real> Tape<R> {
             live: vec![true; horizon * batch],
             skip_finished: false,
             packed: Vec::new(),
-            params_t: vec![R::ZERO; arch.num_params],
+            weights: Weights {
+                params: vec![R::ZERO; arch.num_params],
+                forward: arch.layers.iter().map(|_| PackedB::default()).collect(),
+                backward: arch.layers.iter().map(|_| PackedB::default()).collect(),
+            },
             pool: None,
         }
     }
@@ -259,15 +273,17 @@ impl<R: Real> Tape<R> {
             "parameter vector has the wrong size"
         );
         self.initial_memory.copy_from_slice(initial_memory);
-        self.params_t.copy_from_slice(params);
-        for l in &arch.layers {
-            let w = &params[l.weight_offset..l.weight_offset + l.weight_len()];
-            let wt = &mut self.params_t[l.weight_offset..l.weight_offset + l.weight_len()];
-            for (o, row) in w.chunks_exact(l.inputs).enumerate() {
-                for (i, &v) in row.iter().enumerate() {
-                    wt[i * l.outputs + o] = v;
-                }
-            }
+        let w = &mut self.weights;
+        w.params.copy_from_slice(params);
+        for (li, l) in arch.layers.iter().enumerate() {
+            w.forward[li].pack(weights(l, params).t());
+            // BPTT needs the first layer's input gradient for the memory half only.
+            let inputs = if li == 0 {
+                arch.obs_dim..l.inputs
+            } else {
+                0..l.inputs
+            };
+            w.backward[li].pack(weights(l, params).columns(inputs));
         }
         self.steps = 0;
     }
@@ -412,13 +428,13 @@ pub fn forward_step<'t, R: Real>(
         outputs,
         initial_memory,
         starts,
-        params_t,
+        weights,
         pool,
         skip_finished,
         packed,
         ..
     } = tape;
-    let (params_t, skip): (&[R], bool) = (params_t, *skip_finished);
+    let (weights, skip): (&Weights<R>, bool) = (weights, *skip_finished);
     let x = &mut inputs[t * b * nin..(t + 1) * b * nin];
     let mut prev: &[R] = initial_memory;
     let mut outs: Vec<&mut [R]> = Vec::with_capacity(outputs.len());
@@ -450,11 +466,11 @@ pub fn forward_step<'t, R: Real>(
         let live_k = &live[rows];
         if !needs_packing(skip, live_k) {
             fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
-            layer_chain(arch, params_t, x_k, &mut outs_k);
+            layer_chain(arch, weights, x_k, &mut outs_k);
         } else {
             forward_live_rows(
                 arch,
-                params_t,
+                weights,
                 obs_k,
                 prev_k,
                 live_k,
@@ -484,13 +500,13 @@ fn fill_inputs<R: Real>(
 }
 
 /// Every layer of the cell and the head for a block of rows, from the cell input `x`
-/// into `outs[l]`, with the transposed weights `params_t` (see [`Tape`]).
-fn layer_chain<R: Real>(arch: &Architecture, params_t: &[R], x: &[R], outs: &mut [&mut [R]]) {
+/// into `outs[l]`.
+fn layer_chain<R: Real>(arch: &Architecture, w: &Weights<R>, x: &[R], outs: &mut [&mut [R]]) {
     let rows = x.len() / arch.input_dim();
     for (li, layer) in arch.layers.iter().enumerate() {
         let (before, rest) = outs.split_at_mut(li);
         let input: &[R] = if li == 0 { x } else { before[li - 1] };
-        dense_forward(layer, params_t, input, rest[0], rows);
+        dense_forward(layer, &w.forward[li], &w.params, input, rest[0], rows);
     }
 }
 
@@ -501,7 +517,7 @@ fn layer_chain<R: Real>(arch: &Architecture, params_t: &[R], x: &[R], outs: &mut
 #[allow(clippy::too_many_arguments)]
 fn forward_live_rows<R: Real>(
     arch: &Architecture,
-    params_t: &[R],
+    weights: &Weights<R>,
     obs: &[R],
     prev: &[R],
     live: &[bool],
@@ -515,7 +531,7 @@ fn forward_live_rows<R: Real>(
     let mut outs_p = split_consecutive(rest, n, &arch.layers);
     if n > 0 {
         fill_inputs(arch, obs, prev, live_rows(live), x_p);
-        layer_chain(arch, params_t, x_p, &mut outs_p);
+        layer_chain(arch, weights, x_p, &mut outs_p);
     }
     unpack_rows(x_p, live, nin, x);
     for ((o_p, o), l) in outs_p.iter().zip(outs.iter_mut()).zip(&arch.layers) {
@@ -577,18 +593,18 @@ fn weights<'p, R: Real>(layer: &Layer, params: &'p [R]) -> Mat<'p, R> {
     )
 }
 
-/// `out = act(input W^T + b)`, with `params_t` holding `W^T` (see [`Tape`]).
-fn dense_forward<R: Real>(layer: &Layer, params_t: &[R], input: &[R], out: &mut [R], batch: usize) {
-    let wt = Mat::new(
-        &params_t[layer.weight_offset..layer.weight_offset + layer.weight_len()],
-        layer.inputs,
-        layer.outputs,
-    );
-    gemm(Mat::new(input, batch, layer.inputs), wt, R::ZERO, out);
+/// `out = act(input W^T + b)`, with `wt` holding `W^T` and the bias read from `params`.
+fn dense_forward<R: Real>(
+    layer: &Layer,
+    wt: &PackedB<R>,
+    params: &[R],
+    input: &[R],
+    out: &mut [R],
+    batch: usize,
+) {
+    gemm_packed(Mat::new(input, batch, layer.inputs), wt, out);
     // Bias and activation row by row, while the row is still in L1.
-    let bias = layer
-        .bias_offset
-        .map(|bo| &params_t[bo..bo + layer.outputs]);
+    let bias = layer.bias_offset.map(|bo| &params[bo..bo + layer.outputs]);
     for row in out.chunks_exact_mut(layer.outputs) {
         if let Some(bias) = bias {
             row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
@@ -693,7 +709,6 @@ pub enum GradientReach {
 /// one fixed order (see [`weight_gradients`]), split by output rows across the threads.
 pub fn backward<R: Real>(
     arch: &Architecture,
-    params: &[R],
     tape: &Tape<R>,
     head_grad: &[R],
     reach: GradientReach,
@@ -707,7 +722,7 @@ pub fn backward<R: Real>(
         steps * b * hd,
         "head gradient has the wrong size"
     );
-    let skip = tape.skip_finished;
+    let (skip, w) = (tape.skip_finished, &tape.weights);
     debug_assert!(
         !skip
             || head_grad
@@ -750,10 +765,10 @@ pub fn backward<R: Real>(
                 };
                 if !needs_packing(skip, live_k) {
                     let all = 0..live_k.len();
-                    backward_chain(arch, params, &out, all, hg_k, &mut dz_k, carry_k, reach);
+                    backward_chain(arch, w, &out, all, hg_k, &mut dz_k, carry_k, reach);
                 } else {
                     backward_live_rows(
-                        arch, params, &out, live_k, hg_k, &mut dz_k, carry_k, reach, pack_k,
+                        arch, w, &out, live_k, hg_k, &mut dz_k, carry_k, reach, pack_k,
                     );
                 }
             },
@@ -768,7 +783,7 @@ pub fn backward<R: Real>(
 #[allow(clippy::too_many_arguments)]
 fn backward_chain<'o, R: Real>(
     arch: &Architecture,
-    params: &[R],
+    w: &Weights<R>,
     out: &impl Fn(usize, usize) -> &'o [R],
     rows: impl Iterator<Item = usize> + Clone,
     head_grad: &[R],
@@ -779,10 +794,9 @@ fn backward_chain<'o, R: Real>(
     let n = carry.len() / arch.memory_dim;
     let nl = arch.layers.len();
     let head = arch.head();
-    gemm(
+    gemm_packed(
         Mat::new(head_grad, n, head.outputs),
-        weights(head, params),
-        R::ZERO,
+        &w.backward[nl - 1],
         dz[nl - 2],
     );
     for li in (0..nl - 1).rev() {
@@ -792,17 +806,16 @@ fn backward_chain<'o, R: Real>(
         if li == arch.memory_layer() {
             d.iter_mut().zip(carry.iter()).for_each(|(g, &c)| *g += c);
         }
-        let w = layer.outputs;
-        for (d_row, r) in d.chunks_exact_mut(w).zip(rows.clone()) {
-            activation_backward(layer.activation, out(li, r), d_row, w);
+        let width = layer.outputs;
+        for (d_row, r) in d.chunks_exact_mut(width).zip(rows.clone()) {
+            activation_backward(layer.activation, out(li, r), d_row, width);
         }
-        let d = Mat::new(&*d, n, w);
+        let d = Mat::new(&*d, n, width);
         if li > 0 {
-            gemm(d, weights(layer, params), R::ZERO, lower[li - 1]);
+            gemm_packed(d, &w.backward[li], lower[li - 1]);
         } else if reach == GradientReach::FullBptt {
-            // Only the memory half of the cell input needs a gradient.
-            let wm = weights(layer, params).columns(arch.obs_dim..layer.inputs);
-            gemm(d, wm, R::ZERO, carry);
+            // Only the memory half of the cell input needs a gradient (packed so).
+            gemm_packed(d, &w.backward[0], carry);
         }
     }
 }
@@ -814,7 +827,7 @@ fn backward_chain<'o, R: Real>(
 #[allow(clippy::too_many_arguments)]
 fn backward_live_rows<'o, R: Real>(
     arch: &Architecture,
-    params: &[R],
+    w: &Weights<R>,
     out: &impl Fn(usize, usize) -> &'o [R],
     live: &[bool],
     head_grad: &[R],
@@ -834,7 +847,7 @@ fn backward_live_rows<'o, R: Real>(
         pack_rows(carry, live, nmem, carry_p);
         backward_chain(
             arch,
-            params,
+            w,
             out,
             live_rows(live),
             hg_p,

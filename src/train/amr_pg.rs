@@ -199,7 +199,6 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         );
         backward(
             &self.arch,
-            &self.params,
             &self.tape,
             &self.head_grad[..self.tape.steps() * self.rollouts.batch * self.arch.head_dim()],
             self.config.reach,

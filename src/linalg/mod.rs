@@ -1,6 +1,10 @@
-//! The float type the network is generic over, and the one GEMM every layer uses.
+//! The float type the network is generic over, the GEMM every layer uses, and the
+//! same product with a right operand packed once ([`packed`]).
 //!
 //! Training runs in `f32`; the gradient checks run the very same code in `f64`.
+
+pub mod packed;
+pub use packed::{gemm_packed, PackedB};
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -55,6 +59,16 @@ pub trait Real:
     fn abs(self) -> Self;
     /// True unless NaN or infinite.
     fn is_finite(self) -> bool;
+    /// The slice as `f32`, if this type is `f32` (the packed kernel's type).
+    fn as_f32(xs: &[Self]) -> Option<&[f32]> {
+        let _ = xs;
+        None
+    }
+    /// The mutable slice as `f32`, if this type is `f32`.
+    fn as_f32_mut(xs: &mut [Self]) -> Option<&mut [f32]> {
+        let _ = xs;
+        None
+    }
     /// `C <- alpha * A B + beta * C` with arbitrary strides (row stride, column stride).
     ///
     /// # Safety
@@ -148,6 +162,12 @@ impl_real!(
     },
     fn elu_in_place(xs: &mut [f32]) {
         crate::fastmath::elu_in_place(xs)
+    },
+    fn as_f32(xs: &[f32]) -> Option<&[f32]> {
+        Some(xs)
+    },
+    fn as_f32_mut(xs: &mut [f32]) -> Option<&mut [f32]> {
+        Some(xs)
     }
 );
 impl_real!(f64, matrixmultiply::dgemm);
@@ -187,7 +207,8 @@ impl<'a, R: Real> Mat<'a, R> {
             "column range out of bounds"
         );
         Mat {
-            data: &self.data[range.start..],
+            // A matrix without rows has no data to offset into.
+            data: &self.data[range.start.min(self.data.len())..],
             cols: range.len(),
             ..self
         }

@@ -1,0 +1,223 @@
+//! Products `C = A B` whose right operand is packed once and reused.
+//!
+//! A layer's weights are the same at every step of an epoch, but a GEMM packs both
+//! operands on every call: for the small blocks of live rows late in an episode
+//! batch, repacking the whole weight matrix each step was the larger part of
+//! matrixmultiply's packing time (15 % of a maze epoch). [`PackedB`] packs it once per
+//! epoch into column panels that our kernel reads directly.
+//!
+//! The kernel computes every element exactly as matrixmultiply does on a CPU with
+//! fused multiply-add: one multiply-add chain over each `KC`-long block of `k`,
+//! starting from zero, and the blocks' sums added to `C` in order. So switching to it
+//! changes no bit of any result, which `packed_products_match_the_gemm_bit_for_bit`
+//! checks. It needs AVX-512F; on other CPUs, in `f64`, and for outputs narrower than a
+//! panel's half, [`gemm_packed`] calls the GEMM on a plain copy instead.
+
+use super::{gemm, Mat, Real};
+
+/// Columns per panel: two AVX-512 vectors of `f32`.
+const NR: usize = 32;
+/// Rows of `C` per kernel call (16 accumulators of the 32 vector registers).
+const MR: usize = 8;
+/// matrixmultiply's k-block (`S_KC`): the length of each multiply-add chain.
+const KC: usize = 256;
+
+/// A right operand `B` (`k x n`), packed for many products.
+pub struct PackedB<R> {
+    k: usize,
+    n: usize,
+    /// `B` row-major, for the GEMM fallback.
+    plain: Vec<R>,
+    /// Panel `p` holds columns `p NR ..` of every row of `B`, `NR` per row,
+    /// zero-padded; empty when the fallback is used.
+    panels: Vec<f32>,
+}
+
+impl<R: Real> Default for PackedB<R> {
+    fn default() -> Self {
+        PackedB {
+            k: 0,
+            n: 0,
+            plain: Vec::new(),
+            panels: Vec::new(),
+        }
+    }
+}
+
+impl<R: Real> PackedB<R> {
+    /// Packs `b` (any view), reusing this operand's buffers.
+    pub fn pack(&mut self, b: Mat<R>) {
+        let (k, n) = b.shape();
+        let (rs, cs) = b.strides();
+        let at = |i: usize, j: usize| b.data[i * rs as usize + j * cs as usize];
+        self.k = k;
+        self.n = n;
+        self.plain.clear();
+        self.plain.reserve(k * n);
+        for i in 0..k {
+            match cs {
+                1 => self
+                    .plain
+                    .extend_from_slice(&b.data[i * rs as usize..][..n]),
+                _ => self.plain.extend((0..n).map(|j| at(i, j))),
+            }
+        }
+        self.panels.clear();
+        if !(R::as_f32(&self.plain).is_some() && kernel_available() && n >= NR / 2 && k > 0) {
+            return;
+        }
+        let plain = R::as_f32(&self.plain).expect("checked above");
+        let panels = n.div_ceil(NR);
+        self.panels.resize(panels * k * NR, 0.0);
+        for (p, panel) in self.panels.chunks_exact_mut(k * NR).enumerate() {
+            let cols = p * NR..(p * NR + NR).min(n);
+            for (row, dst) in panel.chunks_exact_mut(NR).enumerate() {
+                dst[..cols.len()].copy_from_slice(&plain[row * n..][cols.clone()]);
+            }
+        }
+    }
+
+    /// `(k, n)`.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.k, self.n)
+    }
+
+    /// Whether products with this operand run in the packed kernel (not the fallback).
+    pub fn uses_kernel(&self) -> bool {
+        !self.panels.is_empty()
+    }
+
+    /// Whether this CPU runs the packed kernel at all (AVX-512F).
+    pub fn kernel_available() -> bool {
+        kernel_available()
+    }
+}
+
+/// Whether this CPU runs the packed kernel (AVX-512F, detected once).
+fn kernel_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *AVAILABLE.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `C <- A B`, with `A` an untransposed view and `C` row-major of the product's shape.
+pub fn gemm_packed<R: Real>(a: Mat<R>, b: &PackedB<R>, c: &mut [R]) {
+    let (m, k) = a.shape();
+    assert_eq!(k, b.k, "inner dimensions differ");
+    assert_eq!(c.len(), m * b.n, "output buffer has the wrong length");
+    let a32 = R::as_f32(a.data).filter(|_| !a.transposed && !b.panels.is_empty());
+    match (a32, R::as_f32_mut(c)) {
+        #[cfg(target_arch = "x86_64")]
+        (Some(a32), Some(c32)) => {
+            if m == 0 {
+                return;
+            }
+            // SAFETY: the panels exist only where AVX-512F was detected; `a32` holds
+            // `m` rows of stride `a.stride` with `k` valid entries each (checked by
+            // `Mat`), `c32` is `m x n`, and the panels hold `ceil(n / NR) * k * NR`.
+            unsafe { avx512::gemm(m, k, b.n, a32, a.stride, &b.panels, c32) }
+        }
+        _ => gemm(a, Mat::new(&b.plain, b.k, b.n), R::ZERO, c),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{KC, MR, NR};
+    use std::arch::x86_64::*;
+
+    /// `C (m x n) = A (m x k, row stride lda) B`, `B` in panels.
+    ///
+    /// # Safety
+    /// AVX-512F must be available, and the slices must have the shapes stated.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn gemm(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: &[f32],
+        lda: usize,
+        panels: &[f32],
+        c: &mut [f32],
+    ) {
+        if k == 0 {
+            c.fill(0.0);
+            return;
+        }
+        debug_assert!(a.len() >= (m - 1) * lda + k);
+        debug_assert_eq!(panels.len(), n.div_ceil(NR) * k * NR);
+        let (a, c) = (a.as_ptr(), c.as_mut_ptr());
+        // Panel by panel, so that each part of `B` is read from memory once per product
+        // (the weights do not stay in cache from one step to the next) while `A`, the
+        // smaller operand for these blocks, is re-read from cache.
+        for p in 0..n.div_ceil(NR) {
+            let cols = (n - p * NR).min(NR);
+            let panel = panels.as_ptr().add(p * k * NR);
+            let mut i = 0;
+            while i < m {
+                let rows = (m - i).min(MR);
+                let (a, c) = (a.add(i * lda), c.add(i * n + p * NR));
+                macro_rules! tile {
+                    ($($r:literal)*) => {
+                        match rows {
+                            $($r => tile::<$r>(k, a, lda, panel, c, n, cols),)*
+                            _ => unreachable!(),
+                        }
+                    };
+                }
+                tile!(1 2 3 4 5 6 7 8);
+                i += rows;
+            }
+        }
+    }
+
+    /// `R x cols` of `C` from `R` rows of `A` and one panel: per `KC`-block of `k` a
+    /// fused multiply-add chain from zero, stored (first block) or added to `C`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn tile<const R: usize>(
+        k: usize,
+        a: *const f32,
+        lda: usize,
+        panel: *const f32,
+        c: *mut f32,
+        ldc: usize,
+        cols: usize,
+    ) {
+        let low = (1u32 << cols.min(16)) - 1;
+        let high = (1u32 << cols.saturating_sub(16)) - 1;
+        let masks = [low as __mmask16, high as __mmask16];
+        let mut k0 = 0;
+        while k0 < k {
+            let k1 = (k0 + KC).min(k);
+            let mut acc = [[_mm512_setzero_ps(); 2]; R];
+            for kk in k0..k1 {
+                let b0 = _mm512_loadu_ps(panel.add(kk * NR));
+                let b1 = _mm512_loadu_ps(panel.add(kk * NR + 16));
+                for (r, acc) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*a.add(r * lda + kk));
+                    acc[0] = _mm512_fmadd_ps(av, b0, acc[0]);
+                    acc[1] = _mm512_fmadd_ps(av, b1, acc[1]);
+                }
+            }
+            for (r, acc) in acc.iter().enumerate() {
+                for (h, (&v, &mask)) in acc.iter().zip(&masks).enumerate() {
+                    // Past the end only where the mask is empty, so never dereferenced there.
+                    let dst = c.wrapping_add(r * ldc + 16 * h);
+                    let v = match k0 {
+                        0 => v,
+                        _ => _mm512_add_ps(_mm512_maskz_loadu_ps(mask, dst), v),
+                    };
+                    _mm512_mask_storeu_ps(dst, mask, v);
+                }
+            }
+            k0 = k1;
+        }
+    }
+}
