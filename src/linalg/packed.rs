@@ -1,10 +1,10 @@
 //! Products `C = A B` whose right operand is packed once and reused.
 //!
 //! A layer's weights are the same at every step of an epoch, but a GEMM packs both
-//! operands on every call: for the small blocks of live rows late in an episode
-//! batch, repacking the whole weight matrix each step was the larger part of
-//! matrixmultiply's packing time (15 % of a maze epoch). [`PackedB`] packs it once per
-//! epoch into column panels that our kernel reads directly.
+//! operands on every call, and for the small blocks of live rows the weight matrix is
+//! the larger one: matrixmultiply's packing took 15 % of a one-thread maze profile
+//! (`perf record`, 40 epochs of maze-quick), 3 % with this. [`PackedB`] packs the
+//! weights once per episode batch into column panels that our kernel reads directly.
 //!
 //! The kernel computes every element exactly as matrixmultiply does on a CPU with
 //! fused multiply-add: one multiply-add chain over each `KC`-long block of `k`,

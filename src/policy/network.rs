@@ -941,7 +941,11 @@ fn weight_gradients<R: Real>(
                 }
             }
             if let Some(gb_k) = gb_k {
-                for row in dz.chunks_exact(out) {
+                // Finished rows are zero: leaving them out changes no bit of a sum
+                // that started at +0 (as the learner's gradient does; such a sum is
+                // never -0), only, otherwise, possibly the sign of a zero.
+                let rows = live.iter().map(|&l| l || !tape.skip_finished);
+                for (row, _) in dz.chunks_exact(out).zip(rows).filter(|&(_, l)| l) {
                     gb_k.iter_mut()
                         .zip(&row[cols.clone()])
                         .for_each(|(g, &d)| *g += d);
