@@ -146,13 +146,17 @@ pub fn run(options: &BenchOptions) -> Result<()> {
         "no AVX-512: the GEMM on a plain copy"
     };
     // The live blocks shrink as episodes end, and the packed operand pays off there.
-    println!("f32 product rates, one thread, {k}x{n} right operand, GFLOP/s (best of 10 trials):");
-    println!("  rows   matrixmultiply (packs both operands per call)   packed once ({kernel})");
+    println!(
+        "f32 product rates, one thread, {k}x{n} right operand, best of 10 trials: matrixmultiply's GEMM (packs both operands per call) and the product with the right operand packed once ({kernel})"
+    );
     let mut peaks = (0.0f64, 0.0f64);
     for m in [batch, batch * 2 / 5, batch / 8] {
         let g = gemm_peak(Product::Gemm, m, k, n, 1, options.reps);
         let p = gemm_peak(Product::Packed, m, k, n, 1, options.reps);
-        println!("  {m:>4}   {g:>6.1}{:47}{p:>6.1}", "");
+        println!(
+            "  {m:>3} rows: GEMM {g:>5.1} GFLOP/s, packed once {p:>5.1} GFLOP/s ({:.2}x)",
+            p / g
+        );
         if m == batch {
             peaks = (g, p);
         }
