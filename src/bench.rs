@@ -1,5 +1,5 @@
 //! `amr bench`: where a paper-config maze epoch spends its time, how close the network
-//! gets to the machine's GEMM peak, the full grid run, recording overhead, peak memory,
+//! gets to the machine's product peak, the full grid run, recording overhead, peak memory,
 //! and (when PyTorch is installed) the same update in PyTorch, all in one run.
 
 use crate::error::{Error, Result};
@@ -231,8 +231,8 @@ pub fn run(options: &BenchOptions) -> Result<()> {
             100.0 * llo,
             100.0 * lhi
         );
-        // Skipping, the forward pass, BPTT and the weight gradients run over the
-        // running episodes' rows only.
+        // When skipping, the forward pass, BPTT and the weight gradients all run over
+        // the running episodes' rows only.
         let share = if skip { lm } else { 1.0 };
         let done = (f_fwd + f_bwd) * share;
         let net = rows[1].1 .0 + rows[2].1 .0;

@@ -153,9 +153,10 @@ mod avx512 {
         debug_assert!(a.len() >= (m - 1) * lda + k);
         debug_assert_eq!(panels.len(), n.div_ceil(NR) * k * NR);
         let (a, c) = (a.as_ptr(), c.as_mut_ptr());
-        // Panel by panel, so that each part of `B` is read from memory once per product
-        // (the weights do not stay in cache from one step to the next) while `A`, the
-        // smaller operand for these blocks, is re-read from cache.
+        // Panel by panel: each part of `B` (the weights, not in cache from one step to
+        // the next) is read once per product, and `A` (the smaller operand for these
+        // blocks) is re-read from cache. Row tiles outermost measured no different in
+        // the bench's epoch; this order needs less from the cache.
         for p in 0..n.div_ceil(NR) {
             let cols = (n - p * NR).min(NR);
             let panel = panels.as_ptr().add(p * k * NR);

@@ -698,7 +698,8 @@ pub enum GradientReach {
     OneStep,
 }
 
-/// Backpropagation through time, on as many threads as the tape has shards.
+/// Backpropagation through time through the policy the tape was reset with, on as
+/// many threads as the tape has shards.
 ///
 /// `head_grad` holds `dL/d(head output)` for every recorded step (`steps x batch x
 /// head_dim`), zero wherever the tape recorded a finished episode; the parameter
