@@ -77,7 +77,9 @@ fn gemm_peak(product: Product, m: usize, k: usize, n: usize, threads: usize, rep
                     let b = vec![0.25f32; k * n];
                     let mut c = vec![0.0f32; m * n];
                     let mut packed = PackedB::default();
-                    packed.pack(Mat::new(&b, n, k).t());
+                    if product == Product::Packed {
+                        packed.pack(Mat::new(&b, n, k).t());
+                    }
                     let multiply = |c: &mut [f32]| match product {
                         Product::Gemm => gemm(Mat::new(&a, m, k), Mat::new(&b, n, k).t(), 0.0, c),
                         Product::Packed => gemm_packed(Mat::new(&a, m, k), &packed, c),
@@ -140,7 +142,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     );
     let first = &arch.layers[0];
     let (k, n) = (first.inputs, first.outputs);
-    let kernel = if PackedB::<f32>::kernel_available() {
+    let kernel = if crate::linalg::packed::kernel_available() {
         "our AVX-512 kernel"
     } else {
         "no AVX-512: the GEMM on a plain copy"

@@ -69,29 +69,32 @@ pub trait Real:
         let _ = xs;
         None
     }
-    /// `C <- alpha * A B + beta * C` with arbitrary strides (row stride, column stride).
-    ///
-    /// # Safety
-    /// The pointers and strides must describe matrices of the stated shapes
-    /// inside live allocations, and `c` must not alias `a` or `b`.
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn gemm_raw(
-        m: usize,
-        k: usize,
-        n: usize,
-        alpha: Self,
-        a: *const Self,
-        rsa: isize,
-        csa: isize,
-        b: *const Self,
-        rsb: isize,
-        csb: isize,
-        beta: Self,
-        c: *mut Self,
-        rsc: isize,
-        csc: isize,
-    );
+    /// matrixmultiply's GEMM for this type.
+    const GEMM_RAW: GemmRaw<Self>;
 }
+
+/// `C <- alpha * A B + beta * C` with arbitrary strides: `(m, k, n, alpha, a, rsa,
+/// csa, b, rsb, csb, beta, c, rsc, csc)`, matrixmultiply's signature.
+///
+/// # Safety
+/// The pointers and strides must describe matrices of the stated shapes inside live
+/// allocations, and `c` must not alias `a` or `b`.
+pub type GemmRaw<T> = unsafe fn(
+    usize,
+    usize,
+    usize,
+    T,
+    *const T,
+    isize,
+    isize,
+    *const T,
+    isize,
+    isize,
+    T,
+    *mut T,
+    isize,
+    isize,
+);
 
 macro_rules! impl_real {
     ($t:ty, $gemm:path $(, $kernels:item)*) => {
@@ -131,24 +134,7 @@ macro_rules! impl_real {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
-            unsafe fn gemm_raw(
-                m: usize,
-                k: usize,
-                n: usize,
-                alpha: Self,
-                a: *const Self,
-                rsa: isize,
-                csa: isize,
-                b: *const Self,
-                rsb: isize,
-                csb: isize,
-                beta: Self,
-                c: *mut Self,
-                rsc: isize,
-                csc: isize,
-            ) {
-                $gemm(m, k, n, alpha, a, rsa, csa, b, rsb, csb, beta, c, rsc, csc)
-            }
+            const GEMM_RAW: GemmRaw<Self> = $gemm;
         }
     };
 }
@@ -254,7 +240,7 @@ pub fn gemm<R: Real>(a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
     // its slice (checked by `new` and `columns`), and `c` is a unique borrow of the
     // product's size, so it cannot alias `a` or `b`.
     unsafe {
-        R::gemm_raw(
+        (R::GEMM_RAW)(
             m,
             k,
             n,

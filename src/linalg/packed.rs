@@ -86,15 +86,10 @@ impl<R: Real> PackedB<R> {
     pub fn uses_kernel(&self) -> bool {
         !self.panels.is_empty()
     }
-
-    /// Whether this CPU runs the packed kernel at all (AVX-512F).
-    pub fn kernel_available() -> bool {
-        kernel_available()
-    }
 }
 
 /// Whether this CPU runs the packed kernel (AVX-512F, detected once).
-fn kernel_available() -> bool {
+pub fn kernel_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
