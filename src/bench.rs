@@ -2,14 +2,19 @@
 //! gets to the machine's product peak, the full grid run, recording overhead, peak memory,
 //! and (when PyTorch is installed) the same update in PyTorch, all in one run.
 
+use crate::analysis::stats::median_min_max;
+use crate::env::maze::MazeSets;
+use crate::env::MazeBatch;
 use crate::error::{Error, Result};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB};
-use crate::run::maze::{architecture, head, MazeSets};
+use crate::policy::paper::maze_head;
+use crate::policy::Gaussian;
+use crate::run::maze::architecture;
 use crate::run::{run_scenario, RunOptions};
 use crate::scenario::{self, EnvConfig, Scenario};
-use crate::train::{Learner, PhaseTimes};
+use crate::train::{fit, EpochStats, Learner, Observer, PhaseTimes};
 use rand::rngs::StdRng;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -31,9 +36,8 @@ fn secs(d: Duration) -> f64 {
 }
 
 /// Median, min and max.
-fn summary(mut v: Vec<f64>) -> (f64, f64, f64) {
-    v.sort_by(f64::total_cmp);
-    (v[v.len() / 2], v[0], v[v.len() - 1])
+fn summary(v: Vec<f64>) -> (f64, f64, f64) {
+    median_min_max(&v)
 }
 
 /// Floating-point operations of one dense update (every row computed): forward
@@ -355,6 +359,7 @@ struct Ours {
 }
 
 /// What [`time_epochs`] measured.
+#[derive(Default)]
 struct Timed {
     phases: Vec<PhaseTimes>,
     totals: Vec<f64>,
@@ -364,6 +369,38 @@ struct Timed {
     fingerprint: u64,
     /// Resident MB after the warm-up epoch and after the last one.
     rss: (Option<f64>, Option<f64>),
+}
+
+/// Times every epoch after the first (the warm-up), and reads the resident memory
+/// after the warm-up.
+struct EpochTimer {
+    started: Instant,
+    timed: Timed,
+}
+
+impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for EpochTimer {
+    fn before_epoch(&mut self, _epoch: usize, _env: &mut MazeBatch<'w>, _rng: &mut impl Rng) {
+        self.started = Instant::now();
+    }
+
+    fn after_epoch(
+        &mut self,
+        epoch: usize,
+        stats: &EpochStats,
+        learner: &Learner<f32, Gaussian>,
+        _env: &mut MazeBatch<'w>,
+    ) {
+        let t = &mut self.timed;
+        if epoch == 0 {
+            t.rss.0 = status_mb("VmRSS:");
+            return;
+        }
+        t.totals.push(secs(self.started.elapsed()));
+        t.phases.push(stats.times);
+        let live = &learner.rollouts().live;
+        t.live
+            .push(live.iter().filter(|&&l| l).count() as f64 / live.len() as f64);
+    }
 }
 
 /// One warm-up epoch, then `reps` timed ones, of a fresh learner with `shards` row
@@ -384,7 +421,7 @@ fn time_epochs(
     let mut learner = Learner::new(
         arch.clone(),
         params,
-        head(cfg),
+        maze_head(cfg.robot.mean_scale),
         crate::run::learner_config(&s.train, crate::scenario::Method::Amr),
         vec![0.0; arch.memory_dim],
         batch,
@@ -395,28 +432,31 @@ fn time_epochs(
         learner = learner.computing_finished_episodes();
     }
     let starts = crate::env::maze::draw_starts(&cfg.start, batch, &mut rng);
-    let mut env = crate::env::MazeBatch::new(
+    let mut env = MazeBatch::new(
         cfg,
         &sets.train_worlds,
         crate::env::maze::palette(cfg, None),
         starts,
     );
-    let (mut times, mut totals, mut live) = (Vec::new(), Vec::new(), Vec::new());
-    let mut warm = None;
-    for rep in 0..=reps {
-        let t = Instant::now();
-        let st = learner
-            .epoch(&mut env, &mut rng)
-            .map_err(|what| Error::Usage(format!("bench epoch produced non-finite {what}")))?;
-        if rep > 0 {
-            totals.push(secs(t.elapsed()));
-            times.push(st.times);
-            let chosen = &learner.rollouts().chosen;
-            live.push(chosen.iter().filter(|&&c| c).count() as f64 / chosen.len() as f64);
-        } else {
-            warm = status_mb("VmRSS:");
-        }
-    }
+    let mut timer = EpochTimer {
+        started: Instant::now(),
+        timed: Timed::default(),
+    };
+    fit(
+        &mut learner,
+        &mut env,
+        &mut rng,
+        0..reps + 1,
+        "bench",
+        &mut timer,
+    )?;
+    let Timed {
+        phases: times,
+        totals,
+        live,
+        rss: (warm, _),
+        ..
+    } = timer.timed;
     Ok(Timed {
         phases: times,
         totals,

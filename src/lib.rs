@@ -6,20 +6,21 @@
 //!
 //! Data flows `scenario -> run -> {env, policy, train} -> analysis -> report + record`:
 //! [`scenario`] parses a TOML file into a typed [`scenario::Scenario`]; [`run`] makes
-//! one deterministic job per (method, seed); [`train`] runs Algorithm 1 on an
-//! [`env::Env`] batch with a [`policy`] network; [`analysis`] reads saliency and
-//! Moore machines off the result; [`report`] prints tables and [`record`] writes the
-//! `.rrd` (it is the only module that knows rerun).
+//! one deterministic job per (method, seed) and holds one folder per scenario kind
+//! ([`run::grid`], [`run::maze`]: driver, job outcome, report, recording);
+//! [`train::fit`] runs Algorithm 1 ([`train::amr_pg`]) on an [`env::Env`] batch with a
+//! [`policy`] network; [`analysis`] reads saliency, Moore machines and path classes
+//! off the result; [`record`] writes the `.rrd` (it is the only module that knows rerun).
 //!
 //! | paper | code |
 //! |---|---|
 //! | `y_t`, observation | [`env::Env::observe`] |
-//! | `m_t = q^w(y_t, m_{t-1})` | [`policy::network::forward_step`] (cell layers) |
+//! | `m_t = q^w(y_t, m_{t-1})` | [`policy::forward_step`] (cell layers) |
 //! | `W_m` (memory layer, no bias) | [`policy::Architecture::memory_weights`] |
 //! | `pi^w(u_t \| m_t)` | [`policy::ActionHead`] ([`policy::Categorical`], [`policy::Gaussian`]) |
 //! | `c_t`, `sum_t c_t` | [`env::Env::cost`] |
 //! | `\|\|W_m\|\|_{2,1}` (times `sqrt(g)`) | [`train::group_lasso`] |
-//! | Algorithm 1 | [`train::amr_pg`] ([`train::Learner::epoch`]) |
+//! | Algorithm 1 | [`train::amr_pg`] ([`train::Learner::epoch`], looped by [`train::fit`]) |
 //! | lambda | `train.lambda`, [`train::LearnerConfig::lambda`] |
 //! | memory saliency, 100x rule | [`analysis::saliency`] |
 //! | Moore machine from argmax | [`analysis::moore`] |
@@ -33,7 +34,6 @@ pub mod fastmath;
 pub mod linalg;
 pub mod policy;
 pub mod record;
-pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod train;

@@ -117,7 +117,7 @@ impl<A: Copy + Default> Env for ScriptedEnv<A> {
         let k = (i * self.horizon + self.t[i].min(self.horizon - 1)) * self.obs_dim;
         out.copy_from_slice(&self.observations[k..k + self.obs_dim]);
     }
-    fn active(&self, i: usize) -> bool {
+    fn live(&self, i: usize) -> bool {
         self.t[i] < self.ends_at[i]
     }
     fn step(&mut self, i: usize, _u: A) {

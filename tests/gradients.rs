@@ -3,8 +3,8 @@
 use crate::common::{check_gradient, ScriptedEnv};
 use amr::env::{Env, GridBatch};
 use amr::linalg::Real;
-use amr::policy::network::{forward_step, Tape};
-use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, GradientReach};
+use amr::policy::{forward_step, Tape};
+use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, Gradient};
 use amr::scenario::{Border, GridConfig};
 use amr::train::amr_pg::normalised_costs;
 use amr::train::{group_lasso, Actions, Learner, LearnerConfig};
@@ -30,7 +30,7 @@ fn new_learner<R: Real, H: ActionHead>(
     params: Vec<R>,
     head: H,
     lambda: f64,
-    reach: GradientReach,
+    gradient: Gradient,
     initial: Vec<R>,
     batch: usize,
     horizon: usize,
@@ -42,7 +42,7 @@ fn new_learner<R: Real, H: ActionHead>(
         LearnerConfig {
             learning_rate: 0.1,
             lambda,
-            reach,
+            gradient,
         },
         initial,
         batch,
@@ -60,7 +60,7 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
     env: &mut E,
     initial: Vec<f64>,
     lambda: f64,
-    reach: GradientReach,
+    gradient: Gradient,
     seed: u64,
 ) {
     let mut rng = StdRng::seed_from_u64(seed);
@@ -71,14 +71,14 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
         params.clone(),
         head,
         lambda,
-        reach,
+        gradient,
         initial,
         batch,
         horizon,
     );
     learner.gradient(env, Actions::Sample(&mut rng));
     let actions = learner.rollouts().actions.clone();
-    let chosen = learner.rollouts().chosen.iter().filter(|&&c| c).count();
+    let chosen = learner.rollouts().live.iter().filter(|&&c| c).count();
     assert!(
         chosen > 0,
         "{name}: the batch should contain policy actions"
@@ -115,7 +115,7 @@ fn memory_layer_and_head_one_step() {
         &mut env,
         init,
         0.0,
-        GradientReach::FullBptt,
+        Gradient::FullBptt,
         1,
     );
 }
@@ -133,7 +133,7 @@ fn grid_bptt_surrogate_with_penalty() {
         &mut env,
         init,
         0.1,
-        GradientReach::FullBptt,
+        Gradient::FullBptt,
         2,
     );
 }
@@ -161,7 +161,7 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
         &mut env,
         vec![0.0; 5],
         0.5,
-        GradientReach::FullBptt,
+        Gradient::FullBptt,
         3,
     );
 }
@@ -184,14 +184,14 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
         params.clone(),
         head,
         0.0,
-        GradientReach::OneStep,
+        Gradient::OneStep,
         vec![0.0; 5],
         batch,
         horizon,
     );
     learner.gradient(&mut env, Actions::Sample(&mut rng));
     let actions = learner.rollouts().actions.clone();
-    let chosen = learner.rollouts().chosen.clone();
+    let chosen = learner.rollouts().live.clone();
     learner.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
     let analytic = learner.grad().to_vec();
 
@@ -250,7 +250,7 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
         params,
         head,
         0.0,
-        GradientReach::FullBptt,
+        Gradient::FullBptt,
         vec![0.0; 5],
         batch,
         horizon,
@@ -279,7 +279,7 @@ fn group_lasso_penalty_gradient() {
         "lambda sqrt(g) ||W||_2,1",
         &w,
         &g,
-        |p| lambda * group_lasso::weighted_l21(p, cols),
+        |p| lambda * group_lasso::value(p, cols),
         1e-6,
     );
     // The documented subgradient at a dead row is 0.
@@ -298,7 +298,7 @@ fn group_lasso_penalty_gradient() {
                     .sqrt()
             })
             .sum::<f64>();
-    assert!((group_lasso::weighted_l21(&w, cols) - expected).abs() < 1e-12);
+    assert!((group_lasso::value(&w, cols) - expected).abs() < 1e-12);
 }
 
 #[test]
@@ -401,7 +401,7 @@ fn sharded_run<R: Real>(
         params,
         head,
         0.5,
-        GradientReach::FullBptt,
+        Gradient::FullBptt,
         vec![R::ZERO; 40],
         batch,
         horizon,

@@ -150,7 +150,7 @@ fn a_collision_stops_the_robot_and_freezes_its_observation() {
     );
     let mut before = vec![0.0; env.obs_dim()];
     let mut steps = 0;
-    while env.active(0) {
+    while env.live(0) {
         env.observe(0, &mut before);
         env.step(0, 0.0);
         steps += 1;
@@ -184,7 +184,7 @@ fn reaching_the_goal_stops_the_episode() {
         },
     );
     let mut steps = 0;
-    while env.active(0) {
+    while env.live(0) {
         env.step(0, 0.0);
         steps += 1;
     }

@@ -1,7 +1,8 @@
 //! Moore-machine recovery on hand-built grid policies.
 
+use amr::analysis::greedy_episode;
+use amr::policy::paper::grid_initial_memory;
 use amr::policy::{Activation, Architecture};
-use amr::run::grid::{greedy_episode, initial_memory};
 use amr::scenario::{Border, GridConfig};
 
 const D: usize = 10;
@@ -40,7 +41,7 @@ fn hand_built(next: &[(usize, usize)], action: &[(usize, usize)]) -> (Architectu
 fn two_state_machine_alternating_up_right() {
     // S -> m4 (up) -> m7 (right) -> m4 ...
     let (arch, p) = hand_built(&[(0, 4), (4, 7), (7, 4)], &[(4, 0), (7, 1)]);
-    let ep = greedy_episode(&grid(), &arch, &p, &initial_memory(D));
+    let ep = greedy_episode(&grid(), &arch, &p, &grid_initial_memory(D));
     assert!(ep.success, "the alternating policy reaches the goal");
     assert_eq!(ep.machine.memory_states(), 2);
     assert!(!ep.machine.inconsistent);
@@ -66,7 +67,7 @@ fn four_state_machine_up_up_right_right() {
         &[(0, 1), (1, 2), (2, 3), (3, 4), (4, 1)],
         &[(1, 0), (2, 0), (3, 1), (4, 1)],
     );
-    let ep = greedy_episode(&grid(), &arch, &p, &initial_memory(D));
+    let ep = greedy_episode(&grid(), &arch, &p, &grid_initial_memory(D));
     assert!(ep.success);
     assert_eq!(ep.machine.memory_states(), 4);
     assert_eq!(
@@ -83,7 +84,7 @@ fn states_after_a_collision_do_not_count() {
         border: Border::Wall,
         ..grid()
     };
-    let ep = greedy_episode(&walled, &arch, &p, &initial_memory(D));
+    let ep = greedy_episode(&walled, &arch, &p, &grid_initial_memory(D));
     assert!(!ep.success);
     assert_eq!(ep.cost, 9.0, "stuck at the start for all 9 cost terms");
     assert_eq!(ep.machine.memory_states(), 1);

@@ -1,10 +1,13 @@
 //! Analysis of trained policies: memory saliency and effective dimension, Moore
-//! machines, summary statistics. Plain data in, plain data out.
+//! machines from greedy rollouts, path classes, summary statistics. Plain data in,
+//! plain data out.
 
+pub mod greedy;
 pub mod moore;
 pub mod paths;
 pub mod saliency;
 pub mod stats;
 
+pub use greedy::{greedy_episode, GreedyEpisode};
 pub use moore::{MooreMachine, Node, TraceStep};
 pub use saliency::{effective_dimension, kept_dimensions, saliency};

@@ -22,7 +22,7 @@ pub struct TraceStep {
     /// The greedy action's name.
     pub action: String,
     /// False when the episode was already over and the action forced.
-    pub chosen: bool,
+    pub live: bool,
 }
 
 /// A recovered Moore machine.
@@ -54,7 +54,7 @@ impl MooreMachine {
                 transitions.push((from, obs.to_owned(), to));
             }
         };
-        for step in trace.iter().filter(|s| s.chosen) {
+        for step in trace.iter().filter(|s| s.live) {
             let node = Node::Memory(step.memory);
             let from = *sequence.last().expect("sequence starts with S");
             add(from, &step.observation, node, &mut transitions);

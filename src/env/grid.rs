@@ -20,7 +20,7 @@ pub const OBS_DIM: usize = 5;
 pub struct GridBatch {
     config: GridConfig,
     cells: Vec<[i32; 2]>,
-    active: Vec<bool>,
+    live: Vec<bool>,
     collided: Vec<bool>,
     cost: Vec<f64>,
 }
@@ -31,7 +31,7 @@ impl GridBatch {
         let mut b = GridBatch {
             config: config.clone(),
             cells: vec![config.start; n],
-            active: vec![true; n],
+            live: vec![true; n],
             collided: vec![false; n],
             cost: vec![0.0; n],
         };
@@ -91,7 +91,7 @@ impl Env for GridBatch {
 
     fn reset(&mut self, i: usize) {
         self.cells[i] = self.config.start;
-        self.active[i] = true;
+        self.live[i] = true;
         self.collided[i] = false;
         self.cost[i] = self.step_cost(self.config.start);
     }
@@ -108,22 +108,22 @@ impl Env for GridBatch {
         }
     }
 
-    fn active(&self, i: usize) -> bool {
-        self.active[i]
+    fn live(&self, i: usize) -> bool {
+        self.live[i]
     }
 
     fn step(&mut self, i: usize, u: GridAction) {
-        let u = if self.active[i] { u } else { STOP };
+        let u = if self.live[i] { u } else { STOP };
         let c = self.cells[i];
         let next = [c[0] + ACTION_MOVES[u][0], c[1] + ACTION_MOVES[u][1]];
         if self.blocked(next) {
             self.collided[i] = true;
-            self.active[i] = false;
+            self.live[i] = false;
         } else {
             self.cells[i] = next;
         }
         if self.cells[i] == self.config.goal {
-            self.active[i] = false;
+            self.live[i] = false;
         }
         self.cost[i] += self.step_cost(self.cells[i]);
     }

@@ -5,7 +5,7 @@ use super::physics::{BoxSpec, World};
 use super::robot::{DiffDrive, Pose};
 use super::sensor::{RayReading, RaySensor};
 use super::Env;
-use crate::scenario::{MazeConfig, StartConfig, SuiteConfig};
+use crate::scenario::{MazeConfig, MazeSet, StartConfig, SuiteConfig};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -129,11 +129,12 @@ pub struct MazeBatch<'w> {
     horizon: usize,
     starts: Vec<Pose>,
     pose: Vec<Pose>,
-    active: Vec<bool>,
+    live: Vec<bool>,
     collided: Vec<bool>,
     reached: Vec<bool>,
     cost: Vec<f64>,
     initial_distance: Vec<f32>,
+    obs_dim: usize,
     obs: Vec<f32>,
     /// Poses of the first `traced` episodes, one list per episode, when tracing.
     traces: Vec<Vec<Pose>>,
@@ -151,7 +152,12 @@ impl<'w> MazeBatch<'w> {
         let r = &cfg.robot;
         let sensor = RaySensor::new(s.rays, s.fov_deg, s.min_range, s.max_range);
         let n = starts.len();
-        let obs_dim = sensor.obs_dim() + 1;
+        let obs_dim = cfg.obs_dim();
+        debug_assert_eq!(
+            obs_dim,
+            sensor.obs_dim() + 1,
+            "rays, then the previous command"
+        );
         let mut b = MazeBatch {
             worlds,
             palette,
@@ -168,11 +174,12 @@ impl<'w> MazeBatch<'w> {
             horizon: cfg.horizon,
             pose: starts.clone(),
             starts,
-            active: vec![true; n],
+            live: vec![true; n],
             collided: vec![false; n],
             reached: vec![false; n],
             cost: vec![0.0; n],
             initial_distance: vec![1.0; n],
+            obs_dim,
             obs: vec![0.0; n * obs_dim],
             traces: Vec::new(),
         };
@@ -254,7 +261,7 @@ impl Env for MazeBatch<'_> {
     type Action = f64;
 
     fn obs_dim(&self) -> usize {
-        self.sensor.obs_dim() + 1
+        self.obs_dim
     }
 
     fn horizon(&self) -> usize {
@@ -267,7 +274,7 @@ impl Env for MazeBatch<'_> {
 
     fn reset(&mut self, i: usize) {
         self.pose[i] = self.starts[i];
-        self.active[i] = true;
+        self.live[i] = true;
         self.collided[i] = false;
         self.reached[i] = false;
         self.initial_distance[i] = self.distance(self.starts[i]).max(1e-6);
@@ -284,24 +291,24 @@ impl Env for MazeBatch<'_> {
         out.copy_from_slice(&self.obs[i * d..(i + 1) * d]);
     }
 
-    fn active(&self, i: usize) -> bool {
-        self.active[i]
+    fn live(&self, i: usize) -> bool {
+        self.live[i]
     }
 
     fn step(&mut self, i: usize, u: f64) {
-        if self.active[i] {
+        if self.live[i] {
             let u = self.drive.clip(u);
             let next = self.drive.step(self.pose[i], u);
             self.pose[i] = next;
             if self.world(i).disc_touches(next.xy(), self.radius) {
                 // Stopped by the contact: it stays here and keeps its last observation.
                 self.collided[i] = true;
-                self.active[i] = false;
+                self.live[i] = false;
             } else {
                 self.sense(i, u);
                 if self.normalised_distance(i) < self.goal_distance {
                     self.reached[i] = true;
-                    self.active[i] = false;
+                    self.live[i] = false;
                 }
             }
         }
@@ -315,5 +322,39 @@ impl Env for MazeBatch<'_> {
 
     fn at_goal(&self, i: usize) -> bool {
         self.reached[i]
+    }
+}
+
+/// The fixed maze sets of a scenario.
+pub struct MazeSets {
+    /// Training layouts.
+    pub train: Vec<Layout>,
+    /// Test layouts.
+    pub test: Vec<Layout>,
+    /// Their worlds.
+    pub train_worlds: Vec<World>,
+    /// Their worlds.
+    pub test_worlds: Vec<World>,
+}
+
+impl MazeSets {
+    /// Draws both sets from `maze_seed`.
+    pub fn new(cfg: &MazeConfig) -> Self {
+        let train = draw_layouts(cfg, cfg.training_mazes, 0);
+        let test = draw_layouts(cfg, cfg.test_mazes, 1);
+        MazeSets {
+            train_worlds: worlds(cfg, &train),
+            test_worlds: worlds(cfg, &test),
+            train,
+            test,
+        }
+    }
+
+    /// Layouts and worlds of one set.
+    pub fn get(&self, set: MazeSet) -> (&[Layout], &[World]) {
+        match set {
+            MazeSet::Train => (&self.train, &self.train_worlds),
+            MazeSet::Test => (&self.test, &self.test_worlds),
+        }
     }
 }

@@ -28,8 +28,8 @@ pub trait Env {
     /// Writes `y_t` of episode `i` into `out` (`obs_dim` values).
     fn observe(&self, i: usize, out: &mut [f32]);
     /// False once the episode is over (goal or collision): the action is then forced.
-    fn active(&self, i: usize) -> bool;
-    /// Applies `u` to episode `i` (ignored when inactive) and adds the next state's cost.
+    fn live(&self, i: usize) -> bool;
+    /// Applies `u` to episode `i` (ignored once the episode is over) and adds the next state's cost.
     fn step(&mut self, i: usize, u: Self::Action);
     /// `sum_t c_t` so far for episode `i`.
     fn cost(&self, i: usize) -> f64;

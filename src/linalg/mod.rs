@@ -4,6 +4,7 @@
 //! Training runs in `f32`; the gradient checks run the very same code in `f64`.
 
 pub mod packed;
+pub mod rows;
 pub use packed::{gemm_packed, PackedB};
 
 use std::fmt::Debug;
@@ -257,4 +258,16 @@ pub fn gemm<R: Real>(a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
             1,
         );
     }
+}
+
+/// Index of the first largest element (0 for an empty slice): the greedy action of a
+/// categorical head, the memory state of a one-hot-like `m_t`.
+pub fn argmax<R: PartialOrd + Copy>(v: &[R]) -> usize {
+    let mut best = 0;
+    for (i, &x) in v.iter().enumerate() {
+        if x > v[best] {
+            best = i;
+        }
+    }
+    best
 }

@@ -57,13 +57,7 @@ impl ActionHead for Categorical {
     }
 
     fn mode<R: Real>(&self, z: &[R]) -> usize {
-        let mut best = 0;
-        for (i, &v) in z.iter().enumerate() {
-            if v > z[best] {
-                best = i;
-            }
-        }
-        best
+        crate::linalg::argmax(z)
     }
 
     fn log_prob<R: Real>(&self, z: &[R], u: usize) -> R {

@@ -1,12 +1,22 @@
 //! The policy: a recurrent network with hand-written BPTT, action heads, and Adam.
 //!
 //! This module knows nothing about environments: it maps observation batches to
-//! action-distribution parameters and gradients back to parameters.
+//! action-distribution parameters and gradients back to parameters. A batch goes
+//! [`Tape::reset`] -> [`forward_step`] per time step -> [`backward`]; the layer
+//! table is an [`Architecture`]; [`paper`] holds the networks of the paper's examples.
 
 pub mod adam;
+pub mod architecture;
+pub mod bptt;
+pub mod forward;
 pub mod heads;
-pub mod network;
+pub mod layer;
+pub mod paper;
+pub mod tape;
 
 pub use adam::Adam;
+pub use architecture::{Activation, Architecture, Layer};
+pub use bptt::{backward, Gradient, Workspace};
+pub use forward::forward_step;
 pub use heads::{ActionHead, Categorical, Gaussian};
-pub use network::{Activation, Architecture, GradientReach, Tape, Workspace};
+pub use tape::Tape;

@@ -5,6 +5,7 @@
 pub mod blueprint;
 pub mod paths;
 pub mod reader;
+pub mod style;
 
 use crate::error::{Error, Result};
 use rerun::{
@@ -13,7 +14,7 @@ use rerun::{
 };
 use std::path::{Path, PathBuf};
 
-/// An RGB colour.
+/// A display colour, 8 bits per channel (scene colours are `[f32; 3]` in 0..1 until drawn: see [`style::display`]).
 pub type Rgb = [u8; 3];
 
 /// A coloured segment `(from, to, colour)`, e.g. a sensor ray.

@@ -6,8 +6,8 @@ use crate::error::Result;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
-/// An RGB colour with channels in 0..=1.
-pub type Rgb = [f64; 3];
+/// A surface colour as written in a scenario file: RGB channels in 0..=1 (drawn as [`crate::record::Rgb`]).
+pub type Color = [f64; 3];
 
 /// A range `[lo, hi]` from which a value is drawn uniformly (`lo == hi`: fixed).
 pub type Range = [f64; 2];
@@ -22,7 +22,7 @@ pub struct WallConfig {
     /// Half extents in metres.
     pub half_extents: [f64; 2],
     /// Training colour.
-    pub color: Rgb,
+    pub color: Color,
 }
 
 /// A box whose centre is drawn once per maze.
@@ -37,7 +37,7 @@ pub struct ObstacleConfig {
     /// Half extents in metres.
     pub half_extents: [f64; 2],
     /// Training colour.
-    pub color: Rgb,
+    pub color: Color,
 }
 
 /// Where episodes start: pose ranges, drawn per episode (fixed when lo == hi).
@@ -49,6 +49,15 @@ pub struct StartConfig {
     pub y: Range,
     /// Heading in degrees from +y, anticlockwise.
     pub theta_deg: Range,
+}
+
+impl StartConfig {
+    /// Whether every episode starts from the same pose (every range has lo = hi).
+    pub fn is_fixed(&self) -> bool {
+        [self.x, self.y, self.theta_deg]
+            .iter()
+            .all(|r| r[0] == r[1])
+    }
 }
 
 /// The differential-drive robot.
@@ -101,7 +110,7 @@ pub struct MazeConfig {
     /// Goal disc radius (seen by the sensor, passable).
     pub goal_radius: f64,
     /// Goal colour.
-    pub goal_color: Rgb,
+    pub goal_color: Color,
     /// Normalised distance under which the goal counts as reached.
     pub goal_distance: f64,
     /// Training start distribution.
@@ -110,6 +119,14 @@ pub struct MazeConfig {
     pub robot: RobotConfig,
     /// Sensor.
     pub sensor: SensorConfig,
+}
+
+impl MazeConfig {
+    /// Width of the observation `y_t`: RGB and depth of every ray, then the previous
+    /// command divided by its limit (17 rays: 69).
+    pub fn obs_dim(&self) -> usize {
+        4 * self.sensor.rays + 1
+    }
 }
 
 /// Which fixed maze set a suite runs on.
@@ -130,7 +147,7 @@ pub struct SuiteConfig {
     /// Maze set.
     pub mazes: MazeSet,
     /// Colour overrides by surface name.
-    pub colors: BTreeMap<String, Rgb>,
+    pub colors: BTreeMap<String, Color>,
     /// Start distribution, if not the training one.
     pub start: Option<StartConfig>,
 }
@@ -141,7 +158,7 @@ pub(super) struct RawWall {
     name: String,
     center: [f64; 2],
     half_extents: [f64; 2],
-    color: Rgb,
+    color: Color,
 }
 
 #[derive(Deserialize)]
@@ -151,7 +168,7 @@ pub(super) struct RawObstacle {
     x: Range,
     y: Range,
     half_extents: [f64; 2],
-    color: Rgb,
+    color: Color,
 }
 
 #[derive(Deserialize, Clone)]
@@ -193,7 +210,7 @@ pub(super) struct RawMaze {
     obstacles: Vec<RawObstacle>,
     goal: [f64; 2],
     goal_radius: Option<f64>,
-    goal_color: Option<Rgb>,
+    goal_color: Option<Color>,
     goal_distance: Option<f64>,
     start: RawStart,
     #[serde(default)]
@@ -208,12 +225,12 @@ pub(super) struct RawSuite {
     name: String,
     mazes: MazeSet,
     #[serde(default)]
-    colors: BTreeMap<String, Rgb>,
+    colors: BTreeMap<String, Color>,
     start: Option<RawStart>,
 }
 
 impl Checker<'_> {
-    fn color(&self, key: &str, c: Rgb) -> Result<Rgb> {
+    fn color(&self, key: &str, c: Color) -> Result<Color> {
         if c.iter().all(|v| (0.0..=1.0).contains(v)) {
             Ok(c)
         } else {

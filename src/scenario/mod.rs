@@ -9,7 +9,7 @@ pub use maze::{
 };
 
 use crate::error::{Error, Result};
-use crate::policy::GradientReach;
+use crate::policy::Gradient;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +24,15 @@ pub enum Method {
 }
 
 impl Method {
-    /// Name used in entity paths and tables (`pg`, `amr`).
+    /// Both methods, PG first.
+    pub const ALL: [Method; 2] = [Method::Pg, Method::Amr];
+
+    /// The method named `key` (see [`Method::key`]).
+    pub fn from_key(key: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.key() == key)
+    }
+
+    /// Name used in scenario files, entity paths and checkpoints (`pg`, `amr`).
     pub fn key(self) -> &'static str {
         match self {
             Method::Pg => "pg",
@@ -153,7 +161,7 @@ pub struct TrainConfig {
     /// Group-LASSO weight for AMR-PG (PG uses 0).
     pub lambda: f64,
     /// How far the gradient flows back through the memory chain.
-    pub gradient: GradientReach,
+    pub gradient: Gradient,
     /// Which methods to train.
     pub methods: Vec<Method>,
 }
@@ -503,7 +511,7 @@ impl Checker<'_> {
             self.at_least("policy.memory_dim", p.memory_dim.unwrap_or(d.memory_dim), 1)?;
         let obs_dim = match &env {
             EnvConfig::Grid(_) => 0,
-            EnvConfig::Maze(m) => 4 * m.sensor.rays + 1,
+            EnvConfig::Maze(m) => m.obs_dim(),
         };
         let hidden = match (&env, p.hidden) {
             (EnvConfig::Grid(_), None) => Vec::new(),
@@ -549,8 +557,8 @@ impl Checker<'_> {
             )?,
             lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
             gradient: match t.gradient.unwrap_or(RawGradient::FullBptt) {
-                RawGradient::FullBptt => GradientReach::FullBptt,
-                RawGradient::OneStep => GradientReach::OneStep,
+                RawGradient::FullBptt => Gradient::FullBptt,
+                RawGradient::OneStep => Gradient::OneStep,
             },
             methods,
         };

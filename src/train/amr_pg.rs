@@ -1,21 +1,21 @@
 //! AMR-PG, Algorithm 1 of the paper. PG is the same learner with `lambda = 0`.
 //!
 //! ```text
-//! repeat
-//!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> rollout()
-//!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised)        -> surrogate_gradient()
-//!            + lambda grad ||W_m||_{2,1}                                  -> group_lasso::add_gradient()
-//!   w <- Adam(w, grad J)                                                   -> Adam::step()
-//! until the epoch budget is spent
+//! repeat                                                                   Learner::epoch
+//!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> Learner::roll_out
+//!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised) / N   -> Learner::surrogate_gradient
+//!            + lambda grad sqrt(g) ||W_m||_{2,1}                          -> group_lasso::add_gradient
+//!   w <- Adam(w, grad J)                                                   -> Adam::step
+//! until the epoch budget is spent                                          -> train::fit
 //! ```
 
 use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::network::{backward, Architecture, GradientReach, Tape, Workspace};
-use crate::policy::{ActionHead, Adam};
+use crate::policy::{backward, ActionHead, Adam, Architecture, Gradient, Tape, Workspace};
 use rand::Rng;
+use std::time::{Duration, Instant};
 
 /// Settings of one learner (one method, one seed).
 #[derive(Clone, Debug)]
@@ -25,20 +25,38 @@ pub struct LearnerConfig {
     /// Weight of the group-LASSO penalty; 0 gives plain PG.
     pub lambda: f64,
     /// How far the gradient flows back in time.
-    pub reach: GradientReach,
+    pub gradient: Gradient,
+}
+
+/// The quantity that became NaN or infinite, which stops training.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NonFinite {
+    /// The surrogate loss or its gradient.
+    Gradient,
+    /// The parameters after the Adam step.
+    Parameters,
+}
+
+impl std::fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            NonFinite::Gradient => "gradient",
+            NonFinite::Parameters => "parameters",
+        })
+    }
 }
 
 /// Where one epoch's time went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PhaseTimes {
     /// Environment and sensor.
-    pub simulate: std::time::Duration,
+    pub simulate: Duration,
     /// Network forward pass and sampling during the rollout.
-    pub forward: std::time::Duration,
+    pub forward: Duration,
     /// Baseline, head gradient, BPTT and penalty gradient.
-    pub backward: std::time::Duration,
+    pub backward: Duration,
     /// Adam and the finiteness check.
-    pub optimiser: std::time::Duration,
+    pub optimiser: Duration,
 }
 
 /// What one epoch did.
@@ -61,7 +79,7 @@ pub struct EpochStats {
 /// The baseline: `(C_n - mean) / std` over the batch (sample std, as `torch.std`).
 ///
 /// When every rollout costs the same there is nothing to learn from the batch, and
-/// the weights are all zero rather than 0/0.
+/// the advantages are all zero rather than 0/0.
 pub fn normalised_costs(costs: &[f64], out: &mut [f64]) {
     let n = costs.len() as f64;
     let mean = costs.iter().sum::<f64>() / n;
@@ -89,10 +107,10 @@ pub struct Learner<R, H: ActionHead> {
     ws: Workspace<R>,
     grad: Vec<R>,
     head_grad: Vec<R>,
-    weights: Vec<f64>,
+    /// The baseline-normalised trajectory costs `C_hat_n` of the last batch.
+    advantages: Vec<f64>,
     rollouts: Rollouts<H::Action, R>,
     batch_memory: Vec<R>,
-    backward_time: std::time::Duration,
 }
 
 impl<R: Real, H: ActionHead> Learner<R, H> {
@@ -118,10 +136,9 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
             head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
-            weights: vec![0.0; batch],
+            advantages: vec![0.0; batch],
             rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
             batch_memory,
-            backward_time: std::time::Duration::ZERO,
             arch,
             params,
             head,
@@ -155,25 +172,24 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         &self.rollouts
     }
 
-    /// The gradient of the objective from the last call to [`Learner::gradient`].
+    /// The gradient of the objective from the last [`Learner::surrogate_gradient`].
     pub fn grad(&self) -> &[R] {
         &self.grad
     }
 
     /// The AMR objective's sampled value: surrogate loss + `lambda sqrt(g) ||W_m||_{2,1}`.
     pub fn objective(&self, surrogate: f64) -> f64 {
-        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
-        surrogate + self.config.lambda * group_lasso::weighted_l21(self.memory_weights(), cols)
+        let cols = self.arch.memory_inputs();
+        surrogate + self.config.lambda * group_lasso::value(self.memory_weights(), cols)
     }
 
-    /// Lines 2 and 3 of Algorithm 1: roll out a batch with `actions` and leave the
-    /// gradient of the objective in [`Learner::grad`]. Returns the surrogate loss.
-    pub fn gradient<E: Env<Action = H::Action>, G: Rng>(
+    /// Line 2 of Algorithm 1: roll out one batch of trajectories with the current
+    /// policy, choosing actions with `actions`.
+    pub fn roll_out<E: Env<Action = H::Action>, G: Rng>(
         &mut self,
         env: &mut E,
         actions: Actions<G, H::Action>,
-    ) -> f64 {
-        // Line 2: roll out N trajectories with the current policy.
+    ) {
         rollout(
             env,
             &self.head,
@@ -185,53 +201,63 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             &mut self.rollouts,
             |_, _| {},
         );
-        let clock = std::time::Instant::now();
-        // Line 3: the REINFORCE gradient with the normalised-cost baseline, by BPTT...
-        normalised_costs(&self.rollouts.costs, &mut self.weights);
+    }
+
+    /// Line 3 of Algorithm 1 on the last rollout: the REINFORCE gradient with the
+    /// normalised-cost baseline, by BPTT, plus lambda times the gradient of the
+    /// group-LASSO penalty, left in [`Learner::grad`]. Returns the surrogate loss.
+    pub fn surrogate_gradient(&mut self) -> f64 {
+        normalised_costs(&self.rollouts.costs, &mut self.advantages);
         self.grad.iter_mut().for_each(|g| *g = R::ZERO);
         let surrogate = surrogate_head_gradient(
             &self.arch,
             &self.head,
             &self.tape,
             &self.rollouts,
-            &self.weights,
+            &self.advantages,
             &mut self.head_grad,
         );
+        let rows = self.tape.steps() * self.rollouts.batch * self.arch.head_dim();
         backward(
             &self.arch,
             &self.tape,
-            &self.head_grad[..self.tape.steps() * self.rollouts.batch * self.arch.head_dim()],
-            self.config.reach,
+            &self.head_grad[..rows],
+            self.config.gradient,
             &mut self.ws,
             &mut self.grad,
         );
-        // ...plus lambda times the gradient of the AMR regulariser.
         let wm = self.arch.memory_weights();
-        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
         group_lasso::add_gradient(
             &self.params[wm.clone()],
-            cols,
+            self.arch.memory_inputs(),
             self.config.lambda,
             &mut self.grad[wm],
         );
-        self.backward_time = clock.elapsed();
         surrogate
     }
 
+    /// Lines 2 and 3 together: roll out with `actions` and leave the gradient in
+    /// [`Learner::grad`] (the gradient checks replay fixed actions through this).
+    pub fn gradient<E: Env<Action = H::Action>, G: Rng>(
+        &mut self,
+        env: &mut E,
+        actions: Actions<G, H::Action>,
+    ) -> f64 {
+        self.roll_out(env, actions);
+        self.surrogate_gradient()
+    }
+
     /// One iteration of Algorithm 1 on `env`, whose batch must match the learner's.
-    /// Returns the name of the quantity that became non-finite, if one did.
     pub fn epoch<E: Env<Action = H::Action>>(
         &mut self,
         env: &mut E,
         rng: &mut impl Rng,
-    ) -> std::result::Result<EpochStats, String> {
-        let cols = self.arch.layers[self.arch.memory_layer()].inputs;
-        let group_lasso = group_lasso::weighted_l21(self.memory_weights(), cols);
-        let surrogate = self.gradient(env, Actions::Sample(rng));
-        let r = &self.rollouts;
-        let n = r.batch as f64;
-        let mean_cost = r.costs.iter().sum::<f64>() / n;
-        let success = r.at_goal.iter().filter(|&&g| g).count() as f64 / n;
+    ) -> Result<EpochStats, NonFinite> {
+        let group_lasso = group_lasso::value(self.memory_weights(), self.arch.memory_inputs());
+        self.roll_out(env, Actions::Sample(rng));
+        let clock = Instant::now();
+        let surrogate = self.surrogate_gradient();
+        let backward = clock.elapsed();
         let grad_norm = self
             .grad
             .iter()
@@ -239,24 +265,26 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             .sum::<f64>()
             .sqrt();
         if !grad_norm.is_finite() || !surrogate.is_finite() {
-            return Err("gradient".into());
+            return Err(NonFinite::Gradient);
         }
         // Line 4: the Adam step.
-        let clock = std::time::Instant::now();
+        let clock = Instant::now();
         self.adam.step(&mut self.params, &self.grad);
         if !self.params.iter().all(|p| p.is_finite()) {
-            return Err("parameters".into());
+            return Err(NonFinite::Parameters);
         }
+        let r = &self.rollouts;
+        let n = r.batch as f64;
         Ok(EpochStats {
-            mean_cost,
-            success,
+            mean_cost: r.costs.iter().sum::<f64>() / n,
+            success: r.at_goal.iter().filter(|&&g| g).count() as f64 / n,
             group_lasso,
             surrogate,
             grad_norm,
             times: PhaseTimes {
                 simulate: r.simulate_time,
                 forward: r.forward_time,
-                backward: self.backward_time,
+                backward,
                 optimiser: clock.elapsed(),
             },
         })
@@ -264,7 +292,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
 }
 
 /// Fills the head gradient (`steps x batch x head_dim`) with `d/dz` of
-/// `mean_n sum_t chosen * log pi(u_t^n | z_t^n) * w_n` and returns that surrogate loss.
+/// `mean_n sum_t live * log pi(u_t^n | z_t^n) * C_hat_n` and returns that surrogate loss.
 /// Forced actions (after the goal or a collision) were not drawn from the policy and
 /// contribute nothing.
 pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
@@ -272,7 +300,7 @@ pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
     head: &H,
     tape: &Tape<R>,
     rollouts: &Rollouts<H::Action, R>,
-    weights: &[f64],
+    advantages: &[f64],
     head_grad: &mut [R],
 ) -> f64 {
     let b = rollouts.batch;
@@ -285,12 +313,12 @@ pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
         g.iter_mut().for_each(|v| *v = R::ZERO);
         for i in 0..b {
             let idx = t * b + i;
-            if !rollouts.chosen[idx] || weights[i] == 0.0 {
+            if !rollouts.live[idx] || advantages[i] == 0.0 {
                 continue;
             }
             let zi = &z[i * hd..(i + 1) * hd];
             let u = rollouts.actions[idx];
-            let w = weights[i] * inv_n;
+            let w = advantages[i] * inv_n;
             loss += head.log_prob(zi, u).to_f64() * w;
             head.add_grad_log_prob(zi, u, R::from_f64(w), &mut g[i * hd..(i + 1) * hd]);
         }

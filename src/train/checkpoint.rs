@@ -6,6 +6,8 @@
 //! parameters (`f32`), curves, saliency snapshots, sampled training paths.
 
 use crate::error::{Error, Result};
+use crate::policy::Gradient;
+use crate::scenario::Method;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -18,12 +20,12 @@ pub const VERSION: u32 = 1;
 pub struct Checkpoint {
     /// The training configuration it was trained with (human-readable).
     pub key: String,
-    /// `pg` or `amr`.
-    pub method: String,
+    /// The method (stored as its key, `pg` or `amr`).
+    pub method: Method,
     /// Training seed.
     pub seed: u64,
-    /// `full-bptt` or `one-step`.
-    pub gradient: String,
+    /// How the gradient was computed (stored as its key, `full-bptt` or `one-step`).
+    pub gradient: Gradient,
     /// Flat network parameters.
     pub params: Vec<f32>,
     /// Training curves: `(name, value per epoch)`.
@@ -46,9 +48,9 @@ pub fn stable_hash(text: &str) -> u64 {
 }
 
 /// `{dir}/{hash of key}/{method}-seed{seed}.ckpt`.
-pub fn path(dir: &Path, key: &str, method: &str, seed: u64) -> PathBuf {
+pub fn path(dir: &Path, key: &str, method: Method, seed: u64) -> PathBuf {
     dir.join(format!("{:016x}", stable_hash(key)))
-        .join(format!("{method}-seed{seed}.ckpt"))
+        .join(format!("{}-seed{seed}.ckpt", method.key()))
 }
 
 struct W(Vec<u8>);
@@ -129,9 +131,9 @@ impl Checkpoint {
         w.0.extend_from_slice(MAGIC);
         w.0.extend_from_slice(&VERSION.to_le_bytes());
         w.str(&self.key);
-        w.str(&self.method);
+        w.str(self.method.key());
         w.u64(self.seed);
-        w.str(&self.gradient);
+        w.str(self.gradient.key());
         w.u64(self.params.len() as u64);
         self.params.iter().for_each(|&p| w.f32(p));
         w.u64(self.curves.len() as u64);
@@ -193,8 +195,13 @@ impl Checkpoint {
         let parse = |r: &mut R| -> std::result::Result<Checkpoint, String> {
             let key = r.str()?;
             let method = r.str()?;
+            let method = Method::from_key(&method)
+                .ok_or_else(|| format!("unknown method `{method}` (allowed: pg, amr)"))?;
             let seed = r.u64()?;
             let gradient = r.str()?;
+            let gradient = Gradient::from_key(&gradient).ok_or_else(|| {
+                format!("unknown gradient `{gradient}` (allowed: full-bptt, one-step)")
+            })?;
             let n = r.len()?;
             let params = (0..n)
                 .map(|_| r.f32())

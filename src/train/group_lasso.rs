@@ -1,4 +1,4 @@
-//! The AMR regulariser `lambda * sqrt(g) * ||W_m||_{2,1}` on the rows of the memory layer.
+//! The group-LASSO penalty `lambda * sqrt(g) * ||W_m||_{2,1}` on the rows of the memory layer.
 //!
 //! `g` is the group size (the number of columns of `W_m`), the usual group-LASSO
 //! weighting that the authors' code applies.
@@ -6,7 +6,7 @@
 use crate::linalg::Real;
 
 /// `sqrt(cols) * sum_i ||row_i(W)||_2` of a row-major `rows x cols` matrix (no lambda).
-pub fn weighted_l21<R: Real>(w: &[R], cols: usize) -> f64 {
+pub fn value<R: Real>(w: &[R], cols: usize) -> f64 {
     let g = (cols as f64).sqrt();
     g * w
         .chunks_exact(cols)

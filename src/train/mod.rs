@@ -1,9 +1,12 @@
-//! Training: Algorithm 1 (AMR-PG; PG with `lambda = 0`), rollouts, the group-LASSO penalty.
+//! Training: Algorithm 1 (AMR-PG; PG with `lambda = 0`), the epoch loop, rollouts,
+//! the group-LASSO penalty and trained-policy checkpoints.
 
 pub mod amr_pg;
 pub mod checkpoint;
+pub mod fit;
 pub mod group_lasso;
 pub mod rollout;
 
-pub use amr_pg::{EpochStats, Learner, LearnerConfig, PhaseTimes};
+pub use amr_pg::{EpochStats, Learner, LearnerConfig, NonFinite, PhaseTimes};
+pub use fit::{fit, Observer};
 pub use rollout::{rollout, Actions, Rollouts};

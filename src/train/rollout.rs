@@ -2,8 +2,8 @@
 
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::network::{forward_step, Architecture, Tape};
 use crate::policy::ActionHead;
+use crate::policy::{forward_step, Architecture, Tape};
 use rand::Rng;
 use std::time::{Duration, Instant};
 
@@ -25,8 +25,8 @@ pub struct Rollouts<A, R> {
     pub steps: usize,
     /// `actions[t * batch + n]`.
     pub actions: Vec<A>,
-    /// `chosen[t * batch + n]`: false where the action was forced (episode over).
-    pub chosen: Vec<bool>,
+    /// `live[t * batch + n]`: whether the episode was still running at step `t`; where not, the action was forced.
+    pub live: Vec<bool>,
     /// Trajectory cost `sum_t c_t` per episode.
     pub costs: Vec<f64>,
     /// Whether each episode ended at the goal.
@@ -46,7 +46,7 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             batch,
             steps: 0,
             actions: vec![A::default(); batch * horizon],
-            chosen: vec![false; batch * horizon],
+            live: vec![false; batch * horizon],
             costs: vec![0.0; batch],
             at_goal: vec![false; batch],
             simulate_time: Duration::ZERO,
@@ -102,14 +102,14 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             *r = R::from_f64(v as f64);
         }
         for i in 0..n {
-            out.chosen[t * n + i] = env.active(i);
+            out.live[t * n + i] = env.live(i);
         }
         sim += lap(&mut clock);
-        forward_step(arch, tape, &out.obs_r, &out.chosen[t * n..(t + 1) * n]);
+        forward_step(arch, tape, &out.obs_r, &out.live[t * n..(t + 1) * n]);
         for i in 0..n {
             let z = tape.head_row(arch, t, i);
             let k = t * n + i;
-            let u = if !out.chosen[k] {
+            let u = if !out.live[k] {
                 E::Action::default()
             } else {
                 match &mut actions {

@@ -1,95 +1,15 @@
-//! Tables for people: stdout and the recording's markdown summary show the same text.
+//! The maze's Table 1 and verdicts, with the paper's numbers beside: printed to
+//! stdout and written into the recording's summary as the same text.
 
-use crate::run::grid::TrainedRun;
+use super::outcome::{late_effective_dims, JobOutcome};
+use crate::analysis::paths::PathClass;
+use crate::analysis::stats::mean_std;
+use crate::policy::Architecture;
+use crate::run::of_method;
+use crate::run::summary::header;
 use crate::scenario::{Method, Scenario};
 use std::fmt::Write;
 use std::time::Duration;
-
-/// One text table per method: seed, memory states, goal, cost, effective dims, machine.
-pub fn grid_tables(scenario: &Scenario, runs: &[TrainedRun]) -> Vec<String> {
-    scenario
-        .train
-        .methods
-        .iter()
-        .map(|&m| {
-            let lambda = match m {
-                Method::Pg => 0.0,
-                Method::Amr => scenario.train.lambda,
-            };
-            let mut t = String::new();
-            let _ = writeln!(t, "{} (lambda = {lambda})", m.label());
-            let _ = writeln!(
-                t,
-                "{:>5}  {:>6}  {:>4}  {:>7}  {:>8}  machine (greedy rollout)",
-                "seed", "states", "goal", "cost", "eff.dims"
-            );
-            for r in runs.iter().filter(|r| r.job.method == m) {
-                let g = &r.greedy;
-                let _ = writeln!(
-                    t,
-                    "{:>5}  {:>6}  {:>4}  {:>7.3}  {:>8}  {}{}",
-                    r.job.seed,
-                    g.machine.memory_states(),
-                    if g.success { "yes" } else { "no" },
-                    g.cost,
-                    r.effective_dims,
-                    g.machine.sequence_string(),
-                    if g.machine.inconsistent {
-                        "  (a state emits two actions)"
-                    } else {
-                        ""
-                    }
-                );
-            }
-            t
-        })
-        .collect()
-}
-
-/// Title, description, the training settings, the verdicts and the paper's claim.
-fn summary_header(scenario: &Scenario, extra: &str, verdicts: &[String], paper: &str) -> String {
-    let tc = &scenario.train;
-    let mut md = String::new();
-    let _ = writeln!(md, "# {}\n\n{}\n", scenario.name, scenario.description);
-    let _ = writeln!(
-        md,
-        "epochs {}, rollouts {}, learning rate {}, lambda {}, memory {}, {extra}, gradient {:?}, seeds {}..{}\n",
-        tc.epochs,
-        tc.rollouts,
-        tc.learning_rate,
-        tc.lambda,
-        scenario.policy.memory_dim,
-        tc.gradient,
-        scenario.seeds.start,
-        scenario.seeds.start + scenario.seeds.count
-    );
-    let _ = writeln!(md, "## Verdict\n");
-    for v in verdicts {
-        let _ = writeln!(md, "- {v}");
-    }
-    let _ = writeln!(md, "- paper: {paper}\n");
-    md
-}
-
-/// The recording's summary: settings, the tables, the verdicts, the paper's claim.
-pub fn grid_markdown(
-    scenario: &Scenario,
-    tables: &[String],
-    verdicts: &[String],
-    elapsed: Duration,
-) -> String {
-    let mut md = summary_header(
-        scenario,
-        &format!("beta {}", scenario.policy.beta),
-        verdicts,
-        "(20 seeds) PG always reaches the goal with 2 to 5 memory states; AMR-PG always finds the 2-state machine",
-    );
-    for t in tables {
-        let _ = writeln!(md, "```\n{t}```\n");
-    }
-    let _ = writeln!(md, "training took {:.2} s", elapsed.as_secs_f64());
-    md
-}
 
 /// The paper's Table 1 (PG cost, PG dist, AMR-PG cost, AMR-PG dist), by suite name.
 pub const PAPER_TABLE1: [(&str, [&str; 4]); 4] = [
@@ -114,14 +34,12 @@ pub const PAPER_TABLE1: [(&str, [&str; 4]); 4] = [
 /// Table 1 as text: per suite and method, cost and final distance (mean ± std over
 /// every episode of every seed), success rate, collisions, path classes; the paper's
 /// numbers beside.
-pub fn maze_table(scenario: &Scenario, outcomes: &[crate::run::maze::JobOutcome]) -> String {
-    use crate::analysis::paths::PathClass;
-    use crate::analysis::stats::mean_std;
+pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
     let seeds = scenario.seeds.count;
     let _ = writeln!(
         t,
-        "Table 1 (mean ± std over all episodes of {seeds} seed(s); greedy policy; gradient {:?})",
+        "Table 1 (mean ± std over all episodes of {seeds} seed(s); greedy policy; gradient {})",
         scenario.train.gradient
     );
     let _ = writeln!(
@@ -131,9 +49,8 @@ pub fn maze_table(scenario: &Scenario, outcomes: &[crate::run::maze::JobOutcome]
     );
     for (si, suite) in scenario.suites.iter().enumerate() {
         for &m in &scenario.train.methods {
-            let runs: Vec<_> = outcomes
-                .iter()
-                .filter(|o| o.job.method == m)
+            let runs: Vec<_> = of_method(outcomes, m)
+                .into_iter()
                 .map(|o| &o.suites[si])
                 .collect();
             let eps: Vec<_> = runs.iter().flat_map(|r| r.episodes.iter()).collect();
@@ -174,14 +91,14 @@ pub fn maze_table(scenario: &Scenario, outcomes: &[crate::run::maze::JobOutcome]
 }
 
 /// The maze recording's summary.
-pub fn maze_markdown(
+pub fn markdown(
     scenario: &Scenario,
     table: &str,
     verdicts: &[String],
-    outcomes: &[crate::run::maze::JobOutcome],
+    outcomes: &[JobOutcome],
     elapsed: Duration,
 ) -> String {
-    let mut md = summary_header(
+    let mut md = header(
         scenario,
         &format!("hidden {:?}", scenario.policy.hidden),
         verdicts,
@@ -205,4 +122,49 @@ pub fn maze_markdown(
     }
     let _ = writeln!(md, "\nrun took {:.1} s", elapsed.as_secs_f64());
     md
+}
+
+/// The suite a verdict speaks about: `testing` if present, else the first.
+pub fn verdict_suite(scenario: &Scenario) -> usize {
+    scenario
+        .suites
+        .iter()
+        .position(|s| s.name == "testing")
+        .unwrap_or(0)
+}
+
+/// e.g. `AMR-PG: wall-following in 5/5 seeds (testing), 3 of 300 dims (median; per seed 3 4 3 2 3)`.
+pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome]) -> Vec<String> {
+    let si = verdict_suite(scenario);
+    scenario
+        .train
+        .methods
+        .iter()
+        .map(|&m| {
+            let mine = of_method(outcomes, m);
+            let count = |c: PathClass| mine.iter().filter(|o| o.suites[si].majority() == c).count();
+            let mut dims: Vec<usize> = mine.iter().map(|o| o.effective_dims).collect();
+            let per_seed = dims.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(" ");
+            dims.sort();
+            let late: Vec<String> = mine
+                .iter()
+                .map(|o| {
+                    let (med, lo, hi) = late_effective_dims(&o.trained.checkpoint);
+                    format!("{med:.0} ({lo:.0}-{hi:.0})")
+                })
+                .collect();
+            format!(
+                "{}: wall-following in {}/{n} seeds, diagonal in {}/{n} ({}), {} of {} dims (median of the final values {per_seed}; over the last 10% of epochs: median (range) {}), gradient {}",
+                m.label(),
+                count(PathClass::WallFollowing),
+                count(PathClass::Diagonal),
+                scenario.suites[si].name,
+                dims[dims.len() / 2],
+                arch.memory_dim,
+                late.join(", "),
+                scenario.train.gradient,
+                n = mine.len(),
+            )
+        })
+        .collect()
 }

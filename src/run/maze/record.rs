@@ -2,19 +2,17 @@
 //! and each recorded evaluation episode step by step (path, pose, coloured rays,
 //! memory heat map, the most salient dimensions).
 
-use super::maze::{method_color, JobOutcome, MazeSets, CURVES};
-use super::SeedResult;
-use crate::env::maze::{palette, Layout};
+use super::outcome::{JobOutcome, CURVES};
+use crate::env::maze::{palette, Layout, MazeSets};
 use crate::env::robot::Pose;
 use crate::error::Result;
 use crate::policy::Architecture;
 use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
-use crate::record::{paths, Polyline, Recorder, Rgb, Segment, SeriesStyle};
+use crate::record::style::{display, method_color, SALIENT_COLORS};
+use crate::record::{paths, Polyline, Recorder, Segment, SeriesStyle};
+use crate::run::summary::record_results;
+use crate::run::SeedResult;
 use crate::scenario::{MazeConfig, Scenario};
-
-fn rgb8(c: [f32; 3]) -> Rgb {
-    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-}
 
 /// Writes the whole recording and moves it to its final name.
 #[allow(clippy::too_many_arguments)]
@@ -130,7 +128,11 @@ pub fn record(
                                 (
                                     p.xy(),
                                     r.end,
-                                    if r.hit { rgb8(r.color) } else { [90, 90, 90] },
+                                    if r.hit {
+                                        display(r.color)
+                                    } else {
+                                        [90, 90, 90]
+                                    },
                                 )
                             })
                             .collect()
@@ -167,18 +169,10 @@ pub fn record(
             }
         }
     }
-    super::record_results(&rec, &scenario.train.methods, results, &[])?;
+    record_results(&rec, &scenario.train.methods, results, &[])?;
     rec.markdown(paths::SUMMARY, summary_md)?;
     rec.finish()
 }
-
-/// Line colours of the most salient memory dimensions, by rank.
-const SALIENT_COLORS: [Rgb; 4] = [
-    [230, 80, 80],
-    [80, 200, 120],
-    [90, 150, 250],
-    [230, 190, 60],
-];
 
 /// Indices of the `k` most salient dimensions, most salient first.
 pub fn top_dims(saliency: &[f64], k: usize) -> Vec<usize> {
@@ -207,7 +201,7 @@ fn record_map(
         &boxes.iter().map(|b| b.half_extents).collect::<Vec<_>>(),
         &boxes
             .iter()
-            .map(|b| rgb8(colors[b.surface]))
+            .map(|b| display(colors[b.surface]))
             .collect::<Vec<_>>(),
         &boxes
             .iter()
@@ -218,7 +212,7 @@ fn record_map(
     rec.static_points(
         &format!("{entity}/goal"),
         &[goal],
-        &[rgb8(*colors.last().expect("goal colour"))],
+        &[display(*colors.last().expect("goal colour"))],
         cfg.goal_radius as f32,
         &["goal"],
     )

@@ -1,0 +1,96 @@
+//! The grid policy read as a Moore machine: one greedy rollout (argmax action), with
+//! the memory state at each step taken as `argmax m_t`.
+
+use super::moore::{MooreMachine, TraceStep};
+use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
+use crate::env::Env;
+use crate::linalg::argmax;
+use crate::policy::{Architecture, Categorical, Tape};
+use crate::scenario::GridConfig;
+use crate::train::{rollout, Actions, Rollouts};
+use rand::rngs::StdRng;
+
+/// One greedy episode, read as a Moore machine.
+#[derive(Clone, Debug)]
+pub struct GreedyEpisode {
+    /// Cells visited, `x_0 .. x_T`.
+    pub cells: Vec<[i32; 2]>,
+    /// `m_t` for every step, row-major `T x D`.
+    pub memory: Vec<f32>,
+    /// The recovered machine.
+    pub machine: MooreMachine,
+    /// Trajectory cost.
+    pub cost: f64,
+    /// Whether the goal was reached.
+    pub success: bool,
+}
+
+/// Runs the greedy policy (argmax memory is read off, argmax action is taken) once.
+pub fn greedy_episode(
+    grid: &GridConfig,
+    arch: &Architecture,
+    params: &[f32],
+    initial: &[f32],
+) -> GreedyEpisode {
+    let mut env = GridBatch::new(grid, 1);
+    let horizon = env.horizon();
+    let mut tape = Tape::new(arch, 1, horizon);
+    let mut out = Rollouts::new(1, horizon, OBS_DIM);
+    let mut cells = Vec::with_capacity(horizon + 1);
+    let mut labels = Vec::with_capacity(horizon + 1);
+    let mut y = [0.0f32; OBS_DIM];
+    rollout(
+        &mut env,
+        &Categorical {
+            n: ACTION_NAMES.len(),
+        },
+        arch,
+        params,
+        &mut tape,
+        initial,
+        Actions::<StdRng, usize>::Greedy,
+        &mut out,
+        |_, e| {
+            cells.push(e.cell(0));
+            e.observe(0, &mut y);
+            labels.push(observation_label(&y));
+        },
+    );
+    let d = arch.memory_dim;
+    let mut memory = Vec::with_capacity(horizon * d);
+    let mut trace = Vec::with_capacity(horizon);
+    for t in 0..horizon {
+        let m = tape.memory_row(arch, t, 0);
+        memory.extend_from_slice(m);
+        trace.push(TraceStep {
+            observation: labels[t].clone(),
+            memory: argmax(m),
+            action: ACTION_NAMES[out.actions[t]].to_owned(),
+            live: out.live[t],
+        });
+    }
+    let success = out.at_goal[0];
+    // The goal is observed in the state reached last; that observation leads to T.
+    let goal_label = labels.last().cloned().unwrap_or_default();
+    GreedyEpisode {
+        machine: MooreMachine::from_trace(&trace, success.then_some(goal_label.as_str())),
+        cells,
+        memory,
+        cost: out.costs[0],
+        success,
+    }
+}
+
+/// `y=0` / `y=1` for the goal indicator, plus the neighbour bits when any is set.
+fn observation_label(y: &[f32; OBS_DIM]) -> String {
+    let goal = if y[0] > 0.5 { "y=1" } else { "y=0" };
+    if y[1..].iter().all(|&v| v == 0.0) {
+        goal.to_owned()
+    } else {
+        let bits: String = y[1..]
+            .iter()
+            .map(|&v| if v > 0.5 { '1' } else { '0' })
+            .collect();
+        format!("{goal} occ={bits}")
+    }
+}

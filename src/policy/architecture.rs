@@ -1,0 +1,156 @@
+//! What a network looks like, independent of its parameter values: the layer table of
+//! `[y_t; m_{t-1}] -> hidden... -> W_m (no bias) = m_t -> head`, where every weight
+//! lives in one flat parameter vector, and the initial draw of those parameters.
+
+use crate::linalg::Real;
+use rand::Rng;
+use rand_distr::{Distribution, Uniform};
+
+/// Elementwise (or row-wise, for softmax) nonlinearity after a dense layer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Activation {
+    /// No nonlinearity.
+    Identity,
+    /// `x` for `x > 0`, `e^x - 1` otherwise.
+    Elu,
+    /// Hyperbolic tangent.
+    Tanh,
+    /// `softmax(beta * x)` over the layer's outputs (the grid's one-hot memory).
+    Softmax {
+        /// Inverse temperature; large values make the output nearly one-hot.
+        beta: f64,
+    },
+}
+
+/// One dense layer's shape and where its weights live in the flat parameter vector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    /// Input width.
+    pub inputs: usize,
+    /// Output width.
+    pub outputs: usize,
+    /// Nonlinearity applied to `W x + b`.
+    pub activation: Activation,
+    /// Offset of the `outputs x inputs` weight matrix in the parameter vector.
+    pub weight_offset: usize,
+    /// Offset of the bias vector, if the layer has one.
+    pub bias_offset: Option<usize>,
+}
+
+impl Layer {
+    /// Number of weights (without the bias).
+    pub fn weight_len(&self) -> usize {
+        self.inputs * self.outputs
+    }
+}
+
+/// What a network looks like, independent of its parameter values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Architecture {
+    /// Width of the observation `y_t`.
+    pub obs_dim: usize,
+    /// Width of the memory `m_t` (the paper's D).
+    pub memory_dim: usize,
+    /// Cell layers (hidden layers, then the memory layer), then the head layer.
+    pub layers: Vec<Layer>,
+    /// Total number of parameters.
+    pub num_params: usize,
+}
+
+impl Architecture {
+    /// Builds the layer table: `[y; m] -> hidden... -> memory (no bias) -> linear head`.
+    pub fn new(
+        obs_dim: usize,
+        hidden: &[(usize, Activation)],
+        memory_dim: usize,
+        memory_activation: Activation,
+        head_dim: usize,
+    ) -> Self {
+        let mut layers = Vec::new();
+        let mut offset = 0;
+        let mut push = |inputs: usize, outputs: usize, activation, bias: bool| {
+            let weight_offset = offset;
+            offset += inputs * outputs;
+            let bias_offset = bias.then(|| {
+                let b = offset;
+                offset += outputs;
+                b
+            });
+            layers.push(Layer {
+                inputs,
+                outputs,
+                activation,
+                weight_offset,
+                bias_offset,
+            });
+        };
+        let mut width = obs_dim + memory_dim;
+        for &(h, act) in hidden {
+            push(width, h, act, true);
+            width = h;
+        }
+        push(width, memory_dim, memory_activation, false);
+        push(memory_dim, head_dim, Activation::Identity, true);
+        Architecture {
+            obs_dim,
+            memory_dim,
+            layers,
+            num_params: offset,
+        }
+    }
+
+    /// Index of the memory layer (the one whose weights are `W_m`).
+    pub fn memory_layer(&self) -> usize {
+        self.layers.len() - 2
+    }
+
+    /// The head layer.
+    pub fn head(&self) -> &Layer {
+        self.layers.last().expect("an architecture has a head")
+    }
+
+    /// Width of the head's output (the distribution parameters).
+    pub fn head_dim(&self) -> usize {
+        self.head().outputs
+    }
+
+    /// Width of the cell input `[y_t; m_{t-1}]`.
+    pub fn input_dim(&self) -> usize {
+        self.obs_dim + self.memory_dim
+    }
+
+    /// Columns of `W_m`: the inputs of the memory layer, the group size `g` of the penalty.
+    pub fn memory_inputs(&self) -> usize {
+        self.layers[self.memory_layer()].inputs
+    }
+
+    /// Range of `W_m` in the parameter vector.
+    pub fn memory_weights(&self) -> std::ops::Range<usize> {
+        let l = &self.layers[self.memory_layer()];
+        l.weight_offset..l.weight_offset + l.weight_len()
+    }
+
+    /// Multiply-adds of one forward step for one rollout.
+    pub fn macs_per_step(&self) -> usize {
+        self.layers.iter().map(Layer::weight_len).sum()
+    }
+
+    /// Draws initial parameters: weights ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), biases likewise
+    /// (PyTorch's `nn.Linear` default, which the authors used).
+    pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
+        let mut p = vec![R::ZERO; self.num_params];
+        for l in &self.layers {
+            let bound = 1.0 / (l.inputs as f64).sqrt();
+            let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
+            for w in &mut p[l.weight_offset..l.weight_offset + l.weight_len()] {
+                *w = R::from_f64(u.sample(rng));
+            }
+            if let Some(b) = l.bias_offset {
+                for w in &mut p[b..b + l.outputs] {
+                    *w = R::from_f64(u.sample(rng));
+                }
+            }
+        }
+        p
+    }
+}

@@ -1,0 +1,152 @@
+//! One forward step of the policy for a whole batch, recorded on the tape: every
+//! layer is one product over the batch's rows (the running episodes' rows only, on a
+//! tape that skips finished ones), its shards on their threads.
+
+use super::architecture::Architecture;
+use super::layer::dense_forward;
+use super::tape::{Tape, Weights};
+use crate::linalg::rows::{
+    by_shard, live_rows, needs_packing, on_shards, split_consecutive, split_rows, unpack_rows,
+};
+use crate::linalg::Real;
+
+/// Runs one forward step of the policy given to [`Tape::reset`] for the whole batch
+/// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`;
+/// `live[n]` says whether rollout `n`'s episode is still running (once false, it stays
+/// false). Returns the head output (`batch x head_dim`).
+pub fn forward_step<'t, R: Real>(
+    arch: &Architecture,
+    tape: &'t mut Tape<R>,
+    obs: &[R],
+    live: &[bool],
+) -> &'t [R] {
+    let (b, t) = (tape.batch, tape.steps);
+    let (nin, nobs, nmem) = (arch.input_dim(), arch.obs_dim, arch.memory_dim);
+    let mem_layer = arch.memory_layer();
+    assert_eq!(obs.len(), b * nobs, "observation batch has the wrong size");
+    assert_eq!(live.len(), b, "live mask has the wrong size");
+    assert!(t < tape.horizon, "tape horizon exceeded");
+    if t > 0 {
+        let before = &tape.live[(t - 1) * b..t * b];
+        // A skipped row has no memory to continue from.
+        assert!(
+            live.iter().zip(before).all(|(&now, &was)| was || !now),
+            "an episode continued after it had finished"
+        );
+    }
+    tape.live[t * b..(t + 1) * b].copy_from_slice(live);
+    let Tape {
+        inputs,
+        outputs,
+        initial_memory,
+        starts,
+        weights,
+        pool,
+        skip_finished,
+        packed,
+        ..
+    } = tape;
+    let (weights, skip): (&Weights<R>, bool) = (weights, *skip_finished);
+    let x = &mut inputs[t * b * nin..(t + 1) * b * nin];
+    let mut prev: &[R] = initial_memory;
+    let mut outs: Vec<&mut [R]> = Vec::with_capacity(outputs.len());
+    for (li, o) in outputs.iter_mut().enumerate() {
+        let w = b * arch.layers[li].outputs;
+        let (before, rest) = o.split_at_mut(t * w);
+        if li == mem_layer && t > 0 {
+            prev = &before[(t - 1) * w..];
+        }
+        outs.push(&mut rest[..w]);
+    }
+    let starts: &[usize] = starts;
+    let shards = starts.len() - 1;
+    let xs = split_rows(x, starts, nin);
+    let outs = by_shard(
+        outs.into_iter()
+            .zip(&arch.layers)
+            .map(|(o, l)| split_rows(o, starts, l.outputs))
+            .collect(),
+        shards,
+    );
+    let pack_width = packed.len() / b.max(1);
+    let packs = split_rows(packed, starts, pack_width);
+    let pieces: Vec<_> = xs.into_iter().zip(outs).zip(packs).collect();
+    on_shards(pool.as_deref(), pieces, |k, ((x_k, mut outs_k), pack_k)| {
+        let rows = starts[k]..starts[k + 1];
+        let obs_k = &obs[rows.start * nobs..rows.end * nobs];
+        let prev_k = &prev[rows.start * nmem..rows.end * nmem];
+        let live_k = &live[rows];
+        if !needs_packing(skip, live_k) {
+            fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
+            layer_chain(arch, weights, x_k, &mut outs_k);
+        } else {
+            forward_live_rows(
+                arch,
+                weights,
+                obs_k,
+                prev_k,
+                live_k,
+                x_k,
+                &mut outs_k,
+                pack_k,
+            );
+        }
+    });
+    tape.steps += 1;
+    tape.head(arch, t)
+}
+
+/// Writes `[obs_r; prev_r]` for each row `r` of `rows`, in order, into `x`.
+fn fill_inputs<R: Real>(
+    arch: &Architecture,
+    obs: &[R],
+    prev: &[R],
+    rows: impl Iterator<Item = usize>,
+    x: &mut [R],
+) {
+    let (nobs, nmem) = (arch.obs_dim, arch.memory_dim);
+    for (row, r) in x.chunks_exact_mut(nobs + nmem).zip(rows) {
+        row[..nobs].copy_from_slice(&obs[r * nobs..(r + 1) * nobs]);
+        row[nobs..].copy_from_slice(&prev[r * nmem..(r + 1) * nmem]);
+    }
+}
+
+/// Every layer of the cell and the head for a block of rows, from the cell input `x`
+/// into `outs[l]`.
+fn layer_chain<R: Real>(arch: &Architecture, w: &Weights<R>, x: &[R], outs: &mut [&mut [R]]) {
+    let rows = x.len() / arch.input_dim();
+    for (li, layer) in arch.layers.iter().enumerate() {
+        let (before, rest) = outs.split_at_mut(li);
+        let input: &[R] = if li == 0 { x } else { before[li - 1] };
+        dense_forward(layer, &w.forward[li], &w.params, input, rest[0], rows);
+    }
+}
+
+/// The forward step of a block where some episodes have finished: the live rows are
+/// packed into `pack`, computed as one block (a row's GEMM result does not depend on
+/// the other rows, so the values are those of the full block), and unpacked; finished
+/// rows are set to zero.
+#[allow(clippy::too_many_arguments)]
+fn forward_live_rows<R: Real>(
+    arch: &Architecture,
+    weights: &Weights<R>,
+    obs: &[R],
+    prev: &[R],
+    live: &[bool],
+    x: &mut [R],
+    outs: &mut [&mut [R]],
+    pack: &mut [R],
+) {
+    let n = live_rows(live).count();
+    let nin = arch.input_dim();
+    let (x_p, rest) = pack.split_at_mut(n * nin);
+    let mut outs_p = split_consecutive(rest, n, arch.layers.iter().map(|l| l.outputs));
+    if n > 0 {
+        fill_inputs(arch, obs, prev, live_rows(live), x_p);
+        layer_chain(arch, weights, x_p, &mut outs_p);
+    }
+    unpack_rows(x_p, live, nin, x);
+    for ((o_p, o), l) in outs_p.iter().zip(outs.iter_mut()).zip(&arch.layers) {
+        unpack_rows(o_p, live, l.outputs, o);
+    }
+}

@@ -1,0 +1,151 @@
+//! The grid scenario (paper section 5.1): train PG and AMR-PG on every seed, recover
+//! each policy's Moore machine, print the tables and write the recording.
+
+pub mod outcome;
+pub mod record;
+pub mod report;
+
+pub use outcome::{JobOutcome, CURVES};
+
+use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
+use crate::analysis::{effective_dimension, greedy_episode, saliency};
+use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
+use crate::error::Result;
+use crate::policy::paper::{grid_initial_memory, grid_network};
+use crate::policy::{Architecture, Categorical};
+use crate::scenario::{EnvConfig, GridConfig, Scenario};
+use crate::train::{fit, EpochStats, Learner, Observer};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use std::time::Instant;
+
+/// The grid's network for a scenario (section 5.1).
+pub fn architecture(scenario: &Scenario) -> Architecture {
+    grid_network(
+        OBS_DIM,
+        scenario.policy.memory_dim,
+        scenario.policy.beta,
+        ACTION_NAMES.len(),
+    )
+}
+
+/// Fills a job's curves, saliency snapshots and final greedy episode as it trains.
+struct GridObserver<'a> {
+    grid: &'a GridConfig,
+    initial: &'a [f32],
+    cutoff: f64,
+    saliency_every: usize,
+    last_epoch: usize,
+    outcome: JobOutcome,
+    on_epoch: &'a (dyn Fn() + Sync),
+}
+
+impl Observer<GridBatch, f32, Categorical> for GridObserver<'_> {
+    fn after_epoch(
+        &mut self,
+        epoch: usize,
+        stats: &EpochStats,
+        learner: &Learner<f32, Categorical>,
+        _env: &mut GridBatch,
+    ) {
+        let arch = &learner.arch;
+        let sal = saliency(learner.memory_weights(), arch.memory_inputs());
+        let greedy = greedy_episode(self.grid, arch, &learner.params, self.initial);
+        let o = &mut self.outcome;
+        o.epochs.push(epoch as i64);
+        o.curves[0].push(stats.mean_cost);
+        o.curves[1].push(stats.group_lasso);
+        o.curves[2].push(effective_dimension(&sal, self.cutoff) as f64);
+        o.curves[3].push(greedy.machine.memory_states() as f64);
+        if epoch % self.saliency_every == 0 || epoch == self.last_epoch {
+            o.saliency_epochs.push(epoch as i64);
+            o.saliency_history.push(sal.clone());
+        }
+        o.greedy = greedy;
+        o.saliency = sal;
+        (self.on_epoch)();
+    }
+}
+
+/// Trains one method on one seed.
+pub fn train_one(
+    scenario: &Scenario,
+    job: &Job,
+    on_epoch: &(dyn Fn() + Sync),
+) -> Result<JobOutcome> {
+    let EnvConfig::Grid(grid) = &scenario.env else {
+        unreachable!("grid jobs run grid scenarios");
+    };
+    let arch = architecture(scenario);
+    let tc = &scenario.train;
+    // The one RNG of this job: it draws the initial weights, then every action.
+    let mut rng = StdRng::seed_from_u64(job.seed);
+    let params = arch.init_params::<f32>(&mut rng);
+    let initial = grid_initial_memory(arch.memory_dim);
+    let mut learner = Learner::new(
+        arch.clone(),
+        params,
+        Categorical {
+            n: ACTION_NAMES.len(),
+        },
+        learner_config(tc, job.method),
+        initial.clone(),
+        tc.rollouts,
+        grid.horizon,
+    );
+    let mut env = GridBatch::new(grid, tc.rollouts);
+    let mut observer = GridObserver {
+        grid,
+        initial: &initial,
+        cutoff: scenario.analysis.saliency_cutoff,
+        saliency_every: scenario.record.saliency_every,
+        last_epoch: tc.epochs - 1,
+        outcome: JobOutcome {
+            job: *job,
+            epochs: Vec::with_capacity(tc.epochs),
+            curves: Default::default(),
+            saliency_epochs: Vec::new(),
+            saliency_history: Vec::new(),
+            saliency: Vec::new(),
+            effective_dims: 0,
+            greedy: greedy_episode(grid, &arch, &learner.params, &initial),
+        },
+        on_epoch,
+    };
+    fit(
+        &mut learner,
+        &mut env,
+        &mut rng,
+        0..tc.epochs,
+        &job.label(),
+        &mut observer,
+    )?;
+    let mut outcome = observer.outcome;
+    outcome.effective_dims =
+        effective_dimension(&outcome.saliency, scenario.analysis.saliency_cutoff);
+    Ok(outcome)
+}
+
+/// Trains, reports and records the grid scenario.
+pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    let started = Instant::now();
+    let EnvConfig::Grid(grid) = &scenario.env else {
+        unreachable!("run_scenario dispatches on the environment");
+    };
+    let jobs = jobs(scenario);
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
+    let tick = || bar.inc(1);
+    // The grid's network is too small for row shards to pay: job workers only.
+    let (workers, _) = super::thread_split(options.threads, jobs.len());
+    let outcomes = run_jobs(&jobs, workers, |job| train_one(scenario, job, &tick))?;
+    bar.finish_and_clear();
+
+    let results = outcomes.iter().map(JobOutcome::seed_result).collect();
+    let verdicts = report::verdicts(scenario, &outcomes);
+    let tables = report::tables(scenario, &outcomes);
+    let summary_md = report::markdown(scenario, &tables, &verdicts, started.elapsed());
+    super::summary::finish(started, results, verdicts, &tables, options.quiet, |r| {
+        record::record(scenario, grid, &outcomes, r, &summary_md)
+    })
+}

@@ -1,0 +1,65 @@
+//! What one grid job produced: plain data shared by the driver, the report and the
+//! recording.
+
+use crate::analysis::GreedyEpisode;
+use crate::run::{Job, SeedResult};
+
+/// Training curves of a grid run: `(metric, title)`, in the order of [`JobOutcome::curves`].
+pub const CURVES: [(&str, &str); 4] = [
+    ("cost", "Mean trajectory cost (sampled rollouts)"),
+    (
+        "group_lasso",
+        "sqrt(g) ||W_m||_2,1 (penalty without lambda)",
+    ),
+    ("effective_dims", "Effective memory dimension (100x rule)"),
+    ("memory_states", "Memory states of the greedy policy"),
+];
+
+/// Everything one (method, seed) job produced.
+#[derive(Clone, Debug)]
+pub struct JobOutcome {
+    /// Which job.
+    pub job: Job,
+    /// Epoch index of every curve point.
+    pub epochs: Vec<i64>,
+    /// Curves in the order of [`CURVES`].
+    pub curves: [Vec<f64>; 4],
+    /// Epochs at which saliency was snapshot.
+    pub saliency_epochs: Vec<i64>,
+    /// The snapshots.
+    pub saliency_history: Vec<Vec<f64>>,
+    /// Final saliency per memory dimension.
+    pub saliency: Vec<f64>,
+    /// Final effective memory dimension.
+    pub effective_dims: usize,
+    /// The final greedy episode.
+    pub greedy: GreedyEpisode,
+}
+
+impl JobOutcome {
+    /// The per-seed metrics recorded under `results/{method}/`.
+    pub fn seed_result(&self) -> SeedResult {
+        SeedResult {
+            method: self.job.method,
+            seed: self.job.seed,
+            metrics: vec![
+                (
+                    "memory_states".into(),
+                    self.greedy.machine.memory_states() as f64,
+                ),
+                ("cost".into(), self.greedy.cost),
+                (
+                    "success".into(),
+                    if self.greedy.success { 1.0 } else { 0.0 },
+                ),
+                ("effective_dims".into(), self.effective_dims as f64),
+            ],
+        }
+    }
+}
+
+impl AsRef<Job> for JobOutcome {
+    fn as_ref(&self) -> &Job {
+        &self.job
+    }
+}

@@ -1,0 +1,104 @@
+//! Evaluating a trained maze policy on a suite: the greedy policy (mean command) once
+//! in every maze of the suite's set, each path classified, the first few episodes
+//! kept step by step for the recording.
+
+use super::outcome::{Episode, EpisodeDetail, SuiteRun};
+use crate::analysis::paths::{classify, PathRule};
+use crate::env::maze::{draw_starts, palette, MazeBatch};
+use crate::env::physics::World;
+use crate::env::robot::Pose;
+use crate::env::sensor::RayReading;
+use crate::env::Env;
+use crate::policy::paper::maze_head;
+use crate::policy::{Architecture, Tape};
+use crate::scenario::{MazeConfig, Scenario, SuiteConfig};
+use crate::train::checkpoint;
+use crate::train::{rollout, Actions, Rollouts};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+/// Start poses of a suite: the same for every method and seed.
+fn suite_starts(cfg: &MazeConfig, suite: &SuiteConfig, count: usize) -> Vec<Pose> {
+    let start = suite.start.as_ref().unwrap_or(&cfg.start);
+    let mut rng = StdRng::seed_from_u64(checkpoint::stable_hash(&suite.name) ^ cfg.maze_seed);
+    draw_starts(start, count, &mut rng)
+}
+
+/// Runs the greedy policy (mean command) once in every maze of the suite.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    suite: &SuiteConfig,
+    worlds: &[World],
+    arch: &Architecture,
+    params: &[f32],
+    detailed: usize,
+) -> SuiteRun {
+    let n = worlds.len();
+    let mut env = MazeBatch::new(
+        cfg,
+        worlds,
+        palette(cfg, Some(suite)),
+        suite_starts(cfg, suite, n),
+    );
+    env.trace(n);
+    let mut tape = Tape::new(arch, n, cfg.horizon);
+    let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
+    let k = detailed.min(n);
+    let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];
+    rollout(
+        &mut env,
+        &maze_head(cfg.robot.mean_scale),
+        arch,
+        params,
+        &mut tape,
+        &vec![0.0; n * arch.memory_dim],
+        Actions::<StdRng, f64>::Greedy,
+        &mut out,
+        |_, e| {
+            for (i, r) in rays.iter_mut().enumerate() {
+                r.push(e.rays(i));
+            }
+        },
+    );
+    let a = &scenario.analysis;
+    let rule = PathRule {
+        left_x: a.left_wall_x,
+        top_y: a.top_wall_y,
+        band: a.wall_band,
+        fraction: a.wall_fraction,
+        corridor: a.corridor,
+        within: a.strategy_within,
+    };
+    let episodes = (0..n)
+        .map(|i| {
+            let path: Vec<[f32; 2]> = env.traces()[i].iter().map(Pose::xy).collect();
+            let final_distance = env.normalised_distance(i) as f64;
+            Episode {
+                class: classify(&path, final_distance, &rule),
+                path,
+                cost: out.costs[i],
+                final_distance,
+                success: out.at_goal[i],
+                collided: env.collided(i),
+            }
+        })
+        .collect();
+    let details = rays
+        .into_iter()
+        .enumerate()
+        .map(|(i, rays)| EpisodeDetail {
+            poses: env.traces()[i].clone(),
+            rays,
+            memory: (0..cfg.horizon)
+                .flat_map(|t| tape.memory_row(arch, t, i).to_vec())
+                .collect(),
+        })
+        .collect();
+    SuiteRun {
+        suite: suite.name.clone(),
+        episodes,
+        details,
+    }
+}

@@ -1,0 +1,300 @@
+//! The maze scenario (paper section 5.2): train PG and AMR-PG (or load them from
+//! checkpoints), evaluate every suite, classify the paths, print Table 1, record.
+
+pub mod evaluate;
+pub mod outcome;
+pub mod record;
+pub mod report;
+
+pub use outcome::{JobOutcome, Trained, CURVES};
+
+use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
+use crate::analysis::{effective_dimension, saliency};
+use crate::env::maze::{draw_starts, palette, MazeBatch, MazeSets};
+use crate::env::physics::World;
+use crate::env::robot::Pose;
+use crate::env::Env;
+use crate::error::{Error, Result};
+use crate::policy::paper::{maze_head, maze_network};
+use crate::policy::{Architecture, Gaussian};
+use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, Scenario};
+use crate::train::checkpoint::{self, Checkpoint};
+use crate::train::{fit, EpochStats, Learner, Observer};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+
+/// The appendix's network for a maze scenario.
+pub fn architecture(scenario: &Scenario, cfg: &MazeConfig) -> Architecture {
+    maze_network(
+        cfg.obs_dim(),
+        &scenario.policy.hidden,
+        scenario.policy.memory_dim,
+    )
+}
+
+/// Everything that decides what training produces for one method; its hash names the
+/// checkpoint folder, so any change to it trains anew. The version counts changes to
+/// the trainer's numerics (v2: vectorised tanh/ELU and whole-batch weight gradients).
+/// The text is built from the configuration's `Debug` form: renaming a field or a
+/// type of `MazeConfig` or `PolicyConfig` orphans every saved policy, which the test
+/// of the shipped checkpoints reports.
+pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
+    let t = &scenario.train;
+    let lambda = learner_config(t, method).lambda;
+    format!(
+        "amr maze training v2\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
+        scenario.policy, t.epochs, t.rollouts, t.learning_rate, t.gradient
+    )
+}
+
+/// Fills a job's curves, saliency snapshots and sampled rollouts as it trains, and
+/// prepares each epoch's batch (tracing, new start poses).
+struct MazeObserver<'a> {
+    scenario: &'a Scenario,
+    cfg: &'a MazeConfig,
+    varied_start: bool,
+    last_epoch: usize,
+    checkpoint: Checkpoint,
+    on_epoch: &'a (dyn Fn() + Sync),
+}
+
+impl MazeObserver<'_> {
+    fn samples(&self, epoch: usize) -> bool {
+        epoch % self.scenario.record.sample_every == 0 || epoch == self.last_epoch
+    }
+}
+
+impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for MazeObserver<'_> {
+    fn before_epoch(&mut self, epoch: usize, env: &mut MazeBatch<'w>, rng: &mut impl Rng) {
+        if self.samples(epoch) {
+            env.trace(self.scenario.record.sample_rollouts);
+        }
+        if self.varied_start && epoch > 0 {
+            let rollouts = self.scenario.train.rollouts;
+            env.set_starts(draw_starts(&self.cfg.start, rollouts, rng));
+        }
+    }
+
+    fn after_epoch(
+        &mut self,
+        epoch: usize,
+        stats: &EpochStats,
+        learner: &Learner<f32, Gaussian>,
+        env: &mut MazeBatch<'w>,
+    ) {
+        let n = env.batch();
+        let final_distance = (0..n)
+            .map(|i| env.normalised_distance(i) as f64)
+            .sum::<f64>()
+            / n as f64;
+        let sal = saliency(learner.memory_weights(), learner.arch.memory_inputs());
+        let sample = self.samples(epoch);
+        let c = &mut self.checkpoint;
+        let dims = effective_dimension(&sal, self.scenario.analysis.saliency_cutoff);
+        for (curve, v) in c.curves.iter_mut().zip([
+            stats.mean_cost,
+            final_distance,
+            stats.success,
+            stats.group_lasso,
+            dims as f64,
+        ]) {
+            curve.1.push(v);
+        }
+        if sample {
+            let paths = env.traces().iter();
+            let paths = paths.map(|p| p.iter().map(Pose::xy).collect()).collect();
+            c.samples.push((epoch as i64, paths));
+            env.trace(0);
+        }
+        if epoch % self.scenario.record.saliency_every == 0 || epoch == self.last_epoch {
+            c.saliency_epochs.push(epoch as i64);
+            c.saliency.push(sal);
+        }
+        (self.on_epoch)();
+    }
+}
+
+fn train(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    job: &Job,
+    shards: usize,
+    on_epoch: &(dyn Fn() + Sync),
+) -> Result<Trained> {
+    let started = Instant::now();
+    let arch = architecture(scenario, cfg);
+    let t = &scenario.train;
+    // The one RNG of this job: initial weights, start poses, every sampled command.
+    let mut rng = StdRng::seed_from_u64(job.seed);
+    let params = arch.init_params::<f32>(&mut rng);
+    let mut learner = Learner::new(
+        arch.clone(),
+        params,
+        maze_head(cfg.robot.mean_scale),
+        learner_config(t, job.method),
+        vec![0.0; arch.memory_dim],
+        t.rollouts,
+        cfg.horizon,
+    )
+    .with_shards(shards);
+    let mut env = MazeBatch::new(
+        cfg,
+        worlds,
+        palette(cfg, None),
+        draw_starts(&cfg.start, t.rollouts, &mut rng),
+    );
+    let mut observer = MazeObserver {
+        scenario,
+        cfg,
+        varied_start: !cfg.start.is_fixed(),
+        last_epoch: t.epochs - 1,
+        checkpoint: Checkpoint {
+            key: training_key(scenario, cfg, job.method),
+            method: job.method,
+            seed: job.seed,
+            gradient: t.gradient,
+            params: Vec::new(),
+            curves: CURVES
+                .iter()
+                .map(|(k, _)| (k.to_string(), Vec::with_capacity(t.epochs)))
+                .collect(),
+            saliency_epochs: Vec::new(),
+            saliency: Vec::new(),
+            samples: Vec::new(),
+            train_seconds: 0.0,
+        },
+        on_epoch,
+    };
+    fit(
+        &mut learner,
+        &mut env,
+        &mut rng,
+        0..t.epochs,
+        &job.label(),
+        &mut observer,
+    )?;
+    let mut checkpoint = observer.checkpoint;
+    checkpoint.params = learner.params;
+    checkpoint.train_seconds = started.elapsed().as_secs_f64();
+    Ok(Trained {
+        checkpoint,
+        fresh: true,
+    })
+}
+
+/// Loads the job's checkpoint, or trains (and saves) it.
+fn obtain(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    job: &Job,
+    options: &RunOptions,
+    shards: usize,
+    on_epoch: &(dyn Fn() + Sync),
+) -> Result<Trained> {
+    let key = training_key(scenario, cfg, job.method);
+    let path = checkpoint::path(&scenario.checkpoints, &key, job.method, job.seed);
+    let can_train = scenario.mode == Mode::Train;
+    if path.exists() && !(options.retrain && can_train) {
+        let c = Checkpoint::load(&path)?;
+        if c.key != key || c.method != job.method || c.seed != job.seed {
+            return Err(Error::BadCheckpoint {
+                path,
+                message: "it was trained with another configuration (hash collision?); retrain with --retrain".into(),
+            });
+        }
+        (0..scenario.train.epochs).for_each(|_| on_epoch());
+        return Ok(Trained {
+            checkpoint: c,
+            fresh: false,
+        });
+    }
+    if !can_train {
+        let trainer = scenario.base.as_ref().map_or_else(
+            || "the scenario that trains these policies".to_owned(),
+            |b| b.display().to_string(),
+        );
+        return Err(Error::MissingCheckpoint {
+            path,
+            hint: format!(
+                "{} only evaluates trained policies; train them first with `amr run {trainer}` (same seeds)",
+                scenario.source.display()
+            ),
+        });
+    }
+    let trained = train(scenario, cfg, worlds, job, shards, on_epoch)?;
+    trained.checkpoint.save(&path)?;
+    if let Some(dir) = path.parent() {
+        // For people browsing checkpoints/: what this folder was trained with.
+        let _ = std::fs::write(dir.join("training.txt"), &key);
+    }
+    Ok(trained)
+}
+
+/// Trains (or loads), evaluates, reports and records the maze scenario.
+pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    let started = Instant::now();
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        unreachable!("run_scenario dispatches on the environment");
+    };
+    let sets = MazeSets::new(cfg);
+    let arch = architecture(scenario, cfg);
+    let jobs = jobs(scenario);
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
+    let tick = || bar.inc(1);
+    let (workers, shards) = super::thread_split(options.threads, jobs.len());
+    let outcomes = run_jobs(&jobs, workers, |job| {
+        let trained = obtain(
+            scenario,
+            cfg,
+            &sets.train_worlds,
+            job,
+            options,
+            shards,
+            &tick,
+        )?;
+        let wm = &trained.checkpoint.params[arch.memory_weights()];
+        let sal = saliency(wm, arch.memory_inputs());
+        let suites = scenario
+            .suites
+            .iter()
+            .map(|s| {
+                let (_, w) = sets.get(s.mazes);
+                evaluate::evaluate(
+                    scenario,
+                    cfg,
+                    s,
+                    w,
+                    &arch,
+                    &trained.checkpoint.params,
+                    scenario.record.episodes,
+                )
+            })
+            .collect();
+        Ok(JobOutcome {
+            job: *job,
+            effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
+            saliency: sal,
+            trained,
+            suites,
+        })
+    })?;
+    bar.finish_and_clear();
+
+    let results = outcomes.iter().map(JobOutcome::seed_result).collect();
+    let verdicts = report::verdicts(scenario, &arch, &outcomes);
+    let table = report::table(scenario, &outcomes);
+    let elapsed = started.elapsed();
+    let summary_md = report::markdown(scenario, &table, &verdicts, &outcomes, elapsed);
+    super::summary::finish(
+        started,
+        results,
+        verdicts,
+        std::slice::from_ref(&table),
+        options.quiet,
+        |r| record::record(scenario, cfg, &sets, &arch, &outcomes, r, &summary_md),
+    )
+}

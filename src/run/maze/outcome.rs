@@ -1,0 +1,156 @@
+//! What one maze job produced (its trained policy and every suite's episodes): plain
+//! data shared by the driver, the report and the recording.
+
+use crate::analysis::paths::PathClass;
+use crate::analysis::stats;
+use crate::env::robot::Pose;
+use crate::env::sensor::RayReading;
+use crate::run::{Job, SeedResult};
+use crate::train::checkpoint::Checkpoint;
+
+/// Training curves of a maze run: `(metric, title)`, in checkpoint order.
+pub const CURVES: [(&str, &str); 5] = [
+    ("cost", "Mean trajectory cost (sampled rollouts)"),
+    ("final_distance", "Mean final normalised distance"),
+    ("success", "Fraction of rollouts reaching the goal"),
+    (
+        "group_lasso",
+        "sqrt(g) ||W_m||_2,1 (penalty without lambda)",
+    ),
+    ("effective_dims", "Effective memory dimension (100x rule)"),
+];
+
+/// A trained policy and its training history (fresh or from a checkpoint).
+#[derive(Clone, Debug)]
+pub struct Trained {
+    /// The checkpoint contents.
+    pub checkpoint: Checkpoint,
+    /// Whether it was trained in this run.
+    pub fresh: bool,
+}
+
+/// One evaluation episode's outcome.
+#[derive(Clone, Debug)]
+pub struct Episode {
+    /// Positions `x_0 .. x_T`.
+    pub path: Vec<[f32; 2]>,
+    /// Trajectory cost.
+    pub cost: f64,
+    /// Final normalised distance.
+    pub final_distance: f64,
+    /// Reached the goal.
+    pub success: bool,
+    /// Stopped by a collision.
+    pub collided: bool,
+    /// Strategy label.
+    pub class: PathClass,
+}
+
+/// What an episode looked like step by step (recorded only for the first few).
+#[derive(Clone, Debug)]
+pub struct EpisodeDetail {
+    /// Pose per step.
+    pub poses: Vec<Pose>,
+    /// Ray readings per step.
+    pub rays: Vec<Vec<RayReading>>,
+    /// `m_t` per step, row-major `T x D`.
+    pub memory: Vec<f32>,
+}
+
+/// One suite's evaluation of one policy.
+#[derive(Clone, Debug)]
+pub struct SuiteRun {
+    /// Suite name.
+    pub suite: String,
+    /// Every episode (one per maze of the suite's set).
+    pub episodes: Vec<Episode>,
+    /// Step-by-step detail of the first `record.episodes` episodes.
+    pub details: Vec<EpisodeDetail>,
+}
+
+impl SuiteRun {
+    /// Mean of `f` over the suite's episodes.
+    pub fn mean(&self, f: impl Fn(&Episode) -> f64) -> f64 {
+        self.episodes.iter().map(f).sum::<f64>() / self.episodes.len() as f64
+    }
+
+    /// The most frequent path class (ties: wall-following, then diagonal).
+    pub fn majority(&self) -> PathClass {
+        let count = |c| self.episodes.iter().filter(|e| e.class == c).count();
+        [
+            PathClass::WallFollowing,
+            PathClass::Diagonal,
+            PathClass::Other,
+        ]
+        .into_iter()
+        .max_by_key(|&c| (count(c), std::cmp::Reverse(c)))
+        .expect("three classes")
+    }
+}
+
+/// One job's whole outcome.
+#[derive(Clone, Debug)]
+pub struct JobOutcome {
+    /// Which job.
+    pub job: Job,
+    /// The policy and its training history.
+    pub trained: Trained,
+    /// Final saliency per memory dimension.
+    pub saliency: Vec<f64>,
+    /// Effective memory dimension.
+    pub effective_dims: usize,
+    /// One evaluation per suite, in scenario order.
+    pub suites: Vec<SuiteRun>,
+}
+
+impl JobOutcome {
+    /// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.
+    pub fn seed_result(&self) -> SeedResult {
+        let o = self;
+        let mut metrics = Vec::new();
+        for s in &o.suites {
+            let n = s.episodes.len() as f64;
+            metrics.push((format!("{}/cost", s.suite), s.mean(|e| e.cost)));
+            metrics.push((
+                format!("{}/final_distance", s.suite),
+                s.mean(|e| e.final_distance),
+            ));
+            metrics.push((
+                format!("{}/success", s.suite),
+                s.mean(|e| e.success as u8 as f64),
+            ));
+            metrics.push((
+                format!("{}/collisions", s.suite),
+                s.mean(|e| e.collided as u8 as f64) * n,
+            ));
+            metrics.push((
+                format!("{}/wall_following", s.suite),
+                s.mean(|e| (e.class == PathClass::WallFollowing) as u8 as f64),
+            ));
+            metrics.push((
+                format!("{}/effective_dims", s.suite),
+                o.effective_dims as f64,
+            ));
+        }
+        SeedResult {
+            method: o.job.method,
+            seed: o.job.seed,
+            metrics,
+        }
+    }
+}
+
+impl AsRef<Job> for JobOutcome {
+    fn as_ref(&self) -> &Job {
+        &self.job
+    }
+}
+
+/// Median, min and max of the effective-dimension curve over the last tenth of training:
+/// under Adam the dead rows jitter around zero, so one epoch's 100x count is noisy.
+pub fn late_effective_dims(c: &Checkpoint) -> (f64, f64, f64) {
+    let Some((_, v)) = c.curves.iter().find(|(n, _)| n == "effective_dims") else {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    };
+    stats::median_min_max(&v[v.len() - (v.len() / 10).max(1)..])
+}

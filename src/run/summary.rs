@@ -1,0 +1,151 @@
+//! What a run hands back and prints: per-seed results, verdicts, where the recording
+//! went; the settings header of every summary; the `results/` entities.
+
+use crate::error::Result;
+use crate::record::style::method_color;
+use crate::record::{paths, Recorder, SeriesStyle};
+use crate::scenario::{Method, Scenario};
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// One result row: a method, a seed, and named metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeedResult {
+    /// The method.
+    pub method: Method,
+    /// The seed.
+    pub seed: u64,
+    /// `(metric, value)` exactly as recorded under `results/`.
+    pub metrics: Vec<(String, f64)>,
+}
+
+impl SeedResult {
+    /// The value of one metric.
+    pub fn get(&self, metric: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(k, _)| k == metric)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// Per-seed metrics.
+    pub results: Vec<SeedResult>,
+    /// One verdict line per method.
+    pub verdicts: Vec<String>,
+    /// Where the recording went.
+    pub recording: PathBuf,
+    /// Wall-clock time of the whole run.
+    pub elapsed: Duration,
+    /// Of which writing the recording.
+    pub recording_time: Duration,
+}
+
+impl RunSummary {
+    /// Prints the tables, the verdicts, where the recording is and how long it all took.
+    pub fn print(&self, tables: &[String]) {
+        for t in tables {
+            println!("{t}");
+        }
+        for v in &self.verdicts {
+            println!("{v}");
+        }
+        let r = self.recording.display();
+        println!("recording: {r}   (open with: rerun {r})");
+        println!(
+            "elapsed: {:.2} s (writing the recording: {:.2} s)",
+            self.elapsed.as_secs_f64(),
+            self.recording_time.as_secs_f64()
+        );
+    }
+}
+
+/// Writes the recording with `write` (timed), assembles the summary and prints it
+/// unless `quiet`: the last step of every scenario driver.
+pub fn finish(
+    started: std::time::Instant,
+    results: Vec<SeedResult>,
+    verdicts: Vec<String>,
+    tables: &[String],
+    quiet: bool,
+    write: impl FnOnce(&[SeedResult]) -> Result<PathBuf>,
+) -> Result<RunSummary> {
+    let record_started = std::time::Instant::now();
+    let recording = write(&results)?;
+    let summary = RunSummary {
+        results,
+        verdicts,
+        recording,
+        elapsed: started.elapsed(),
+        recording_time: record_started.elapsed(),
+    };
+    if !quiet {
+        summary.print(tables);
+    }
+    Ok(summary)
+}
+
+/// Title, description, the training settings, the verdicts and the paper's claim.
+pub fn header(scenario: &Scenario, extra: &str, verdicts: &[String], paper: &str) -> String {
+    let tc = &scenario.train;
+    let mut md = String::new();
+    let _ = writeln!(md, "# {}\n\n{}\n", scenario.name, scenario.description);
+    let _ = writeln!(
+        md,
+        "epochs {}, rollouts {}, learning rate {}, lambda {}, memory {}, {extra}, gradient {}, seeds {}..{}\n",
+        tc.epochs,
+        tc.rollouts,
+        tc.learning_rate,
+        tc.lambda,
+        scenario.policy.memory_dim,
+        tc.gradient,
+        scenario.seeds.start,
+        scenario.seeds.start + scenario.seeds.count
+    );
+    let _ = writeln!(md, "## Verdict\n");
+    for v in verdicts {
+        let _ = writeln!(md, "- {v}");
+    }
+    let _ = writeln!(md, "- paper: {paper}\n");
+    md
+}
+
+/// Logs every per-seed metric of `results` at `results/{method}/{metric}` on the `seed`
+/// timeline (metric names may carry a `suite/` prefix); also as static bars over seeds
+/// for the metrics named in `bars`.
+pub fn record_results(
+    rec: &Recorder,
+    methods: &[Method],
+    results: &[SeedResult],
+    bars: &[&str],
+) -> Result<()> {
+    for &m in methods {
+        let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
+        let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
+        let color = method_color(m);
+        for (metric, _) in &rows[0].metrics {
+            let values: Vec<f64> = rows
+                .iter()
+                .map(|r| r.get(metric).unwrap_or(f64::NAN))
+                .collect();
+            let entity = match metric.split_once('/') {
+                Some((suite, name)) => paths::result(m, Some(suite), name),
+                None => paths::result(m, None, metric),
+            };
+            let style = SeriesStyle {
+                name: format!("{} {metric}", m.label()),
+                color,
+                width: 2.0,
+            };
+            rec.curve(&entity, paths::SEED, &seeds, &values, &style)?;
+            if bars.contains(&metric.as_str()) {
+                rec.static_bars(&paths::result_bars(metric, m), &values, color)?;
+            }
+        }
+    }
+    Ok(())
+}
