@@ -7,9 +7,10 @@ use amr::env::physics::{BoxSpec, World};
 use amr::env::robot::{DiffDrive, Pose};
 use amr::env::sensor::RaySensor;
 use amr::env::Env;
+use amr::policy::Gradient;
 use amr::record::{paths, reader::read_scalars};
 use amr::run::{run_scenario, RunOptions};
-use amr::scenario::{self, EnvConfig, MazeConfig, Scenario, Seeds};
+use amr::scenario::{self, EnvConfig, MazeConfig, Method, Scenario, Seeds};
 use amr::train::checkpoint::Checkpoint;
 use amr::Error;
 use std::f32::consts::FRAC_PI_2;
@@ -204,9 +205,9 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
     let dir = TempDir::new("ckpt");
     let c = Checkpoint {
         key: "k".into(),
-        method: "amr".into(),
+        method: Method::Amr,
         seed: 3,
-        gradient: "full-bptt".into(),
+        gradient: Gradient::FullBptt,
         params: vec![0.5, -1.25, 3.0],
         curves: vec![("cost".into(), vec![1.0, 2.0])],
         saliency_epochs: vec![0, 9],
@@ -222,6 +223,14 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
     std::fs::write(&p, &bytes).unwrap();
     let e = Checkpoint::load(&p).unwrap_err().to_string();
     assert!(e.contains("version 99") && e.contains("--retrain"), "{e}");
+    // A method this build does not know is refused, not guessed.
+    let mut foreign = std::fs::read(&p).unwrap();
+    foreign[8] = 1;
+    let at = foreign.windows(3).position(|w| w == b"amr").unwrap();
+    foreign[at..at + 3].copy_from_slice(b"xyz");
+    std::fs::write(&p, &foreign).unwrap();
+    let e = Checkpoint::load(&p).unwrap_err().to_string();
+    assert!(e.contains("unknown method `xyz`"), "{e}");
     std::fs::write(&p, &bytes[..5]).unwrap();
     assert!(matches!(
         Checkpoint::load(&p),

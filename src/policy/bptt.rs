@@ -41,7 +41,8 @@ impl<R: Real> Workspace<R> {
 }
 
 /// How far back the policy gradient flows through the memory chain (`train.gradient`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Gradient {
     /// Exact gradient: backpropagation through the whole memory chain.
     FullBptt,

@@ -1,7 +1,7 @@
 //! The maze section of a scenario file: arena, obstacles, goal, starts, robot,
 //! sensor, and the evaluation suites.
 
-use super::Checker;
+use super::check::Checker;
 use crate::error::Result;
 use serde::Deserialize;
 use std::collections::BTreeMap;

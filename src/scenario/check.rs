@@ -1,0 +1,332 @@
+//! Validation: from the file as written ([`RawScenario`]) to the typed [`Scenario`],
+//! every default filled from [`Defaults`] and every value checked, with a message that
+//! names the file, the key and what is allowed.
+
+use super::raw::{RawAnalysis, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
+use super::{
+    AnalysisConfig, Border, EnvConfig, GridConfig, Method, Mode, PolicyConfig, RecordConfig,
+    Scenario, Seeds, TrainConfig,
+};
+use crate::error::{Error, Result};
+use crate::policy::Gradient;
+use std::path::{Path, PathBuf};
+
+/// Every default of the schema. The keys shared by both environments take the
+/// paper's appendix values per environment; the rest are the same for both.
+pub(super) struct Defaults {
+    memory_dim: usize,
+    epochs: usize,
+    rollouts: usize,
+    learning_rate: f64,
+    lambda: f64,
+    saliency_every: usize,
+    sample_every: usize,
+}
+
+impl Defaults {
+    const GRID: Defaults = Defaults {
+        memory_dim: 10,
+        epochs: 300,
+        rollouts: 100,
+        learning_rate: 0.1,
+        lambda: 0.1,
+        saliency_every: 10,
+        sample_every: 10,
+    };
+    const MAZE: Defaults = Defaults {
+        memory_dim: 300,
+        epochs: 3000,
+        rollouts: 250,
+        learning_rate: 1e-4,
+        lambda: 0.5,
+        saliency_every: 50,
+        sample_every: 100,
+    };
+    const MODE: Mode = Mode::Train;
+    const SEEDS: u64 = 1;
+    const FIRST_SEED: u64 = 0;
+    const CHECKPOINTS: &'static str = "checkpoints";
+    const BETA: f64 = 100.0;
+    const GRADIENT: Gradient = Gradient::FullBptt;
+    const METHODS: [Method; 2] = Method::ALL;
+    const SALIENCY_CUTOFF: f64 = 100.0;
+    const WALL_BAND: f64 = 1.2;
+    const WALL_FRACTION: f64 = 0.5;
+    const CORRIDOR: [f64; 4] = [-1.2, 1.4, 1.5, 8.5];
+    const LEFT_WALL_X: f64 = -4.9;
+    const TOP_WALL_Y: f64 = 9.9;
+    const STRATEGY_WITHIN: f64 = 0.5;
+    const SAMPLE_ROLLOUTS: usize = 8;
+    const EPISODES: usize = 3;
+    const GRID_ROWS: i32 = 5;
+    const GRID_COLS: i32 = 5;
+    const GRID_START: [i32; 2] = [5, 1];
+    const GRID_GOAL: [i32; 2] = [1, 5];
+    const GRID_HORIZON: usize = 8;
+    const BORDER: Border = Border::Open;
+}
+
+/// Checks one file's values; every message names `path`.
+pub(super) struct Checker<'a> {
+    pub(super) path: &'a Path,
+}
+
+impl Checker<'_> {
+    pub(super) fn fail<T>(&self, key: &str, message: impl Into<String>) -> Result<T> {
+        Err(Error::Invalid {
+            path: self.path.to_owned(),
+            key: key.to_owned(),
+            message: message.into(),
+        })
+    }
+
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            self.fail(key, format!("must be a finite number > 0, got {v}"))
+        }
+    }
+
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            self.fail(key, format!("must be a finite number >= 0, got {v}"))
+        }
+    }
+
+    pub(super) fn at_least(&self, key: &str, v: usize, min: usize) -> Result<usize> {
+        if v >= min {
+            Ok(v)
+        } else {
+            self.fail(key, format!("must be an integer >= {min}, got {v}"))
+        }
+    }
+
+    /// The whole file: environment first (its kind picks the defaults), then the
+    /// sections that depend on it.
+    pub(super) fn scenario(&self, raw: RawScenario) -> Result<Scenario> {
+        if raw.name.trim().is_empty() {
+            return self.fail("name", "must not be empty");
+        }
+        let (env, d) = match (raw.grid, raw.maze) {
+            (Some(g), None) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
+            (None, Some(m)) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
+            (Some(_), Some(_)) => {
+                return self.fail("maze", "give one of [grid] or [maze], not both")
+            }
+            (None, None) => {
+                return self.fail(
+                    "grid",
+                    "an environment section is required; allowed: [grid], [maze]",
+                )
+            }
+        };
+        let suites = match &env {
+            EnvConfig::Maze(m) => self.suites(m, raw.suites)?,
+            EnvConfig::Grid(_) if !raw.suites.is_empty() => {
+                return self.fail(
+                    "suites",
+                    "evaluation suites exist only for [maze] scenarios",
+                )
+            }
+            EnvConfig::Grid(_) => Vec::new(),
+        };
+        let count = raw.seeds.unwrap_or(Defaults::SEEDS) as usize;
+        let seeds = Seeds {
+            start: raw.first_seed.unwrap_or(Defaults::FIRST_SEED),
+            count: self.at_least("seeds", count, 1)? as u64,
+        };
+        let record = self.record(raw.record, &raw.name, &d)?;
+        Ok(Scenario {
+            policy: self.policy(raw.policy, &env, &d)?,
+            train: self.train(raw.train, &d)?,
+            analysis: self.analysis(raw.analysis)?,
+            record,
+            name: raw.name,
+            description: raw.description,
+            source: self.path.to_owned(),
+            seeds,
+            mode: raw.mode.unwrap_or(Defaults::MODE),
+            checkpoints: raw
+                .checkpoints
+                .unwrap_or_else(|| PathBuf::from(Defaults::CHECKPOINTS)),
+            suites,
+            base: None,
+            env,
+        })
+    }
+
+    fn policy(&self, p: RawPolicy, env: &EnvConfig, d: &Defaults) -> Result<PolicyConfig> {
+        let memory_dim =
+            self.at_least("policy.memory_dim", p.memory_dim.unwrap_or(d.memory_dim), 1)?;
+        let hidden = match (env, p.hidden) {
+            (EnvConfig::Grid(_), None) => Vec::new(),
+            (EnvConfig::Grid(_), Some(_)) => {
+                return self.fail(
+                    "policy.hidden",
+                    "the grid's cell has no hidden layers (paper 5.1)",
+                )
+            }
+            // The authors' widths: as wide as the cell input [y; m].
+            (EnvConfig::Maze(m), None) => vec![m.obs_dim() + memory_dim; 2],
+            (EnvConfig::Maze(_), Some(h)) => h,
+        };
+        if hidden.contains(&0) {
+            return self.fail(
+                "policy.hidden",
+                format!("layer widths must be >= 1, got {hidden:?}"),
+            );
+        }
+        Ok(PolicyConfig {
+            memory_dim,
+            beta: self.positive("policy.beta", p.beta.unwrap_or(Defaults::BETA))?,
+            hidden,
+        })
+    }
+
+    fn train(&self, t: RawTrain, d: &Defaults) -> Result<TrainConfig> {
+        let methods = t.methods.unwrap_or_else(|| Defaults::METHODS.to_vec());
+        if methods.is_empty() {
+            return self.fail("train.methods", "must name at least one of \"pg\", \"amr\"");
+        }
+        let mut sorted = methods.clone();
+        sorted.sort();
+        sorted.dedup();
+        if sorted.len() != methods.len() {
+            return self.fail("train.methods", "names a method twice");
+        }
+        Ok(TrainConfig {
+            epochs: self.at_least("train.epochs", t.epochs.unwrap_or(d.epochs), 1)?,
+            // The baseline divides by the standard deviation over rollouts: it needs two.
+            rollouts: self.at_least("train.rollouts", t.rollouts.unwrap_or(d.rollouts), 2)?,
+            learning_rate: self.positive(
+                "train.learning_rate",
+                t.learning_rate.unwrap_or(d.learning_rate),
+            )?,
+            lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
+            gradient: t.gradient.unwrap_or(Defaults::GRADIENT),
+            methods,
+        })
+    }
+
+    fn analysis(&self, a: RawAnalysis) -> Result<AnalysisConfig> {
+        let cutoff = a.saliency_cutoff.unwrap_or(Defaults::SALIENCY_CUTOFF);
+        if !(cutoff.is_finite() && cutoff > 1.0) {
+            return self.fail(
+                "analysis.saliency_cutoff",
+                format!("must be a finite number > 1, got {cutoff}"),
+            );
+        }
+        let wall_band = self.positive(
+            "analysis.wall_band",
+            a.wall_band.unwrap_or(Defaults::WALL_BAND),
+        )?;
+        let wall_fraction = a.wall_fraction.unwrap_or(Defaults::WALL_FRACTION);
+        if !(wall_fraction > 0.0 && wall_fraction <= 1.0) {
+            return self.fail(
+                "analysis.wall_fraction",
+                format!("must be in (0, 1], got {wall_fraction}"),
+            );
+        }
+        let corridor = a.corridor.unwrap_or(Defaults::CORRIDOR);
+        if !(corridor[0] < corridor[1] && corridor[2] < corridor[3]) {
+            return self.fail(
+                "analysis.corridor",
+                format!("must be [x_lo, x_hi, y_lo, y_hi] with lo < hi, got {corridor:?}"),
+            );
+        }
+        Ok(AnalysisConfig {
+            saliency_cutoff: cutoff,
+            wall_band,
+            wall_fraction,
+            corridor,
+            left_wall_x: a.left_wall_x.unwrap_or(Defaults::LEFT_WALL_X),
+            top_wall_y: a.top_wall_y.unwrap_or(Defaults::TOP_WALL_Y),
+            strategy_within: self.positive(
+                "analysis.strategy_within",
+                a.strategy_within.unwrap_or(Defaults::STRATEGY_WITHIN),
+            )?,
+        })
+    }
+
+    fn record(&self, r: RawRecord, name: &str, d: &Defaults) -> Result<RecordConfig> {
+        let record = RecordConfig {
+            path: r
+                .path
+                .unwrap_or_else(|| PathBuf::from(format!("recordings/{name}.rrd"))),
+            saliency_every: self.at_least(
+                "record.saliency_every",
+                r.saliency_every.unwrap_or(d.saliency_every),
+                1,
+            )?,
+            sample_every: self.at_least(
+                "record.sample_every",
+                r.sample_every.unwrap_or(d.sample_every),
+                1,
+            )?,
+            sample_rollouts: r.sample_rollouts.unwrap_or(Defaults::SAMPLE_ROLLOUTS),
+            episodes: r.episodes.unwrap_or(Defaults::EPISODES),
+        };
+        if record.path.extension().and_then(|e| e.to_str()) != Some("rrd") {
+            return self.fail(
+                "record.path",
+                format!("must end in .rrd, got {}", record.path.display()),
+            );
+        }
+        Ok(record)
+    }
+
+    fn grid(&self, g: RawGrid) -> Result<GridConfig> {
+        let rows = g.rows.unwrap_or(Defaults::GRID_ROWS);
+        let cols = g.cols.unwrap_or(Defaults::GRID_COLS);
+        if rows < 1 || cols < 1 {
+            return self.fail(
+                "grid.rows",
+                format!("rows and cols must be >= 1, got {rows} x {cols}"),
+            );
+        }
+        let inside = |c: [i32; 2]| (1..=rows).contains(&c[0]) && (1..=cols).contains(&c[1]);
+        let cell = |key: &str, c: [i32; 2]| -> Result<[i32; 2]> {
+            if inside(c) {
+                Ok(c)
+            } else {
+                self.fail(
+                    key,
+                    format!(
+                        "cell [{}, {}] is outside the grid: rows 1..={rows}, cols 1..={cols}",
+                        c[0], c[1]
+                    ),
+                )
+            }
+        };
+        let start = cell("grid.start", g.start.unwrap_or(Defaults::GRID_START))?;
+        let goal = cell("grid.goal", g.goal.unwrap_or(Defaults::GRID_GOAL))?;
+        if start == goal {
+            return self.fail("grid.goal", "must differ from grid.start");
+        }
+        for &o in &g.obstacles {
+            cell("grid.obstacles", o)?;
+            if o == start || o == goal {
+                return self.fail(
+                    "grid.obstacles",
+                    format!("[{}, {}] blocks the start or the goal", o[0], o[1]),
+                );
+            }
+        }
+        Ok(GridConfig {
+            rows,
+            cols,
+            start,
+            goal,
+            horizon: self.at_least(
+                "grid.horizon",
+                g.horizon.unwrap_or(Defaults::GRID_HORIZON),
+                1,
+            )?,
+            obstacles: g.obstacles,
+            border: g.border.unwrap_or(Defaults::BORDER),
+        })
+    }
+}

@@ -1,0 +1,91 @@
+//! The scenario file as written: every key optional where a default exists, unknown
+//! keys rejected by serde (its message names the key and the allowed ones).
+
+use super::maze::{RawMaze, RawSuite};
+use super::{Border, Method, Mode};
+use crate::policy::Gradient;
+use serde::Deserialize;
+use std::path::PathBuf;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScenario {
+    pub(super) name: String,
+    pub(super) description: String,
+    #[serde(default)]
+    pub(super) mode: Option<Mode>,
+    #[serde(default)]
+    pub(super) checkpoints: Option<PathBuf>,
+    #[serde(default)]
+    pub(super) maze: Option<RawMaze>,
+    #[serde(default)]
+    pub(super) suites: Vec<RawSuite>,
+    #[serde(default)]
+    pub(super) seeds: Option<u64>,
+    #[serde(default)]
+    pub(super) first_seed: Option<u64>,
+    #[serde(default)]
+    pub(super) grid: Option<RawGrid>,
+    #[serde(default)]
+    pub(super) policy: RawPolicy,
+    #[serde(default)]
+    pub(super) train: RawTrain,
+    #[serde(default)]
+    pub(super) analysis: RawAnalysis,
+    #[serde(default)]
+    pub(super) record: RawRecord,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawGrid {
+    pub(super) rows: Option<i32>,
+    pub(super) cols: Option<i32>,
+    pub(super) start: Option<[i32; 2]>,
+    pub(super) goal: Option<[i32; 2]>,
+    pub(super) horizon: Option<usize>,
+    #[serde(default)]
+    pub(super) obstacles: Vec<[i32; 2]>,
+    pub(super) border: Option<Border>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPolicy {
+    pub(super) memory_dim: Option<usize>,
+    pub(super) beta: Option<f64>,
+    pub(super) hidden: Option<Vec<usize>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawTrain {
+    pub(super) epochs: Option<usize>,
+    pub(super) rollouts: Option<usize>,
+    pub(super) learning_rate: Option<f64>,
+    pub(super) lambda: Option<f64>,
+    pub(super) gradient: Option<Gradient>,
+    pub(super) methods: Option<Vec<Method>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAnalysis {
+    pub(super) saliency_cutoff: Option<f64>,
+    pub(super) wall_band: Option<f64>,
+    pub(super) wall_fraction: Option<f64>,
+    pub(super) corridor: Option<[f64; 4]>,
+    pub(super) left_wall_x: Option<f64>,
+    pub(super) top_wall_y: Option<f64>,
+    pub(super) strategy_within: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRecord {
+    pub(super) path: Option<PathBuf>,
+    pub(super) saliency_every: Option<usize>,
+    pub(super) sample_every: Option<usize>,
+    pub(super) sample_rollouts: Option<usize>,
+    pub(super) episodes: Option<usize>,
+}
