@@ -168,3 +168,85 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
     );
     assert!(!d.join("recordings").exists());
 }
+
+#[test]
+fn base_files_merge_tables_key_by_key_and_replace_arrays_whole() {
+    let dir = TempDir::new("bases");
+    let write = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).unwrap();
+    write(
+        "root.toml",
+        r#"
+name = "root"
+description = "root"
+seeds = 3
+[grid]
+obstacles = [[2, 2], [3, 3]]
+horizon = 9
+[train]
+epochs = 7
+rollouts = 5
+methods = ["pg", "amr"]
+"#,
+    );
+    write(
+        "middle.toml",
+        r#"
+base = "root.toml"
+name = "middle"
+[grid]
+obstacles = [[4, 4]]
+[train]
+rollouts = 6
+"#,
+    );
+    write(
+        "leaf.toml",
+        r#"
+base = "middle.toml"
+description = "leaf"
+[train]
+methods = ["amr"]
+"#,
+    );
+    let s = scenario::load(&dir.path().join("leaf.toml")).unwrap();
+    // Values come from the nearest file that sets them, through two bases.
+    assert_eq!(
+        (s.name.as_str(), s.description.as_str()),
+        ("middle", "leaf")
+    );
+    assert_eq!(s.seeds.count, 3);
+    // Tables merge key by key: [train] takes epochs from root, rollouts from middle,
+    // methods from leaf; [grid] keeps root's horizon.
+    assert_eq!((s.train.epochs, s.train.rollouts), (7, 6));
+    assert_eq!(s.train.methods, vec![amr::scenario::Method::Amr]);
+    let amr::scenario::EnvConfig::Grid(g) = &s.env else {
+        panic!("a grid scenario")
+    };
+    assert_eq!(g.horizon, 9);
+    // Arrays are replaced whole, not merged element by element.
+    assert_eq!(g.obstacles, vec![[4, 4]]);
+    assert_eq!(
+        s.base.as_deref(),
+        Some(dir.path().join("middle.toml").as_path())
+    );
+
+    // A cycle is refused with the key and the reason, not followed for ever.
+    write(
+        "a.toml",
+        "base = \"b.toml\"\nname = \"a\"\ndescription = \"a\"\n[grid]\n",
+    );
+    write("b.toml", "base = \"a.toml\"\n");
+    let e = scenario::load(&dir.path().join("a.toml"))
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&e, &["base", "cycle"]);
+    // A missing base names the file it could not read.
+    write(
+        "lost.toml",
+        "base = \"nowhere.toml\"\nname = \"l\"\ndescription = \"l\"\n",
+    );
+    let e = scenario::load(&dir.path().join("lost.toml"))
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&e, &["nowhere.toml", "cannot read"]);
+}

@@ -1,5 +1,6 @@
 //! One integration-test binary (so rerun and rapier link once), made of modules.
 
+mod analysis;
 mod common;
 mod fastmath;
 mod gradients;

@@ -1,0 +1,94 @@
+//! The analysis rules on hand-made inputs: the path classifier and the 100x cut-off.
+
+use amr::analysis::paths::{classify, PathClass, PathRule};
+use amr::analysis::{effective_dimension, kept_dimensions};
+
+/// The maze's default rule (`[analysis]` defaults): walls' inner faces at x = -4.9 and
+/// y = 9.9, a 1.2 m band, half the path along the wall, the corridor between the
+/// obstacles, strategies only for paths ending within 0.5 of the goal.
+fn rule() -> PathRule {
+    PathRule {
+        left_x: -4.9,
+        top_y: 9.9,
+        band: 1.2,
+        fraction: 0.5,
+        corridor: [-1.2, 1.4, 1.5, 8.5],
+        within: 0.5,
+    }
+}
+
+/// Evenly spaced points from `a` to `b`, both included.
+fn line(a: [f32; 2], b: [f32; 2], n: usize) -> Vec<[f32; 2]> {
+    (0..n)
+        .map(|i| {
+            let s = i as f32 / (n - 1) as f32;
+            [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]
+        })
+        .collect()
+}
+
+#[test]
+fn paths_along_the_walls_through_the_corridor_and_elsewhere_get_their_class() {
+    // North along the left wall (x = -4.3, inside the band), then east under the top
+    // wall (y = 9.2): every point is along a wall.
+    let mut wall = line([-4.3, 0.0], [-4.3, 9.2], 20);
+    wall.extend(line([-4.3, 9.2], [3.0, 9.2], 20));
+    assert_eq!(classify(&wall, 0.05, &rule()), PathClass::WallFollowing);
+    // Start to goal in a straight line: crosses the corridor, rarely near a wall.
+    let diagonal = line([-4.0, 0.0], [3.0, 9.0], 40);
+    assert_eq!(classify(&diagonal, 0.05, &rule()), PathClass::Diagonal);
+    // East along the bottom, then north along the right: neither.
+    let mut around = line([-4.0, 0.0], [4.5, 0.0], 20);
+    around.extend(line([4.5, 0.0], [4.5, 9.0], 20));
+    assert_eq!(classify(&around, 0.05, &rule()), PathClass::Other);
+}
+
+#[test]
+fn the_classifier_edges_far_ends_stopped_robots_and_the_band_boundary() {
+    // A wall-following shape that crashed far from the goal shows no strategy.
+    let wall = line([-4.3, 0.0], [-4.3, 9.2], 20);
+    assert_eq!(classify(&wall, 0.5, &rule()), PathClass::WallFollowing);
+    assert_eq!(classify(&wall, 0.51, &rule()), PathClass::Other);
+    // Half along the wall is enough (the fraction is inclusive) ...
+    let mut half = line([-4.3, 0.0], [-4.3, 3.0], 10);
+    half.extend(line([2.0, 1.0], [2.0, 0.2], 10));
+    assert_eq!(classify(&half, 0.1, &rule()), PathClass::WallFollowing);
+    // A robot that stopped repeats its last point; the repeats count once, so 30 of
+    // them off the wall leave the share at 10 of 20 (counted, they would make it 10 of 50).
+    let mut stopped = half.clone();
+    stopped.extend(std::iter::repeat_n(*half.last().unwrap(), 30));
+    assert_eq!(classify(&stopped, 0.1, &rule()), PathClass::WallFollowing);
+    // Nor does a stop at the wall stretch the share: 10 of 22 with or without repeats.
+    let mut off_then_wall = line([2.0, 1.0], [2.0, 0.2], 12);
+    off_then_wall.extend(line([-4.3, 0.0], [-4.3, 3.0], 10));
+    let mut parked = off_then_wall.clone();
+    parked.extend(std::iter::repeat_n(*off_then_wall.last().unwrap(), 30));
+    assert_eq!(classify(&off_then_wall, 0.1, &rule()), PathClass::Other);
+    assert_eq!(classify(&parked, 0.1, &rule()), PathClass::Other);
+    // The band edge: x = -4.9 + 1.2 = -3.7 is inside, a hair beyond is not.
+    assert_eq!(
+        classify(&[[-3.7, 5.0]], 0.1, &rule()),
+        PathClass::WallFollowing
+    );
+    assert_eq!(classify(&[[-3.69, 5.0]], 0.1, &rule()), PathClass::Other);
+    // The corridor's edges are inside it.
+    assert_eq!(classify(&[[1.4, 8.5]], 0.1, &rule()), PathClass::Diagonal);
+    assert_eq!(classify(&[[1.41, 5.0]], 0.1, &rule()), PathClass::Other);
+    // No points: no strategy.
+    assert_eq!(classify(&[], 0.0, &rule()), PathClass::Other);
+}
+
+#[test]
+fn the_100x_rule_keeps_dimensions_strictly_above_a_hundredth_of_the_largest() {
+    let s = [100.0, 1.01, 1.0, 0.99, 50.0, 0.0];
+    // 1.0 * 100 = 100 is not > 100: exactly 100x smaller is cut.
+    assert_eq!(kept_dimensions(&s, 100.0), vec![0, 1, 4]);
+    assert_eq!(effective_dimension(&s, 100.0), 3);
+    // Another ratio moves the cut-off with it.
+    assert_eq!(kept_dimensions(&s, 10.0), vec![0, 4]);
+    assert_eq!(kept_dimensions(&s, 1000.0), vec![0, 1, 2, 3, 4]);
+    // Ties at the top are all kept; a dead memory keeps nothing.
+    assert_eq!(kept_dimensions(&[0.5, 0.5, 0.001], 100.0), vec![0, 1]);
+    assert_eq!(effective_dimension(&[0.0, 0.0], 100.0), 0);
+    assert_eq!(effective_dimension(&[], 100.0), 0);
+}
