@@ -130,3 +130,16 @@ impl<A: Copy + Default> Env for ScriptedEnv<A> {
         false
     }
 }
+
+/// The paper's 5x5 grid (section 5.1): start (5, 1), goal (1, 5), 8 steps, open border.
+pub fn paper_grid() -> amr::scenario::GridConfig {
+    amr::scenario::GridConfig {
+        rows: 5,
+        cols: 5,
+        start: [5, 1],
+        goal: [1, 5],
+        horizon: 8,
+        obstacles: vec![],
+        border: amr::scenario::Border::Open,
+    }
+}

@@ -11,15 +11,12 @@ use amr::train::{group_lasso, Actions, Learner, LearnerConfig};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
+/// The paper's grid with a wall border and one obstacle, so that collisions happen.
 fn grid_config() -> GridConfig {
     GridConfig {
-        rows: 5,
-        cols: 5,
-        start: [5, 1],
-        goal: [1, 5],
-        horizon: 8,
         obstacles: vec![[3, 3]],
         border: Border::Wall,
+        ..crate::common::paper_grid()
     }
 }
 

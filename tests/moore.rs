@@ -9,15 +9,7 @@ const D: usize = 10;
 const OBS: usize = 5;
 
 fn grid() -> GridConfig {
-    GridConfig {
-        rows: 5,
-        cols: 5,
-        start: [5, 1],
-        goal: [1, 5],
-        horizon: 8,
-        obstacles: vec![],
-        border: Border::Open,
-    }
+    crate::common::paper_grid()
 }
 
 /// A network whose memory follows `next[state]` from S = 0 and whose head emits
