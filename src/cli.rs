@@ -42,6 +42,9 @@ pub enum Command {
         /// Train even where a trained policy is saved (maze; ignored by evaluation-only scenarios).
         #[arg(long)]
         retrain: bool,
+        /// Evaluation-only scenarios: stop instead of training the policies they miss.
+        #[arg(long)]
+        no_train: bool,
         /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
         #[arg(long, value_name = "DIR")]
         checkpoints: Option<PathBuf>,
@@ -86,6 +89,7 @@ pub fn execute(cli: Cli) -> Result<()> {
             threads,
             quiet,
             retrain,
+            no_train,
             checkpoints,
         } => {
             let mut s = scenario::load(&path)?;
@@ -116,6 +120,7 @@ pub fn execute(cli: Cli) -> Result<()> {
                     quiet,
                     threads,
                     retrain,
+                    no_train,
                 },
             )?;
             Ok(())

@@ -4,7 +4,7 @@
 use crate::common::TempDir;
 use amr::record::{paths, reader::read_scalars};
 use amr::run::{run_scenario, RunOptions};
-use amr::scenario::{self, Mode, Scenario, Seeds};
+use amr::scenario::{self, Scenario, Seeds};
 use std::path::Path;
 
 fn load(path: &str) -> Scenario {
@@ -33,38 +33,6 @@ fn same_seed_gives_identical_metrics_for_any_thread_count() {
     assert_eq!(a.results.len(), 6);
     // Something was learnt or measured: not every row is identical.
     assert!(a.results.windows(2).any(|w| w[0].metrics != w[1].metrics));
-}
-
-#[test]
-fn every_shipped_scenario_loads_and_runs_briefly() {
-    let dir = TempDir::new("shipped");
-    let mut scenarios: Vec<(std::path::PathBuf, Scenario)> =
-        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            .map(|p| {
-                let s = scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
-                (p, s)
-            })
-            .collect();
-    assert!(
-        scenarios.len() >= 6,
-        "grid, maze, maze-quick and the three evaluation-only files"
-    );
-    // Training scenarios first: the evaluation-only ones then find their checkpoints.
-    scenarios.sort_by_key(|(p, s)| (s.mode == Mode::Evaluate, p.clone()));
-    for (f, mut s) in scenarios {
-        s.seeds = Seeds { start: 0, count: 1 };
-        s.train.epochs = 2;
-        s.checkpoints = dir.path().join("checkpoints");
-        s.record.path = dir.path().join("brief.rrd");
-        run_scenario(&s, &quiet(0)).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        assert!(s.record.path.exists());
-        let partial = dir.path().join(".brief.rrd.partial");
-        assert!(!partial.exists(), "the partial file was left behind");
-        std::fs::remove_file(&s.record.path).unwrap();
-    }
 }
 
 /// The grid scenario at the paper's settings, run to a temporary .rrd, with the

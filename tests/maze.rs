@@ -2,6 +2,7 @@
 //! evaluation-only scenarios, and a reduced training run read back from the recording.
 
 use crate::common::TempDir;
+use amr::analysis::stats::median_min_max;
 use amr::env::maze::MazeBatch;
 use amr::env::physics::{BoxSpec, World};
 use amr::env::robot::{DiffDrive, Pose};
@@ -249,7 +250,7 @@ fn quiet() -> RunOptions {
 }
 
 #[test]
-fn evaluation_only_scenarios_refuse_cleanly_without_a_checkpoint() {
+fn evaluation_only_scenarios_under_no_train_refuse_cleanly_without_a_checkpoint() {
     let dir = TempDir::new("eval-only");
     for name in [
         "maze-swapped-colours.toml",
@@ -259,11 +260,19 @@ fn evaluation_only_scenarios_refuse_cleanly_without_a_checkpoint() {
         let mut s = load(name);
         s.checkpoints = dir.path().join("none");
         s.record.path = dir.path().join("out.rrd");
-        let e = run_scenario(&s, &quiet()).unwrap_err();
+        let options = RunOptions {
+            no_train: true,
+            ..quiet()
+        };
+        let e = run_scenario(&s, &options).unwrap_err();
         let msg = e.to_string();
         assert!(matches!(e, Error::MissingCheckpoint { .. }), "{msg}");
         assert!(
-            msg.contains(name) && msg.contains("maze.toml") && msg.contains("amr run"),
+            msg.contains(name)
+                && msg.contains("maze.toml")
+                && msg.contains("amr run")
+                && msg.contains("--no-train")
+                && msg.contains("PG seed 0"),
             "{msg}"
         );
         assert!(!s.record.path.exists());
@@ -277,9 +286,8 @@ fn reduced(dir: &Path) -> Scenario {
     s.seeds = Seeds { start: 0, count: 1 };
     s.policy.memory_dim = 48;
     s.policy.hidden = vec![64, 64];
-    s.train.epochs = 900;
+    s.train.epochs = 2000;
     s.train.rollouts = 48;
-    s.train.learning_rate = 3e-4;
     s.checkpoints = dir.join("checkpoints");
     s.record.path = dir.join("reduced.rrd");
     s.record.sample_every = 50;
@@ -290,40 +298,68 @@ fn reduced(dir: &Path) -> Scenario {
     s
 }
 
-/// The recorded effective memory dimension of AMR-PG is well below PG's (paper: 300 -> at
-/// most 4), read back from the .rrd; then the evaluation-only path reuses the checkpoints.
+/// What AMR-PG claims, at the paper's learning rate and lambda on a smaller network
+/// and budget (48 memory dims, 48 rollouts, 2000 epochs), read back from the .rrd:
 ///
-/// Under Adam the dead rows of `W_m` keep jittering around zero at about the step
-/// size, so the 100x count of one epoch jumps (7 to 33 of 48 over the last 90 epochs
-/// of this run, while PG stays at 48): the strong claim is made on the median of the
-/// last tenth of the recorded curve, the final value only has to be below PG's.
+/// 1. the penalty drives `W_m` to zero: AMR-PG's `sqrt(g) ||W_m||_2,1` ends below 5 %
+///    of its initial value, while PG's stays within 10 % of its own (one run measured
+///    219 -> 3.6 against 219 -> 223);
+/// 2. whole dimensions die: AMR-PG keeps at most half of PG's dimensions, at the end
+///    and as the median over the last tenth of training (Adam keeps the dead rows
+///    jittering around zero, so one epoch's 100x count is noisy; one run: 15 and 48);
+/// 3. the smaller memory still does the task: AMR-PG's greedy policy reaches the goal
+///    in at least 80 % of the test mazes (one run: 100 % for both methods).
+///
+/// At 900 epochs this budget shows no reduction yet (48 of 48 kept): at lr 1e-4 Adam
+/// needs on the order of `|w| / lr` ~ 600 steps to bring a row to zero.
+/// Then the evaluation-only path reuses the checkpoints.
 #[test]
-fn reduced_maze_amr_pg_keeps_far_fewer_memory_dimensions() {
+fn reduced_maze_amr_pg_shrinks_its_memory_and_still_reaches_the_goal() {
     let dir = TempDir::new("maze-reduced");
     let s = reduced(dir.path());
     run_scenario(&s, &quiet()).unwrap();
     let series = read_scalars(&s.record.path, "results", paths::SEED).unwrap();
-    let dims = |m: &str| -> f64 {
+    let result = |m: &str, metric: &str| -> f64 {
         series
-            .get(&format!("/results/{m}/testing/effective_dims"))
-            .unwrap_or_else(|| panic!("no {m} dims in {:?}", series.keys()))[0]
+            .get(&format!("/results/{m}/testing/{metric}"))
+            .unwrap_or_else(|| panic!("no {m} {metric} in {:?}", series.keys()))[0]
             .1
     };
-    let (pg, amr) = (dims("pg"), dims("amr"));
-    assert!(amr < pg, "final effective dims: AMR-PG {amr}, PG {pg}");
-    let curves = read_scalars(&s.record.path, "curves/effective_dims", paths::EPOCH).unwrap();
-    let late_median = |m: &str| -> f64 {
-        let v = &curves[&format!("/curves/effective_dims/{m}/seed_00")];
-        assert_eq!(v.len(), 900);
-        let mut late: Vec<f64> = v[810..].iter().map(|(_, x)| *x).collect();
-        late.sort_by(f64::total_cmp);
-        late[late.len() / 2]
+    let curve = |metric: &str, m: &str| -> Vec<f64> {
+        let curves =
+            read_scalars(&s.record.path, &format!("curves/{metric}"), paths::EPOCH).unwrap();
+        let v: Vec<f64> = curves[&format!("/curves/{metric}/{m}/seed_00")]
+            .iter()
+            .map(|(_, x)| *x)
+            .collect();
+        assert_eq!(v.len(), 2000);
+        v
     };
+    let (pg_gl, amr_gl) = (curve("group_lasso", "pg"), curve("group_lasso", "amr"));
+    assert!(
+        amr_gl[1999] < 0.05 * amr_gl[0] && (pg_gl[1999] / pg_gl[0] - 1.0).abs() < 0.1,
+        "penalty first -> last: AMR-PG {} -> {}, PG {} -> {}",
+        amr_gl[0],
+        amr_gl[1999],
+        pg_gl[0],
+        pg_gl[1999]
+    );
+    let (pg, amr) = (
+        result("pg", "effective_dims"),
+        result("amr", "effective_dims"),
+    );
+    assert!(
+        amr * 2.0 <= pg,
+        "final effective dims: AMR-PG {amr}, PG {pg}"
+    );
+    let late_median = |m: &str| median_min_max(&curve("effective_dims", m)[1800..]).0;
     let (pg_late, amr_late) = (late_median("pg"), late_median("amr"));
     assert!(
         amr_late * 2.0 <= pg_late,
-        "median effective dims over the last 90 epochs: AMR-PG {amr_late}, PG {pg_late}"
+        "median effective dims over the last 200 epochs: AMR-PG {amr_late}, PG {pg_late}"
     );
+    let success = result("amr", "success");
+    assert!(success >= 0.8, "AMR-PG testing success {success}");
     for suite in [
         "training",
         "testing",

@@ -10,3 +10,4 @@ mod linalg;
 mod maze;
 mod moore;
 mod optim;
+mod shipped;

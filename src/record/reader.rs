@@ -44,3 +44,28 @@ pub fn read_scalars(
     }
     Ok(out)
 }
+
+/// Every entity path in a recording (with leading `/`; the blueprint's excluded) with
+/// the timelines its data sits on; `static` for data logged as static.
+pub fn entities(path: &Path) -> Result<BTreeMap<String, std::collections::BTreeSet<String>>> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let err = |e: &dyn std::fmt::Display| Error::Recording(format!("{}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(|e| err(&e))?;
+    let mut out: BTreeMap<String, std::collections::BTreeSet<String>> = BTreeMap::new();
+    for msg in DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| err(&e))? {
+        let LogMsg::ArrowMsg(store_id, arrow_msg) = msg.map_err(|e| err(&e))? else {
+            continue;
+        };
+        if !store_id.is_recording() {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow_msg).map_err(|e| err(&e))?;
+        let timelines = out.entry(chunk.entity_path().to_string()).or_default();
+        if chunk.is_static() {
+            timelines.insert("static".to_owned());
+        }
+        timelines.extend(chunk.timelines().keys().map(|t| t.to_string()));
+    }
+    Ok(out)
+}

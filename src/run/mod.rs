@@ -22,6 +22,8 @@ pub struct RunOptions {
     pub threads: usize,
     /// Train even where a checkpoint exists (maze).
     pub retrain: bool,
+    /// Evaluation-only scenarios refuse to train the policies they miss (maze).
+    pub no_train: bool,
 }
 
 /// Runs a validated scenario end to end.

@@ -196,8 +196,8 @@ fn obtain(
 ) -> Result<Trained> {
     let key = training_key(scenario, cfg, job.method);
     let path = checkpoint::path(&scenario.checkpoints, &key, job.method, job.seed);
-    let can_train = scenario.mode == Mode::Train;
-    if path.exists() && !(options.retrain && can_train) {
+    let retrain = options.retrain && scenario.mode == Mode::Train;
+    if path.exists() && !retrain {
         let c = Checkpoint::load(&path)?;
         if c.key != key || c.method != job.method || c.seed != job.seed {
             return Err(Error::BadCheckpoint {
@@ -211,19 +211,6 @@ fn obtain(
             fresh: false,
         });
     }
-    if !can_train {
-        let trainer = scenario.base.as_ref().map_or_else(
-            || "the scenario that trains these policies".to_owned(),
-            |b| b.display().to_string(),
-        );
-        return Err(Error::MissingCheckpoint {
-            path,
-            hint: format!(
-                "{} only evaluates trained policies; train them first with `amr run {trainer}` (same seeds)",
-                scenario.source.display()
-            ),
-        });
-    }
     let trained = train(scenario, cfg, worlds, job, shards, on_epoch)?;
     trained.checkpoint.save(&path)?;
     if let Some(dir) = path.parent() {
@@ -231,6 +218,87 @@ fn obtain(
         let _ = std::fs::write(dir.join("training.txt"), &key);
     }
     Ok(trained)
+}
+
+/// The jobs whose trained policy has no checkpoint yet.
+fn untrained<'j>(scenario: &Scenario, cfg: &MazeConfig, jobs: &'j [Job]) -> Vec<&'j Job> {
+    jobs.iter()
+        .filter(|j| {
+            let key = training_key(scenario, cfg, j.method);
+            !checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed).exists()
+        })
+        .collect()
+}
+
+/// The scenario that trains what an evaluation-only one evaluates, for messages.
+fn trainer(scenario: &Scenario) -> String {
+    scenario.base.as_ref().map_or_else(
+        || "the scenario that trains these policies".to_owned(),
+        |b| b.display().to_string(),
+    )
+}
+
+/// An evaluation-only scenario whose policies are not all trained: refuse under
+/// `--no-train`, else say what will be trained and about how long it takes (one
+/// epoch of a throwaway learner timed on this machine), then let the run train them
+/// exactly as the base scenario would.
+fn announce_training(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    missing: &[&Job],
+    options: &RunOptions,
+    workers: usize,
+) -> Result<()> {
+    let first = missing[0];
+    let path = checkpoint::path(
+        &scenario.checkpoints,
+        &training_key(scenario, cfg, first.method),
+        first.method,
+        first.seed,
+    );
+    let names: Vec<String> = missing.iter().map(|j| j.label()).collect();
+    if options.no_train {
+        return Err(Error::MissingCheckpoint {
+            path,
+            hint: format!(
+                "{} only evaluates trained policies and --no-train forbids training them; train them first with `amr run {}` (same seeds); missing: {}",
+                scenario.source.display(),
+                trainer(scenario),
+                names.join(", ")
+            ),
+        });
+    }
+    if options.quiet {
+        return Ok(());
+    }
+    let per_epoch = epoch_seconds(scenario, cfg, worlds)?;
+    let epochs = scenario.train.epochs;
+    let rounds = missing.len().div_ceil(workers.max(1));
+    eprintln!(
+        "{}: no trained policy for {} ({} of them, {epochs} epochs each); training them as `amr run {}` would, into {}: about {:.0} min ({per_epoch:.2} s per epoch measured now, {} job(s) at a time; later epochs run longer episodes). Use --no-train to refuse instead.",
+        scenario.source.display(),
+        names.join(", "),
+        missing.len(),
+        trainer(scenario),
+        scenario.checkpoints.display(),
+        rounds as f64 * epochs as f64 * per_epoch / 60.0,
+        workers.max(1),
+    );
+    Ok(())
+}
+
+/// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
+fn epoch_seconds(scenario: &Scenario, cfg: &MazeConfig, worlds: &[World]) -> Result<f64> {
+    let mut probe = scenario.clone();
+    probe.train.epochs = 1;
+    let job = Job {
+        method: Method::Amr,
+        seed: scenario.seeds.start,
+    };
+    let started = Instant::now();
+    train(&probe, cfg, worlds, &job, 1, &|| ())?;
+    Ok(started.elapsed().as_secs_f64())
 }
 
 /// Trains (or loads), evaluates, reports and records the maze scenario.
@@ -242,10 +310,21 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let sets = MazeSets::new(cfg);
     let arch = architecture(scenario, cfg);
     let jobs = jobs(scenario);
+    let (workers, shards) = super::thread_split(options.threads, jobs.len());
+    let missing = untrained(scenario, cfg, &jobs);
+    if scenario.mode == Mode::Evaluate && !missing.is_empty() {
+        announce_training(
+            scenario,
+            cfg,
+            &sets.train_worlds,
+            &missing,
+            options,
+            workers,
+        )?;
+    }
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
-    let (workers, shards) = super::thread_split(options.threads, jobs.len());
     let outcomes = run_jobs(&jobs, workers, |job| {
         let trained = obtain(
             scenario,

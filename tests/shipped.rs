@@ -1,0 +1,139 @@
+//! Every shipped scenario runs from a clean state (no checkpoints: evaluation-only
+//! scenarios train what they miss) at a tiny budget, and its recording holds every
+//! entity README's recording layout promises, on the timeline it promises.
+
+use crate::common::TempDir;
+use amr::record::reader::entities;
+use amr::run::{run_scenario, RunOptions};
+use amr::scenario::{self, EnvConfig, Scenario, Seeds};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+fn shipped() -> Vec<(PathBuf, Scenario)> {
+    let mut all: Vec<(PathBuf, Scenario)> =
+        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .map(|p| {
+                let s = scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                (p, s)
+            })
+            .collect();
+    all.sort_by(|a, b| a.0.cmp(&b.0));
+    all
+}
+
+/// `(entity, timeline)` pairs the README promises for one run of the scenario (seed 0).
+fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
+    let mut out = vec![("/summary".to_owned(), "static")];
+    let methods = ["pg", "amr"];
+    match &s.env {
+        EnvConfig::Grid(_) => {
+            out.push(("/world/map/cells".into(), "static"));
+            out.push(("/world/map/markers".into(), "static"));
+            for m in methods {
+                let run = format!("{m}/seed_00");
+                out.push((format!("/world/{run}/path"), "static"));
+                out.push((format!("/world/{run}/robot"), "step"));
+                out.push((format!("/memory/{run}/activation"), "static"));
+                out.push((format!("/memory/{run}/saliency"), "static"));
+                out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
+                out.push((format!("/machine/{run}"), "static"));
+                out.push((format!("/charts/memory_states/{m}"), "static"));
+                for c in ["cost", "group_lasso", "effective_dims", "memory_states"] {
+                    out.push((format!("/curves/{c}/{run}"), "epoch"));
+                    out.push((format!("/curves/{c}/{m}/mean"), "epoch"));
+                }
+                for r in ["memory_states", "cost", "success", "effective_dims"] {
+                    out.push((format!("/results/{m}/{r}"), "seed"));
+                }
+            }
+        }
+        EnvConfig::Maze(_) => {
+            out.push(("/training/map/boxes".into(), "static"));
+            for m in methods {
+                let run = format!("{m}/seed_00");
+                out.push((format!("/training/{run}/samples"), "epoch"));
+                out.push((format!("/memory/{run}/saliency"), "static"));
+                out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
+                for c in [
+                    "cost",
+                    "final_distance",
+                    "success",
+                    "group_lasso",
+                    "effective_dims",
+                ] {
+                    out.push((format!("/curves/{c}/{run}"), "epoch"));
+                }
+                for suite in &s.suites {
+                    let maze = format!("{}/maze_00", suite.name);
+                    out.push((format!("/world/{maze}/map/boxes"), "static"));
+                    out.push((format!("/world/{maze}/map/goal"), "static"));
+                    out.push((format!("/world/{maze}/{run}/path"), "static"));
+                    out.push((format!("/world/{maze}/{run}/robot"), "step"));
+                    out.push((format!("/world/{maze}/{run}/rays"), "step"));
+                    out.push((format!("/memory/{maze}/{run}/activation"), "static"));
+                    for metric in [
+                        "cost",
+                        "final_distance",
+                        "success",
+                        "collisions",
+                        "wall_following",
+                        "effective_dims",
+                    ] {
+                        out.push((format!("/results/{m}/{}/{metric}", suite.name), "seed"));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+fn missing(
+    got: &BTreeMap<String, BTreeSet<String>>,
+    want: &[(String, &'static str)],
+) -> Vec<String> {
+    want.iter()
+        .filter(|(e, t)| !got.get(e).is_some_and(|ts| ts.contains(*t)))
+        .map(|(e, t)| format!("{e} on {t} (has: {:?})", got.get(e)))
+        .collect()
+}
+
+#[test]
+fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
+    let all = shipped();
+    assert!(
+        all.len() >= 6,
+        "grid, maze, maze-quick and the three evaluation-only files"
+    );
+    for (f, mut s) in all {
+        // A clean state per scenario: the evaluation-only ones must train what they miss.
+        let dir = TempDir::new("shipped");
+        s.seeds = Seeds { start: 0, count: 1 };
+        s.train.epochs = 2;
+        s.checkpoints = dir.path().join("checkpoints");
+        s.record.path = dir.path().join("brief.rrd");
+        let options = RunOptions {
+            quiet: true,
+            ..Default::default()
+        };
+        run_scenario(&s, &options).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert!(
+            !dir.path().join(".brief.rrd.partial").exists(),
+            "the partial file was left behind"
+        );
+        let got = entities(&s.record.path).unwrap();
+        let lost = missing(&got, &promised(&s));
+        assert!(lost.is_empty(), "{}: missing {lost:#?}", f.display());
+        if matches!(s.env, EnvConfig::Maze(_)) {
+            // The most salient dimensions of each recorded episode, over the step timeline.
+            let salient = got
+                .iter()
+                .filter(|(e, ts)| e.contains("/salient/dim_") && ts.contains("step"))
+                .count();
+            assert!(salient > 0, "{}: no salient-dimension lines", f.display());
+        }
+    }
+}
