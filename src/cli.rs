@@ -75,6 +75,9 @@ pub enum Command {
     Results {
         /// A .rrd written by `amr run`.
         recording: PathBuf,
+        /// `table` for people; `csv` (one row per method, seed and suite) or `json` for scripts.
+        #[arg(long, value_enum, default_value = "table")]
+        format: crate::record::results::Format,
     },
 }
 
@@ -137,7 +140,11 @@ pub fn execute(cli: Cli) -> Result<()> {
             no_torch,
             python,
         }),
-        Command::Results { recording } => results(&recording),
+        Command::Results { recording, format } => {
+            let rows = crate::record::results::read(&recording)?;
+            print!("{}", crate::record::results::render(&rows, format));
+            Ok(())
+        }
     }
 }
 
@@ -156,21 +163,6 @@ fn list(dir: &Path) -> Result<()> {
             Ok(s) => println!("{:<38} {}", f.display(), s.description),
             Err(e) => println!("{:<38} (invalid: {e})", f.display()),
         }
-    }
-    Ok(())
-}
-
-fn results(path: &Path) -> Result<()> {
-    let series = crate::record::reader::read_scalars(path, "results", crate::record::paths::SEED)?;
-    if series.is_empty() {
-        return Err(Error::Recording(format!(
-            "{}: no per-seed results under /results",
-            path.display()
-        )));
-    }
-    for (entity, values) in series {
-        let vals: Vec<String> = values.iter().map(|(s, v)| format!("{s}:{v}")).collect();
-        println!("{entity}  {}", vals.join(" "));
     }
     Ok(())
 }

@@ -5,6 +5,7 @@
 pub mod blueprint;
 pub mod paths;
 pub mod reader;
+pub mod results;
 pub mod style;
 
 use crate::error::{Error, Result};
@@ -51,6 +52,9 @@ pub struct SeriesStyle {
 /// A `.rrd` being written to a temporary file next to its destination.
 pub struct Recorder {
     rec: Option<RecordingStream>,
+    /// Sent last, so that the viewer meets the timeline it selects only after the data
+    /// that defines it (sent first, it reports "Timeline 'epoch' not found").
+    layout: Option<rerun::blueprint::Blueprint>,
     partial: PathBuf,
     destination: PathBuf,
 }
@@ -76,7 +80,6 @@ impl Recorder {
         let partial = destination.with_file_name(format!(".{file_name}.partial"));
         let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(name)
-            .with_blueprint(layout)
             // A user's RERUN=off must not silently turn a run into one without results.
             .enabled(true)
             .save(&partial)
@@ -84,6 +87,7 @@ impl Recorder {
         rec.set_log_time_enabled(false);
         Ok(Recorder {
             rec: Some(rec),
+            layout: Some(layout),
             partial,
             destination: destination.to_owned(),
         })
@@ -96,6 +100,12 @@ impl Recorder {
     /// Flushes, closes and moves the file to its final name.
     pub fn finish(mut self) -> Result<PathBuf> {
         let rec = self.rec.take().expect("finish runs once");
+        let layout = self.layout.take().expect("finish runs once");
+        let activation = rerun::blueprint::BlueprintActivation {
+            make_active: true,
+            make_default: true,
+        };
+        layout.send(&rec, activation).map_err(Error::recording)?;
         rec.flush_blocking().map_err(Error::recording)?;
         // The footer is written when the last handle drops.
         drop(rec);

@@ -1,0 +1,210 @@
+//! Per-seed results read back from a recording's `results/` entities (the `seed`
+//! timeline), printed for people (a table with mean ± std over seeds) or for scripts
+//! (CSV, one row per method, seed and suite; JSON, the same rows as objects).
+
+use super::paths;
+use super::reader::read_scalars;
+use crate::analysis::stats::mean_std;
+use crate::error::{Error, Result};
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+/// How `amr results` prints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Method x suite x metric, per seed and mean ± std.
+    Table,
+    /// One row per method, seed and suite; one column per metric.
+    Csv,
+    /// The CSV rows as an array of objects.
+    Json,
+}
+
+/// One row: a method, a seed, a suite (empty for the grid) and its metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResultRow {
+    /// Method key (`pg`, `amr`).
+    pub method: String,
+    /// Training seed.
+    pub seed: i64,
+    /// Suite name, or empty where results have no suite (the grid).
+    pub suite: String,
+    /// `metric -> value`.
+    pub metrics: BTreeMap<String, f64>,
+}
+
+/// Every per-seed result of a recording; an error naming the file when it is not a
+/// recording or holds none.
+pub fn read(path: &Path) -> Result<Vec<ResultRow>> {
+    let series = read_scalars(path, "results", paths::SEED).map_err(|e| {
+        Error::Usage(format!(
+            "{}: not a recording amr can read ({e})",
+            path.display()
+        ))
+    })?;
+    let mut rows: BTreeMap<(String, i64, String), BTreeMap<String, f64>> = BTreeMap::new();
+    for (entity, values) in series {
+        let parts: Vec<&str> = entity.trim_start_matches('/').split('/').collect();
+        let (method, suite, metric) = match parts.as_slice() {
+            ["results", m, metric] => (*m, "", *metric),
+            ["results", m, suite, metric] => (*m, *suite, *metric),
+            _ => continue,
+        };
+        for (seed, v) in values {
+            rows.entry((method.to_owned(), seed, suite.to_owned()))
+                .or_default()
+                .insert(metric.to_owned(), v);
+        }
+    }
+    if rows.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: holds no per-seed results (no scalars under /results on the `seed` timeline)",
+            path.display()
+        )));
+    }
+    // PG before AMR-PG, as everywhere else.
+    let order = |m: &str| crate::scenario::Method::from_key(m).map(|m| m as usize);
+    let mut out: Vec<ResultRow> = rows
+        .into_iter()
+        .map(|((method, seed, suite), metrics)| ResultRow {
+            method,
+            seed,
+            suite,
+            metrics,
+        })
+        .collect();
+    out.sort_by(|a, b| {
+        (&a.suite, order(&a.method), &a.method, a.seed).cmp(&(
+            &b.suite,
+            order(&b.method),
+            &b.method,
+            b.seed,
+        ))
+    });
+    Ok(out)
+}
+
+/// Every metric name, in first-seen order.
+fn metric_names(rows: &[ResultRow]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in rows {
+        for k in r.metrics.keys() {
+            if !names.contains(k) {
+                names.push(k.clone());
+            }
+        }
+    }
+    names
+}
+
+/// Shortest text that reads back as the same `f64` (NaN and infinities as words).
+fn number(v: f64) -> String {
+    format!("{v}")
+}
+
+/// The rows in `format`.
+pub fn render(rows: &[ResultRow], format: Format) -> String {
+    let metrics = metric_names(rows);
+    let mut out = String::new();
+    match format {
+        Format::Csv => {
+            let _ = writeln!(out, "method,seed,suite,{}", metrics.join(","));
+            for r in rows {
+                let vals: Vec<String> = metrics
+                    .iter()
+                    .map(|m| r.metrics.get(m).map(|&v| number(v)).unwrap_or_default())
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "{},{},{},{}",
+                    r.method,
+                    r.seed,
+                    r.suite,
+                    vals.join(",")
+                );
+            }
+        }
+        Format::Json => {
+            let objects: Vec<String> = rows
+                .iter()
+                .map(|r| {
+                    let mut fields = vec![
+                        format!("\"method\": \"{}\"", r.method),
+                        format!("\"seed\": {}", r.seed),
+                        format!("\"suite\": \"{}\"", r.suite),
+                    ];
+                    fields.extend(r.metrics.iter().map(|(k, &v)| {
+                        let v = if v.is_finite() {
+                            number(v)
+                        } else {
+                            "null".into()
+                        };
+                        format!("\"{k}\": {v}")
+                    }));
+                    format!("  {{{}}}", fields.join(", "))
+                })
+                .collect();
+            let _ = writeln!(out, "[\n{}\n]", objects.join(",\n"));
+        }
+        Format::Table => {
+            let seeds: Vec<i64> = {
+                let mut s: Vec<i64> = rows.iter().map(|r| r.seed).collect();
+                s.sort();
+                s.dedup();
+                s
+            };
+            let head: Vec<String> = seeds.iter().map(|s| format!("seed {s}")).collect();
+            let _ = writeln!(
+                out,
+                "{:<16} {:<7} {:<16} {} {:>18}",
+                "suite",
+                "method",
+                "metric",
+                head.iter().map(|h| format!("{h:>10}")).collect::<String>(),
+                "mean ± std"
+            );
+            let mut groups: Vec<(&str, &str)> = Vec::new();
+            for r in rows {
+                if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
+                    groups.push((&r.suite, &r.method));
+                }
+            }
+            for (suite, method) in groups {
+                let mine: Vec<&ResultRow> = rows
+                    .iter()
+                    .filter(|r| r.suite == suite && r.method == method)
+                    .collect();
+                for m in &metrics {
+                    let per_seed: Vec<Option<f64>> = seeds
+                        .iter()
+                        .map(|s| {
+                            mine.iter()
+                                .find(|r| r.seed == *s)
+                                .and_then(|r| r.metrics.get(m).copied())
+                        })
+                        .collect();
+                    if per_seed.iter().all(Option::is_none) {
+                        continue;
+                    }
+                    let cells: String = per_seed
+                        .iter()
+                        .map(|v| match v {
+                            Some(v) => format!("{:>10}", format!("{v:.3}")),
+                            None => format!("{:>10}", "-"),
+                        })
+                        .collect();
+                    let present: Vec<f64> = per_seed.iter().flatten().copied().collect();
+                    let (mean, std) = mean_std(&present);
+                    let suite = if suite.is_empty() { "-" } else { suite };
+                    let _ = writeln!(
+                        out,
+                        "{suite:<16} {method:<7} {m:<16} {cells} {:>18}",
+                        format!("{mean:.3} ± {std:.3}")
+                    );
+                }
+            }
+        }
+    }
+    out
+}
