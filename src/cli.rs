@@ -36,7 +36,7 @@ pub enum Command {
         /// fewer than threads (README, Determinism).
         #[arg(long, value_name = "N", default_value_t = 0)]
         threads: usize,
-        /// Print nothing but errors.
+        /// No progress bar and no notices: print only the results tables and errors.
         #[arg(long)]
         quiet: bool,
         /// Train even where a trained policy is saved (maze; ignored by evaluation-only scenarios).
@@ -103,6 +103,8 @@ pub fn execute(cli: Cli) -> Result<()> {
                         out.display()
                     )));
                 }
+                crate::run::writable_file(&out)
+                    .map_err(|m| Error::Usage(format!("--out {}: {m}", out.display())))?;
                 s.record.path = out;
             }
             if let Some(seeds) = seeds {
@@ -115,6 +117,8 @@ pub fn execute(cli: Cli) -> Result<()> {
                 s.train.epochs = e;
             }
             if let Some(dir) = checkpoints {
+                crate::run::writable_dir(&dir)
+                    .map_err(|m| Error::Usage(format!("--checkpoints {}: {m}", dir.display())))?;
                 s.checkpoints = dir;
             }
             run_scenario(

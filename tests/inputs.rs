@@ -156,6 +156,33 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
     assert_eq!(code, 2);
     assert_mentions(&err, &["--out", ".rrd"]);
 
+    // An output that is a directory fails before any training, naming the flag.
+    std::fs::create_dir(d.join("taken.rrd")).unwrap();
+    let started = std::time::Instant::now();
+    let (code, err) = amr(&["run", "good.toml", "--out", "taken.rrd"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["--out", "taken.rrd", "is a directory"]);
+    assert!(
+        started.elapsed().as_secs_f64() < 1.0,
+        "checked before training"
+    );
+    std::fs::remove_dir(d.join("taken.rrd")).unwrap();
+    // The same path from the file names the file and the key.
+    std::fs::write(
+        d.join("taken.toml"),
+        GOOD.replace("[train]", "[record]\npath = \"taken.rrd\"\n[train]"),
+    )
+    .unwrap();
+    std::fs::create_dir(d.join("taken.rrd")).unwrap();
+    let (code, err) = amr(&["run", "taken.toml"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["taken.toml", "record.path", "is a directory"]);
+    std::fs::remove_dir(d.join("taken.rrd")).unwrap();
+    // Results of a file that is not a recording.
+    let (code, err) = amr(&["results", "good.toml"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["good.toml", "not a recording"]);
+
     let leftovers: Vec<_> = std::fs::read_dir(d)
         .unwrap()
         .filter_map(|e| e.ok())
@@ -249,4 +276,44 @@ methods = ["amr"]
         .unwrap_err()
         .to_string();
     assert_mentions(&e, &["nowhere.toml", "cannot read"]);
+}
+
+/// maze.toml with one text replaced, parsed from the scenarios folder (its `base`-free
+/// text, so the replacement is all that differs).
+fn maze_err(from: &str, to: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "maze.toml has no `{from}`");
+    parse_err(&text.replacen(from, to, 1))
+}
+
+#[test]
+fn maze_geometry_must_fit_the_arena_before_any_work() {
+    // The goal outside the arena, or inside a wall.
+    assert_mentions(
+        &maze_err("goal = [3.0, 9.0]", "goal = [30.0, 9.0]"),
+        &["bad.toml", "maze.goal", "outside the arena"],
+    );
+    assert_mentions(
+        &maze_err("goal = [3.0, 9.0]", "goal = [3.0, 10.0]"),
+        &["bad.toml", "maze.goal", "inside the wall `top`"],
+    );
+    // A start region that reaches into the left wall (radius 0.3 from x = -4.75).
+    assert_mentions(
+        &maze_err("x = [-4.0, -4.0]", "x = [-4.75, -4.0]"),
+        &["bad.toml", "maze.start", "overlap the wall `left`"],
+    );
+    // An obstacle whose centre range takes it past the right wall.
+    assert_mentions(
+        &maze_err("x = [3.5, 3.5]", "x = [3.5, 9.0]"),
+        &["bad.toml", "maze.obstacles[1]", "outside the arena"],
+    );
+    // A suite's starts are checked like the training starts.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[suites]]\nname = \"far\"\nmazes = \"test\"\nstart = { x = [-4.0, -4.0], y = [-5.0, 0.0], theta_deg = [0.0, 0.0] }\n";
+    assert_mentions(
+        &parse_err(&text),
+        &["bad.toml", "suites[", ".start", "outside the arena"],
+    );
 }

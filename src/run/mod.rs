@@ -16,7 +16,7 @@ use std::sync::Mutex;
 /// How to run, beyond what the scenario says.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// No progress bar and no tables on stdout.
+    /// No progress bar and no notices: only the results tables (and errors).
     pub quiet: bool,
     /// Worker threads (0: one per core).
     pub threads: usize,
@@ -26,8 +26,46 @@ pub struct RunOptions {
     pub no_train: bool,
 }
 
+/// Whether a recording can be written at `path`: not a directory, and its folder can
+/// be created and written. The message says what is wrong with the path.
+pub fn writable_file(path: &std::path::Path) -> std::result::Result<(), String> {
+    if path.is_dir() {
+        return Err(format!("{} is a directory, not a file", path.display()));
+    }
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => writable_dir(dir),
+        None => writable_dir(std::path::Path::new(".")),
+    }
+}
+
+/// Whether files can be written in `dir` (created if missing): tried with a probe file.
+pub fn writable_dir(dir: &std::path::Path) -> std::result::Result<(), String> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("cannot create the folder {}: {e}", dir.display()))?;
+    let probe = dir.join(format!(".amr-write-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| format!("cannot write in {}: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// What a run would only find out at the end, checked before any work: where the
+/// recording and the checkpoints go.
+fn preflight(scenario: &Scenario) -> Result<()> {
+    let invalid = |key: &str, message: String| crate::error::Error::Invalid {
+        path: scenario.source.clone(),
+        key: key.into(),
+        message,
+    };
+    writable_file(&scenario.record.path).map_err(|m| invalid("record.path", m))?;
+    if matches!(scenario.env, EnvConfig::Maze(_)) {
+        writable_dir(&scenario.checkpoints).map_err(|m| invalid("checkpoints", m))?;
+    }
+    Ok(())
+}
+
 /// Runs a validated scenario end to end.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    preflight(scenario)?;
     match &scenario.env {
         EnvConfig::Grid(_) => grid::run(scenario, options),
         EnvConfig::Maze(_) => maze::run(scenario, options),

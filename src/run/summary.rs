@@ -46,13 +46,17 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// Prints the tables, the verdicts, where the recording is and how long it all took.
-    pub fn print(&self, tables: &[String]) {
+    /// Prints the tables and the verdicts, then (unless `quiet`) where the recording is
+    /// and how long it all took.
+    pub fn print(&self, tables: &[String], quiet: bool) {
         for t in tables {
             println!("{t}");
         }
         for v in &self.verdicts {
             println!("{v}");
+        }
+        if quiet {
+            return;
         }
         let r = self.recording.display();
         println!("recording: {r}   (open with: rerun {r})");
@@ -65,7 +69,7 @@ impl RunSummary {
 }
 
 /// Writes the recording with `write` (timed), assembles the summary and prints it
-/// unless `quiet`: the last step of every scenario driver.
+/// (only the results under `quiet`): the last step of every scenario driver.
 pub fn finish(
     started: std::time::Instant,
     results: Vec<SeedResult>,
@@ -83,9 +87,7 @@ pub fn finish(
         elapsed: started.elapsed(),
         recording_time: record_started.elapsed(),
     };
-    if !quiet {
-        summary.print(tables);
-    }
+    summary.print(tables, quiet);
     Ok(summary)
 }
 

@@ -262,6 +262,42 @@ impl Checker<'_> {
         })
     }
 
+    /// A start region (its rectangle widened by the robot's radius) must lie inside the
+    /// arena and clear of every fixed wall: a robot starting in a wall collides at once.
+    fn start_clear(
+        &self,
+        key: &str,
+        s: &StartConfig,
+        walls: &[WallConfig],
+        radius: f64,
+    ) -> Result<()> {
+        let lo = [s.x[0] - radius, s.y[0] - radius];
+        let hi = [s.x[1] + radius, s.y[1] + radius];
+        let arena = arena(walls);
+        if !(lo[0] >= arena[0] && hi[0] <= arena[1] && lo[1] >= arena[2] && hi[1] <= arena[3]) {
+            return self.fail(
+                key,
+                format!(
+                    "starts x in {:?}, y in {:?} (with the robot's radius {radius}) reach outside the arena: x in [{}, {}], y in [{}, {}] (the walls' extent)",
+                    s.x, s.y, arena[0], arena[1], arena[2], arena[3]
+                ),
+            );
+        }
+        if let Some(w) = walls
+            .iter()
+            .find(|w| overlaps(w.center, w.half_extents, lo, hi))
+        {
+            return self.fail(
+                key,
+                format!(
+                    "starts x in {:?}, y in {:?} (with the robot's radius {radius}) overlap the wall `{}`",
+                    s.x, s.y, w.name
+                ),
+            );
+        }
+        Ok(())
+    }
+
     pub(super) fn maze(&self, m: RawMaze) -> Result<MazeConfig> {
         let mut names: Vec<String> = Vec::new();
         let mut walls = Vec::new();
@@ -331,6 +367,47 @@ impl Checker<'_> {
             );
         }
         let goal_distance = self.positive("maze.goal_distance", m.goal_distance.unwrap_or(0.12))?;
+        let start = self.start("maze.start", m.start)?;
+        if walls.is_empty() {
+            return self.fail(
+                "maze.walls",
+                "needs at least one fixed wall: they bound the arena",
+            );
+        }
+        let a = arena(&walls);
+        let inside = |p: [f64; 2]| p[0] > a[0] && p[0] < a[1] && p[1] > a[2] && p[1] < a[3];
+        if !inside(m.goal) {
+            return self.fail(
+                "maze.goal",
+                format!(
+                    "{:?} lies outside the arena: x in [{}, {}], y in [{}, {}] (the walls' extent)",
+                    m.goal, a[0], a[1], a[2], a[3]
+                ),
+            );
+        }
+        if let Some(w) = walls
+            .iter()
+            .find(|w| overlaps(w.center, w.half_extents, m.goal, m.goal))
+        {
+            return self.fail(
+                "maze.goal",
+                format!("{:?} lies inside the wall `{}`", m.goal, w.name),
+            );
+        }
+        self.start_clear("maze.start", &start, &walls, robot.radius)?;
+        for (i, o) in obstacles.iter().enumerate() {
+            let lo = [o.x[0] - o.half_extents[0], o.y[0] - o.half_extents[1]];
+            let hi = [o.x[1] + o.half_extents[0], o.y[1] + o.half_extents[1]];
+            if !(lo[0] >= a[0] && hi[0] <= a[1] && lo[1] >= a[2] && hi[1] <= a[3]) {
+                return self.fail(
+                    &format!("maze.obstacles[{i}]"),
+                    format!(
+                        "`{}` (centre x in {:?}, y in {:?}, half extents {:?}) reaches outside the arena: x in [{}, {}], y in [{}, {}]",
+                        o.name, o.x, o.y, o.half_extents, a[0], a[1], a[2], a[3]
+                    ),
+                );
+            }
+        }
         Ok(MazeConfig {
             horizon: self.at_least("maze.horizon", m.horizon.unwrap_or(80), 1)?,
             training_mazes: self.at_least(
@@ -346,7 +423,7 @@ impl Checker<'_> {
             goal_radius: self.positive("maze.goal_radius", m.goal_radius.unwrap_or(0.5))?,
             goal_color: self.color("maze.goal_color", m.goal_color.unwrap_or([0.0, 1.0, 0.0]))?,
             goal_distance,
-            start: self.start("maze.start", m.start)?,
+            start,
             robot,
             sensor,
         })
@@ -391,11 +468,16 @@ impl Checker<'_> {
                 }
                 self.color(&format!("{key}.colors.{surface}"), c)?;
             }
+            let start = match s.start {
+                Some(st) => {
+                    let st = self.start(&format!("{key}.start"), st)?;
+                    self.start_clear(&format!("{key}.start"), &st, &maze.walls, maze.robot.radius)?;
+                    Some(st)
+                }
+                None => None,
+            };
             out.push(SuiteConfig {
-                start: match s.start {
-                    Some(st) => Some(self.start(&format!("{key}.start"), st)?),
-                    None => None,
-                },
+                start,
                 name: s.name,
                 mazes: s.mazes,
                 colors: s.colors,
@@ -409,4 +491,30 @@ impl Checker<'_> {
         }
         Ok(out)
     }
+}
+
+/// The arena: the extent of the fixed walls, `[x_lo, x_hi, y_lo, y_hi]`.
+fn arena(walls: &[WallConfig]) -> [f64; 4] {
+    walls.iter().fold(
+        [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |a, w| {
+            let (c, h) = (w.center, w.half_extents);
+            [
+                a[0].min(c[0] - h[0]),
+                a[1].max(c[0] + h[0]),
+                a[2].min(c[1] - h[1]),
+                a[3].max(c[1] + h[1]),
+            ]
+        },
+    )
+}
+
+/// Whether the box `center ± half` meets the rectangle `[lo, hi]` (touching counts).
+fn overlaps(center: [f64; 2], half: [f64; 2], lo: [f64; 2], hi: [f64; 2]) -> bool {
+    (0..2).all(|k| lo[k] <= center[k] + half[k] && hi[k] >= center[k] - half[k])
 }
