@@ -95,6 +95,7 @@ pub fn execute(cli: Cli) -> Result<()> {
             no_train,
             checkpoints,
         } => {
+            crate::train::stop::install_signal_handlers();
             let mut s = scenario::load(&path)?;
             if let Some(out) = out {
                 if out.extension().and_then(|e| e.to_str()) != Some("rrd") {
@@ -128,6 +129,8 @@ pub fn execute(cli: Cli) -> Result<()> {
                     threads,
                     retrain,
                     no_train,
+                    stop: crate::train::StopFlag::signals(),
+                    command: resume_command(),
                 },
             )?;
             Ok(())
@@ -169,4 +172,14 @@ fn list(dir: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The command line that ran, minus `--retrain` (which would start over): running it
+/// again resumes an interrupted run.
+fn resume_command() -> String {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--retrain")
+        .collect();
+    format!("amr {}", args.join(" "))
 }

@@ -56,6 +56,15 @@ pub enum Error {
     },
     /// Writing or reading a recording failed.
     Recording(String),
+    /// A signal stopped the run; what was saved to resume from.
+    Interrupted {
+        /// The signal number (2: SIGINT, 15: SIGTERM).
+        signal: i32,
+        /// One line per job that saved its progress (empty when nothing could be saved).
+        saved: Vec<String>,
+        /// The command that continues the run.
+        resume: String,
+    },
 }
 
 impl fmt::Display for Error {
@@ -78,6 +87,23 @@ impl fmt::Display for Error {
                 write!(f, "{}: unusable checkpoint: {message}", path.display())
             }
             Error::Recording(m) => write!(f, "recording: {m}"),
+            Error::Interrupted {
+                signal,
+                saved,
+                resume,
+            } => {
+                let name = if *signal == 15 { "SIGTERM" } else { "SIGINT" };
+                write!(f, "interrupted by {name}")?;
+                if saved.is_empty() {
+                    write!(f, "; nothing to resume from (no job had saved progress)")?;
+                } else {
+                    write!(f, "; progress saved:")?;
+                    for s in saved {
+                        write!(f, "\n  {s}")?;
+                    }
+                }
+                write!(f, "\nresume with: {resume}")
+            }
         }
     }
 }

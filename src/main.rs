@@ -11,6 +11,9 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             match e {
                 amr::Error::NonFinite { .. } | amr::Error::Recording(_) => ExitCode::from(1),
+                amr::Error::Interrupted { signal, .. } => {
+                    ExitCode::from(amr::train::stop::exit_code(signal))
+                }
                 _ => ExitCode::from(2),
             }
         }

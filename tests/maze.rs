@@ -393,3 +393,189 @@ fn reduced_maze_amr_pg_shrinks_its_memory_and_still_reaches_the_goal() {
         "evaluating a loaded policy gives the numbers of the run that trained it"
     );
 }
+
+/// A small maze that trains in about a second per method, saving progress every 7 epochs.
+fn resumable(dir: &Path, checkpoints: &str) -> Scenario {
+    let mut s = load("maze-quick.toml");
+    s.policy.memory_dim = 24;
+    s.policy.hidden = vec![32, 32];
+    s.train.epochs = 300;
+    s.train.rollouts = 24;
+    s.train.checkpoint_every = 7;
+    s.checkpoints = dir.join(checkpoints);
+    s.record.path = dir.join(format!("{checkpoints}.rrd"));
+    if let EnvConfig::Maze(m) = &mut s.env {
+        m.training_mazes = 24;
+        m.test_mazes = 4;
+    }
+    s
+}
+
+/// Every final checkpoint under `dir`, by file name, without its last 8 bytes (the
+/// training seconds, the one value that depends on the clock).
+fn checkpoint_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    for sub in std::fs::read_dir(dir).unwrap() {
+        for f in std::fs::read_dir(sub.unwrap().path()).unwrap() {
+            let p = f.unwrap().path();
+            if p.extension().is_some_and(|e| e == "ckpt") {
+                let b = std::fs::read(&p).unwrap();
+                out.insert(
+                    p.file_name().unwrap().to_string_lossy().into_owned(),
+                    b[..b.len() - 8].to_vec(),
+                );
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_run_stopped_twice_at_random_epochs_resumes_bit_for_bit() {
+    let dir = TempDir::new("resume");
+    let whole = resumable(dir.path(), "whole");
+    let reference = run_scenario(&whole, &quiet()).unwrap();
+    let parts = resumable(dir.path(), "parts");
+    // Stop after a delay drawn from the clock: the epoch it lands on is not chosen.
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as u64;
+    let mut stops = 0;
+    for delay_ms in [150 + nanos % 400, 100 + (nanos / 7) % 300] {
+        let stop = amr::train::StopFlag::manual();
+        let options = RunOptions {
+            stop: stop.clone(),
+            ..quiet()
+        };
+        let stopper = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+            stop.request();
+        });
+        let r = run_scenario(&parts, &options);
+        stopper.join().unwrap();
+        match r {
+            Err(Error::Interrupted { saved, .. }) => {
+                stops += 1;
+                assert!(
+                    !saved.is_empty() && saved.iter().all(|l| l.contains("epoch")),
+                    "{saved:?}"
+                );
+            }
+            Ok(_) => break,
+            Err(e) => panic!("{e}"),
+        }
+        assert!(
+            !parts.record.path.exists(),
+            "no recording from a stopped run"
+        );
+    }
+    let resumed = run_scenario(&parts, &quiet()).unwrap();
+    assert!(stops >= 1, "the stop never landed during training");
+    assert_eq!(resumed.results, reference.results);
+    assert_eq!(
+        checkpoint_bytes(&parts.checkpoints),
+        checkpoint_bytes(&whole.checkpoints),
+        "parameters, curves, saliency snapshots and sampled paths"
+    );
+    let series = |s: &Scenario| read_scalars(&s.record.path, "curves", paths::EPOCH).unwrap();
+    assert_eq!(series(&parts), series(&whole), "recorded training curves");
+}
+
+#[test]
+fn unusable_progress_files_are_refused_with_the_file_and_what_to_do() {
+    use amr::train::checkpoint::Progress;
+    let dir = TempDir::new("progress");
+    let s = resumable(dir.path(), "ck");
+    let stop = amr::train::StopFlag::manual();
+    stop.request();
+    let options = RunOptions { stop, ..quiet() };
+    // Stopped after its first epoch, each job leaves a progress file.
+    let Err(Error::Interrupted { saved, .. }) = run_scenario(&s, &options) else {
+        panic!("a requested stop interrupts the run");
+    };
+    let progress: Vec<std::path::PathBuf> = saved
+        .iter()
+        .map(|l| std::path::PathBuf::from(l.rsplit(": ").next().unwrap()))
+        .collect();
+    assert_eq!(progress.len(), 2);
+    let good = std::fs::read(&progress[0]).unwrap();
+    // Read now: the other job finishes (and removes its progress) during the runs below.
+    let other_job = std::fs::read(&progress[1]).unwrap();
+    let p = Progress::load(&progress[0]).unwrap();
+    assert_eq!(p.epoch, 1);
+    // A write killed half-way leaves only its temporary file: the progress still loads.
+    let partial = format!("{}.partial-99999", progress[0].display());
+    std::fs::write(&partial, &good[..good.len() / 2]).unwrap();
+    assert_eq!(Progress::load(&progress[0]).unwrap(), p);
+    let expect_refusal = |why: &str| {
+        let e = run_scenario(&s, &quiet()).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, Error::BadCheckpoint { .. }), "{why}: {msg}");
+        assert!(
+            msg.contains(&progress[0].display().to_string()) && msg.contains("--retrain"),
+            "{why}: {msg}"
+        );
+        assert!(!s.record.path.exists(), "{why}: no recording");
+    };
+    std::fs::write(&progress[0], &good[..good.len() - 3]).unwrap();
+    expect_refusal("truncated");
+    let mut other = good.clone();
+    other[8] = 7;
+    std::fs::write(&progress[0], &other).unwrap();
+    expect_refusal("another format version");
+    // The other job's progress under this job's name: another configuration.
+    std::fs::write(&progress[0], &other_job).unwrap();
+    expect_refusal("another configuration");
+    std::fs::write(&progress[0], b"not a checkpoint at all").unwrap();
+    expect_refusal("not a checkpoint");
+    // --retrain starts over and replaces it.
+    let retrain = RunOptions {
+        retrain: true,
+        ..quiet()
+    };
+    run_scenario(&s, &retrain).unwrap();
+    assert!(
+        !progress[0].exists(),
+        "the finished job's progress file is gone"
+    );
+}
+
+#[test]
+fn sigint_and_sigterm_stop_the_binary_with_saved_progress_and_130_or_143() {
+    let dir = TempDir::new("signals");
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let file = dir.path().join("small.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "base = {:?}\nname = \"small\"\ndescription = \"d\"\n[train]\nepochs = 2000\nrollouts = 24\ncheckpoint_every = 50\n[maze]\ntraining_mazes = 24\ntest_mazes = 4\n[policy]\nmemory_dim = 24\nhidden = [32, 32]\n",
+            quick.display().to_string()
+        ),
+    )
+    .unwrap();
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+            .args(["run", "small.toml", "--out", "s.rrd", "--checkpoints", "ck"])
+            .current_dir(dir.path())
+            .stderr(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let sent = std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{err}");
+        assert!(
+            err.contains("progress saved") && err.contains("resume with: amr run small.toml"),
+            "{err}"
+        );
+        assert!(!dir.path().join("s.rrd").exists());
+        assert!(!dir.path().join(".s.rrd.partial").exists());
+    }
+}

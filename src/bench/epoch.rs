@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::policy::paper::maze_head;
 use crate::policy::Gaussian;
 use crate::scenario::Scenario;
-use crate::train::{fit, EpochStats, Learner, Observer, PhaseTimes};
+use crate::train::{fit, EpochStats, Learner, Observer, PhaseTimes, StopFlag};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -112,6 +112,7 @@ pub(super) fn time_epochs(
         0..reps + 1,
         "bench",
         &mut timer,
+        &StopFlag::manual(),
     )?;
     let Timed {
         phases: times,

@@ -37,6 +37,18 @@ impl<R: Real> Adam<R> {
         self.t
     }
 
+    /// The moment estimates and the step count, to save a run's progress.
+    pub fn state(&self) -> (&[R], &[R], i32) {
+        (&self.m, &self.v, self.t)
+    }
+
+    /// Restores what [`Adam::state`] returned; the moments must have this optimiser's size.
+    pub fn restore(&mut self, m: Vec<R>, v: Vec<R>, t: i32) {
+        assert_eq!(m.len(), self.m.len(), "first moment of another size");
+        assert_eq!(v.len(), self.v.len(), "second moment of another size");
+        (self.m, self.v, self.t) = (m, v, t);
+    }
+
     /// `params <- params - lr * m_hat / (sqrt(v_hat) + eps)`.
     pub fn step(&mut self, params: &mut [R], grad: &[R]) {
         assert_eq!(params.len(), self.m.len());

@@ -7,7 +7,7 @@ pub mod summary;
 
 pub use summary::{RunSummary, SeedResult};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scenario::{EnvConfig, Method, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -24,6 +24,10 @@ pub struct RunOptions {
     pub retrain: bool,
     /// Evaluation-only scenarios refuse to train the policies they miss (maze).
     pub no_train: bool,
+    /// Asks the jobs to stop after their current epoch (and save their progress).
+    pub stop: crate::train::StopFlag,
+    /// The command that ran, for the message that says how to resume.
+    pub command: String,
 }
 
 /// Whether a recording can be written at `path`: not a directory, and its folder can
@@ -170,13 +174,31 @@ pub fn run_jobs<T: Send>(
     });
     let slots = slots.into_inner().expect("workers finished");
     let mut out = Vec::with_capacity(jobs.len());
-    let mut missing = false;
+    let (mut missing, mut interrupted): (bool, Option<Error>) = (false, None);
     for r in slots {
         match r {
             Some(Ok(v)) => out.push(v),
+            // Every running job stops and saves on its own: report them all at once.
+            Some(Err(Error::Interrupted {
+                signal,
+                saved,
+                resume,
+            })) => match &mut interrupted {
+                Some(Error::Interrupted { saved: all, .. }) => all.extend(saved),
+                _ => {
+                    interrupted = Some(Error::Interrupted {
+                        signal,
+                        saved,
+                        resume,
+                    })
+                }
+            },
             Some(Err(e)) => return Err(e),
             None => missing = true,
         }
+    }
+    if let Some(e) = interrupted {
+        return Err(e);
     }
     assert!(!missing, "every job ran unless one failed");
     Ok(out)

@@ -21,6 +21,7 @@ pub(super) struct Defaults {
     lambda: f64,
     saliency_every: usize,
     sample_every: usize,
+    checkpoint_every: usize,
 }
 
 impl Defaults {
@@ -32,6 +33,8 @@ impl Defaults {
         lambda: 0.1,
         saliency_every: 10,
         sample_every: 10,
+        // A grid job takes a fraction of a second: nothing to resume.
+        checkpoint_every: 0,
     };
     const MAZE: Defaults = Defaults {
         memory_dim: 300,
@@ -41,6 +44,7 @@ impl Defaults {
         lambda: 0.5,
         saliency_every: 50,
         sample_every: 100,
+        checkpoint_every: 100,
     };
     const MODE: Mode = Mode::Train;
     const SEEDS: u64 = 1;
@@ -187,6 +191,12 @@ impl Checker<'_> {
     }
 
     fn train(&self, t: RawTrain, d: &Defaults) -> Result<TrainConfig> {
+        if t.checkpoint_every.is_some() && d.checkpoint_every == 0 {
+            return self.fail(
+                "train.checkpoint_every",
+                "progress checkpoints exist only for [maze] scenarios",
+            );
+        }
         let methods = t.methods.unwrap_or_else(|| Defaults::METHODS.to_vec());
         if methods.is_empty() {
             return self.fail("train.methods", "must name at least one of \"pg\", \"amr\"");
@@ -208,6 +218,7 @@ impl Checker<'_> {
             lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
             gradient: t.gradient.unwrap_or(Defaults::GRADIENT),
             methods,
+            checkpoint_every: t.checkpoint_every.unwrap_or(d.checkpoint_every),
         })
     }
 

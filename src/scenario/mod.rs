@@ -168,6 +168,8 @@ pub struct TrainConfig {
     pub gradient: Gradient,
     /// Which methods to train.
     pub methods: Vec<Method>,
+    /// Epochs between two saves of a job's progress (maze; 0: never).
+    pub checkpoint_every: usize,
 }
 
 /// Analysis settings.

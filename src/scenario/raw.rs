@@ -66,6 +66,7 @@ pub(super) struct RawTrain {
     pub(super) lambda: Option<f64>,
     pub(super) gradient: Option<Gradient>,
     pub(super) methods: Option<Vec<Method>>,
+    pub(super) checkpoint_every: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]

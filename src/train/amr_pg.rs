@@ -102,7 +102,8 @@ pub struct Learner<R, H: ActionHead> {
     pub config: LearnerConfig,
     /// `m_{-1}` for one episode.
     pub initial_memory: Vec<R>,
-    adam: Adam<R>,
+    /// The optimiser (its state is part of a run's progress).
+    pub adam: Adam<R>,
     tape: Tape<R>,
     ws: Workspace<R>,
     grad: Vec<R>,

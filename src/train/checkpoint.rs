@@ -121,15 +121,7 @@ impl R<'_> {
 }
 
 impl Checkpoint {
-    /// Writes the checkpoint atomically (temporary file, then rename).
-    pub fn save(&self, path: &Path) -> Result<()> {
-        let io = |e: std::io::Error| Error::BadCheckpoint {
-            path: path.to_owned(),
-            message: format!("cannot write: {e}"),
-        };
-        let mut w = W(Vec::new());
-        w.0.extend_from_slice(MAGIC);
-        w.0.extend_from_slice(&VERSION.to_le_bytes());
+    fn write(&self, w: &mut W) {
         w.str(&self.key);
         w.str(self.method.key());
         w.u64(self.seed);
@@ -159,94 +151,249 @@ impl Checkpoint {
             }
         }
         w.f64(self.train_seconds);
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(io)?;
+    }
+
+    fn read(r: &mut R) -> std::result::Result<Checkpoint, String> {
+        let key = r.str()?;
+        let method = r.str()?;
+        let method = Method::from_key(&method)
+            .ok_or_else(|| format!("unknown method `{method}` (allowed: pg, amr)"))?;
+        let seed = r.u64()?;
+        let gradient = r.str()?;
+        let gradient = Gradient::from_key(&gradient).ok_or_else(|| {
+            format!("unknown gradient `{gradient}` (allowed: full-bptt, one-step)")
+        })?;
+        let n = r.len()?;
+        let params = (0..n)
+            .map(|_| r.f32())
+            .collect::<std::result::Result<_, _>>()?;
+        let n = r.len()?;
+        let mut curves = Vec::with_capacity(n);
+        for _ in 0..n {
+            curves.push((r.str()?, r.f64s()?));
         }
-        let tmp = path.with_extension("ckpt.partial");
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(&w.0).map_err(io)?;
-        f.sync_all().map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        let n = r.len()?;
+        let (mut saliency_epochs, mut saliency) = (Vec::new(), Vec::new());
+        for _ in 0..n {
+            saliency_epochs.push(r.u64()? as i64);
+            saliency.push(r.f64s()?);
+        }
+        let n = r.len()?;
+        let mut samples = Vec::with_capacity(n);
+        for _ in 0..n {
+            let e = r.u64()? as i64;
+            let np = r.len()?;
+            let mut paths = Vec::with_capacity(np);
+            for _ in 0..np {
+                let len = r.len()?;
+                let mut p = Vec::with_capacity(len);
+                for _ in 0..len {
+                    p.push([r.f32()?, r.f32()?]);
+                }
+                paths.push(p);
+            }
+            samples.push((e, paths));
+        }
+        let train_seconds = r.f64()?;
+        Ok(Checkpoint {
+            key,
+            method,
+            seed,
+            gradient,
+            params,
+            curves,
+            saliency_epochs,
+            saliency,
+            samples,
+            train_seconds,
+        })
+    }
+
+    /// Writes the checkpoint atomically (temporary file, then rename).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut w = W(Vec::new());
+        self.write(&mut w);
+        write_atomically(path, MAGIC, &w.0)
     }
 
     /// Reads a checkpoint, refusing other format versions and truncated files.
     pub fn load(path: &Path) -> Result<Checkpoint> {
-        let bad = |message: String| Error::BadCheckpoint {
-            path: path.to_owned(),
-            message,
-        };
-        let mut data = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|mut f| f.read_to_end(&mut data))
-            .map_err(|e| bad(format!("cannot read: {e}")))?;
-        if data.len() < 12 || &data[..8] != MAGIC {
-            return Err(bad("not an amr checkpoint".into()));
-        }
-        let version = u32::from_le_bytes(data[8..12].try_into().expect("4 bytes"));
-        if version != VERSION {
-            return Err(bad(format!(
-                "format version {version}, this build reads version {VERSION}: retrain with --retrain"
-            )));
-        }
+        let data = read_file(path, MAGIC)?;
         let mut r = R {
             data: &data,
             at: 12,
         };
-        let parse = |r: &mut R| -> std::result::Result<Checkpoint, String> {
-            let key = r.str()?;
-            let method = r.str()?;
-            let method = Method::from_key(&method)
-                .ok_or_else(|| format!("unknown method `{method}` (allowed: pg, amr)"))?;
-            let seed = r.u64()?;
-            let gradient = r.str()?;
-            let gradient = Gradient::from_key(&gradient).ok_or_else(|| {
-                format!("unknown gradient `{gradient}` (allowed: full-bptt, one-step)")
-            })?;
-            let n = r.len()?;
-            let params = (0..n)
-                .map(|_| r.f32())
-                .collect::<std::result::Result<_, _>>()?;
-            let n = r.len()?;
-            let mut curves = Vec::with_capacity(n);
-            for _ in 0..n {
-                curves.push((r.str()?, r.f64s()?));
+        let c = Checkpoint::read(&mut r).map_err(|m| unusable(path, m))?;
+        finished(path, &r)?;
+        Ok(c)
+    }
+}
+
+/// A run interrupted at an epoch: everything needed to continue bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    /// What the run has produced so far (parameters, curves, snapshots, seconds).
+    pub checkpoint: Checkpoint,
+    /// The next epoch to run.
+    pub epoch: usize,
+    /// Adam's first and second moments and its step count.
+    pub adam: (Vec<f32>, Vec<f32>, i32),
+    /// The job's RNG.
+    pub rng: RngState,
+}
+
+/// Where a ChaCha generator stands: its seed, stream and word position.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RngState {
+    /// The 256-bit seed.
+    pub seed: [u8; 32],
+    /// The stream number.
+    pub stream: u64,
+    /// How many 32-bit words have been used.
+    pub word_pos: u128,
+}
+
+impl RngState {
+    /// The state of `rng`.
+    pub fn of(rng: &rand_chacha::ChaCha12Rng) -> Self {
+        RngState {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos: rng.get_word_pos(),
+        }
+    }
+
+    /// A generator at this state: it continues exactly where the saved one stopped.
+    pub fn restore(&self) -> rand_chacha::ChaCha12Rng {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha12Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(self.word_pos);
+        rng
+    }
+}
+
+const PROGRESS_MAGIC: &[u8; 8] = b"AMRPROG\n";
+
+impl Progress {
+    /// `{dir}/{hash of key}/{method}-seed{seed}.progress`: beside the final checkpoint.
+    pub fn path(checkpoint: &Path) -> PathBuf {
+        checkpoint.with_extension("progress")
+    }
+
+    /// Writes the progress atomically: a kill during the write leaves the previous file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut w = W(Vec::new());
+        self.checkpoint.write(&mut w);
+        w.u64(self.epoch as u64);
+        let (m, v, t) = &self.adam;
+        for moment in [m, v] {
+            w.u64(moment.len() as u64);
+            moment.iter().for_each(|&x| w.f32(x));
+        }
+        w.u64(*t as u64);
+        w.0.extend_from_slice(&self.rng.seed);
+        w.u64(self.rng.stream);
+        w.0.extend_from_slice(&self.rng.word_pos.to_le_bytes());
+        write_atomically(path, PROGRESS_MAGIC, &w.0)
+    }
+
+    /// Reads a progress file, refusing other format versions and truncated files.
+    pub fn load(path: &Path) -> Result<Progress> {
+        let data = read_file(path, PROGRESS_MAGIC)?;
+        let mut r = R {
+            data: &data,
+            at: 12,
+        };
+        let parse = |r: &mut R| -> std::result::Result<Progress, String> {
+            let checkpoint = Checkpoint::read(r)?;
+            let epoch = r.u64()? as usize;
+            let mut moments = Vec::new();
+            for _ in 0..2 {
+                let n = r.len()?;
+                moments.push(
+                    (0..n)
+                        .map(|_| r.f32())
+                        .collect::<std::result::Result<Vec<f32>, String>>()?,
+                );
             }
-            let n = r.len()?;
-            let (mut saliency_epochs, mut saliency) = (Vec::new(), Vec::new());
-            for _ in 0..n {
-                saliency_epochs.push(r.u64()? as i64);
-                saliency.push(r.f64s()?);
-            }
-            let n = r.len()?;
-            let mut samples = Vec::with_capacity(n);
-            for _ in 0..n {
-                let e = r.u64()? as i64;
-                let np = r.len()?;
-                let mut paths = Vec::with_capacity(np);
-                for _ in 0..np {
-                    let len = r.len()?;
-                    let mut p = Vec::with_capacity(len);
-                    for _ in 0..len {
-                        p.push([r.f32()?, r.f32()?]);
-                    }
-                    paths.push(p);
-                }
-                samples.push((e, paths));
-            }
-            let train_seconds = r.f64()?;
-            Ok(Checkpoint {
-                key,
-                method,
-                seed,
-                gradient,
-                params,
-                curves,
-                saliency_epochs,
-                saliency,
-                samples,
-                train_seconds,
+            let t = r.u64()? as i32;
+            let seed: [u8; 32] = r.take(32)?.try_into().expect("32 bytes");
+            let stream = r.u64()?;
+            let word_pos = u128::from_le_bytes(r.take(16)?.try_into().expect("16 bytes"));
+            let v = moments.pop().expect("two moments");
+            let m = moments.pop().expect("two moments");
+            Ok(Progress {
+                checkpoint,
+                epoch,
+                adam: (m, v, t),
+                rng: RngState {
+                    seed,
+                    stream,
+                    word_pos,
+                },
             })
         };
-        parse(&mut r).map_err(bad)
+        let p = parse(&mut r).map_err(|m| unusable(path, m))?;
+        finished(path, &r)?;
+        Ok(p)
     }
+}
+
+fn unusable(path: &Path, message: String) -> Error {
+    Error::BadCheckpoint {
+        path: path.to_owned(),
+        message: format!("{message}; delete it, or run again with --retrain"),
+    }
+}
+
+/// Bytes left over after the last section mean the file is not what it claims.
+fn finished(path: &Path, r: &R) -> Result<()> {
+    match r.data.len() - r.at {
+        0 => Ok(()),
+        n => Err(unusable(path, format!("{n} bytes after the last section"))),
+    }
+}
+
+/// Writes `magic`, the format version and `body` to a temporary file named after this
+/// process (two runs sharing a folder never write the same temporary file), then
+/// renames it over `path`.
+fn write_atomically(path: &Path, magic: &[u8; 8], body: &[u8]) -> Result<()> {
+    let io = |e: std::io::Error| Error::BadCheckpoint {
+        path: path.to_owned(),
+        message: format!("cannot write: {e}"),
+    };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".partial-{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(magic).map_err(io)?;
+    f.write_all(&VERSION.to_le_bytes()).map_err(io)?;
+    f.write_all(body).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// The file's bytes after checking its magic and version.
+fn read_file(path: &Path, magic: &[u8; 8]) -> Result<Vec<u8>> {
+    let mut data = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_to_end(&mut data))
+        .map_err(|e| unusable(path, format!("cannot read: {e}")))?;
+    if data.len() < 12 || &data[..8] != magic {
+        return Err(unusable(path, "not an amr checkpoint of this kind".into()));
+    }
+    let version = u32::from_le_bytes(data[8..12].try_into().expect("4 bytes"));
+    if version != VERSION {
+        return Err(Error::BadCheckpoint {
+            path: path.to_owned(),
+            message: format!(
+                "format version {version}, this build reads version {VERSION}: retrain with --retrain"
+            ),
+        });
+    }
+    Ok(data)
 }

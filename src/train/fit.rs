@@ -3,6 +3,7 @@
 //! kept outside it in an [`Observer`].
 
 use super::amr_pg::{EpochStats, Learner};
+use super::stop::StopFlag;
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::linalg::Real;
@@ -27,9 +28,24 @@ pub trait Observer<E, R, H: ActionHead> {
     );
 }
 
+/// How [`fit`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fitted {
+    /// Every epoch of the range ran.
+    Done,
+    /// A stop was requested (by `signal`): the epochs before `next` ran.
+    Stopped {
+        /// The first epoch that did not run.
+        next: usize,
+        /// The signal number that asked to stop.
+        signal: i32,
+    },
+}
+
 /// Runs the epochs `epochs` of Algorithm 1 for the job named `job`, every random draw
-/// from `rng`. Stops with [`Error::NonFinite`] as soon as the gradient or the
-/// parameters stop being finite.
+/// from `rng`, checking `stop` after each. Fails with [`Error::NonFinite`] as soon as
+/// the gradient or the parameters stop being finite.
+#[allow(clippy::too_many_arguments)]
 pub fn fit<E, R, H, G, O>(
     learner: &mut Learner<R, H>,
     env: &mut E,
@@ -37,7 +53,8 @@ pub fn fit<E, R, H, G, O>(
     epochs: Range<usize>,
     job: &str,
     observer: &mut O,
-) -> Result<()>
+    stop: &StopFlag,
+) -> Result<Fitted>
 where
     E: Env<Action = H::Action>,
     R: Real,
@@ -53,6 +70,12 @@ where
             what: what.to_string(),
         })?;
         observer.after_epoch(epoch, &stats, learner, env);
+        if let Some(signal) = stop.requested() {
+            return Ok(Fitted::Stopped {
+                next: epoch + 1,
+                signal,
+            });
+        }
     }
-    Ok(())
+    Ok(Fitted::Done)
 }

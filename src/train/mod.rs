@@ -6,7 +6,9 @@ pub mod checkpoint;
 pub mod fit;
 pub mod group_lasso;
 pub mod rollout;
+pub mod stop;
 
 pub use amr_pg::{EpochStats, Learner, LearnerConfig, NonFinite, PhaseTimes};
-pub use fit::{fit, Observer};
+pub use fit::{fit, Fitted, Observer};
 pub use rollout::{rollout, Actions, Rollouts};
+pub use stop::StopFlag;

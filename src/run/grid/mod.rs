@@ -10,11 +10,11 @@ pub use outcome::{JobOutcome, CURVES};
 use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
 use crate::analysis::{effective_dimension, greedy_episode, saliency};
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::policy::paper::{grid_initial_memory, grid_network};
 use crate::policy::{Architecture, Categorical};
 use crate::scenario::{EnvConfig, GridConfig, Scenario};
-use crate::train::{fit, EpochStats, Learner, Observer};
+use crate::train::{fit, EpochStats, Fitted, Learner, Observer, StopFlag};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use std::time::Instant;
@@ -71,6 +71,7 @@ impl Observer<GridBatch, f32, Categorical> for GridObserver<'_> {
 pub fn train_one(
     scenario: &Scenario,
     job: &Job,
+    stop: &StopFlag,
     on_epoch: &(dyn Fn() + Sync),
 ) -> Result<JobOutcome> {
     let EnvConfig::Grid(grid) = &scenario.env else {
@@ -112,14 +113,23 @@ pub fn train_one(
         },
         on_epoch,
     };
-    fit(
+    let fitted = fit(
         &mut learner,
         &mut env,
         &mut rng,
         0..tc.epochs,
         &job.label(),
         &mut observer,
+        stop,
     )?;
+    if let Fitted::Stopped { signal, .. } = fitted {
+        // A grid job takes well under a second: it is run again rather than resumed.
+        return Err(Error::Interrupted {
+            signal,
+            saved: Vec::new(),
+            resume: String::new(),
+        });
+    }
     let mut outcome = observer.outcome;
     outcome.effective_dims =
         effective_dimension(&outcome.saliency, scenario.analysis.saliency_cutoff);
@@ -138,7 +148,16 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let tick = || bar.inc(1);
     // The grid's network is too small for row shards to pay: job workers only.
     let (workers, _) = super::thread_split(options.threads, jobs.len());
-    let outcomes = run_jobs(&jobs, workers, |job| train_one(scenario, job, &tick))?;
+    let outcomes = run_jobs(&jobs, workers, |job| {
+        train_one(scenario, job, &options.stop, &tick).map_err(|e| match e {
+            Error::Interrupted { signal, saved, .. } => Error::Interrupted {
+                signal,
+                saved,
+                resume: options.command.clone(),
+            },
+            e => e,
+        })
+    })?;
     bar.finish_and_clear();
 
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();

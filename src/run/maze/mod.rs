@@ -18,10 +18,10 @@ use crate::error::{Error, Result};
 use crate::policy::paper::{maze_head, maze_network};
 use crate::policy::{Architecture, Gaussian};
 use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, Scenario};
-use crate::train::checkpoint::{self, Checkpoint};
-use crate::train::{fit, EpochStats, Learner, Observer};
-use rand::rngs::StdRng;
+use crate::train::checkpoint::{self, Checkpoint, Progress, RngState};
+use crate::train::{fit, EpochStats, Fitted, Learner, Observer};
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use std::time::Instant;
 
 /// The appendix's network for a maze scenario.
@@ -115,27 +115,41 @@ impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for MazeObserver<'_> {
     }
 }
 
+/// Where one job's training stands, and where it keeps its progress.
+struct TrainingJob<'a> {
+    scenario: &'a Scenario,
+    cfg: &'a MazeConfig,
+    job: &'a Job,
+    /// The progress file (`None`: progress is not saved, e.g. the time probe).
+    progress: Option<std::path::PathBuf>,
+}
+
+/// Trains one job from its saved progress if there is one, else from the start;
+/// saves its progress every `train.checkpoint_every` epochs and when a stop is
+/// requested (then fails with [`Error::Interrupted`]).
 fn train(
-    scenario: &Scenario,
-    cfg: &MazeConfig,
+    t: &TrainingJob,
     worlds: &[World],
-    job: &Job,
     shards: usize,
+    options: &RunOptions,
     on_epoch: &(dyn Fn() + Sync),
+    say: &(dyn Fn(String) + Sync),
 ) -> Result<Trained> {
+    let (scenario, cfg, job) = (t.scenario, t.cfg, t.job);
     let started = Instant::now();
     let arch = architecture(scenario, cfg);
-    let t = &scenario.train;
+    let tc = &scenario.train;
     // The one RNG of this job: initial weights, start poses, every sampled command.
-    let mut rng = StdRng::seed_from_u64(job.seed);
+    // ChaCha12 is StdRng's generator (the same stream), with a position we can save.
+    let mut rng = ChaCha12Rng::seed_from_u64(job.seed);
     let params = arch.init_params::<f32>(&mut rng);
     let mut learner = Learner::new(
         arch.clone(),
         params,
         maze_head(cfg.robot.mean_scale),
-        learner_config(t, job.method),
+        learner_config(tc, job.method),
         vec![0.0; arch.memory_dim],
-        t.rollouts,
+        tc.rollouts,
         cfg.horizon,
     )
     .with_shards(shards);
@@ -143,22 +157,22 @@ fn train(
         cfg,
         worlds,
         palette(cfg, None),
-        draw_starts(&cfg.start, t.rollouts, &mut rng),
+        draw_starts(&cfg.start, tc.rollouts, &mut rng),
     );
     let mut observer = MazeObserver {
         scenario,
         cfg,
         varied_start: !cfg.start.is_fixed(),
-        last_epoch: t.epochs - 1,
+        last_epoch: tc.epochs - 1,
         checkpoint: Checkpoint {
             key: training_key(scenario, cfg, job.method),
             method: job.method,
             seed: job.seed,
-            gradient: t.gradient,
+            gradient: tc.gradient,
             params: Vec::new(),
             curves: CURVES
                 .iter()
-                .map(|(k, _)| (k.to_string(), Vec::with_capacity(t.epochs)))
+                .map(|(k, _)| (k.to_string(), Vec::with_capacity(tc.epochs)))
                 .collect(),
             saliency_epochs: Vec::new(),
             saliency: Vec::new(),
@@ -167,17 +181,105 @@ fn train(
         },
         on_epoch,
     };
-    fit(
-        &mut learner,
-        &mut env,
-        &mut rng,
-        0..t.epochs,
-        &job.label(),
-        &mut observer,
-    )?;
+    let mut next = 0;
+    let mut seconds_before = 0.0;
+    if let Some(path) = t
+        .progress
+        .as_deref()
+        .filter(|p| p.exists() && !options.retrain)
+    {
+        let p = Progress::load(path)?;
+        let c = &p.checkpoint;
+        if c.key != observer.checkpoint.key || c.method != job.method || c.seed != job.seed {
+            return Err(Error::BadCheckpoint {
+                path: path.to_owned(),
+                message: "it holds the progress of another configuration; delete it, or run again with --retrain".into(),
+            });
+        }
+        if p.epoch == 0 || p.epoch >= tc.epochs || c.params.len() != arch.num_params {
+            return Err(Error::BadCheckpoint {
+                path: path.to_owned(),
+                message: format!(
+                    "epoch {} of {} with {} parameters does not fit this run; delete it, or run again with --retrain",
+                    p.epoch, tc.epochs, c.params.len()
+                ),
+            });
+        }
+        say(format!(
+            "{}: resuming at epoch {} of {}",
+            job.label(),
+            p.epoch,
+            tc.epochs
+        ));
+        learner.params.copy_from_slice(&c.params);
+        let (m, v, steps) = p.adam;
+        learner.adam.restore(m, v, steps);
+        rng = p.rng.restore();
+        next = p.epoch;
+        seconds_before = c.train_seconds;
+        (0..next).for_each(|_| on_epoch());
+        observer.checkpoint = p.checkpoint;
+    }
+    let every = match tc.checkpoint_every {
+        0 => tc.epochs,
+        n => n,
+    };
+    let save =
+        |observer: &MazeObserver, learner: &Learner<f32, Gaussian>, rng: &ChaCha12Rng, epoch| {
+            let Some(path) = &t.progress else {
+                return Ok(None);
+            };
+            let (m, v, steps) = learner.adam.state();
+            let mut checkpoint = observer.checkpoint.clone();
+            checkpoint.params = learner.params.clone();
+            checkpoint.train_seconds = seconds_before + started.elapsed().as_secs_f64();
+            Progress {
+                checkpoint,
+                epoch,
+                adam: (m.to_vec(), v.to_vec(), steps),
+                rng: RngState::of(rng),
+            }
+            .save(path)?;
+            Ok::<_, Error>(Some(path.clone()))
+        };
+    while next < tc.epochs {
+        let end = (next + every).min(tc.epochs);
+        let range = next..end;
+        match fit(
+            &mut learner,
+            &mut env,
+            &mut rng,
+            range,
+            &job.label(),
+            &mut observer,
+            &options.stop,
+        )? {
+            Fitted::Done => next = end,
+            Fitted::Stopped { next: at, signal } => {
+                let saved = save(&observer, &learner, &rng, at)?;
+                let line = match saved {
+                    Some(path) => format!(
+                        "{} at epoch {at} of {}: {}",
+                        job.label(),
+                        tc.epochs,
+                        path.display()
+                    ),
+                    None => format!("{}: stopped at epoch {at}, nothing saved", job.label()),
+                };
+                return Err(Error::Interrupted {
+                    signal,
+                    saved: vec![line],
+                    resume: options.command.clone(),
+                });
+            }
+        }
+        if next < tc.epochs {
+            save(&observer, &learner, &rng, next)?;
+        }
+    }
     let mut checkpoint = observer.checkpoint;
     checkpoint.params = learner.params;
-    checkpoint.train_seconds = started.elapsed().as_secs_f64();
+    checkpoint.train_seconds = seconds_before + started.elapsed().as_secs_f64();
     Ok(Trained {
         checkpoint,
         fresh: true,
@@ -193,6 +295,7 @@ fn obtain(
     options: &RunOptions,
     shards: usize,
     on_epoch: &(dyn Fn() + Sync),
+    say: &(dyn Fn(String) + Sync),
 ) -> Result<Trained> {
     let key = training_key(scenario, cfg, job.method);
     let path = checkpoint::path(&scenario.checkpoints, &key, job.method, job.seed);
@@ -211,8 +314,17 @@ fn obtain(
             fresh: false,
         });
     }
-    let trained = train(scenario, cfg, worlds, job, shards, on_epoch)?;
+    let progress = Progress::path(&path);
+    let training = TrainingJob {
+        scenario,
+        cfg,
+        job,
+        progress: Some(progress.clone()),
+    };
+    let trained = train(&training, worlds, shards, options, on_epoch, say)?;
     trained.checkpoint.save(&path)?;
+    // The final checkpoint holds everything the progress did.
+    let _ = std::fs::remove_file(&progress);
     if let Some(dir) = path.parent() {
         // For people browsing checkpoints/: what this folder was trained with.
         let _ = std::fs::write(dir.join("training.txt"), &key);
@@ -296,8 +408,18 @@ fn epoch_seconds(scenario: &Scenario, cfg: &MazeConfig, worlds: &[World]) -> Res
         method: Method::Amr,
         seed: scenario.seeds.start,
     };
+    let training = TrainingJob {
+        scenario: &probe,
+        cfg,
+        job: &job,
+        progress: None,
+    };
     let started = Instant::now();
-    train(&probe, cfg, worlds, &job, 1, &|| ())?;
+    let options = RunOptions {
+        quiet: true,
+        ..RunOptions::default()
+    };
+    train(&training, worlds, 1, &options, &|| (), &|_| ())?;
     Ok(started.elapsed().as_secs_f64())
 }
 
@@ -325,6 +447,11 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
+    let say = |line: String| match (options.quiet, bar.is_hidden()) {
+        (true, _) => {}
+        (false, true) => eprintln!("{line}"),
+        (false, false) => bar.println(line),
+    };
     let outcomes = run_jobs(&jobs, workers, |job| {
         let trained = obtain(
             scenario,
@@ -334,6 +461,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             options,
             shards,
             &tick,
+            &say,
         )?;
         let wm = &trained.checkpoint.params[arch.memory_weights()];
         let sal = saliency(wm, arch.memory_inputs());
@@ -362,6 +490,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         })
     })?;
     bar.finish_and_clear();
+    if let Some(signal) = options.stop.requested() {
+        // Every job finished training first: the next run loads them all.
+        return Err(Error::Interrupted {
+            signal,
+            saved: vec![format!(
+                "every job's trained policy, in {}",
+                scenario.checkpoints.display()
+            )],
+            resume: options.command.clone(),
+        });
+    }
 
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &arch, &outcomes);
