@@ -12,9 +12,9 @@ mkdir -p "$out"
 cd "$(dirname "$0")/.."
 strip() { grep -v -E '^(elapsed|recording):'; }
 "$bin" run scenarios/grid.toml --out "$out/grid.rrd" | strip > "$out/grid.txt"
-"$bin" results "$out/grid.rrd" > "$out/grid-results.txt"
+"$bin" results "$out/grid.rrd" --format csv > "$out/grid-results.csv"
 "$bin" run scenarios/maze-quick.toml --retrain --checkpoints "$out/checkpoints" \
     --out "$out/maze-quick.rrd" | strip > "$out/maze-quick.txt"
-"$bin" results "$out/maze-quick.rrd" > "$out/maze-quick-results.txt"
+"$bin" results "$out/maze-quick.rrd" --format csv > "$out/maze-quick-results.csv"
 rm -f "$out"/*.rrd
 rm -rf "$out/checkpoints"

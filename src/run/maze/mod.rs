@@ -255,6 +255,8 @@ fn train(
             &options.stop,
         )? {
             Fitted::Done => next = end,
+            // Stopped after the last epoch: the job is done; the run reports the stop.
+            Fitted::Stopped { next: at, .. } if at == tc.epochs => next = at,
             Fitted::Stopped { next: at, signal } => {
                 let saved = save(&observer, &learner, &rng, at)?;
                 let line = match saved {
