@@ -579,3 +579,35 @@ fn sigint_and_sigterm_stop_the_binary_with_saved_progress_and_130_or_143() {
         assert!(!dir.path().join(".s.rrd.partial").exists());
     }
 }
+
+/// The trained paper-config policies that ship in `checkpoints/` load, hold the
+/// configuration key of today's `maze.toml` (so its evaluation-only scenarios find
+/// them) and the parameter count of its network.
+#[test]
+fn shipped_paper_policies_load_and_match_maze_toml() {
+    use amr::run::maze::{architecture, training_key};
+    use amr::train::checkpoint;
+    let s = load("maze.toml");
+    let EnvConfig::Maze(cfg) = &s.env else {
+        panic!("maze.toml is a maze")
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
+    let arch = architecture(&s, cfg);
+    let mut shipped = 0;
+    for &m in &s.train.methods {
+        let key = training_key(&s, cfg, m);
+        for seed in s.seeds.iter() {
+            let path = checkpoint::path(&dir, &key, m, seed);
+            if !path.exists() {
+                continue;
+            }
+            let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(c.key, key, "{}", path.display());
+            assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
+            assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
+            assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
+            shipped += 1;
+        }
+    }
+    assert!(shipped > 0, "no shipped policy under {}", dir.display());
+}

@@ -56,11 +56,11 @@ pub fn on_shards<T: Send>(
 }
 
 /// Consecutive pieces of `buf`, `rows x width` elements each, one per width.
-pub fn split_consecutive<'a, R>(
-    mut buf: &'a mut [R],
+pub fn split_consecutive<R>(
+    mut buf: &mut [R],
     rows: usize,
     widths: impl Iterator<Item = usize>,
-) -> Vec<&'a mut [R]> {
+) -> Vec<&mut [R]> {
     widths
         .map(|width| {
             let (piece, rest) = std::mem::take(&mut buf).split_at_mut(rows * width);

@@ -57,7 +57,7 @@ impl Observer<GridBatch, f32, Categorical> for GridObserver<'_> {
         o.curves[1].push(stats.group_lasso);
         o.curves[2].push(effective_dimension(&sal, self.cutoff) as f64);
         o.curves[3].push(greedy.machine.memory_states() as f64);
-        if epoch % self.saliency_every == 0 || epoch == self.last_epoch {
+        if epoch.is_multiple_of(self.saliency_every) || epoch == self.last_epoch {
             o.saliency_epochs.push(epoch as i64);
             o.saliency_history.push(sal.clone());
         }

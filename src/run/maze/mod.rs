@@ -61,7 +61,7 @@ struct MazeObserver<'a> {
 
 impl MazeObserver<'_> {
     fn samples(&self, epoch: usize) -> bool {
-        epoch % self.scenario.record.sample_every == 0 || epoch == self.last_epoch
+        epoch.is_multiple_of(self.scenario.record.sample_every) || epoch == self.last_epoch
     }
 }
 
@@ -107,7 +107,7 @@ impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for MazeObserver<'_> {
             c.samples.push((epoch as i64, paths));
             env.trace(0);
         }
-        if epoch % self.scenario.record.saliency_every == 0 || epoch == self.last_epoch {
+        if epoch.is_multiple_of(self.scenario.record.saliency_every) || epoch == self.last_epoch {
             c.saliency_epochs.push(epoch as i64);
             c.saliency.push(sal);
         }
@@ -289,6 +289,7 @@ fn train(
 }
 
 /// Loads the job's checkpoint, or trains (and saves) it.
+#[allow(clippy::too_many_arguments)]
 fn obtain(
     scenario: &Scenario,
     cfg: &MazeConfig,
