@@ -92,7 +92,7 @@ impl fmt::Display for Error {
                 saved,
                 resume,
             } => {
-                let name = if *signal == 15 { "SIGTERM" } else { "SIGINT" };
+                let name = crate::train::stop::name(*signal);
                 write!(f, "interrupted by {name}")?;
                 if saved.is_empty() {
                     write!(f, "; nothing to resume from (no job had saved progress)")?;

@@ -71,10 +71,16 @@ impl StopFlag {
     }
 }
 
+/// `SIGINT` or `SIGTERM`.
+pub fn name(signum: i32) -> &'static str {
+    if signum == SIGTERM {
+        "SIGTERM"
+    } else {
+        "SIGINT"
+    }
+}
+
 /// The exit code of a run stopped by `signum`: 130 for SIGINT, 143 for SIGTERM.
 pub fn exit_code(signum: i32) -> u8 {
     (128 + signum) as u8
 }
-
-/// SIGTERM's number (for messages and tests).
-pub const TERM: i32 = SIGTERM;
