@@ -255,7 +255,9 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         rng: &mut impl Rng,
     ) -> Result<EpochStats, NonFinite> {
         let group_lasso = group_lasso::value(self.memory_weights(), self.arch.memory_inputs());
+        // Line 2: N trajectories with actions sampled from the policy.
         self.roll_out(env, Actions::Sample(rng));
+        // Line 3: the gradient of the sampled objective.
         let clock = Instant::now();
         let surrogate = self.surrogate_gradient();
         let backward = clock.elapsed();
