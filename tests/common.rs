@@ -143,3 +143,13 @@ pub fn paper_grid() -> amr::scenario::GridConfig {
         border: amr::scenario::Border::Open,
     }
 }
+
+/// The per-suite results README promises for every maze method and seed (`results/{method}/{suite}/...`).
+pub const MAZE_RESULT_METRICS: [&str; 6] = [
+    "cost",
+    "final_distance",
+    "success",
+    "collisions",
+    "wall_following",
+    "effective_dims",
+];

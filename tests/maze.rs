@@ -367,13 +367,7 @@ fn reduced_maze_amr_pg_shrinks_its_memory_and_still_reaches_the_goal() {
         "new-colours",
         "widened-starts",
     ] {
-        for metric in [
-            "cost",
-            "final_distance",
-            "success",
-            "collisions",
-            "wall_following",
-        ] {
+        for metric in crate::common::MAZE_RESULT_METRICS {
             assert!(
                 series.contains_key(&format!("/results/amr/{suite}/{metric}")),
                 "missing {suite}/{metric}"

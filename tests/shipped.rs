@@ -74,14 +74,7 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                     out.push((format!("/world/{maze}/{run}/robot"), "step"));
                     out.push((format!("/world/{maze}/{run}/rays"), "step"));
                     out.push((format!("/memory/{maze}/{run}/activation"), "static"));
-                    for metric in [
-                        "cost",
-                        "final_distance",
-                        "success",
-                        "collisions",
-                        "wall_following",
-                        "effective_dims",
-                    ] {
+                    for metric in crate::common::MAZE_RESULT_METRICS {
                         out.push((format!("/results/{m}/{}/{metric}", suite.name), "seed"));
                     }
                 }

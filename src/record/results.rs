@@ -98,11 +98,6 @@ fn metric_names(rows: &[ResultRow]) -> Vec<String> {
     names
 }
 
-/// Shortest text that reads back as the same `f64` (NaN and infinities as words).
-fn number(v: f64) -> String {
-    format!("{v}")
-}
-
 /// The rows in `format`.
 pub fn render(rows: &[ResultRow], format: Format) -> String {
     let metrics = metric_names(rows);
@@ -113,7 +108,7 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
             for r in rows {
                 let vals: Vec<String> = metrics
                     .iter()
-                    .map(|m| r.metrics.get(m).map(|&v| number(v)).unwrap_or_default())
+                    .map(|m| r.metrics.get(m).map(|v| v.to_string()).unwrap_or_default())
                     .collect();
                 let _ = writeln!(
                     out,
@@ -135,8 +130,9 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                         format!("\"suite\": \"{}\"", r.suite),
                     ];
                     fields.extend(r.metrics.iter().map(|(k, &v)| {
+                        // `Display` of an f64 is the shortest text that reads back as the same value.
                         let v = if v.is_finite() {
-                            number(v)
+                            v.to_string()
                         } else {
                             "null".into()
                         };
