@@ -32,11 +32,29 @@ fn new_learner<R: Real, H: ActionHead>(
     batch: usize,
     horizon: usize,
 ) -> Learner<R, H> {
+    new_learner_after_end(
+        arch, params, head, lambda, gradient, initial, batch, horizon, false,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn new_learner_after_end<R: Real, H: ActionHead>(
+    arch: Architecture,
+    params: Vec<R>,
+    head: H,
+    lambda: f64,
+    gradient: Gradient,
+    initial: Vec<R>,
+    batch: usize,
+    horizon: usize,
+    logprob_after_end: bool,
+) -> Learner<R, H> {
     Learner::new(
         arch,
         params,
         head,
         LearnerConfig {
+            logprob_after_end,
             learning_rate: 0.1,
             lambda,
             gradient,
@@ -60,10 +78,28 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
     gradient: Gradient,
     seed: u64,
 ) {
+    check_learner_after_end(
+        name, arch, head, env, initial, lambda, gradient, seed, false,
+    );
+}
+
+#[allow(clippy::too_many_arguments)]
+/// [`check_learner`], with the log-probabilities after each episode's end counted or not.
+fn check_learner_after_end<E: Env, H: ActionHead<Action = E::Action>>(
+    name: &str,
+    arch: Architecture,
+    head: H,
+    env: &mut E,
+    initial: Vec<f64>,
+    lambda: f64,
+    gradient: Gradient,
+    seed: u64,
+    after_end: bool,
+) {
     let mut rng = StdRng::seed_from_u64(seed);
     let params = arch.init_params::<f64>(&mut rng);
     let (batch, horizon) = (env.batch(), env.horizon());
-    let mut learner = new_learner(
+    let mut learner = new_learner_after_end(
         arch,
         params.clone(),
         head,
@@ -72,6 +108,7 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
         initial,
         batch,
         horizon,
+        after_end,
     );
     learner.gradient(env, Actions::Sample(&mut rng));
     let actions = learner.rollouts().actions.clone();
@@ -160,6 +197,71 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
         0.5,
         Gradient::FullBptt,
         3,
+    );
+}
+
+/// With `logprob_after_end` the steps after an episode ended count too (the authors'
+/// loss): BPTT must run through those steps, and the gradient still matches finite
+/// differences of that larger objective.
+#[test]
+fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
+    let head = Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    };
+    let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
+    check_learner_after_end(
+        "ELU/tanh cell, full BPTT, log-probabilities after the end",
+        maze_like_arch(),
+        head,
+        &mut env,
+        vec![0.0; 5],
+        0.5,
+        Gradient::FullBptt,
+        3,
+        true,
+    );
+    // The two objectives differ exactly where episodes have ended.
+    let grads: Vec<Vec<f64>> = [false, true]
+        .into_iter()
+        .map(|after_end| {
+            let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
+            let mut rng = StdRng::seed_from_u64(3);
+            let arch = maze_like_arch();
+            let params = arch.init_params::<f64>(&mut rng);
+            let mut l = new_learner_after_end(
+                arch,
+                params,
+                head,
+                0.5,
+                Gradient::FullBptt,
+                vec![0.0; 5],
+                6,
+                5,
+                after_end,
+            );
+            l.gradient(&mut env, Actions::Sample(&mut rng));
+            let r = l.rollouts();
+            let finished = (0..r.live.len()).filter(|&k| !r.live[k]).count();
+            assert!(
+                finished > 0,
+                "the scripted batch has episodes that end early"
+            );
+            let drawn = (0..r.live.len()).filter(|&k| r.policy_acts(k)).count();
+            assert_eq!(
+                drawn,
+                if after_end {
+                    r.live.len()
+                } else {
+                    r.live.len() - finished
+                }
+            );
+            l.grad().to_vec()
+        })
+        .collect();
+    assert_ne!(
+        grads[0], grads[1],
+        "counting the finished steps changes the gradient"
     );
 }
 

@@ -108,6 +108,7 @@ fn differential_drive_kinematics() {
         dt: 0.1,
         turn_gain: 0.2,
         command_limit: 20.0,
+        limits: [-20.0, 20.0],
     };
     let p = d.step(Pose::default(), 0.0);
     assert!(

@@ -1,6 +1,7 @@
 //! One integration-test binary (so rerun and rapier link once), made of modules.
 
 mod analysis;
+mod authors;
 mod common;
 mod fastmath;
 mod gradients;

@@ -3,9 +3,9 @@
 
 use super::physics::{BoxSpec, World};
 use super::robot::{DiffDrive, Pose};
-use super::sensor::{RayReading, RaySensor};
+use super::sensor::{RayReading, Sensor};
 use super::Env;
-use crate::scenario::{MazeConfig, MazeSet, StartConfig, SuiteConfig};
+use crate::scenario::{ContactTiming, MazeConfig, MazeSet, StartConfig, SuiteConfig};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -121,8 +121,9 @@ pub fn draw_starts(start: &StartConfig, count: usize, rng: &mut impl Rng) -> Vec
 pub struct MazeBatch<'w> {
     worlds: &'w [World],
     palette: Vec<[f32; 3]>,
-    sensor: RaySensor,
+    sensor: Sensor,
     drive: DiffDrive,
+    timing: ContactTiming,
     goal: [f32; 2],
     goal_distance: f32,
     radius: f32,
@@ -148,9 +149,8 @@ impl<'w> MazeBatch<'w> {
         palette: Vec<[f32; 3]>,
         starts: Vec<Pose>,
     ) -> Self {
-        let s = &cfg.sensor;
         let r = &cfg.robot;
-        let sensor = RaySensor::new(s.rays, s.fov_deg, s.min_range, s.max_range);
+        let sensor = Sensor::new(&cfg.sensor);
         let n = starts.len();
         let obs_dim = cfg.obs_dim();
         debug_assert_eq!(
@@ -167,7 +167,9 @@ impl<'w> MazeBatch<'w> {
                 dt: r.dt as f32,
                 turn_gain: r.turn_gain as f32,
                 command_limit: r.command_limit as f32,
+                limits: r.command_limits.map(|v| v as f32),
             },
+            timing: cfg.contact_timing,
             goal: [cfg.goal[0] as f32, cfg.goal[1] as f32],
             goal_distance: cfg.goal_distance as f32,
             radius: r.radius as f32,
@@ -225,7 +227,7 @@ impl<'w> MazeBatch<'w> {
     }
 
     /// The sensor.
-    pub fn sensor(&self) -> &RaySensor {
+    pub fn sensor(&self) -> &Sensor {
         &self.sensor
     }
 
@@ -298,18 +300,29 @@ impl Env for MazeBatch<'_> {
     fn step(&mut self, i: usize, u: f64) {
         if self.live[i] {
             let u = self.drive.clip(u);
-            let next = self.drive.step(self.pose[i], u);
+            let before = self.pose[i];
+            let next = self.drive.step(before, u);
             self.pose[i] = next;
-            if self.world(i).disc_touches(next.xy(), self.radius) {
-                // Stopped by the contact: it stays here and keeps its last observation.
+            // The pose the contact and the goal are tested on. Stopped by a contact
+            // or at the goal, the robot stays where it is and keeps its last observation.
+            let tested = match self.timing {
+                ContactTiming::Ours => next,
+                ContactTiming::Authors => before,
+            };
+            if self.world(i).disc_touches(tested.xy(), self.radius) {
                 self.collided[i] = true;
                 self.live[i] = false;
-            } else {
+            } else if self.timing == ContactTiming::Ours {
                 self.sense(i, u);
                 if self.normalised_distance(i) < self.goal_distance {
                     self.reached[i] = true;
                     self.live[i] = false;
                 }
+            } else if self.distance(before) / self.initial_distance[i] < self.goal_distance {
+                self.reached[i] = true;
+                self.live[i] = false;
+            } else {
+                self.sense(i, u);
             }
         }
         self.cost[i] += self.normalised_distance(i) as f64;

@@ -4,6 +4,7 @@
 //! for observations, feeds back one action per episode and step, and reads the
 //! trajectory costs; it knows nothing about the policy.
 
+pub mod camera;
 pub mod grid;
 pub mod maze;
 pub mod physics;

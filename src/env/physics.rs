@@ -28,6 +28,17 @@ pub struct Hit {
     pub surface: usize,
 }
 
+/// What a ray hit, with the surface's outward normal there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaceHit {
+    /// Distance from the ray's origin, in metres.
+    pub distance: f32,
+    /// The surface hit.
+    pub surface: usize,
+    /// Outward unit normal of the surface at the hit.
+    pub normal: [f32; 2],
+}
+
 /// One maze's static geometry.
 pub struct World {
     /// Walls and obstacles as solid colliders, the goal as a sensor collider; each
@@ -80,6 +91,42 @@ impl World {
                     best = Some(Hit {
                         distance: toi,
                         surface: c.user_data as usize,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// The nearest surface facing the ray along `origin + s * dir` with `near <= s <= far`,
+    /// as a renderer with near-plane clipping and back-face culling sees it: the part
+    /// of the ray before `near` is cut away, and a shape that contains the point at
+    /// `near` shows only back faces, so the ray passes through it.
+    pub fn cast_ray_front(
+        &self,
+        origin: [f32; 2],
+        dir: [f32; 2],
+        near: f32,
+        far: f32,
+    ) -> Option<FaceHit> {
+        let start = Vector::new(origin[0] + near * dir[0], origin[1] + near * dir[1]);
+        let ray = Ray::new(start, Vector::new(dir[0], dir[1]));
+        let mut best: Option<FaceHit> = None;
+        for (_, c) in self.colliders.iter() {
+            if c.shape().contains_point(c.position(), start) {
+                continue;
+            }
+            let limit = best.map_or(far - near, |h| h.distance - near);
+            if let Some(hit) = c
+                .shape()
+                .cast_ray_and_get_normal(c.position(), &ray, limit, true)
+            {
+                let distance = near + hit.time_of_impact;
+                if best.is_none_or(|h| distance < h.distance) {
+                    best = Some(FaceHit {
+                        distance,
+                        surface: c.user_data as usize,
+                        normal: [hit.normal.x, hit.normal.y],
                     });
                 }
             }

@@ -33,14 +33,16 @@ pub struct DiffDrive {
     pub dt: f32,
     /// Heading rate per unit of turn command, rad/s.
     pub turn_gain: f32,
-    /// Commands are clipped to `[-limit, limit]`.
+    /// The fed-back previous command is divided by this.
     pub command_limit: f32,
+    /// Commands are clipped to `[lo, hi]` (either may be infinite).
+    pub limits: [f32; 2],
 }
 
 impl DiffDrive {
     /// Clips a turn command to the allowed range.
     pub fn clip(&self, u: f64) -> f32 {
-        (u as f32).clamp(-self.command_limit, self.command_limit)
+        (u as f32).clamp(self.limits[0], self.limits[1])
     }
 
     /// One Euler step: `x += -v sin(theta) dt, y += v cos(theta) dt, theta += gain u dt`,

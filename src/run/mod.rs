@@ -88,6 +88,7 @@ pub fn learner_config(
             Method::Amr => train.lambda,
         },
         gradient: train.gradient,
+        logprob_after_end: train.logprob_after_end,
     }
 }
 

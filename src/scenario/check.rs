@@ -2,10 +2,10 @@
 //! every default filled from [`Defaults`] and every value checked, with a message that
 //! names the file, the key and what is allowed.
 
-use super::raw::{RawAnalysis, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
+use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
-    AnalysisConfig, Border, EnvConfig, GridConfig, Method, Mode, PolicyConfig, RecordConfig,
-    Scenario, Seeds, TrainConfig,
+    AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, GridConfig, Method, Mode,
+    PolicyConfig, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -143,11 +143,13 @@ impl Checker<'_> {
             count: self.at_least("seeds", count, 1)? as u64,
         };
         let record = self.record(raw.record, &raw.name, &d)?;
+        let evaluate = self.evaluate(raw.evaluate, &env)?;
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
             train: self.train(raw.train, &d)?,
             analysis: self.analysis(raw.analysis)?,
             record,
+            evaluate,
             name: raw.name,
             description: raw.description,
             source: self.path.to_owned(),
@@ -219,7 +221,29 @@ impl Checker<'_> {
             gradient: t.gradient.unwrap_or(Defaults::GRADIENT),
             methods,
             checkpoint_every: t.checkpoint_every.unwrap_or(d.checkpoint_every),
+            logprob_after_end: t.logprob_after_end.unwrap_or(false),
         })
+    }
+
+    fn evaluate(&self, e: Option<RawEvaluate>, env: &EnvConfig) -> Result<EvaluateConfig> {
+        let e =
+            match (e, env) {
+                (None, _) => RawEvaluate::default(),
+                (Some(_), EnvConfig::Grid(_)) => return self.fail(
+                    "evaluate",
+                    "exists only for [maze] scenarios (the grid reads its greedy Moore machine)",
+                ),
+                (Some(e), EnvConfig::Maze(_)) => e,
+            };
+        let actions = e.actions.unwrap_or(EvalActions::Greedy);
+        let samples = self.at_least("evaluate.samples", e.samples.unwrap_or(1), 1)?;
+        if actions == EvalActions::Greedy && samples != 1 {
+            return self.fail(
+                "evaluate.samples",
+                format!("greedy actions give the same episode every time: use 1, or actions = \"sampled\" (got {samples})"),
+            );
+        }
+        Ok(EvaluateConfig { actions, samples })
     }
 
     fn analysis(&self, a: RawAnalysis) -> Result<AnalysisConfig> {

@@ -71,10 +71,58 @@ pub struct RobotConfig {
     pub dt: f64,
     /// Heading rate per unit of turn command, rad/s.
     pub turn_gain: f64,
-    /// The turn command is clipped to `[-limit, limit]`.
+    /// The turn command is clipped to `[-limit, limit]` (unless `command_limits` says
+    /// otherwise); the fed-back previous command is divided by it.
     pub command_limit: f64,
     /// Turn command mean = `mean_scale` x network output.
     pub mean_scale: f64,
+    /// The clip `[lo, hi]` applied to the sampled command; what is clipped is what
+    /// the robot executes and what it is fed back. Default `[-limit, limit]`; the
+    /// authors' code applies only the upper limit (`[-inf, 20]`).
+    pub command_limits: [f64; 2],
+}
+
+/// How the RGB-D observation is formed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorModel {
+    /// Evenly spaced rays, linear depth `clamp(d, min, max) / max`, flat colours,
+    /// black where nothing is in range.
+    Rays,
+    /// One pixel row of a pinhole camera as pybullet's TinyRenderer draws it: pixel
+    /// column angles, planar depth cut at the near and far planes, the depth-buffer
+    /// value, shaded colours, the ground and the white clear colour.
+    Camera,
+}
+
+/// Where a rasteriser samples a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PixelSample {
+    /// At its integer corner, `ndc = 2k / w - 1` (TinyRenderer's rasteriser).
+    Corner,
+    /// At its centre, `ndc = (2k + 1) / w - 1` (OpenGL's convention).
+    Centre,
+}
+
+/// The camera of `model = "camera"`: a `columns x image_rows` image with a square
+/// field of view `fov_deg`, near plane `min_range`, far plane `max_range`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraConfig {
+    /// Height of the camera above the ground, metres.
+    pub height: f64,
+    /// Rows of the rendered image.
+    pub image_rows: usize,
+    /// The image row that is observed (0 = top).
+    pub row: usize,
+    /// Where pixels are sampled.
+    pub pixel_sample: PixelSample,
+    /// Direction towards the light, world frame `[x, y, z]` (z up); normalised on use.
+    pub light: [f64; 3],
+    /// Ambient, diffuse and specular coefficients of the renderer's shading.
+    pub shading: [f64; 3],
+    /// Colour of the ground plane.
+    pub ground_color: Color,
 }
 
 /// The RGB-D ray array.
@@ -88,6 +136,21 @@ pub struct SensorConfig {
     pub min_range: f64,
     /// Farthest depth in metres: beyond it a ray sees nothing.
     pub max_range: f64,
+    /// Ray fan or camera row.
+    pub model: SensorModel,
+    /// The camera, for `model = "camera"`.
+    pub camera: CameraConfig,
+}
+
+/// When contacts and the goal are tested within a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactTiming {
+    /// On the pose the step reaches: the robot stops at the first touching pose.
+    Ours,
+    /// On the pose the step starts from (the authors' collision sphere lags one
+    /// step): the robot stops one step after the first touching (or goal) pose.
+    Authors,
 }
 
 /// The continuous maze (paper section 5.2).
@@ -119,6 +182,8 @@ pub struct MazeConfig {
     pub robot: RobotConfig,
     /// Sensor.
     pub sensor: SensorConfig,
+    /// When contacts and the goal are tested.
+    pub contact_timing: ContactTiming,
 }
 
 impl MazeConfig {
@@ -188,6 +253,7 @@ pub(super) struct RawRobot {
     turn_gain: Option<f64>,
     command_limit: Option<f64>,
     mean_scale: Option<f64>,
+    command_limits: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize, Default)]
@@ -197,6 +263,21 @@ pub(super) struct RawSensor {
     fov_deg: Option<f64>,
     min_range: Option<f64>,
     max_range: Option<f64>,
+    model: Option<SensorModel>,
+    #[serde(default)]
+    camera: RawCamera,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCamera {
+    height: Option<f64>,
+    image_rows: Option<usize>,
+    row: Option<usize>,
+    pixel_sample: Option<PixelSample>,
+    light: Option<[f64; 3]>,
+    shading: Option<[f64; 3]>,
+    ground_color: Option<Color>,
 }
 
 #[derive(Deserialize)]
@@ -217,6 +298,7 @@ pub(super) struct RawMaze {
     robot: RawRobot,
     #[serde(default)]
     sensor: RawSensor,
+    contact_timing: Option<ContactTiming>,
 }
 
 #[derive(Deserialize)]
@@ -343,6 +425,20 @@ impl Checker<'_> {
             command_limit: self
                 .positive("maze.robot.command_limit", r.command_limit.unwrap_or(20.0))?,
             mean_scale: self.positive("maze.robot.mean_scale", r.mean_scale.unwrap_or(20.0))?,
+            command_limits: [0.0; 2],
+        };
+        let limits = r
+            .command_limits
+            .unwrap_or([-robot.command_limit, robot.command_limit]);
+        if limits[0].is_nan() || limits[1].is_nan() || !(limits[0] < 0.0 && limits[1] > 0.0) {
+            return self.fail(
+                "maze.robot.command_limits",
+                format!("must be [lo, hi] with lo < 0 < hi (-inf and inf allowed), got {limits:?}"),
+            );
+        }
+        let robot = RobotConfig {
+            command_limits: limits,
+            ..robot
         };
         let s = m.sensor;
         let sensor = SensorConfig {
@@ -350,6 +446,8 @@ impl Checker<'_> {
             fov_deg: self.positive("maze.sensor.fov_deg", s.fov_deg.unwrap_or(90.0))?,
             min_range: self.non_negative("maze.sensor.min_range", s.min_range.unwrap_or(0.3))?,
             max_range: self.positive("maze.sensor.max_range", s.max_range.unwrap_or(3.0))?,
+            model: s.model.unwrap_or(SensorModel::Rays),
+            camera: self.camera(s.camera)?,
         };
         if sensor.fov_deg >= 360.0 {
             return self.fail(
@@ -426,6 +524,47 @@ impl Checker<'_> {
             start,
             robot,
             sensor,
+            contact_timing: m.contact_timing.unwrap_or(ContactTiming::Ours),
+        })
+    }
+
+    /// The camera's settings; the defaults are the authors' (`Robot.py`, `Husky.sensor`
+    /// with `w = 17, h = 15`) and TinyRenderer's lighting.
+    fn camera(&self, c: RawCamera) -> Result<CameraConfig> {
+        let image_rows = self.at_least(
+            "maze.sensor.camera.image_rows",
+            c.image_rows.unwrap_or(15),
+            1,
+        )?;
+        let row = c.row.unwrap_or(8);
+        if row >= image_rows {
+            return self.fail(
+                "maze.sensor.camera.row",
+                format!("must be below image_rows = {image_rows}, got {row}"),
+            );
+        }
+        let light = c.light.unwrap_or([-50.0, 30.0, 100.0]);
+        if !light.iter().all(|v| v.is_finite()) || light.iter().all(|v| *v == 0.0) {
+            return self.fail(
+                "maze.sensor.camera.light",
+                format!("must be a finite, non-zero direction, got {light:?}"),
+            );
+        }
+        let shading = c.shading.unwrap_or([0.6, 0.35, 0.05]);
+        for (i, v) in shading.iter().enumerate() {
+            self.non_negative(&format!("maze.sensor.camera.shading[{i}]"), *v)?;
+        }
+        Ok(CameraConfig {
+            height: self.positive("maze.sensor.camera.height", c.height.unwrap_or(0.5))?,
+            image_rows,
+            row,
+            pixel_sample: c.pixel_sample.unwrap_or(PixelSample::Corner),
+            light,
+            shading,
+            ground_color: self.color(
+                "maze.sensor.camera.ground_color",
+                c.ground_color.unwrap_or([1.0, 1.0, 1.0]),
+            )?,
         })
     }
 

@@ -9,8 +9,8 @@ mod raw;
 pub use files::{load, parse};
 
 pub use maze::{
-    MazeConfig, MazeSet, ObstacleConfig, Range, RobotConfig, SensorConfig, StartConfig,
-    SuiteConfig, WallConfig,
+    CameraConfig, ContactTiming, MazeConfig, MazeSet, ObstacleConfig, PixelSample, Range,
+    RobotConfig, SensorConfig, SensorModel, StartConfig, SuiteConfig, WallConfig,
 };
 
 use crate::policy::Gradient;
@@ -124,6 +124,8 @@ pub enum Border {
 }
 
 /// The environment a scenario runs in.
+// One value per scenario, read by reference: the maze variant's size costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum EnvConfig {
     /// Discrete navigation.
@@ -170,6 +172,29 @@ pub struct TrainConfig {
     pub methods: Vec<Method>,
     /// Epochs between two saves of a job's progress (maze; 0: never).
     pub checkpoint_every: usize,
+    /// Whether the policy keeps sampling after an episode ended (at the goal or in a
+    /// contact) and those steps' log-probabilities count in the update, as in the
+    /// authors' loss; by default only the steps the episode was running count.
+    pub logprob_after_end: bool,
+}
+
+/// How evaluation chooses actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvalActions {
+    /// The distribution's mode (the maze's mean command).
+    Greedy,
+    /// Drawn from the policy, as the authors' `test_policy.py` does.
+    Sampled,
+}
+
+/// How trained maze policies are evaluated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvaluateConfig {
+    /// Greedy or sampled actions.
+    pub actions: EvalActions,
+    /// Episodes per maze of a suite (sampled actions; greedy runs one).
+    pub samples: usize,
 }
 
 /// Analysis settings.
@@ -236,4 +261,6 @@ pub struct Scenario {
     pub analysis: AnalysisConfig,
     /// Recording.
     pub record: RecordConfig,
+    /// Evaluation (maze).
+    pub evaluate: EvaluateConfig,
 }

@@ -2,7 +2,7 @@
 //! keys rejected by serde (its message names the key and the allowed ones).
 
 use super::maze::{RawMaze, RawSuite};
-use super::{Border, Method, Mode};
+use super::{Border, EvalActions, Method, Mode};
 use crate::policy::Gradient;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -34,6 +34,8 @@ pub(super) struct RawScenario {
     pub(super) analysis: RawAnalysis,
     #[serde(default)]
     pub(super) record: RawRecord,
+    #[serde(default)]
+    pub(super) evaluate: Option<RawEvaluate>,
 }
 
 #[derive(Deserialize)]
@@ -67,6 +69,14 @@ pub(super) struct RawTrain {
     pub(super) gradient: Option<Gradient>,
     pub(super) methods: Option<Vec<Method>>,
     pub(super) checkpoint_every: Option<usize>,
+    pub(super) logprob_after_end: Option<bool>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawEvaluate {
+    pub(super) actions: Option<EvalActions>,
+    pub(super) samples: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]

@@ -26,6 +26,9 @@ pub struct LearnerConfig {
     pub lambda: f64,
     /// How far the gradient flows back in time.
     pub gradient: Gradient,
+    /// The policy keeps sampling after an episode ended and every step's
+    /// log-probability counts (the authors' loss); otherwise only running steps count.
+    pub logprob_after_end: bool,
 }
 
 /// The quantity that became NaN or infinite, which stops training.
@@ -130,7 +133,10 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         assert_eq!(head.dim(), arch.head_dim());
         let batch_memory = initial_memory.repeat(batch);
         let mut tape = Tape::new(&arch, batch, horizon);
-        tape.set_skip_finished(&arch, true);
+        // Steps after an episode ended matter only when their log-probabilities count.
+        tape.set_skip_finished(&arch, !config.logprob_after_end);
+        let mut rollouts = Rollouts::new(batch, horizon, arch.obs_dim);
+        rollouts.policy_after_end = config.logprob_after_end;
         Learner {
             adam: Adam::new(arch.num_params, config.learning_rate),
             tape,
@@ -138,7 +144,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             grad: vec![R::ZERO; arch.num_params],
             head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
             advantages: vec![0.0; batch],
-            rollouts: Rollouts::new(batch, horizon, arch.obs_dim),
+            rollouts,
             batch_memory,
             arch,
             params,
@@ -297,7 +303,8 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
 /// Fills the head gradient (`steps x batch x head_dim`) with `d/dz` of
 /// `mean_n sum_t live * log pi(u_t^n | z_t^n) * C_hat_n` and returns that surrogate loss.
 /// Forced actions (after the goal or a collision) were not drawn from the policy and
-/// contribute nothing.
+/// contribute nothing, unless the policy kept sampling after the end
+/// ([`Rollouts::policy_after_end`]): then every step counts.
 pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
     arch: &Architecture,
     head: &H,
@@ -316,7 +323,7 @@ pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
         g.iter_mut().for_each(|v| *v = R::ZERO);
         for i in 0..b {
             let idx = t * b + i;
-            if !rollouts.live[idx] || advantages[i] == 0.0 {
+            if !rollouts.policy_acts(idx) || advantages[i] == 0.0 {
                 continue;
             }
             let zi = &z[i * hd..(i + 1) * hd];

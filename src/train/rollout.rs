@@ -31,6 +31,9 @@ pub struct Rollouts<A, R> {
     pub costs: Vec<f64>,
     /// Whether each episode ended at the goal.
     pub at_goal: Vec<bool>,
+    /// Whether the policy keeps drawing actions after an episode ended (the
+    /// environment ignores them; the update may count their log-probabilities).
+    pub policy_after_end: bool,
     /// Time spent in the environment (reset, observe, step) during the last rollout.
     pub simulate_time: Duration,
     /// Time spent in the network's forward pass and action sampling during the last rollout.
@@ -49,11 +52,19 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             live: vec![false; batch * horizon],
             costs: vec![0.0; batch],
             at_goal: vec![false; batch],
+            policy_after_end: false,
             simulate_time: Duration::ZERO,
             forward_time: Duration::ZERO,
             obs: vec![0.0; batch * obs_dim],
             obs_r: vec![R::ZERO; batch * obs_dim],
         }
+    }
+}
+
+impl<A, R> Rollouts<A, R> {
+    /// Whether the action at `k = t * batch + n` was the policy's own draw.
+    pub fn policy_acts(&self, k: usize) -> bool {
+        self.live[k] || self.policy_after_end
     }
 }
 
@@ -109,7 +120,7 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         for i in 0..n {
             let z = tape.head_row(arch, t, i);
             let k = t * n + i;
-            let u = if !out.live[k] {
+            let u = if !out.policy_acts(k) {
                 E::Action::default()
             } else {
                 match &mut actions {

@@ -1,6 +1,7 @@
 //! Evaluating a trained maze policy on a suite: the greedy policy (mean command) once
-//! in every maze of the suite's set, each path classified, the first few episodes
-//! kept step by step for the recording.
+//! in every maze of the suite's set, or `[evaluate] samples` episodes per maze with
+//! sampled commands; each path classified, the first few episodes kept step by step
+//! for the recording.
 
 use super::outcome::{Episode, EpisodeDetail, SuiteRun};
 use crate::analysis::paths::{classify, PathRule};
@@ -11,7 +12,7 @@ use crate::env::sensor::RayReading;
 use crate::env::Env;
 use crate::policy::paper::maze_head;
 use crate::policy::{Architecture, Tape};
-use crate::scenario::{MazeConfig, Scenario, SuiteConfig};
+use crate::scenario::{EvalActions, MazeConfig, Scenario, SuiteConfig};
 use crate::train::checkpoint;
 use crate::train::{rollout, Actions, Rollouts};
 use rand::rngs::StdRng;
@@ -24,7 +25,15 @@ fn suite_starts(cfg: &MazeConfig, suite: &SuiteConfig, count: usize) -> Vec<Pose
     draw_starts(start, count, &mut rng)
 }
 
-/// Runs the greedy policy (mean command) once in every maze of the suite.
+/// The seed of the commands sampled when seed `seed`'s policy is evaluated on a
+/// suite: fixed by the suite, the maze seed and the training seed, so an evaluation
+/// repeats exactly and does not depend on the other jobs of the run.
+pub fn sampling_seed(cfg: &MazeConfig, suite: &SuiteConfig, seed: u64) -> u64 {
+    checkpoint::stable_hash(&format!("evaluate {} {} {seed}", suite.name, cfg.maze_seed))
+}
+
+/// Runs the policy of training seed `seed` in every maze of the suite: greedily
+/// (mean command) once, or `[evaluate] samples` times with sampled commands.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     scenario: &Scenario,
@@ -34,8 +43,9 @@ pub fn evaluate(
     arch: &Architecture,
     params: &[f32],
     detailed: usize,
+    seed: u64,
 ) -> SuiteRun {
-    let n = worlds.len();
+    let n = worlds.len() * scenario.evaluate.samples;
     let mut env = MazeBatch::new(
         cfg,
         worlds,
@@ -47,6 +57,11 @@ pub fn evaluate(
     let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
     let k = detailed.min(n);
     let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];
+    let mut rng = StdRng::seed_from_u64(sampling_seed(cfg, suite, seed));
+    let actions = match scenario.evaluate.actions {
+        EvalActions::Greedy => Actions::<StdRng, f64>::Greedy,
+        EvalActions::Sampled => Actions::Sample(&mut rng),
+    };
     rollout(
         &mut env,
         &maze_head(cfg.robot.mean_scale),
@@ -54,7 +69,7 @@ pub fn evaluate(
         params,
         &mut tape,
         &vec![0.0; n * arch.memory_dim],
-        Actions::<StdRng, f64>::Greedy,
+        actions,
         &mut out,
         |_, e| {
             for (i, r) in rays.iter_mut().enumerate() {

@@ -2,10 +2,12 @@
 //! checkpoints), evaluate every suite, classify the paths, print Table 1, record.
 
 pub mod evaluate;
+mod key;
 pub mod outcome;
 pub mod record;
 pub mod report;
 
+pub use key::training_key;
 pub use outcome::{JobOutcome, Trained, CURVES};
 
 use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
@@ -30,21 +32,6 @@ pub fn architecture(scenario: &Scenario, cfg: &MazeConfig) -> Architecture {
         cfg.obs_dim(),
         &scenario.policy.hidden,
         scenario.policy.memory_dim,
-    )
-}
-
-/// Everything that decides what training produces for one method; its hash names the
-/// checkpoint folder, so any change to it trains anew. The version counts changes to
-/// the trainer's numerics (v2: vectorised tanh/ELU and whole-batch weight gradients).
-/// The text is built from the configuration's `Debug` form: renaming a field or a
-/// type of `MazeConfig` or `PolicyConfig` orphans every saved policy, which the test
-/// of the shipped checkpoints reports.
-pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
-    let t = &scenario.train;
-    let lambda = learner_config(t, method).lambda;
-    format!(
-        "amr maze training v2\nmaze: {cfg:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
-        scenario.policy, t.epochs, t.rollouts, t.learning_rate, t.gradient
     )
 }
 
@@ -481,6 +468,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                     &arch,
                     &trained.checkpoint.params,
                     scenario.record.episodes,
+                    job.seed,
                 )
             })
             .collect();

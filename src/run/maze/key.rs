@@ -1,0 +1,119 @@
+//! The training key: the text whose hash names a maze job's checkpoint folder.
+//!
+//! Its first lines are frozen: they print the settings that existed when version 2
+//! of the trainer was cut, in the `Debug` form of the structs of that time (mirrored
+//! here, so the real configuration types may grow). A setting added since adds a
+//! line only when it differs from its default, so every policy trained before it
+//! existed keeps its key, and a run with the new setting trains anew.
+
+use crate::run::learner_config;
+use crate::scenario::{
+    ContactTiming, MazeConfig, Method, ObstacleConfig, Scenario, SensorModel, StartConfig,
+    WallConfig,
+};
+
+/// The configuration structs of trainer version 2, field for field; only their
+/// `Debug` output matters, so the names must not change.
+mod v2 {
+    use super::{ObstacleConfig, StartConfig, WallConfig};
+
+    #[allow(dead_code)]
+    #[derive(Debug)]
+    pub(super) struct MazeConfig<'a> {
+        pub horizon: usize,
+        pub training_mazes: usize,
+        pub test_mazes: usize,
+        pub maze_seed: u64,
+        pub walls: &'a [WallConfig],
+        pub obstacles: &'a [ObstacleConfig],
+        pub goal: [f64; 2],
+        pub goal_radius: f64,
+        pub goal_color: [f64; 3],
+        pub goal_distance: f64,
+        pub start: &'a StartConfig,
+        pub robot: RobotConfig,
+        pub sensor: SensorConfig,
+    }
+
+    #[allow(dead_code)]
+    #[derive(Debug)]
+    pub(super) struct RobotConfig {
+        pub radius: f64,
+        pub speed: f64,
+        pub dt: f64,
+        pub turn_gain: f64,
+        pub command_limit: f64,
+        pub mean_scale: f64,
+    }
+
+    #[allow(dead_code)]
+    #[derive(Debug)]
+    pub(super) struct SensorConfig {
+        pub rays: usize,
+        pub fov_deg: f64,
+        pub min_range: f64,
+        pub max_range: f64,
+    }
+}
+
+fn frozen(cfg: &MazeConfig) -> v2::MazeConfig<'_> {
+    let (r, s) = (&cfg.robot, &cfg.sensor);
+    v2::MazeConfig {
+        horizon: cfg.horizon,
+        training_mazes: cfg.training_mazes,
+        test_mazes: cfg.test_mazes,
+        maze_seed: cfg.maze_seed,
+        walls: &cfg.walls,
+        obstacles: &cfg.obstacles,
+        goal: cfg.goal,
+        goal_radius: cfg.goal_radius,
+        goal_color: cfg.goal_color,
+        goal_distance: cfg.goal_distance,
+        start: &cfg.start,
+        robot: v2::RobotConfig {
+            radius: r.radius,
+            speed: r.speed,
+            dt: r.dt,
+            turn_gain: r.turn_gain,
+            command_limit: r.command_limit,
+            mean_scale: r.mean_scale,
+        },
+        sensor: v2::SensorConfig {
+            rays: s.rays,
+            fov_deg: s.fov_deg,
+            min_range: s.min_range,
+            max_range: s.max_range,
+        },
+    }
+}
+
+/// Everything that decides what training produces for one method; its hash names the
+/// checkpoint folder, so any change to it trains anew. The version counts changes to
+/// the trainer's numerics (v2: vectorised tanh/ELU and whole-batch weight gradients).
+pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> String {
+    let t = &scenario.train;
+    let lambda = learner_config(t, method).lambda;
+    let mut key = format!(
+        "amr maze training v2\nmaze: {:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
+        frozen(cfg),
+        scenario.policy,
+        t.epochs,
+        t.rollouts,
+        t.learning_rate,
+        t.gradient
+    );
+    let limit = cfg.robot.command_limit;
+    if cfg.robot.command_limits != [-limit, limit] {
+        key += &format!("\ncommand_limits {:?}", cfg.robot.command_limits);
+    }
+    if cfg.sensor.model == SensorModel::Camera {
+        key += &format!("\nsensor camera {:?}", cfg.sensor.camera);
+    }
+    if cfg.contact_timing != ContactTiming::Ours {
+        key += &format!("\ncontact_timing {:?}", cfg.contact_timing);
+    }
+    if t.logprob_after_end {
+        key += "\nlogprob_after_end";
+    }
+    key
+}
