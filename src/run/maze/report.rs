@@ -7,7 +7,7 @@ use crate::analysis::stats::mean_std;
 use crate::policy::Architecture;
 use crate::run::of_method;
 use crate::run::summary::header;
-use crate::scenario::{Method, Scenario};
+use crate::scenario::{EvalActions, Method, Scenario};
 use std::fmt::Write;
 use std::time::Duration;
 
@@ -37,9 +37,16 @@ pub const PAPER_TABLE1: [(&str, [&str; 4]); 4] = [
 pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
     let seeds = scenario.seeds.count;
+    let policy = match scenario.evaluate.actions {
+        EvalActions::Greedy => "greedy policy".to_owned(),
+        EvalActions::Sampled => format!(
+            "sampled actions, {} episode(s) per maze",
+            scenario.evaluate.samples
+        ),
+    };
     let _ = writeln!(
         t,
-        "Table 1 (mean ± std over all episodes of {seeds} seed(s); greedy policy; gradient {})",
+        "Table 1 (mean ± std over all episodes of {seeds} seed(s); {policy}; gradient {})",
         scenario.train.gradient
     );
     let _ = writeln!(
