@@ -7,7 +7,7 @@ use crate::analysis::stats::mean_std;
 use crate::policy::Architecture;
 use crate::run::of_method;
 use crate::run::summary::header;
-use crate::scenario::{EvalActions, Method, Scenario};
+use crate::scenario::{ContactTiming, EnvConfig, EvalActions, Method, Scenario, SensorModel};
 use std::fmt::Write;
 use std::time::Duration;
 
@@ -30,6 +30,42 @@ pub const PAPER_TABLE1: [(&str, [&str; 4]); 4] = [
         ["51.03 ± 4.24", "0.53 ± 0.12", "43.35 ± 3.38", "0.21 ± 0.14"],
     ),
 ];
+
+/// The settings of the authors' code that this scenario switches on (empty for ours),
+/// so a recording says what produced it.
+pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    if cfg.sensor.model == SensorModel::Camera {
+        let c = &cfg.sensor.camera;
+        out.push(format!(
+            "camera-row sensor (row {} of {}, {} m up, pixel {:?})",
+            c.row, c.image_rows, c.height, c.pixel_sample
+        ));
+    }
+    let limit = cfg.robot.command_limit;
+    if cfg.robot.command_limits != [-limit, limit] {
+        out.push(format!(
+            "turn commands clipped to {:?}",
+            cfg.robot.command_limits
+        ));
+    }
+    if cfg.contact_timing == ContactTiming::Authors {
+        out.push("contact and goal tested on the pose a step behind".into());
+    }
+    if scenario.train.logprob_after_end {
+        out.push("log-probabilities after the end count".into());
+    }
+    if scenario.evaluate.actions == EvalActions::Sampled {
+        out.push(format!(
+            "evaluation samples actions ({} episode(s) per maze)",
+            scenario.evaluate.samples
+        ));
+    }
+    out
+}
 
 /// Table 1 as text: per suite and method, cost and final distance (mean ± std over
 /// every episode of every seed), success rate, collisions, path classes; the paper's
@@ -111,6 +147,10 @@ pub fn markdown(
         verdicts,
         "(5 seeds) PG diagonal in 4/5, AMR-PG wall-following in 5/5 with at most 4 of 300 dims",
     );
+    let choices = settings_beyond_ours(scenario);
+    if !choices.is_empty() {
+        let _ = writeln!(md, "Differs from our defaults: {}.\n", choices.join("; "));
+    }
     let _ = writeln!(md, "```\n{table}```\n");
     for o in outcomes {
         let c = &o.trained.checkpoint;
