@@ -270,3 +270,59 @@ fn authors_contact_and_goal_timing_stop_one_step_later() {
     assert!(goal && steps == 41);
     close(y, 8.25, 1e-4, "authors: one step further");
 }
+
+/// A grid learner (paper network, one-step gradient) from the one-hot start or zero.
+fn grid_learner(
+    horizon: usize,
+    start: Vec<f64>,
+    zero_first_memory: bool,
+    params: Vec<f64>,
+) -> amr::train::Learner<f64, amr::policy::Categorical> {
+    let arch = amr::policy::paper::grid_network(5, 10, 100.0, 5);
+    amr::train::Learner::new(
+        arch,
+        params,
+        amr::policy::Categorical { n: 5 },
+        amr::train::LearnerConfig {
+            learning_rate: 0.1,
+            lambda: 0.1,
+            gradient: amr::policy::Gradient::OneStep,
+            logprob_after_end: false,
+            zero_first_memory,
+        },
+        start,
+        16,
+        horizon,
+    )
+}
+
+#[test]
+fn authors_grid_update_evaluates_step_0_from_a_zero_memory() {
+    use amr::env::GridBatch;
+    use amr::train::Actions;
+    use rand::rngs::StdRng;
+    use rand::SeedableRng;
+    let grid = amr::scenario::GridConfig {
+        horizon: 1,
+        ..crate::common::paper_grid()
+    };
+    let arch = amr::policy::paper::grid_network(5, 10, 100.0, 5);
+    let mut rng = StdRng::seed_from_u64(11);
+    let params = arch.init_params::<f64>(&mut rng);
+    let one_hot: Vec<f64> = (0..10).map(|k| if k == 0 { 1.0 } else { 0.0 }).collect();
+    let mut env = GridBatch::new(&grid, 16);
+    // The authors' update: roll out from the one-hot start, evaluate step 0 from zero.
+    let mut authors = grid_learner(1, one_hot.clone(), true, params.clone());
+    authors.gradient(&mut env, Actions::Sample(&mut rng));
+    let actions = authors.rollouts().actions.clone();
+    // With one step, that is exactly the update of a rollout that started from zero
+    // and took the same actions.
+    let mut from_zero = grid_learner(1, vec![0.0; 10], false, params.clone());
+    from_zero.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
+    assert_eq!(authors.rollouts().costs, from_zero.rollouts().costs);
+    assert_eq!(authors.grad(), from_zero.grad());
+    // And not the update of the one-hot start.
+    let mut ours = grid_learner(1, one_hot, false, params);
+    ours.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
+    assert_ne!(authors.grad(), ours.grad());
+}

@@ -55,6 +55,7 @@ fn new_learner_after_end<R: Real, H: ActionHead>(
         head,
         LearnerConfig {
             logprob_after_end,
+            zero_first_memory: false,
             learning_rate: 0.1,
             lambda,
             gradient,

@@ -4,8 +4,8 @@
 
 use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
-    AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, GridConfig, Method, Mode,
-    PolicyConfig, RecordConfig, Scenario, Seeds, TrainConfig,
+    AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, GridConfig,
+    Method, Mode, PolicyConfig, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -146,7 +146,7 @@ impl Checker<'_> {
         let evaluate = self.evaluate(raw.evaluate, &env)?;
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
-            train: self.train(raw.train, &d)?,
+            train: self.train(raw.train, &d, &env)?,
             analysis: self.analysis(raw.analysis)?,
             record,
             evaluate,
@@ -192,7 +192,23 @@ impl Checker<'_> {
         })
     }
 
-    fn train(&self, t: RawTrain, d: &Defaults) -> Result<TrainConfig> {
+    fn train(&self, t: RawTrain, d: &Defaults, env: &EnvConfig) -> Result<TrainConfig> {
+        let gradient = t.gradient.unwrap_or(Defaults::GRADIENT);
+        let update_first_memory = t.update_first_memory.unwrap_or(FirstMemory::Rollout);
+        if update_first_memory == FirstMemory::Zero {
+            if matches!(env, EnvConfig::Maze(_)) {
+                return self.fail(
+                    "train.update_first_memory",
+                    "the maze's rollouts already start from a zero memory; the key is for [grid]",
+                );
+            }
+            if gradient != Gradient::OneStep {
+                return self.fail(
+                    "train.update_first_memory",
+                    "\"zero\" needs train.gradient = \"one-step\": with full BPTT, step 1's recorded memory no longer comes from the step 0 the gradient flows into",
+                );
+            }
+        }
         if t.checkpoint_every.is_some() && d.checkpoint_every == 0 {
             return self.fail(
                 "train.checkpoint_every",
@@ -218,10 +234,11 @@ impl Checker<'_> {
                 t.learning_rate.unwrap_or(d.learning_rate),
             )?,
             lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
-            gradient: t.gradient.unwrap_or(Defaults::GRADIENT),
+            gradient,
             methods,
             checkpoint_every: t.checkpoint_every.unwrap_or(d.checkpoint_every),
             logprob_after_end: t.logprob_after_end.unwrap_or(false),
+            update_first_memory,
         })
     }
 

@@ -176,6 +176,18 @@ pub struct TrainConfig {
     /// contact) and those steps' log-probabilities count in the update, as in the
     /// authors' loss; by default only the steps the episode was running count.
     pub logprob_after_end: bool,
+    /// The `m_{-1}` the update evaluates step 0 with (grid).
+    pub update_first_memory: FirstMemory,
+}
+
+/// The memory before step 0 as the update sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FirstMemory {
+    /// The one the rollout started from (the grid's one-hot start state).
+    Rollout,
+    /// Zero, as the authors' grid update (`train_Discrete.py`) evaluates it.
+    Zero,
 }
 
 /// How evaluation chooses actions.

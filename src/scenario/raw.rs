@@ -2,7 +2,7 @@
 //! keys rejected by serde (its message names the key and the allowed ones).
 
 use super::maze::{RawMaze, RawSuite};
-use super::{Border, EvalActions, Method, Mode};
+use super::{Border, EvalActions, FirstMemory, Method, Mode};
 use crate::policy::Gradient;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -70,6 +70,7 @@ pub(super) struct RawTrain {
     pub(super) methods: Option<Vec<Method>>,
     pub(super) checkpoint_every: Option<usize>,
     pub(super) logprob_after_end: Option<bool>,
+    pub(super) update_first_memory: Option<FirstMemory>,
 }
 
 #[derive(Deserialize, Default)]

@@ -29,6 +29,9 @@ pub struct LearnerConfig {
     /// The policy keeps sampling after an episode ended and every step's
     /// log-probability counts (the authors' loss); otherwise only running steps count.
     pub logprob_after_end: bool,
+    /// The update evaluates step 0 from a zero memory instead of the rollout's
+    /// initial memory (the authors' grid update; meaningful with the one-step gradient).
+    pub zero_first_memory: bool,
 }
 
 /// The quantity that became NaN or infinite, which stops training.
@@ -214,6 +217,10 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     /// normalised-cost baseline, by BPTT, plus lambda times the gradient of the
     /// group-LASSO penalty, left in [`Learner::grad`]. Returns the surrogate loss.
     pub fn surrogate_gradient(&mut self) -> f64 {
+        if self.config.zero_first_memory {
+            let zeros = vec![R::ZERO; self.batch_memory.len()];
+            self.tape.rerecord_first_step(&self.arch, &zeros);
+        }
         normalised_costs(&self.rollouts.costs, &mut self.advantages);
         self.grad.iter_mut().for_each(|g| *g = R::ZERO);
         let surrogate = surrogate_head_gradient(
