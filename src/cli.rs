@@ -49,6 +49,24 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         checkpoints: Option<PathBuf>,
     },
+    /// Run a sweep (a scenario plus axes): every cell x method x seed on this machine,
+    /// then one CSV over all cells.
+    Sweep {
+        /// Sweep file, e.g. scenarios/grid-lambda.toml.
+        sweep: PathBuf,
+        /// Print the job list (index, cell, method, seed) and stop.
+        #[arg(long)]
+        plan: bool,
+        /// Output folder (default: sweeps/NAME).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Threads (0: one per core), as for `amr run`.
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
+        /// No progress bars and no notices.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// List the shipped scenarios with a one-line description each.
     List {
         /// Folder to look in.
@@ -95,6 +113,13 @@ pub fn execute(cli: Cli) -> Result<()> {
             no_train,
             checkpoints,
         } => {
+            if crate::sweep::is_sweep(&path) {
+                return Err(Error::Usage(format!(
+                    "{} is a sweep (it has a [sweep] table): run it with `amr sweep {}`",
+                    path.display(),
+                    path.display()
+                )));
+            }
             crate::train::stop::install_signal_handlers();
             let mut s = scenario::load(&path)?;
             if let Some(out) = out {
@@ -135,6 +160,39 @@ pub fn execute(cli: Cli) -> Result<()> {
             )?;
             Ok(())
         }
+        Command::Sweep {
+            sweep: path,
+            plan,
+            out,
+            threads,
+            quiet,
+        } => {
+            let sweep = crate::sweep::load(&path)?;
+            if plan {
+                print!("{}", sweep.plan());
+                return Ok(());
+            }
+            crate::train::stop::install_signal_handlers();
+            let out = out.unwrap_or_else(|| {
+                PathBuf::from("sweeps").join(crate::sweep::file_name(&sweep.name))
+            });
+            crate::run::writable_dir(&out)
+                .map_err(|m| Error::Usage(format!("--out {}: {m}", out.display())))?;
+            let csv = crate::sweep::run(
+                &sweep,
+                &out,
+                &RunOptions {
+                    quiet,
+                    threads,
+                    retrain: false,
+                    no_train: false,
+                    stop: crate::train::StopFlag::signals(),
+                    command: resume_command(),
+                },
+            )?;
+            println!("sweep table: {}", csv.display());
+            Ok(())
+        }
         Command::List { dir } => list(&dir),
         Command::Bench {
             reps,
@@ -166,6 +224,19 @@ fn list(dir: &Path) -> Result<()> {
         .collect();
     files.sort();
     for f in files {
+        if crate::sweep::is_sweep(&f) {
+            match crate::sweep::load(&f) {
+                Ok(s) => println!(
+                    "{:<38} {} (sweep: {} cells, {} jobs)",
+                    f.display(),
+                    s.description,
+                    s.cells.len(),
+                    s.jobs().len()
+                ),
+                Err(e) => println!("{:<38} (invalid: {e})", f.display()),
+            }
+            continue;
+        }
         match scenario::load(&f) {
             Ok(s) => println!("{:<38} {}", f.display(), s.description),
             Err(e) => println!("{:<38} (invalid: {e})", f.display()),

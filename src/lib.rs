@@ -36,6 +36,7 @@ pub mod policy;
 pub mod record;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 pub mod train;
 
 pub use error::{Error, Result};

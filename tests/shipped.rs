@@ -15,6 +15,8 @@ fn shipped() -> Vec<(PathBuf, Scenario)> {
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            // Sweeps have their own test (tests/sweeps.rs).
+            .filter(|p| !amr::sweep::is_sweep(p))
             .map(|p| {
                 let s = scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
                 (p, s)

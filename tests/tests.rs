@@ -12,3 +12,4 @@ mod maze;
 mod moore;
 mod optim;
 mod shipped;
+mod sweeps;

@@ -32,6 +32,21 @@ pub fn load(path: &Path) -> Result<Scenario> {
     Ok(s)
 }
 
+/// A file's table with its `base` chain merged in (the `base` key itself removed).
+pub fn merged_table(path: &Path) -> Result<toml::Table> {
+    let text = read(path)?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
+    with_base(path, table, 0)
+}
+
+/// Validates a merged scenario table; `path` names it in messages.
+pub fn from_table(table: toml::Table, path: &Path) -> Result<Scenario> {
+    let raw: RawScenario = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e| parse_error(path, e))?;
+    Checker { path }.scenario(raw)
+}
+
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_owned(),

@@ -6,7 +6,7 @@ mod files;
 mod maze;
 mod raw;
 
-pub use files::{load, parse};
+pub use files::{from_table, load, merged_table, parse};
 
 pub use maze::{
     CameraConfig, ContactTiming, MazeConfig, MazeSet, ObstacleConfig, PixelSample, Range,

@@ -1,0 +1,326 @@
+//! Sweeps: a scenario plus axes. The cartesian product of the axes' values gives the
+//! cells; each cell is a scenario validated like any other, and every
+//! (cell, method, seed) is one deterministic job whose results do not depend on how
+//! the sweep is run.
+//!
+//! ```toml
+//! base = "maze-quick.toml"
+//! name = "quick-factorial"
+//! [sweep]
+//! seeds = 5
+//! axes = { "train.gradient" = ["full-bptt", "one-step"], "train.lambda" = [0.0, 0.5] }
+//! ```
+
+mod local;
+
+pub use local::run;
+
+use crate::error::{Error, Result};
+use crate::scenario::{self, Method, Scenario, Seeds};
+use std::path::{Path, PathBuf};
+
+/// One axis: a dotted scenario key and the values it takes, in file order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// Dotted key, e.g. `train.lambda` or `maze.sensor.model`.
+    pub key: String,
+    /// The values, as written.
+    pub values: Vec<toml::Value>,
+}
+
+/// One cell of the product: a setting per axis and the scenario it gives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cell {
+    /// Readable, stable name, e.g. `gradient=one-step,lambda=0.5`.
+    pub name: String,
+    /// `(axis key, value as text)`, in axis order.
+    pub settings: Vec<(String, String)>,
+    /// The validated scenario of this cell.
+    pub scenario: Scenario,
+}
+
+/// One unit of work: a method on a seed in a cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SweepJob {
+    /// Position in the plan.
+    pub index: usize,
+    /// Index into [`Sweep::cells`].
+    pub cell: usize,
+    /// The method.
+    pub method: Method,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// A loaded sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// Short name (output folder, CSV file).
+    pub name: String,
+    /// One line for `amr list`.
+    pub description: String,
+    /// The file it came from.
+    pub source: PathBuf,
+    /// The axes, sorted by key (the order TOML tables keep).
+    pub axes: Vec<Axis>,
+    /// The cells, the first axis varying slowest.
+    pub cells: Vec<Cell>,
+}
+
+/// Whether the file at `path` is a sweep (has a `[sweep]` table) rather than a scenario.
+pub fn is_sweep(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.get("sweep").is_some_and(toml::Value::is_table))
+}
+
+/// A value as a cell name shows it: strings bare, numbers and booleans as TOML writes them.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(value_text).collect::<Vec<_>>().join(",")
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// The cell name of `settings`: `key=value` joined by commas, each key shortened to
+/// its last segment unless two axes share it.
+pub fn cell_name(settings: &[(String, String)]) -> String {
+    let last = |k: &str| k.rsplit('.').next().unwrap_or(k).to_owned();
+    settings
+        .iter()
+        .map(|(k, v)| {
+            let short = last(k);
+            let shared = settings.iter().filter(|(o, _)| last(o) == short).count() > 1;
+            format!("{}={v}", if shared { k.clone() } else { short })
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// A name safe as a file name: anything but letters, digits and `=.,_-` becomes `_`.
+pub fn file_name(cell: &str) -> String {
+    cell.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "=.,_-+".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The cartesian product of the axes' value indices, the first axis slowest.
+pub fn product(sizes: &[usize]) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new()];
+    for &n in sizes {
+        out = out
+            .into_iter()
+            .flat_map(|prefix| {
+                (0..n).map(move |i| {
+                    let mut p = prefix.clone();
+                    p.push(i);
+                    p
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// Sets the dotted `key` of `table` to `value`, creating tables on the way; a key
+/// that runs through something other than a table is an error naming it.
+fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut t = table;
+    for (i, p) in parts.iter().enumerate() {
+        if p.is_empty() {
+            return Err(format!("`{key}` has an empty segment"));
+        }
+        if i + 1 == parts.len() {
+            t.insert((*p).to_owned(), value);
+            return Ok(());
+        }
+        let next = t
+            .entry((*p).to_owned())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = match next {
+            toml::Value::Table(inner) => inner,
+            _ => {
+                return Err(format!(
+                    "`{}` is not a table, so `{key}` cannot be set",
+                    parts[..=i].join(".")
+                ))
+            }
+        };
+    }
+    Ok(())
+}
+
+fn invalid(path: &Path, key: &str, message: impl Into<String>) -> Error {
+    Error::Invalid {
+        path: path.to_owned(),
+        key: key.to_owned(),
+        message: message.into(),
+    }
+}
+
+/// Reads a sweep file: the scenario it starts from (`base`, plus anything else the
+/// file sets), `[sweep] seeds` and `[sweep] axes`; every cell is validated before any
+/// work, and a bad axis names the file and the axis.
+pub fn load(path: &Path) -> Result<Sweep> {
+    let mut table = scenario::merged_table(path)?;
+    let Some(toml::Value::Table(sweep)) = table.remove("sweep") else {
+        return Err(invalid(
+            path,
+            "sweep",
+            "a sweep file needs a [sweep] table with `axes`",
+        ));
+    };
+    let name = table
+        .get("name")
+        .and_then(toml::Value::as_str)
+        .unwrap_or_default()
+        .to_owned();
+    let description = table
+        .get("description")
+        .and_then(toml::Value::as_str)
+        .unwrap_or_default()
+        .to_owned();
+    let mut seeds = None;
+    let mut axes = Vec::new();
+    for (k, v) in sweep {
+        match (k.as_str(), v) {
+            ("seeds", toml::Value::Integer(n)) if n >= 1 => seeds = Some(n as u64),
+            ("seeds", v) => {
+                return Err(invalid(
+                    path,
+                    "sweep.seeds",
+                    format!("must be an integer >= 1, got {v}"),
+                ))
+            }
+            ("axes", toml::Value::Table(a)) => {
+                for (key, values) in a {
+                    let toml::Value::Array(values) = values else {
+                        return Err(invalid(
+                            path,
+                            &format!("sweep.axes.\"{key}\""),
+                            "must be a list of values",
+                        ));
+                    };
+                    if values.is_empty() {
+                        return Err(invalid(
+                            path,
+                            &format!("sweep.axes.\"{key}\""),
+                            "has no values",
+                        ));
+                    }
+                    axes.push(Axis { key, values });
+                }
+            }
+            ("axes", _) => {
+                return Err(invalid(
+                    path,
+                    "sweep.axes",
+                    "must be a table: { \"train.lambda\" = [0.0, 0.5], ... }",
+                ))
+            }
+            (other, _) => {
+                return Err(invalid(
+                    path,
+                    &format!("sweep.{other}"),
+                    "unknown key; allowed: seeds, axes",
+                ))
+            }
+        }
+    }
+    if axes.is_empty() {
+        return Err(invalid(path, "sweep.axes", "needs at least one axis"));
+    }
+    let sizes: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
+    let mut cells = Vec::new();
+    for pick in product(&sizes) {
+        let mut t = table.clone();
+        let mut settings = Vec::new();
+        for (axis, &i) in axes.iter().zip(&pick) {
+            let key = format!("sweep.axes.\"{}\"", axis.key);
+            set(&mut t, &axis.key, axis.values[i].clone()).map_err(|m| invalid(path, &key, m))?;
+            settings.push((axis.key.clone(), value_text(&axis.values[i])));
+        }
+        let cell = cell_name(&settings);
+        let mut s = scenario::from_table(t, path).map_err(|e| match e {
+            Error::Invalid { key, message, .. } => {
+                invalid(path, &key, format!("{message} (in cell {cell})"))
+            }
+            Error::Parse { message, .. } => Error::Parse {
+                path: path.to_owned(),
+                message: format!("cell {cell}: {message}"),
+            },
+            other => other,
+        })?;
+        if let Some(n) = seeds {
+            s.seeds = Seeds {
+                start: s.seeds.start,
+                count: n,
+            };
+        }
+        cells.push(Cell {
+            name: cell,
+            settings,
+            scenario: s,
+        });
+    }
+    Ok(Sweep {
+        name,
+        description,
+        source: path.to_owned(),
+        axes,
+        cells,
+    })
+}
+
+impl Sweep {
+    /// Every job, cell by cell, then method (in the scenario's order), then seed.
+    pub fn jobs(&self) -> Vec<SweepJob> {
+        let mut out = Vec::new();
+        for (ci, c) in self.cells.iter().enumerate() {
+            for j in crate::run::jobs(&c.scenario) {
+                out.push(SweepJob {
+                    index: out.len(),
+                    cell: ci,
+                    method: j.method,
+                    seed: j.seed,
+                });
+            }
+        }
+        out
+    }
+
+    /// The plan as text: one line per job (index, cell, method, seed).
+    pub fn plan(&self) -> String {
+        let mut out = format!(
+            "{}: {} cells, {} jobs\n{:>5}  {:<40} {:<7} seed\n",
+            self.name,
+            self.cells.len(),
+            self.jobs().len(),
+            "job",
+            "cell",
+            "method"
+        );
+        for j in self.jobs() {
+            out += &format!(
+                "{:>5}  {:<40} {:<7} {}\n",
+                j.index,
+                self.cells[j.cell].name,
+                j.method.key(),
+                j.seed
+            );
+        }
+        out
+    }
+}

@@ -1,0 +1,174 @@
+//! Sweeps: expansion into cells, their names, the plan, bad axes, and a sweep's
+//! table equal, value by value, to running each cell's scenario on its own.
+
+use crate::common::TempDir;
+use amr::record::results;
+use amr::run::{run_scenario, RunOptions};
+use amr::scenario::Seeds;
+use amr::sweep::{self, cell_name, product};
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn grid_base(dir: &Path) -> std::path::PathBuf {
+    let grid =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml"))
+            .unwrap();
+    write(dir, "grid.toml", &grid)
+}
+
+#[test]
+fn the_product_varies_the_first_axis_slowest_and_names_are_readable() {
+    assert_eq!(
+        product(&[2, 3]),
+        vec![
+            vec![0, 0],
+            vec![0, 1],
+            vec![0, 2],
+            vec![1, 0],
+            vec![1, 1],
+            vec![1, 2]
+        ]
+    );
+    assert_eq!(product(&[1]), vec![vec![0]]);
+    let s = |k: &str, v: &str| (k.to_owned(), v.to_owned());
+    assert_eq!(
+        cell_name(&[s("train.gradient", "one-step"), s("train.lambda", "0.5")]),
+        "gradient=one-step,lambda=0.5"
+    );
+    // Two axes ending in the same segment keep their full keys.
+    assert_eq!(
+        cell_name(&[s("maze.sensor.model", "camera"), s("other.model", "x")]),
+        "maze.sensor.model=camera,other.model=x"
+    );
+}
+
+#[test]
+fn a_sweep_expands_into_validated_cells_and_plans_every_job() {
+    let dir = TempDir::new("sweep-plan");
+    grid_base(dir.path());
+    let f = write(
+        dir.path(),
+        "s.toml",
+        "base = \"grid.toml\"\nname = \"s\"\ndescription = \"d\"\n[sweep]\nseeds = 3\naxes = { \"train.lambda\" = [0.0, 0.5], \"train.gradient\" = [\"full-bptt\", \"one-step\"] }\n",
+    );
+    let s = sweep::load(&f).unwrap();
+    let names: Vec<&str> = s.cells.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "gradient=full-bptt,lambda=0.0",
+            "gradient=full-bptt,lambda=0.5",
+            "gradient=one-step,lambda=0.0",
+            "gradient=one-step,lambda=0.5"
+        ]
+    );
+    assert_eq!(s.cells[3].scenario.train.lambda, 0.5);
+    assert_eq!(s.cells[3].scenario.seeds, Seeds { start: 0, count: 3 });
+    let jobs = s.jobs();
+    assert_eq!(jobs.len(), 4 * 2 * 3);
+    assert!(jobs.iter().enumerate().all(|(i, j)| j.index == i));
+    assert_eq!((jobs[7].cell, jobs[7].seed), (1, 1));
+    assert_eq!(s.plan().lines().count(), 2 + jobs.len());
+}
+
+#[test]
+fn bad_axes_name_the_file_the_key_and_the_cell() {
+    let dir = TempDir::new("sweep-bad");
+    grid_base(dir.path());
+    let bad = |axes: &str| {
+        let f = write(
+            dir.path(),
+            "bad.toml",
+            &format!("base = \"grid.toml\"\nname = \"s\"\ndescription = \"d\"\n[sweep]\naxes = {{ {axes} }}\n"),
+        );
+        sweep::load(&f).unwrap_err().to_string()
+    };
+    let e = bad("\"train.lambda\" = [0.1, -1.0]");
+    assert!(
+        e.contains("bad.toml") && e.contains("train.lambda") && e.contains("lambda=-1.0"),
+        "{e}"
+    );
+    let e = bad("\"train.gradeint\" = [\"one-step\"]");
+    assert!(e.contains("bad.toml") && e.contains("gradeint"), "{e}");
+    let e = bad("\"train.lambda.x\" = [1]");
+    assert!(
+        e.contains("train.lambda") && e.contains("not a table"),
+        "{e}"
+    );
+    let e = bad("\"train.lambda\" = []");
+    assert!(e.contains("has no values"), "{e}");
+}
+
+#[test]
+fn a_sweeps_table_equals_running_each_cell_alone() {
+    let dir = TempDir::new("sweep-run");
+    grid_base(dir.path());
+    let f = write(
+        dir.path(),
+        "lam.toml",
+        "base = \"grid.toml\"\nname = \"lam\"\ndescription = \"d\"\n[train]\nepochs = 20\n[sweep]\nseeds = 2\naxes = { \"train.lambda\" = [0.0, 0.1] }\n",
+    );
+    let s = sweep::load(&f).unwrap();
+    let options = RunOptions {
+        quiet: true,
+        ..Default::default()
+    };
+    let csv = sweep::run(&s, &dir.path().join("out"), &options).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("cell,train.lambda,method,seed,suite,"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines.len(), 1 + 2 * 2 * 2, "cells x methods x seeds rows");
+    // The second cell run on its own, as `amr run` would.
+    let mut alone = s.cells[1].scenario.clone();
+    alone.record.path = dir.path().join("alone.rrd");
+    run_scenario(&alone, &options).unwrap();
+    let rows = results::read(&alone.record.path).unwrap();
+    for r in rows {
+        let prefix = format!("lambda=0.1,0.1,{},{},", r.method, r.seed);
+        let line = lines.iter().find(|l| l.starts_with(&prefix)).unwrap();
+        for v in r.metrics.values() {
+            assert!(
+                line.split(',').any(|x| x == v.to_string()),
+                "{line} lacks {v}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_shipped_sweep_runs_each_cell_at_a_tiny_budget() {
+    let dir = TempDir::new("sweep-shipped");
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut found = 0;
+    for e in std::fs::read_dir(&scenarios).unwrap() {
+        let p = e.unwrap().path();
+        if !sweep::is_sweep(&p) {
+            continue;
+        }
+        found += 1;
+        let mut s = sweep::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        for c in &mut s.cells {
+            c.scenario.train.epochs = 2;
+            c.scenario.seeds = Seeds { start: 0, count: 1 };
+            c.scenario.checkpoints = dir.path().join("checkpoints");
+        }
+        let options = RunOptions {
+            quiet: true,
+            ..Default::default()
+        };
+        let csv = sweep::run(&s, &dir.path().join(&s.name), &options)
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let rows = std::fs::read_to_string(csv).unwrap().lines().count() - 1;
+        assert!(rows >= s.cells.len(), "{}: {rows} rows", p.display());
+    }
+    assert!(found >= 2, "grid-lambda and a maze sweep are shipped");
+}
