@@ -57,6 +57,16 @@ pub enum Command {
         /// Print the job list (index, cell, method, seed) and stop.
         #[arg(long)]
         plan: bool,
+        /// Run job K of the plan alone and write its shard (checkpoint and recording).
+        #[arg(long, value_name = "K", conflicts_with_all = ["plan", "collect", "slurm"])]
+        job: Option<usize>,
+        /// Merge the shards into the sweep's CSV and recording.
+        #[arg(long, conflicts_with_all = ["plan", "slurm"])]
+        collect: bool,
+        /// Write Slurm scripts (a job array over the plan and a collect job after it),
+        /// with limits from a job measured on this machine.
+        #[arg(long, conflicts_with = "plan")]
+        slurm: bool,
         /// Output folder (default: sweeps/NAME).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
@@ -156,6 +166,7 @@ pub fn execute(cli: Cli) -> Result<()> {
                     no_train,
                     stop: crate::train::StopFlag::signals(),
                     command: resume_command(),
+                    silent: false,
                 },
             )?;
             Ok(())
@@ -163,6 +174,9 @@ pub fn execute(cli: Cli) -> Result<()> {
         Command::Sweep {
             sweep: path,
             plan,
+            job,
+            collect,
+            slurm,
             out,
             threads,
             quiet,
@@ -172,25 +186,44 @@ pub fn execute(cli: Cli) -> Result<()> {
                 print!("{}", sweep.plan());
                 return Ok(());
             }
-            crate::train::stop::install_signal_handlers();
             let out = out.unwrap_or_else(|| {
                 PathBuf::from("sweeps").join(crate::sweep::file_name(&sweep.name))
             });
             crate::run::writable_dir(&out)
                 .map_err(|m| Error::Usage(format!("--out {}: {m}", out.display())))?;
-            let csv = crate::sweep::run(
-                &sweep,
-                &out,
-                &RunOptions {
-                    quiet,
-                    threads,
-                    retrain: false,
-                    no_train: false,
-                    stop: crate::train::StopFlag::signals(),
-                    command: resume_command(),
-                },
-            )?;
-            println!("sweep table: {}", csv.display());
+            let options = RunOptions {
+                quiet,
+                threads,
+                retrain: false,
+                no_train: false,
+                stop: crate::train::StopFlag::signals(),
+                command: resume_command(),
+                silent: false,
+            };
+            if collect {
+                let (csv, rrd) = crate::sweep::collect(&sweep, &out)?;
+                println!(
+                    "sweep table: {}\nrecording: {}",
+                    csv.display(),
+                    rrd.display()
+                );
+                return Ok(());
+            }
+            if slurm {
+                return write_slurm(&sweep, &out);
+            }
+            crate::train::stop::install_signal_handlers();
+            if let Some(k) = job {
+                let shard = crate::sweep::run_job(&sweep, k, &out, &options)?;
+                println!("shard: {}", shard.display());
+                return Ok(());
+            }
+            let (csv, rrd) = crate::sweep::run(&sweep, &out, &options)?;
+            println!(
+                "sweep table: {}\nrecording: {}",
+                csv.display(),
+                rrd.display()
+            );
             Ok(())
         }
         Command::List { dir } => list(&dir),
@@ -211,6 +244,43 @@ pub fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Measures a job, writes the Slurm scripts and says how to submit them.
+fn write_slurm(sweep: &crate::sweep::Sweep, out: &Path) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Io { path, source }
+    };
+    let cwd = std::env::current_dir().map_err(io(Path::new(".")))?;
+    let out = if out.is_absolute() {
+        out.to_owned()
+    } else {
+        cwd.join(out)
+    };
+    let mut sweep = sweep.clone();
+    if sweep.source.is_relative() {
+        sweep.source = cwd.join(&sweep.source);
+    }
+    let amr = std::env::current_exe().map_err(io(Path::new("amr")))?;
+    let scratch = out.join("slurm").join("probe");
+    eprintln!("measuring one job per cell (1 and 3 epochs) ...");
+    let cost = crate::sweep::slurm::measure(&sweep, &scratch)?;
+    let _ = std::fs::remove_dir_all(&scratch);
+    let scripts = crate::sweep::slurm::write_scripts(&sweep, &out, &cwd, &amr, &cost)?;
+    let (time, mem) = crate::sweep::slurm::limits(&cost);
+    println!(
+        "{} jobs; one job takes about {:.0} s here: each task asks for --time={time} --mem={mem}M\n\
+         wrote {}, {} and {}\n\
+         submit with:  sh {}",
+        sweep.jobs().len(),
+        cost.seconds,
+        scripts.array.display(),
+        scripts.collect.display(),
+        scripts.submit.display(),
+        scripts.submit.display()
+    );
+    Ok(())
 }
 
 fn list(dir: &Path) -> Result<()> {

@@ -118,7 +118,8 @@ fn a_sweeps_table_equals_running_each_cell_alone() {
         quiet: true,
         ..Default::default()
     };
-    let csv = sweep::run(&s, &dir.path().join("out"), &options).unwrap();
+    let (csv, rrd) = sweep::run(&s, &dir.path().join("out"), &options).unwrap();
+    assert!(rrd.exists());
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(
@@ -165,10 +166,88 @@ fn every_shipped_sweep_runs_each_cell_at_a_tiny_budget() {
             quiet: true,
             ..Default::default()
         };
-        let csv = sweep::run(&s, &dir.path().join(&s.name), &options)
+        let (csv, _) = sweep::run(&s, &dir.path().join(&s.name), &options)
             .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         let rows = std::fs::read_to_string(csv).unwrap().lines().count() - 1;
         assert!(rows >= s.cells.len(), "{}: {rows} rows", p.display());
     }
     assert!(found >= 2, "grid-lambda and a maze sweep are shipped");
+}
+
+#[test]
+fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_is_named() {
+    let dir = TempDir::new("sweep-shards");
+    grid_base(dir.path());
+    let f = write(
+        dir.path(),
+        "lam.toml",
+        "base = \"grid.toml\"\nname = \"lam\"\ndescription = \"d\"\n[train]\nepochs = 15\n[sweep]\nseeds = 2\naxes = { \"train.lambda\" = [0.0, 0.3] }\n",
+    );
+    let s = sweep::load(&f).unwrap();
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    let (local, _) = sweep::run(&s, &dir.path().join("local"), &options).unwrap();
+    let shards = dir.path().join("shards");
+    // As a job array would: in any order, each job alone.
+    let n = s.jobs().len();
+    for k in (0..n).rev().skip(1) {
+        sweep::run_job(&s, k, &shards, &options).unwrap();
+    }
+    let e = sweep::collect(&s, &shards).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("1 of {n} jobs")) && e.contains(&format!(": {}", n - 1)),
+        "{e}"
+    );
+    sweep::run_job(&s, n - 1, &shards, &options).unwrap();
+    let (collected, _) = sweep::collect(&s, &shards).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(local).unwrap(),
+        std::fs::read_to_string(collected).unwrap()
+    );
+    assert!(
+        sweep::run_job(&s, n, &shards, &options).is_err(),
+        "job index past the plan"
+    );
+    assert_eq!(sweep::recording_id(&s), "amr-sweep-lam");
+}
+
+#[test]
+fn slurm_scripts_are_an_array_over_the_plan_and_a_collect_job_after_it() {
+    use amr::sweep::slurm::{limits, slurm_time, write_scripts, JobCost};
+    let dir = TempDir::new("sweep-slurm");
+    grid_base(dir.path());
+    let f = write(
+        dir.path(),
+        "lam.toml",
+        "base = \"grid.toml\"\nname = \"lam\"\ndescription = \"d\"\n[sweep]\nseeds = 3\naxes = { \"train.lambda\" = [0.0, 0.3] }\n",
+    );
+    let s = sweep::load(&f).unwrap();
+    assert_eq!(slurm_time(59.0), "00:01:00");
+    assert_eq!(slurm_time(3725.2), "01:02:06");
+    let cost = JobCost {
+        seconds: 700.0,
+        peak_bytes: 900 << 20,
+    };
+    // Twice the time plus ten minutes, twice the memory.
+    assert_eq!(limits(&cost), ("00:33:20".to_owned(), 1800));
+    let out = dir.path().join("out");
+    let scripts = write_scripts(&s, &out, dir.path(), Path::new("/opt/amr"), &cost).unwrap();
+    let array = std::fs::read_to_string(&scripts.array).unwrap();
+    for want in [
+        "#SBATCH --array=0-11",
+        "#SBATCH --cpus-per-task=1",
+        "#SBATCH --time=00:33:20",
+        "#SBATCH --mem=1800M",
+        "job-%a.log",
+        "--job \"$SLURM_ARRAY_TASK_ID\"",
+    ] {
+        assert!(array.contains(want), "array script lacks {want}:\n{array}");
+    }
+    let collect = std::fs::read_to_string(&scripts.collect).unwrap();
+    assert!(collect.contains("--collect"), "{collect}");
+    let submit = std::fs::read_to_string(&scripts.submit).unwrap();
+    assert!(submit.contains("--dependency=afterok:"), "{submit}");
 }

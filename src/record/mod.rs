@@ -63,10 +63,12 @@ pub struct Recorder {
 pub const APPLICATION_ID: &str = "amr";
 
 impl Recorder {
-    /// Starts a recording that will end up at `destination` once [`Recorder::finish`] runs.
+    /// Starts a recording that will end up at `destination` once [`Recorder::finish`]
+    /// runs; with `recording_id` it has that id, otherwise a random one.
     pub fn create(
         destination: &Path,
         name: &str,
+        recording_id: Option<&str>,
         layout: rerun::blueprint::Blueprint,
     ) -> Result<Self> {
         if let Some(dir) = destination.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -78,8 +80,12 @@ impl Recorder {
             .map(|f| f.to_string_lossy().into_owned())
             .unwrap_or_else(|| "recording.rrd".into());
         let partial = destination.with_file_name(format!(".{file_name}.partial"));
-        let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_name(name)
+        let mut builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID).recording_name(name);
+        // A fixed id makes several files one recording: the shards of a sweep merge.
+        if let Some(id) = recording_id {
+            builder = builder.recording_id(id);
+        }
+        let rec = builder
             // A user's RERUN=off must not silently turn a run into one without results.
             .enabled(true)
             .save(&partial)

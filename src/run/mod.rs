@@ -28,6 +28,8 @@ pub struct RunOptions {
     pub stop: crate::train::StopFlag,
     /// The command that ran, for the message that says how to resume.
     pub command: String,
+    /// Print nothing at the end (a run inside another command: a sweep's jobs).
+    pub silent: bool,
 }
 
 /// Whether a recording can be written at `path`: not a directory, and its folder can

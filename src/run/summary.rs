@@ -69,13 +69,16 @@ impl RunSummary {
 }
 
 /// Writes the recording with `write` (timed), assembles the summary and prints it
-/// (only the results under `quiet`): the last step of every scenario driver.
+/// (only the results under `quiet`, nothing when `silent`): the last step of every
+/// scenario driver.
+#[allow(clippy::too_many_arguments)]
 pub fn finish(
     started: std::time::Instant,
     results: Vec<SeedResult>,
     verdicts: Vec<String>,
     tables: &[String],
     quiet: bool,
+    silent: bool,
     write: impl FnOnce(&[SeedResult]) -> Result<PathBuf>,
 ) -> Result<RunSummary> {
     let record_started = std::time::Instant::now();
@@ -87,7 +90,9 @@ pub fn finish(
         elapsed: started.elapsed(),
         recording_time: record_started.elapsed(),
     };
-    summary.print(tables, quiet);
+    if !silent {
+        summary.print(tables, quiet);
+    }
     Ok(summary)
 }
 

@@ -320,6 +320,7 @@ impl Checker<'_> {
             )?,
             sample_rollouts: r.sample_rollouts.unwrap_or(Defaults::SAMPLE_ROLLOUTS),
             episodes: r.episodes.unwrap_or(Defaults::EPISODES),
+            recording_id: None,
         };
         if record.path.extension().and_then(|e| e.to_str()) != Some("rrd") {
             return self.fail(

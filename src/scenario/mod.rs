@@ -242,6 +242,9 @@ pub struct RecordConfig {
     /// Evaluation episodes per suite, method and seed recorded step by step (the
     /// metrics always cover every episode).
     pub episodes: usize,
+    /// The recording's id; none (a random one) unless a sweep sets it, so that its
+    /// shards merge into one recording.
+    pub recording_id: Option<String>,
 }
 
 /// A validated scenario.

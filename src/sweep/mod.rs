@@ -11,9 +11,12 @@
 //! axes = { "train.gradient" = ["full-bptt", "one-step"], "train.lambda" = [0.0, 0.5] }
 //! ```
 
-mod local;
+mod collect;
+mod jobs;
+pub mod slurm;
 
-pub use local::run;
+pub use collect::{collect, read_shards, render_csv};
+pub use jobs::{job_scenario, recording_id, run_job, shard_path};
 
 use crate::error::{Error, Result};
 use crate::scenario::{self, Method, Scenario, Seeds};
@@ -282,6 +285,40 @@ pub fn load(path: &Path) -> Result<Sweep> {
         axes,
         cells,
     })
+}
+
+/// Runs every job of `sweep` on this machine whose shard does not exist yet (an
+/// interrupted maze job resumes from its progress checkpoint), then collects; returns
+/// the CSV's and the recording's paths. Identical, value by value, to running the
+/// jobs one by one with [`run_job`] (for example on Slurm) and collecting.
+pub fn run(
+    sweep: &Sweep,
+    out: &Path,
+    options: &crate::run::RunOptions,
+) -> Result<(PathBuf, PathBuf)> {
+    let jobs = sweep.jobs();
+    for j in &jobs {
+        if shard_path(sweep, out, j).exists() {
+            continue;
+        }
+        if !options.quiet {
+            eprintln!(
+                "sweep {}: job {}/{}: {}, {}, seed {}",
+                sweep.name,
+                j.index + 1,
+                jobs.len(),
+                sweep.cells[j.cell].name,
+                j.method.label(),
+                j.seed
+            );
+        }
+        let options = crate::run::RunOptions {
+            silent: true,
+            ..options.clone()
+        };
+        run_job(sweep, j.index, out, &options)?;
+    }
+    collect(sweep, out)
 }
 
 impl Sweep {

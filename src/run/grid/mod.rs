@@ -164,7 +164,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let verdicts = report::verdicts(scenario, &outcomes);
     let tables = report::tables(scenario, &outcomes);
     let summary_md = report::markdown(scenario, &tables, &verdicts, started.elapsed());
-    super::summary::finish(started, results, verdicts, &tables, options.quiet, |r| {
-        record::record(scenario, grid, &outcomes, r, &summary_md)
-    })
+    super::summary::finish(
+        started,
+        results,
+        verdicts,
+        &tables,
+        options.quiet,
+        options.silent,
+        |r| record::record(scenario, grid, &outcomes, r, &summary_md),
+    )
 }

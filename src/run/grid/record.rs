@@ -23,6 +23,7 @@ pub fn record(
     let rec = Recorder::create(
         &scenario.record.path,
         &scenario.name,
+        scenario.record.recording_id.as_deref(),
         layout(&LayoutSpec {
             methods: &scenario.train.methods,
             seeds: &seeds,

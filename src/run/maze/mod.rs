@@ -504,6 +504,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         verdicts,
         std::slice::from_ref(&table),
         options.quiet,
+        options.silent,
         |r| record::record(scenario, cfg, &sets, &arch, &outcomes, r, &summary_md),
     )
 }

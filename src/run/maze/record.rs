@@ -30,6 +30,7 @@ pub fn record(
     let rec = Recorder::create(
         &scenario.record.path,
         &scenario.name,
+        scenario.record.recording_id.as_deref(),
         maze_layout(&MazeLayoutSpec {
             methods: &scenario.train.methods,
             seed: seeds[0],

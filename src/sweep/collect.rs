@@ -1,0 +1,272 @@
+//! Merging a sweep's shards into its table (one CSV row per cell, method, seed and
+//! suite, with the cell's settings as columns) and its recording (what produced it,
+//! an overview per metric over cells and methods, each cell's training curves).
+
+use super::jobs::{recording_id, shard_path};
+use super::{file_name, Sweep};
+use crate::analysis::stats::mean_std;
+use crate::error::{Error, Result};
+use crate::record::reader::read_scalars;
+use crate::record::results::{self, ResultRow};
+use crate::record::style::method_color;
+use crate::record::{paths, Recorder, SeriesStyle};
+use crate::scenario::Method;
+use rerun::blueprint::{
+    BarChartView, Blueprint, ContainerLike, Grid, Tabs, TextDocumentView, TimeSeriesView,
+};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// Reads every job's shard; a missing one is an error naming the jobs still to run.
+pub fn read_shards(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
+    let jobs = sweep.jobs();
+    let missing: Vec<String> = jobs
+        .iter()
+        .filter(|j| !shard_path(sweep, out, j).exists())
+        .map(|j| j.index.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: {} of {} jobs have no shard in {} yet: {} (run them with --job K)",
+            sweep.source.display(),
+            missing.len(),
+            jobs.len(),
+            out.join("jobs").display(),
+            missing.join(" ")
+        )));
+    }
+    let mut rows = Vec::new();
+    for j in &jobs {
+        for r in results::read(&shard_path(sweep, out, j))? {
+            rows.push((j.cell, r));
+        }
+    }
+    Ok(rows)
+}
+
+/// Every metric name, in first-seen order.
+fn metric_names(rows: &[(usize, ResultRow)]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for (_, r) in rows {
+        for k in r.metrics.keys() {
+            if !names.contains(k) {
+                names.push(k.clone());
+            }
+        }
+    }
+    names
+}
+
+fn quote(s: &str) -> String {
+    if s.contains(',') || s.contains('"') {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// The sweep's table as CSV.
+pub fn render_csv(sweep: &Sweep, rows: &[(usize, ResultRow)]) -> String {
+    let metrics = metric_names(rows);
+    let axes: Vec<String> = sweep.axes.iter().map(|a| quote(&a.key)).collect();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "cell,{},method,seed,suite,{}",
+        axes.join(","),
+        metrics.join(",")
+    );
+    for (ci, r) in rows {
+        let cell = &sweep.cells[*ci];
+        let settings: Vec<String> = cell.settings.iter().map(|(_, v)| quote(v)).collect();
+        let values: Vec<String> = metrics
+            .iter()
+            .map(|m| r.metrics.get(m).map(|v| v.to_string()).unwrap_or_default())
+            .collect();
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{}",
+            quote(&cell.name),
+            settings.join(","),
+            r.method,
+            r.seed,
+            r.suite,
+            values.join(",")
+        );
+    }
+    out
+}
+
+/// `(suite, metric)` pairs in first-seen order, and the methods present.
+fn series(rows: &[(usize, ResultRow)]) -> (Vec<(String, String)>, Vec<Method>) {
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    let mut methods: Vec<Method> = Vec::new();
+    for (_, r) in rows {
+        for k in r.metrics.keys() {
+            let p = (r.suite.clone(), k.clone());
+            if !pairs.contains(&p) {
+                pairs.push(p);
+            }
+        }
+        if let Some(m) = Method::from_key(&r.method) {
+            if !methods.contains(&m) {
+                methods.push(m);
+            }
+        }
+    }
+    methods.sort();
+    (pairs, methods)
+}
+
+fn overview_entity(suite: &str, metric: &str, method: Method) -> String {
+    if suite.is_empty() {
+        format!("sweep/overview/{metric}/{}", method.key())
+    } else {
+        format!("sweep/overview/{suite}/{metric}/{}", method.key())
+    }
+}
+
+/// Mean ± std over seeds per cell, method and (suite, metric), as a markdown table.
+fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> String {
+    let (pairs, methods) = series(rows);
+    let mut md = format!(
+        "# {}\n\n{}\n\nSweep file `{}`, {} cells, {} jobs; rows per seed in the CSV beside this recording.\n\n",
+        sweep.name,
+        sweep.description,
+        sweep.source.display(),
+        sweep.cells.len(),
+        sweep.jobs().len()
+    );
+    md += "| # | cell |\n|---|---|\n";
+    for (i, c) in sweep.cells.iter().enumerate() {
+        let _ = writeln!(md, "| {i} | `{}` |", c.name);
+    }
+    md += "\n## Mean ± std over seeds\n\n| cell | method | suite | metric | value |\n|---|---|---|---|---|\n";
+    for (ci, c) in sweep.cells.iter().enumerate() {
+        for &m in &methods {
+            for (suite, metric) in &pairs {
+                let v: Vec<f64> = rows
+                    .iter()
+                    .filter(|(i, r)| *i == ci && r.method == m.key() && &r.suite == suite)
+                    .filter_map(|(_, r)| r.metrics.get(metric).copied())
+                    .collect();
+                if v.is_empty() {
+                    continue;
+                }
+                let (mean, std) = mean_std(&v);
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {suite} | {metric} | {mean:.3} ± {std:.3} (n = {}) |",
+                    c.name,
+                    m.label(),
+                    v.len()
+                );
+            }
+        }
+    }
+    md += "\n## The sweep file\n\n```toml\n";
+    md += text;
+    md += "\n```\n";
+    md
+}
+
+fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
+    let (pairs, methods) = series(rows);
+    let bars: Vec<ContainerLike> = pairs
+        .iter()
+        .flat_map(|(suite, metric)| {
+            methods.iter().map(move |&m| {
+                let title = if suite.is_empty() {
+                    format!("{metric}, {} (mean over seeds, by cell)", m.label())
+                } else {
+                    format!("{suite} {metric}, {} (mean over seeds, by cell)", m.label())
+                };
+                BarChartView::new(title)
+                    .with_origin(format!("/{}", overview_entity(suite, metric, m)))
+                    .into()
+            })
+        })
+        .collect();
+    let overview: ContainerLike = Grid::new(
+        std::iter::once(
+            TextDocumentView::new("Sweep")
+                .with_origin("/sweep/settings")
+                .into(),
+        )
+        .chain(bars)
+        .collect::<Vec<ContainerLike>>(),
+    )
+    .into();
+    let curves: ContainerLike = TimeSeriesView::new("Training curves, every cell")
+        .with_origin("/sweep/curves")
+        .into();
+    Blueprint::new(Tabs::new(vec![overview, curves]))
+}
+
+/// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
+pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
+    let rows = read_shards(sweep, out)?;
+    let csv = out.join(format!("{}.csv", file_name(&sweep.name)));
+    std::fs::write(&csv, render_csv(sweep, &rows)).map_err(|source| Error::Io {
+        path: csv.clone(),
+        source,
+    })?;
+    let rrd = out.join(format!("{}.rrd", file_name(&sweep.name)));
+    let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
+    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(&rows))?;
+    rec.markdown("sweep/settings", &summary_markdown(sweep, &rows, &text))?;
+    let (pairs, methods) = series(&rows);
+    for (suite, metric) in &pairs {
+        for &m in &methods {
+            let means: Vec<f64> = (0..sweep.cells.len())
+                .map(|ci| {
+                    let v: Vec<f64> = rows
+                        .iter()
+                        .filter(|(i, r)| *i == ci && r.method == m.key() && &r.suite == suite)
+                        .filter_map(|(_, r)| r.metrics.get(metric).copied())
+                        .collect();
+                    if v.is_empty() {
+                        f64::NAN
+                    } else {
+                        mean_std(&v).0
+                    }
+                })
+                .collect();
+            rec.static_bars(&overview_entity(suite, metric, m), &means, method_color(m))?;
+        }
+    }
+    // Each cell's training curves, from its shards, under sweep/curves/CELL/...
+    for j in sweep.jobs() {
+        let shard = shard_path(sweep, out, &j);
+        let curves = read_scalars(&shard, "curves", paths::EPOCH)
+            .map_err(|e| Error::Recording(format!("{}: {e}", shard.display())))?;
+        let cell = file_name(&sweep.cells[j.cell].name);
+        for (entity, values) in curves {
+            let rest = entity.trim_start_matches('/').trim_start_matches("curves/");
+            // Per-run curves only (they name the seed); the per-method means are derived.
+            if !rest.contains("/seed_") {
+                continue;
+            }
+            let (times, vals): (Vec<i64>, Vec<f64>) = values.into_iter().unzip();
+            let target = format!("sweep/curves/{cell}/{rest}");
+            rec.curve(
+                &target,
+                paths::EPOCH,
+                &times,
+                &vals,
+                &SeriesStyle {
+                    name: format!(
+                        "{} {} seed {}",
+                        sweep.cells[j.cell].name,
+                        j.method.label(),
+                        j.seed
+                    ),
+                    color: method_color(j.method),
+                    width: 1.0,
+                },
+            )?;
+        }
+    }
+    rec.finish()?;
+    Ok((csv, rrd))
+}
