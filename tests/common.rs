@@ -145,11 +145,14 @@ pub fn paper_grid() -> amr::scenario::GridConfig {
 }
 
 /// The per-suite results README promises for every maze method and seed (`results/{method}/{suite}/...`).
-pub const MAZE_RESULT_METRICS: [&str; 6] = [
+pub const MAZE_RESULT_METRICS: [&str; 9] = [
     "cost",
     "final_distance",
     "success",
     "collisions",
     "wall_following",
+    "diagonal",
+    "other",
     "effective_dims",
+    "effective_dims_late_median",
 ];

@@ -297,27 +297,37 @@ pub fn run(
     options: &crate::run::RunOptions,
 ) -> Result<(PathBuf, PathBuf)> {
     let jobs = sweep.jobs();
+    let bar = if options.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(jobs.len() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} jobs ({eta} left) {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    // The jobs report nothing themselves: the sweep's bar is the one progress report.
+    let quiet = crate::run::RunOptions {
+        quiet: true,
+        silent: true,
+        ..options.clone()
+    };
     for j in &jobs {
-        if shard_path(sweep, out, j).exists() {
-            continue;
-        }
-        if !options.quiet {
-            eprintln!(
-                "sweep {}: job {}/{}: {}, {}, seed {}",
-                sweep.name,
-                j.index + 1,
-                jobs.len(),
+        if !shard_path(sweep, out, j).exists() {
+            bar.set_message(format!(
+                "{}, {}, seed {}",
                 sweep.cells[j.cell].name,
                 j.method.label(),
                 j.seed
-            );
+            ));
+            run_job(sweep, j.index, out, &quiet)?;
         }
-        let options = crate::run::RunOptions {
-            silent: true,
-            ..options.clone()
-        };
-        run_job(sweep, j.index, out, &options)?;
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     collect(sweep, out)
 }
 

@@ -128,8 +128,20 @@ impl JobOutcome {
                 s.mean(|e| (e.class == PathClass::WallFollowing) as u8 as f64),
             ));
             metrics.push((
+                format!("{}/diagonal", s.suite),
+                s.mean(|e| (e.class == PathClass::Diagonal) as u8 as f64),
+            ));
+            metrics.push((
+                format!("{}/other", s.suite),
+                s.mean(|e| (e.class == PathClass::Other) as u8 as f64),
+            ));
+            metrics.push((
                 format!("{}/effective_dims", s.suite),
                 o.effective_dims as f64,
+            ));
+            metrics.push((
+                format!("{}/effective_dims_late_median", s.suite),
+                late_effective_dims(&o.trained.checkpoint).0,
             ));
         }
         SeedResult {
