@@ -289,6 +289,7 @@ fn grid_learner(
             gradient: amr::policy::Gradient::OneStep,
             logprob_after_end: false,
             zero_first_memory,
+            penalty: amr::train::group_lasso::Penalty::Subgradient,
         },
         start,
         16,

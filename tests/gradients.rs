@@ -56,6 +56,7 @@ fn new_learner_after_end<R: Real, H: ActionHead>(
         LearnerConfig {
             logprob_after_end,
             zero_first_memory: false,
+            penalty: amr::train::group_lasso::Penalty::Subgradient,
             learning_rate: 0.1,
             lambda,
             gradient,

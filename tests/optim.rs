@@ -18,3 +18,56 @@ fn adam_matches_hand_computed_steps() {
     assert!((p[1] + 1.949419).abs() < 1e-6, "{p:?}");
     assert_eq!(adam.steps(), 2);
 }
+
+#[test]
+fn the_group_soft_threshold_shrinks_rows_and_zeroes_the_small_ones() {
+    use amr::train::group_lasso::prox;
+    // Rows [3, 4] (norm 5), [0.6, 0.8] (norm 1), [0, 0]; threshold 1.
+    let mut w = vec![3.0f64, 4.0, 0.6, 0.8, 0.0, 0.0];
+    prox(&mut w, 2, 1.0);
+    // 5 -> 4: scaled by 1 - 1/5 = 0.8; norm 1 <= 1: exactly zero; zero stays zero.
+    let want = [2.4, 3.2, 0.0, 0.0, 0.0, 0.0];
+    for (a, b) in w.iter().zip(want) {
+        assert!((a - b).abs() < 1e-12, "{w:?}");
+    }
+    assert!(w[2..].iter().all(|&v| v == 0.0), "exact zeros: {w:?}");
+    let mut w = vec![3.0f64, 4.0];
+    prox(&mut w, 2, 6.0);
+    assert_eq!(w, [0.0, 0.0]);
+}
+
+#[test]
+fn proximal_penalty_gives_exact_zero_rows_that_stay_counted_the_same() {
+    use amr::run::{run_scenario, RunOptions};
+    use amr::scenario;
+    use amr::train::group_lasso::Penalty;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml");
+    let mut s = scenario::load(&path).unwrap();
+    let dir = crate::common::TempDir::new("prox");
+    s.record.path = dir.path().join("g.rrd");
+    s.train.methods = vec![amr::scenario::Method::Amr];
+    s.train.lambda = 1.0;
+    s.train.penalty = Penalty::Proximal;
+    s.seeds = amr::scenario::Seeds { start: 0, count: 2 };
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    run_scenario(&s, &options).unwrap();
+    let curves =
+        amr::record::reader::read_scalars(&s.record.path, "curves/effective_dims", "epoch")
+            .unwrap();
+    let mut checked = 0;
+    for (entity, values) in curves {
+        if !entity.contains("seed_") {
+            continue;
+        }
+        // With exact zeros the 100x count stops moving once rows have died.
+        let last: Vec<f64> = values.iter().rev().take(20).map(|(_, v)| *v).collect();
+        assert!(last.iter().all(|&v| v == last[0]), "{entity}: {last:?}");
+        assert!(last[0] < 10.0, "{entity}: some rows died ({})", last[0]);
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+}

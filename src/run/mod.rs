@@ -92,6 +92,7 @@ pub fn learner_config(
         gradient: train.gradient,
         logprob_after_end: train.logprob_after_end,
         zero_first_memory: train.update_first_memory == crate::scenario::FirstMemory::Zero,
+        penalty: train.penalty,
     }
 }
 

@@ -239,6 +239,9 @@ impl Checker<'_> {
             checkpoint_every: t.checkpoint_every.unwrap_or(d.checkpoint_every),
             logprob_after_end: t.logprob_after_end.unwrap_or(false),
             update_first_memory,
+            penalty: t
+                .penalty
+                .unwrap_or(crate::train::group_lasso::Penalty::Subgradient),
         })
     }
 

@@ -178,6 +178,8 @@ pub struct TrainConfig {
     pub logprob_after_end: bool,
     /// The `m_{-1}` the update evaluates step 0 with (grid).
     pub update_first_memory: FirstMemory,
+    /// How the group-LASSO penalty enters the update.
+    pub penalty: crate::train::group_lasso::Penalty,
 }
 
 /// The memory before step 0 as the update sees it.

@@ -4,6 +4,7 @@
 use super::maze::{RawMaze, RawSuite};
 use super::{Border, EvalActions, FirstMemory, Method, Mode};
 use crate::policy::Gradient;
+use crate::train::group_lasso::Penalty;
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -71,6 +72,7 @@ pub(super) struct RawTrain {
     pub(super) checkpoint_every: Option<usize>,
     pub(super) logprob_after_end: Option<bool>,
     pub(super) update_first_memory: Option<FirstMemory>,
+    pub(super) penalty: Option<Penalty>,
 }
 
 #[derive(Deserialize, Default)]

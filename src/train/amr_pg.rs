@@ -8,6 +8,10 @@
 //!   w <- Adam(w, grad J)                                                   -> Adam::step
 //! until the epoch budget is spent                                          -> train::fit
 //! ```
+//!
+//! With `penalty = "proximal"` the penalty leaves line 3 and follows line 4 as
+//! `W_m <- prox_{lr lambda sqrt(g) ||.||_2,1}(W_m)` (group_lasso::prox), which zeroes
+//! dead rows exactly.
 
 use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
@@ -32,6 +36,8 @@ pub struct LearnerConfig {
     /// The update evaluates step 0 from a zero memory instead of the rollout's
     /// initial memory (the authors' grid update; meaningful with the one-step gradient).
     pub zero_first_memory: bool,
+    /// Subgradient in the gradient, or a proximal step after Adam's.
+    pub penalty: group_lasso::Penalty,
 }
 
 /// The quantity that became NaN or infinite, which stops training.
@@ -240,13 +246,15 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             &mut self.ws,
             &mut self.grad,
         );
-        let wm = self.arch.memory_weights();
-        group_lasso::add_gradient(
-            &self.params[wm.clone()],
-            self.arch.memory_inputs(),
-            self.config.lambda,
-            &mut self.grad[wm],
-        );
+        if self.config.penalty == group_lasso::Penalty::Subgradient {
+            let wm = self.arch.memory_weights();
+            group_lasso::add_gradient(
+                &self.params[wm.clone()],
+                self.arch.memory_inputs(),
+                self.config.lambda,
+                &mut self.grad[wm],
+            );
+        }
         surrogate
     }
 
@@ -286,6 +294,13 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         // Line 4: the Adam step.
         let clock = Instant::now();
         self.adam.step(&mut self.params, &self.grad);
+        if self.config.penalty == group_lasso::Penalty::Proximal && self.config.lambda > 0.0 {
+            // The penalty's proximal step with Adam's step size (docs/measures.md).
+            let cols = self.arch.memory_inputs();
+            let threshold = self.config.learning_rate * self.config.lambda * (cols as f64).sqrt();
+            let wm = self.arch.memory_weights();
+            group_lasso::prox(&mut self.params[wm], cols, threshold);
+        }
         if !self.params.iter().all(|p| p.is_finite()) {
             return Err(NonFinite::Parameters);
         }

@@ -4,6 +4,40 @@
 //! weighting that the authors' code applies.
 
 use crate::linalg::Real;
+use serde::Deserialize;
+
+/// How the penalty enters the update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Penalty {
+    /// Its subgradient is added to the gradient before the Adam step (the paper's
+    /// Algorithm 1): dead rows jitter around zero at about Adam's step size.
+    Subgradient,
+    /// After each Adam step on the cost gradient alone, every row of `W_m` is
+    /// shrunk by the group soft-threshold, so dead rows are exactly zero.
+    Proximal,
+}
+
+/// The proximal step of `threshold * ||.||_2` on every row of a row-major
+/// `rows x cols` matrix: `row <- row * max(0, 1 - threshold / ||row||)`; a row whose
+/// norm is at most `threshold` becomes exactly zero.
+pub fn prox<R: Real>(w: &mut [R], cols: usize, threshold: f64) {
+    for row in w.chunks_exact_mut(cols) {
+        let norm = row
+            .iter()
+            .map(|v| v.to_f64() * v.to_f64())
+            .sum::<f64>()
+            .sqrt();
+        let keep = if norm > threshold {
+            1.0 - threshold / norm
+        } else {
+            0.0
+        };
+        let k = R::from_f64(keep);
+        row.iter_mut()
+            .for_each(|v| *v = if keep == 0.0 { R::ZERO } else { *v * k });
+    }
+}
 
 /// `sqrt(cols) * sum_i ||row_i(W)||_2` of a row-major `rows x cols` matrix (no lambda).
 pub fn value<R: Real>(w: &[R], cols: usize) -> f64 {

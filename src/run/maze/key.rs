@@ -11,6 +11,7 @@ use crate::scenario::{
     ContactTiming, MazeConfig, Method, ObstacleConfig, Scenario, SensorModel, StartConfig,
     WallConfig,
 };
+use crate::train::group_lasso::Penalty;
 
 /// The configuration structs of trainer version 2, field for field; only their
 /// `Debug` output matters, so the names must not change.
@@ -111,6 +112,9 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     }
     if cfg.contact_timing != ContactTiming::Ours {
         key += &format!("\ncontact_timing {:?}", cfg.contact_timing);
+    }
+    if t.penalty != Penalty::Subgradient {
+        key += &format!("\npenalty {:?}", t.penalty);
     }
     if t.logprob_after_end {
         key += "\nlogprob_after_end";
