@@ -101,9 +101,9 @@ pub enum Command {
     },
     /// Print the per-seed results stored in a recording (read back with rerun's reader).
     Results {
-        /// A .rrd written by `amr run`.
+        /// A .rrd written by `amr run`, or a per-seed .csv (from `--format csv` or `amr sweep`).
         recording: PathBuf,
-        /// `table` for people; `csv` (one row per method, seed and suite) or `json` for scripts.
+        /// `table` or `markdown` for people; `csv` (one row per method, seed and suite) or `json` for scripts.
         #[arg(long, value_enum, default_value = "table")]
         format: crate::record::results::Format,
     },
@@ -239,7 +239,11 @@ pub fn execute(cli: Cli) -> Result<()> {
             python,
         }),
         Command::Results { recording, format } => {
-            let rows = crate::record::results::read(&recording)?;
+            let rows = if recording.extension().and_then(|e| e.to_str()) == Some("csv") {
+                crate::record::results::read_csv(&recording)?
+            } else {
+                crate::record::results::read(&recording)?
+            };
             print!("{}", crate::record::results::render(&rows, format));
             Ok(())
         }

@@ -19,6 +19,8 @@ pub enum Format {
     Csv,
     /// The CSV rows as an array of objects.
     Json,
+    /// The table as Markdown, for documents.
+    Markdown,
 }
 
 /// One row: a method, a seed, a suite (empty for the grid) and its metrics.
@@ -85,6 +87,87 @@ pub fn read(path: &Path) -> Result<Vec<ResultRow>> {
     Ok(out)
 }
 
+/// The rows of a per-seed CSV as `amr results --format csv` or `amr sweep` writes it
+/// (a sweep's rows name their cell: `method@cell`); an error names the file and line.
+pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let bad =
+        |line: usize, what: String| Error::Usage(format!("{}:{line}: {what}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = split_csv(lines.next().unwrap_or_default());
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(mc), Some(sc), Some(uc)) = (col("method"), col("seed"), col("suite")) else {
+        return Err(bad(
+            1,
+            "expected a header with method, seed and suite columns".into(),
+        ));
+    };
+    let cell = col("cell");
+    let first_metric = uc + 1;
+    let mut rows = Vec::new();
+    for (i, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split_csv(line);
+        if f.len() != header.len() {
+            return Err(bad(
+                i + 2,
+                format!("{} fields, the header has {}", f.len(), header.len()),
+            ));
+        }
+        let seed = f[sc]
+            .parse()
+            .map_err(|_| bad(i + 2, format!("seed `{}` is not an integer", f[sc])))?;
+        let mut metrics = BTreeMap::new();
+        for (name, v) in header[first_metric..].iter().zip(&f[first_metric..]) {
+            if v.is_empty() {
+                continue;
+            }
+            let v: f64 = v
+                .parse()
+                .map_err(|_| bad(i + 2, format!("{name} = `{v}` is not a number")))?;
+            metrics.insert(name.clone(), v);
+        }
+        let method = match cell {
+            Some(c) => format!("{}@{}", f[mc], f[c]),
+            None => f[mc].clone(),
+        };
+        rows.push(ResultRow {
+            method,
+            seed,
+            suite: f[uc].clone(),
+            metrics,
+        });
+    }
+    if rows.is_empty() {
+        return Err(bad(2, "no rows".into()));
+    }
+    Ok(rows)
+}
+
+/// Splits one CSV line, honouring double quotes.
+fn split_csv(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
 /// Every metric name, in first-seen order.
 fn metric_names(rows: &[ResultRow]) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
@@ -143,7 +226,8 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                 .collect();
             let _ = writeln!(out, "[\n{}\n]", objects.join(",\n"));
         }
-        Format::Table => {
+        Format::Table | Format::Markdown => {
+            let md = format == Format::Markdown;
             let seeds: Vec<i64> = {
                 let mut s: Vec<i64> = rows.iter().map(|r| r.seed).collect();
                 s.sort();
@@ -151,15 +235,24 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                 s
             };
             let head: Vec<String> = seeds.iter().map(|s| format!("seed {s}")).collect();
-            let _ = writeln!(
-                out,
-                "{:<16} {:<7} {:<16} {} {:>18}",
-                "suite",
-                "method",
-                "metric",
-                head.iter().map(|h| format!("{h:>10}")).collect::<String>(),
-                "mean ± std"
-            );
+            if md {
+                let _ = writeln!(
+                    out,
+                    "| suite | method | metric | {} | mean ± std |",
+                    head.join(" | ")
+                );
+                let _ = writeln!(out, "|---|---|---|{}---|", "---|".repeat(head.len()));
+            } else {
+                let _ = writeln!(
+                    out,
+                    "{:<16} {:<7} {:<16} {} {:>18}",
+                    "suite",
+                    "method",
+                    "metric",
+                    head.iter().map(|h| format!("{h:>10}")).collect::<String>(),
+                    "mean ± std"
+                );
+            }
             let mut groups: Vec<(&str, &str)> = Vec::new();
             for r in rows {
                 if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
@@ -183,6 +276,21 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                     if per_seed.iter().all(Option::is_none) {
                         continue;
                     }
+                    let present: Vec<f64> = per_seed.iter().flatten().copied().collect();
+                    let (mean, std) = mean_std(&present);
+                    let suite = if suite.is_empty() { "-" } else { suite };
+                    if md {
+                        let cells: Vec<String> = per_seed
+                            .iter()
+                            .map(|v| v.map_or("-".to_owned(), |v| format!("{v:.3}")))
+                            .collect();
+                        let _ = writeln!(
+                            out,
+                            "| {suite} | {method} | {m} | {} | {mean:.3} ± {std:.3} |",
+                            cells.join(" | ")
+                        );
+                        continue;
+                    }
                     let cells: String = per_seed
                         .iter()
                         .map(|v| match v {
@@ -190,9 +298,6 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                             None => format!("{:>10}", "-"),
                         })
                         .collect();
-                    let present: Vec<f64> = per_seed.iter().flatten().copied().collect();
-                    let (mean, std) = mean_std(&present);
-                    let suite = if suite.is_empty() { "-" } else { suite };
                     let _ = writeln!(
                         out,
                         "{suite:<16} {method:<7} {m:<16} {cells} {:>18}",
