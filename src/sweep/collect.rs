@@ -17,6 +17,9 @@ use rerun::blueprint::{
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+/// The timeline of the per-seed spread: the cell's index in the sweep.
+pub const CELL: &str = "cell";
+
 /// Reads every job's shard; a missing one is an error naming the jobs still to run.
 pub fn read_shards(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
     let jobs = sweep.jobs();
@@ -126,6 +129,14 @@ fn overview_entity(suite: &str, metric: &str, method: Method) -> String {
     }
 }
 
+fn by_cell_root(suite: &str, metric: &str) -> String {
+    if suite.is_empty() {
+        format!("sweep/by_cell/{metric}")
+    } else {
+        format!("sweep/by_cell/{suite}/{metric}")
+    }
+}
+
 /// Mean ± std over seeds per cell, method and (suite, metric), as a markdown table.
 fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> String {
     let (pairs, methods) = series(rows);
@@ -197,10 +208,21 @@ fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
         .collect::<Vec<ContainerLike>>(),
     )
     .into();
+    let spread: Vec<ContainerLike> = pairs
+        .iter()
+        .map(|(suite, metric)| {
+            TimeSeriesView::new(format!(
+                "{suite} {metric}: every seed, by cell (x = cell #)"
+            ))
+            .with_origin(format!("/{}", by_cell_root(suite, metric)))
+            .into()
+        })
+        .collect();
+    let spread: ContainerLike = Grid::new(spread).into();
     let curves: ContainerLike = TimeSeriesView::new("Training curves, every cell")
         .with_origin("/sweep/curves")
         .into();
-    Blueprint::new(Tabs::new(vec![overview, curves]))
+    Blueprint::new(Tabs::new(vec![overview, spread, curves]))
 }
 
 /// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
@@ -233,6 +255,31 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
                 })
                 .collect();
             rec.static_bars(&overview_entity(suite, metric, m), &means, method_color(m))?;
+            // The spread: each seed's value against the cell index, one series per seed.
+            let mut seeds: Vec<i64> = rows.iter().map(|(_, r)| r.seed).collect();
+            seeds.sort();
+            seeds.dedup();
+            for seed in seeds {
+                let (cells, values): (Vec<i64>, Vec<f64>) = rows
+                    .iter()
+                    .filter(|(_, r)| r.method == m.key() && &r.suite == suite && r.seed == seed)
+                    .filter_map(|(i, r)| r.metrics.get(metric).map(|v| (*i as i64, *v)))
+                    .unzip();
+                if cells.is_empty() {
+                    continue;
+                }
+                rec.curve(
+                    &format!("{}/{}/seed_{seed:02}", by_cell_root(suite, metric), m.key()),
+                    CELL,
+                    &cells,
+                    &values,
+                    &SeriesStyle {
+                        name: format!("{} seed {seed}", m.label()),
+                        color: method_color(m),
+                        width: 1.0,
+                    },
+                )?;
+            }
         }
     }
     // Each cell's training curves, from its shards, under sweep/curves/CELL/...
