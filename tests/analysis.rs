@@ -92,3 +92,55 @@ fn the_100x_rule_keeps_dimensions_strictly_above_a_hundredth_of_the_largest() {
     assert_eq!(effective_dimension(&[0.0, 0.0], 100.0), 0);
     assert_eq!(effective_dimension(&[], 100.0), 0);
 }
+
+/// The maze's cell (ELU, tanh, tanh memory) with a Gaussian head, small.
+fn small_maze_arch() -> amr::policy::Architecture {
+    amr::policy::paper::maze_network(6, &[9, 9], 8)
+}
+
+#[test]
+fn pruning_zero_rows_of_w_m_leaves_every_head_output_unchanged() {
+    use amr::analysis::prune::{prune, Footprint};
+    use amr::policy::{forward_step, Tape};
+    use rand::{Rng, SeedableRng};
+    let arch = small_maze_arch();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let mut params = arch.init_params::<f32>(&mut rng);
+    // Dimensions 1, 4 and 6 are dead: their rows of W_m are exactly zero.
+    let cols = arch.memory_inputs();
+    let wm = arch.memory_weights();
+    for d in [1usize, 4, 6] {
+        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
+    }
+    let kept = vec![0, 2, 3, 5, 7];
+    let p = prune(&arch, &params, &kept);
+    assert_eq!(p.arch.memory_dim, 5);
+    assert_eq!(p.arch.layers[0].inputs, 6 + 5);
+    let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
+    assert_eq!((before.memory_floats, after.memory_floats), (8, 5));
+    // Parameters lost: 3 memory columns of layer 0 (9 rows), 3 rows of W_m (9 columns),
+    // 3 head columns (2 rows).
+    assert_eq!(before.params - after.params, 3 * 9 + 3 * 9 + 3 * 2);
+    let (batch, horizon) = (4, 6);
+    let obs: Vec<Vec<f32>> = (0..horizon)
+        .map(|_| (0..batch * 6).map(|_| rng.random_range(-1.0..1.0)).collect())
+        .collect();
+    let run = |a: &amr::policy::Architecture, w: &[f32]| {
+        let mut tape = Tape::new(a, batch, horizon);
+        tape.reset(a, w, &vec![0.0; batch * a.memory_dim]);
+        (0..horizon)
+            .flat_map(|t| forward_step(a, &mut tape, &obs[t], &[true; 4]).to_vec())
+            .collect::<Vec<f32>>()
+    };
+    let (full, small) = (run(&arch, &params), run(&p.arch, &p.params));
+    let worst = full
+        .iter()
+        .zip(&small)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "largest head difference {worst}");
+    // Cutting a live dimension does change the outputs.
+    let cut_live = prune(&arch, &params, &[0, 2, 3, 5]);
+    let changed = run(&cut_live.arch, &cut_live.params);
+    assert!(full.iter().zip(&changed).any(|(a, b)| (a - b).abs() > 1e-3));
+}

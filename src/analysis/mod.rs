@@ -5,6 +5,7 @@
 pub mod greedy;
 pub mod moore;
 pub mod paths;
+pub mod prune;
 pub mod saliency;
 pub mod stats;
 
