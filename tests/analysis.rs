@@ -123,7 +123,11 @@ fn pruning_zero_rows_of_w_m_leaves_every_head_output_unchanged() {
     assert_eq!(before.params - after.params, 3 * 9 + 3 * 9 + 3 * 2);
     let (batch, horizon) = (4, 6);
     let obs: Vec<Vec<f32>> = (0..horizon)
-        .map(|_| (0..batch * 6).map(|_| rng.random_range(-1.0..1.0)).collect())
+        .map(|_| {
+            (0..batch * 6)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect()
+        })
         .collect();
     let run = |a: &amr::policy::Architecture, w: &[f32]| {
         let mut tape = Tape::new(a, batch, horizon);

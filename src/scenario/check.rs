@@ -5,7 +5,7 @@
 use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
     AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, GridConfig,
-    Method, Mode, PolicyConfig, RecordConfig, Scenario, Seeds, TrainConfig,
+    Method, Mode, PolicyConfig, PruneConfig, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -144,12 +144,29 @@ impl Checker<'_> {
         };
         let record = self.record(raw.record, &raw.name, &d)?;
         let evaluate = self.evaluate(raw.evaluate, &env)?;
+        let prune = match (raw.prune, &env) {
+            (None, _) => PruneConfig {
+                enabled: false,
+                methods: vec![Method::Amr],
+            },
+            (Some(_), EnvConfig::Grid(_)) => {
+                return self.fail(
+                    "prune",
+                    "exists only for [maze] scenarios: the grid's softmax memory gives a dead dimension a nonzero share, so removing it changes the policy",
+                )
+            }
+            (Some(p), EnvConfig::Maze(_)) => PruneConfig {
+                enabled: p.enabled.unwrap_or(true),
+                methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
+            },
+        };
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
             train: self.train(raw.train, &d, &env)?,
             analysis: self.analysis(raw.analysis)?,
             record,
             evaluate,
+            prune,
             name: raw.name,
             description: raw.description,
             source: self.path.to_owned(),

@@ -202,6 +202,15 @@ pub enum EvalActions {
     Sampled,
 }
 
+/// Hard memory reduction of trained maze policies.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PruneConfig {
+    /// Whether the cut dimensions are removed and the smaller network evaluated again.
+    pub enabled: bool,
+    /// Whose policies (default AMR-PG's).
+    pub methods: Vec<Method>,
+}
+
 /// How trained maze policies are evaluated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EvaluateConfig {
@@ -280,4 +289,6 @@ pub struct Scenario {
     pub record: RecordConfig,
     /// Evaluation (maze).
     pub evaluate: EvaluateConfig,
+    /// Hard memory reduction (maze).
+    pub prune: PruneConfig,
 }

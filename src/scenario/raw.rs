@@ -37,6 +37,15 @@ pub(super) struct RawScenario {
     pub(super) record: RawRecord,
     #[serde(default)]
     pub(super) evaluate: Option<RawEvaluate>,
+    #[serde(default)]
+    pub(super) prune: Option<RawPrune>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPrune {
+    pub(super) enabled: Option<bool>,
+    pub(super) methods: Option<Vec<Method>>,
 }
 
 #[derive(Deserialize)]

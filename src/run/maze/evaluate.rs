@@ -97,6 +97,7 @@ pub fn evaluate(
                 final_distance,
                 success: out.at_goal[i],
                 collided: env.collided(i),
+                commands: (0..out.steps).map(|t| out.actions[t * n + i]).collect(),
             }
         })
         .collect();

@@ -8,10 +8,11 @@ pub mod record;
 pub mod report;
 
 pub use key::training_key;
-pub use outcome::{JobOutcome, Trained, CURVES};
+pub use outcome::{JobOutcome, PrunedOutcome, Trained, CURVES};
 
 use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
-use crate::analysis::{effective_dimension, saliency};
+use crate::analysis::prune::{prune, Footprint};
+use crate::analysis::{effective_dimension, kept_dimensions, saliency};
 use crate::env::maze::{draw_starts, palette, MazeBatch, MazeSets};
 use crate::env::physics::World;
 use crate::env::robot::Pose;
@@ -455,29 +456,50 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         )?;
         let wm = &trained.checkpoint.params[arch.memory_weights()];
         let sal = saliency(wm, arch.memory_inputs());
-        let suites = scenario
-            .suites
-            .iter()
-            .map(|s| {
-                let (_, w) = sets.get(s.mazes);
-                evaluate::evaluate(
-                    scenario,
-                    cfg,
-                    s,
-                    w,
-                    &arch,
-                    &trained.checkpoint.params,
-                    scenario.record.episodes,
-                    job.seed,
-                )
-            })
-            .collect();
+        let evaluate_all = |arch: &Architecture, params: &[f32]| -> Vec<_> {
+            scenario
+                .suites
+                .iter()
+                .map(|s| {
+                    let (_, w) = sets.get(s.mazes);
+                    evaluate::evaluate(
+                        scenario,
+                        cfg,
+                        s,
+                        w,
+                        arch,
+                        params,
+                        scenario.record.episodes,
+                        job.seed,
+                    )
+                })
+                .collect()
+        };
+        let suites = evaluate_all(&arch, &trained.checkpoint.params);
+        let p = &scenario.prune;
+        let pruned = (p.enabled && p.methods.contains(&job.method)).then(|| {
+            let mut kept = kept_dimensions(&sal, scenario.analysis.saliency_cutoff);
+            if kept.is_empty() {
+                // Every row of W_m is zero: keep one (it outputs 0, so nothing changes);
+                // the layers need a width.
+                kept.push(0);
+            }
+            let small = prune(&arch, &trained.checkpoint.params, &kept);
+            let again = evaluate_all(&small.arch, &small.params);
+            PrunedOutcome::new(
+                kept.len(),
+                (Footprint::of(&arch), Footprint::of(&small.arch)),
+                &suites,
+                again,
+            )
+        });
         Ok(JobOutcome {
             job: *job,
             effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
             saliency: sal,
             trained,
             suites,
+            pruned,
         })
     })?;
     bar.finish_and_clear();
@@ -495,7 +517,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
 
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &arch, &outcomes);
-    let table = report::table(scenario, &outcomes);
+    let mut table = report::table(scenario, &outcomes);
+    table += &report::pruned_table(&outcomes);
     let elapsed = started.elapsed();
     let summary_md = report::markdown(scenario, &table, &verdicts, &outcomes, elapsed);
     super::summary::finish(

@@ -2,6 +2,7 @@
 //! data shared by the driver, the report and the recording.
 
 use crate::analysis::paths::PathClass;
+use crate::analysis::prune::Footprint;
 use crate::analysis::stats;
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
@@ -44,6 +45,52 @@ pub struct Episode {
     pub collided: bool,
     /// Strategy label.
     pub class: PathClass,
+    /// The command of every step (0 once the episode is over).
+    pub commands: Vec<f64>,
+}
+
+/// The AMR-PG policy with its cut memory dimensions removed, evaluated again.
+#[derive(Clone, Debug)]
+pub struct PrunedOutcome {
+    /// Memory dimensions kept (D').
+    pub memory_dim: usize,
+    /// Memory floats and parameters before and after.
+    pub footprint: (Footprint, Footprint),
+    /// Per suite, in scenario order: the pruned policy's evaluation, the largest
+    /// command difference from the unpruned policy over every step of every episode,
+    /// and the largest trajectory-cost difference.
+    pub suites: Vec<(SuiteRun, f64, f64)>,
+}
+
+impl PrunedOutcome {
+    /// Compares the pruned policy's suites with the unpruned ones (same order).
+    pub fn new(
+        memory_dim: usize,
+        footprint: (Footprint, Footprint),
+        full: &[SuiteRun],
+        pruned: Vec<SuiteRun>,
+    ) -> Self {
+        let suites = full
+            .iter()
+            .zip(pruned)
+            .map(|(f, p)| {
+                let mut command: f64 = 0.0;
+                let mut cost: f64 = 0.0;
+                for (a, b) in f.episodes.iter().zip(&p.episodes) {
+                    cost = cost.max((a.cost - b.cost).abs());
+                    for (x, y) in a.commands.iter().zip(&b.commands) {
+                        command = command.max((x - y).abs());
+                    }
+                }
+                (p, command, cost)
+            })
+            .collect();
+        PrunedOutcome {
+            memory_dim,
+            footprint,
+            suites,
+        }
+    }
 }
 
 /// What an episode looked like step by step (recorded only for the first few).
@@ -101,6 +148,8 @@ pub struct JobOutcome {
     pub effective_dims: usize,
     /// One evaluation per suite, in scenario order.
     pub suites: Vec<SuiteRun>,
+    /// The hard-reduced policy (AMR-PG with `[prune] enabled`).
+    pub pruned: Option<PrunedOutcome>,
 }
 
 impl JobOutcome {
@@ -143,6 +192,19 @@ impl JobOutcome {
                 format!("{}/effective_dims_late_median", s.suite),
                 late_effective_dims(&o.trained.checkpoint).0,
             ));
+        }
+        if let Some(p) = &o.pruned {
+            for (run, command, cost) in &p.suites {
+                let name = &run.suite;
+                metrics.push((format!("{name}/pruned_memory_dim"), p.memory_dim as f64));
+                metrics.push((format!("{name}/pruned_cost"), run.mean(|e| e.cost)));
+                metrics.push((
+                    format!("{name}/pruned_success"),
+                    run.mean(|e| e.success as u8 as f64),
+                ));
+                metrics.push((format!("{name}/pruned_max_command_diff"), *command));
+                metrics.push((format!("{name}/pruned_max_cost_diff"), *cost));
+            }
         }
         SeedResult {
             method: o.job.method,

@@ -215,3 +215,46 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
         })
         .collect()
 }
+
+/// The hard reduction, when `[prune]` is on: per pruned job, the memory and parameter
+/// footprint before and after, and per suite the cost and success of both networks
+/// with the largest command and cost differences. Empty when nothing was pruned.
+pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
+    let mut t = String::new();
+    for o in outcomes {
+        let Some(p) = &o.pruned else { continue };
+        if t.is_empty() {
+            let _ = writeln!(
+                t,
+                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again\n{:<7} {:>4}  {:<16} {:>13} {:>15} {:>15} {:>10} {:>10}",
+                "method", "seed", "suite", "memory", "cost full", "cost pruned", "max |du|", "max |dC|"
+            );
+        }
+        let (a, b) = p.footprint;
+        let _ = writeln!(
+            t,
+            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}",
+            o.job.method.label(),
+            o.job.seed,
+            a.memory_floats,
+            b.memory_floats,
+            a.params,
+            b.params
+        );
+        for ((run, command, cost), full) in p.suites.iter().zip(&o.suites) {
+            let _ = writeln!(
+                t,
+                "{:<7} {:>4}  {:<16} {:>13} {:>15.4} {:>15.4} {:>10.2e} {:>10.2e}",
+                o.job.method.label(),
+                o.job.seed,
+                run.suite,
+                format!("{} -> {}", a.memory_floats, b.memory_floats),
+                full.mean(|e| e.cost),
+                run.mean(|e| e.cost),
+                command,
+                cost
+            );
+        }
+    }
+    t
+}
