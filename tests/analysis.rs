@@ -148,3 +148,44 @@ fn pruning_zero_rows_of_w_m_leaves_every_head_output_unchanged() {
     let changed = run(&cut_live.arch, &cut_live.params);
     assert!(full.iter().zip(&changed).any(|(a, b)| (a - b).abs() > 1e-3));
 }
+
+#[test]
+fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite() {
+    use amr::run::{run_scenario, RunOptions};
+    use amr::scenario::{self, Method};
+    use amr::train::group_lasso::Penalty;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let mut s = scenario::load(&path).unwrap();
+    let dir = crate::common::TempDir::new("prune-maze");
+    s.checkpoints = dir.path().join("checkpoints");
+    s.record.path = dir.path().join("p.rrd");
+    s.train.methods = vec![Method::Amr];
+    s.train.epochs = 60;
+    s.train.lambda = 5.0;
+    s.train.penalty = Penalty::Proximal;
+    s.prune.enabled = true;
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    run_scenario(&s, &options).unwrap();
+    let rows = amr::record::results::read(&s.record.path).unwrap();
+    assert_eq!(rows.len(), s.suites.len());
+    for r in rows {
+        let m = |k: &str| r.metrics[k];
+        assert!(
+            m("pruned_memory_dim") < 300.0,
+            "{}: nothing was cut",
+            r.suite
+        );
+        assert_eq!(m("pruned_memory_dim"), m("effective_dims").max(1.0));
+        assert!(
+            m("pruned_max_command_diff") < 1e-4,
+            "{}: {}",
+            r.suite,
+            m("pruned_max_command_diff")
+        );
+        assert!((m("pruned_cost") - m("cost")).abs() < 1e-3, "{}", r.suite);
+    }
+}
