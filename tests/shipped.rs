@@ -42,12 +42,20 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 out.push((format!("/memory/{run}/saliency"), "static"));
                 out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
                 out.push((format!("/machine/{run}"), "static"));
+                out.push((format!("/machine_minimal/{run}"), "static"));
                 out.push((format!("/charts/memory_states/{m}"), "static"));
                 for c in ["cost", "group_lasso", "effective_dims", "memory_states"] {
                     out.push((format!("/curves/{c}/{run}"), "epoch"));
                     out.push((format!("/curves/{c}/{m}/mean"), "epoch"));
                 }
-                for r in ["memory_states", "cost", "success", "effective_dims"] {
+                for r in [
+                    "memory_states",
+                    "cost",
+                    "success",
+                    "effective_dims",
+                    "minimal_states",
+                    "machine_fidelity",
+                ] {
                     out.push((format!("/results/{m}/{r}"), "seed"));
                 }
             }

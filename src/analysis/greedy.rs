@@ -1,7 +1,7 @@
 //! The grid policy read as a Moore machine: one greedy rollout (argmax action), with
 //! the memory state at each step taken as `argmax m_t`.
 
-use super::moore::{MooreMachine, TraceStep};
+use super::moore::{MinimalMachine, MooreMachine, Node, TraceStep};
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::env::Env;
 use crate::linalg::argmax;
@@ -79,6 +79,70 @@ pub fn greedy_episode(
         cost: out.costs[0],
         success,
     }
+}
+
+/// How often `machine`'s action equals the network's greedy action, over `samples`
+/// episodes whose actions are drawn uniformly with `seed` (a sample of the observation
+/// sequences the grid can produce, off the greedy path too), counting every step the
+/// episode runs; where the machine has no transition for an observation it has no
+/// action, which counts as a miss for the rest of that episode.
+pub fn machine_fidelity(
+    grid: &GridConfig,
+    arch: &Architecture,
+    params: &[f32],
+    initial: &[f32],
+    machine: &MinimalMachine,
+    samples: usize,
+    seed: u64,
+) -> f64 {
+    use rand::{Rng, SeedableRng};
+    let mut env = GridBatch::new(grid, samples);
+    let horizon = env.horizon();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let actions: Vec<usize> = (0..horizon * samples)
+        .map(|_| rng.random_range(0..ACTION_NAMES.len()))
+        .collect();
+    let mut tape = Tape::new(arch, samples, horizon);
+    let mut out = Rollouts::new(samples, horizon, OBS_DIM);
+    let mut labels: Vec<Vec<String>> = Vec::with_capacity(horizon + 1);
+    let mut y = [0.0f32; OBS_DIM];
+    rollout(
+        &mut env,
+        &Categorical {
+            n: ACTION_NAMES.len(),
+        },
+        arch,
+        params,
+        &mut tape,
+        &initial.repeat(samples),
+        Actions::<StdRng, usize>::Replay(&actions),
+        &mut out,
+        |_, e| {
+            labels.push(
+                (0..samples)
+                    .map(|i| {
+                        e.observe(i, &mut y);
+                        observation_label(&y)
+                    })
+                    .collect(),
+            );
+        },
+    );
+    let (mut hits, mut steps) = (0usize, 0usize);
+    for i in 0..samples {
+        let mut state = machine.class_of(Node::Start);
+        for t in 0..horizon {
+            if !out.live[t * samples + i] {
+                break;
+            }
+            state = state.and_then(|s| machine.next(s, &labels[t][i]));
+            let said = state.and_then(|c| machine.outputs[c].as_deref());
+            let network = ACTION_NAMES[argmax(tape.head_row(arch, t, i))];
+            hits += (said == Some(network)) as usize;
+            steps += 1;
+        }
+    }
+    hits as f64 / steps.max(1) as f64
 }
 
 /// `y=0` / `y=1` for the goal indicator, plus the neighbour bits when any is set.

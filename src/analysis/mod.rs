@@ -9,6 +9,6 @@ pub mod prune;
 pub mod saliency;
 pub mod stats;
 
-pub use greedy::{greedy_episode, GreedyEpisode};
-pub use moore::{MooreMachine, Node, TraceStep};
+pub use greedy::{greedy_episode, machine_fidelity, GreedyEpisode};
+pub use moore::{MinimalMachine, MooreMachine, Node, TraceStep};
 pub use saliency::{effective_dimension, kept_dimensions, saliency};

@@ -108,3 +108,184 @@ impl MooreMachine {
             .join(" -> ")
     }
 }
+
+/// A machine with its equivalent states merged (Moore's partition refinement).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MinimalMachine {
+    /// The classes of equivalent nodes, each sorted; the class of `S` first.
+    pub classes: Vec<Vec<Node>>,
+    /// Each class's output: the action of its memory states (`S` and `T` have none).
+    pub outputs: Vec<Option<String>>,
+    /// Transitions between classes `(from, observation, to)`, without repeats.
+    pub transitions: Vec<(usize, String, usize)>,
+}
+
+impl MinimalMachine {
+    /// Memory states left (classes of memory nodes).
+    pub fn memory_states(&self) -> usize {
+        self.outputs.iter().filter(|o| o.is_some()).count()
+    }
+
+    /// The class holding `node`.
+    pub fn class_of(&self, node: Node) -> Option<usize> {
+        self.classes.iter().position(|c| c.contains(&node))
+    }
+
+    /// The node standing for class `c`: `S` or `T` if it holds them, else `m_c`.
+    pub fn node(&self, c: usize) -> Node {
+        let class = &self.classes[c];
+        if class.contains(&Node::Start) {
+            Node::Start
+        } else if class.contains(&Node::Terminal) {
+            Node::Terminal
+        } else {
+            Node::Memory(c)
+        }
+    }
+
+    /// This machine in the form of the one it came from (states `m_c` named by class),
+    /// walking the original's visited sequence, for drawing.
+    pub fn as_machine(&self, original: &MooreMachine) -> MooreMachine {
+        let node = |n: Node| self.node(self.class_of(n).expect("classified"));
+        let mut sequence: Vec<Node> = original.sequence.iter().map(|&n| node(n)).collect();
+        sequence.dedup();
+        MooreMachine {
+            sequence,
+            outputs: self
+                .outputs
+                .iter()
+                .enumerate()
+                .filter_map(|(c, o)| o.clone().map(|a| (c, a)))
+                .collect(),
+            transitions: self
+                .transitions
+                .iter()
+                .map(|(f, o, t)| (self.node(*f), o.clone(), self.node(*t)))
+                .collect(),
+            inconsistent: original.inconsistent,
+        }
+    }
+
+    /// Where class `from` goes on `observation`, if the machine says.
+    pub fn next(&self, from: usize, observation: &str) -> Option<usize> {
+        self.transitions
+            .iter()
+            .find(|(f, o, _)| *f == from && o == observation)
+            .map(|t| t.2)
+    }
+}
+
+impl MooreMachine {
+    /// The equivalent machine with fewest states: nodes start in classes by output
+    /// (`S`, `T` and each action apart), and a class splits until every node in it has,
+    /// for every observation, successors in the same classes (an undefined successor
+    /// counts as its own class).
+    pub fn minimise(&self) -> MinimalMachine {
+        let mut nodes: Vec<Node> = self.sequence.clone();
+        for (f, _, t) in &self.transitions {
+            nodes.push(*f);
+            nodes.push(*t);
+        }
+        nodes.sort();
+        nodes.dedup();
+        let output = |n: Node| -> String {
+            match n {
+                Node::Start => "S".into(),
+                Node::Terminal => "T".into(),
+                Node::Memory(i) => self
+                    .outputs
+                    .iter()
+                    .find(|(m, _)| *m == i)
+                    .map(|(_, a)| format!("out {a}"))
+                    .unwrap_or_default(),
+            }
+        };
+        let mut observations: Vec<&str> = self.transitions.iter().map(|t| t.1.as_str()).collect();
+        observations.sort();
+        observations.dedup();
+        let successors = |n: Node, o: &str| -> Vec<Node> {
+            let mut s: Vec<Node> = self
+                .transitions
+                .iter()
+                .filter(|(f, ob, _)| *f == n && ob == o)
+                .map(|t| t.2)
+                .collect();
+            s.sort();
+            s
+        };
+        // class[i] of nodes[i]; refine until the number of classes stops growing.
+        let relabel = |keys: Vec<String>| -> Vec<usize> {
+            let mut seen: Vec<String> = Vec::new();
+            keys.into_iter()
+                .map(|k| match seen.iter().position(|s| *s == k) {
+                    Some(i) => i,
+                    None => {
+                        seen.push(k);
+                        seen.len() - 1
+                    }
+                })
+                .collect()
+        };
+        let mut class = relabel(nodes.iter().map(|&n| output(n)).collect());
+        loop {
+            let index = |n: Node| nodes.iter().position(|&m| m == n).expect("known node");
+            let keys: Vec<String> = nodes
+                .iter()
+                .enumerate()
+                .map(|(i, &n)| {
+                    let mut k = format!("{}", class[i]);
+                    for o in &observations {
+                        let to: Vec<usize> = successors(n, o)
+                            .into_iter()
+                            .map(|t| class[index(t)])
+                            .collect();
+                        k += &format!("|{o}:{to:?}");
+                    }
+                    k
+                })
+                .collect();
+            let refined = relabel(keys);
+            let done = refined.iter().max() == class.iter().max();
+            class = refined;
+            if done {
+                break;
+            }
+        }
+        let count = class.iter().max().map_or(0, |m| m + 1);
+        let mut classes: Vec<Vec<Node>> = vec![Vec::new(); count];
+        for (i, &n) in nodes.iter().enumerate() {
+            classes[class[i]].push(n);
+        }
+        // The start's class first, the rest in order of first node.
+        classes.sort_by_key(|c| (c[0] != Node::Start, c[0]));
+        let class_of = |n: Node| {
+            classes
+                .iter()
+                .position(|c| c.contains(&n))
+                .expect("classified")
+        };
+        let outputs = classes
+            .iter()
+            .map(|c| match c[0] {
+                Node::Memory(i) => self
+                    .outputs
+                    .iter()
+                    .find(|(m, _)| *m == i)
+                    .map(|(_, a)| a.clone()),
+                _ => None,
+            })
+            .collect();
+        let mut transitions: Vec<(usize, String, usize)> = Vec::new();
+        for (f, o, t) in &self.transitions {
+            let e = (class_of(*f), o.clone(), class_of(*t));
+            if !transitions.contains(&e) {
+                transitions.push(e);
+            }
+        }
+        MinimalMachine {
+            classes,
+            outputs,
+            transitions,
+        }
+    }
+}

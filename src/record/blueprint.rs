@@ -115,6 +115,11 @@ fn seed_tab(spec: &LayoutSpec, seed: u64) -> ContainerLike {
                         .with_origin(paths::machine(m, seed))
                         .into(),
                 );
+                views.push(
+                    GraphView::new(format!("{who}: minimised Moore machine"))
+                        .with_origin(paths::minimal_machine(m, seed))
+                        .into(),
+                );
             }
             Vertical::new(views).into()
         })

@@ -59,6 +59,11 @@ pub fn saliency_over_epochs(method: Method, seed: u64) -> String {
     format!("memory/{}/saliency_over_epochs", run(method, seed))
 }
 
+/// The minimised Moore machine: `machine_minimal/pg/seed_03`.
+pub fn minimal_machine(method: Method, seed: u64) -> String {
+    format!("machine_minimal/{}", run(method, seed))
+}
+
 /// The recovered Moore machine: `machine/pg/seed_03`.
 pub fn machine(method: Method, seed: u64) -> String {
     format!("machine/{}", run(method, seed))

@@ -5,10 +5,12 @@ pub mod outcome;
 pub mod record;
 pub mod report;
 
-pub use outcome::{JobOutcome, CURVES};
+pub use outcome::{JobOutcome, CURVES, FIDELITY_SAMPLES};
 
 use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
-use crate::analysis::{effective_dimension, greedy_episode, saliency};
+use crate::analysis::{
+    effective_dimension, greedy_episode, machine_fidelity, saliency, MinimalMachine,
+};
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::error::{Error, Result};
 use crate::policy::paper::{grid_initial_memory, grid_network};
@@ -110,6 +112,8 @@ pub fn train_one(
             saliency: Vec::new(),
             effective_dims: 0,
             greedy: greedy_episode(grid, &arch, &learner.params, &initial),
+            minimal: MinimalMachine::default(),
+            fidelity: 0.0,
         },
         on_epoch,
     };
@@ -133,6 +137,16 @@ pub fn train_one(
     let mut outcome = observer.outcome;
     outcome.effective_dims =
         effective_dimension(&outcome.saliency, scenario.analysis.saliency_cutoff);
+    outcome.minimal = outcome.greedy.machine.minimise();
+    outcome.fidelity = machine_fidelity(
+        grid,
+        &arch,
+        &learner.params,
+        &initial,
+        &outcome.minimal,
+        FIDELITY_SAMPLES,
+        job.seed,
+    );
     Ok(outcome)
 }
 

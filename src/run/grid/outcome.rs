@@ -1,7 +1,7 @@
 //! What one grid job produced: plain data shared by the driver, the report and the
 //! recording.
 
-use crate::analysis::GreedyEpisode;
+use crate::analysis::{GreedyEpisode, MinimalMachine};
 use crate::run::{Job, SeedResult};
 
 /// Training curves of a grid run: `(metric, title)`, in the order of [`JobOutcome::curves`].
@@ -34,7 +34,16 @@ pub struct JobOutcome {
     pub effective_dims: usize,
     /// The final greedy episode.
     pub greedy: GreedyEpisode,
+    /// Its machine with equivalent states merged.
+    pub minimal: MinimalMachine,
+    /// How often the minimised machine's action is the network's greedy one, over
+    /// [`FIDELITY_SAMPLES`] episodes of uniformly random actions.
+    pub fidelity: f64,
 }
+
+/// Random-action episodes over which a machine's fidelity to its network is measured
+/// (drawn with the job's seed).
+pub const FIDELITY_SAMPLES: usize = 1000;
 
 impl JobOutcome {
     /// The per-seed metrics recorded under `results/{method}/`.
@@ -53,6 +62,8 @@ impl JobOutcome {
                     if self.greedy.success { 1.0 } else { 0.0 },
                 ),
                 ("effective_dims".into(), self.effective_dims as f64),
+                ("minimal_states".into(), self.minimal.memory_states() as f64),
+                ("machine_fidelity".into(), self.fidelity),
             ],
         }
     }

@@ -77,6 +77,9 @@ pub fn record(
         )?;
         let (nodes, edges) = machine_graph(&run.greedy.machine, color);
         rec.static_graph(&paths::machine(m, seed), &nodes, &edges)?;
+        let minimal = run.minimal.as_machine(&run.greedy.machine);
+        let (nodes, edges) = machine_graph(&minimal, color);
+        rec.static_graph(&paths::minimal_machine(m, seed), &nodes, &edges)?;
         for (i, (metric, _)) in CURVES.iter().enumerate() {
             // One legend name per method: the plot legend groups series by name.
             rec.curve(
