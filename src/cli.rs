@@ -77,6 +77,27 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The binary-search baseline: PG's smallest memory size within a tolerance of the
+    /// full size's cost, by bisection (each size a full PG run), beside one AMR-PG run.
+    MemorySearch {
+        /// Scenario file, e.g. scenarios/grid.toml.
+        scenario: PathBuf,
+        /// Allowed cost increase over the full size, as a fraction.
+        #[arg(long, default_value_t = 0.05)]
+        tolerance: f64,
+        /// Seeds per size: a count N or a range A..B (default: the scenario's).
+        #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
+        seeds: Option<Seeds>,
+        /// Override the scenario's train.epochs.
+        #[arg(long, value_name = "N")]
+        epochs: Option<usize>,
+        /// Folder for the recordings of every size (default: searches/NAME).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Threads (0: one per core), as for `amr run`.
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
+    },
     /// List the shipped scenarios with a one-line description each.
     List {
         /// Folder to look in.
@@ -223,6 +244,59 @@ pub fn execute(cli: Cli) -> Result<()> {
                 "sweep table: {}\nrecording: {}",
                 csv.display(),
                 rrd.display()
+            );
+            Ok(())
+        }
+        Command::MemorySearch {
+            scenario: path,
+            tolerance,
+            seeds,
+            epochs,
+            out,
+            threads,
+        } => {
+            if !(tolerance.is_finite() && tolerance >= 0.0) {
+                return Err(Error::Usage(format!(
+                    "--tolerance {tolerance}: must be a fraction >= 0, e.g. 0.05"
+                )));
+            }
+            let mut s = scenario::load(&path)?;
+            if s.mode == scenario::Mode::Evaluate {
+                return Err(Error::Usage(format!(
+                    "{}: an evaluation-only scenario trains nothing to search over; use the scenario it evaluates",
+                    path.display()
+                )));
+            }
+            if let Some(seeds) = seeds {
+                s.seeds = seeds;
+            }
+            if let Some(e) = epochs.filter(|&e| e > 0) {
+                s.train.epochs = e;
+            }
+            let out = out.unwrap_or_else(|| PathBuf::from("searches").join(&s.name));
+            crate::run::writable_dir(&out)
+                .map_err(|m| Error::Usage(format!("--out {}: {m}", out.display())))?;
+            crate::train::stop::install_signal_handlers();
+            let options = RunOptions {
+                quiet: true,
+                silent: true,
+                threads,
+                stop: crate::train::StopFlag::signals(),
+                command: resume_command(),
+                ..RunOptions::default()
+            };
+            let found = crate::run::memory_search::search(&s, tolerance, &out, &options, |p| {
+                eprintln!(
+                    "memory {:>4}: PG cost {:.4} ({:.1} s){}",
+                    p.memory_dim,
+                    p.cost,
+                    p.seconds,
+                    if p.within { "" } else { ", over the tolerance" }
+                );
+            })?;
+            print!(
+                "{}",
+                crate::run::memory_search::render(&s, tolerance, &found)
             );
             Ok(())
         }

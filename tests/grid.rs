@@ -136,3 +136,33 @@ fn grid_amr_pg_finds_the_two_state_machine_more_often_than_pg() {
     );
     assert!(mean(&g.amr_success) > mean(&g.pg_success), "{}", g.report);
 }
+
+#[test]
+fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
+    use amr::run::memory_search::search;
+    let mut s = load("scenarios/grid.toml");
+    s.train.epochs = 30;
+    s.seeds = amr::scenario::Seeds { start: 0, count: 3 };
+    let dir = crate::common::TempDir::new("memsearch");
+    let options = amr::run::RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    let found = search(&s, 0.05, dir.path(), &options, |_| {}).unwrap();
+    let p = &found.probes;
+    assert_eq!(p[0].memory_dim, 10, "the full size first");
+    let limit = p[0].cost * 1.05;
+    for q in p {
+        assert_eq!(q.within, q.cost <= limit, "{q:?}");
+    }
+    // Bisection on 1..=10 needs at most ceil(log2 10) = 4 probes after the full size.
+    assert!(p.len() <= 5, "{p:?}");
+    // The answer is a size that was within (or the full one), and the size just below
+    // it, if tried, was not.
+    assert!(p.iter().any(|q| q.memory_dim == found.found && q.within));
+    if let Some(below) = p.iter().find(|q| q.memory_dim + 1 == found.found) {
+        assert!(!below.within);
+    }
+    assert!(found.amr.1 >= 1.0 && found.amr.2 > 0.0);
+}

@@ -3,6 +3,7 @@
 
 pub mod grid;
 pub mod maze;
+pub mod memory_search;
 pub mod summary;
 
 pub use summary::{RunSummary, SeedResult};

@@ -1,0 +1,154 @@
+//! The baseline the paper named but did not run: find the smallest memory size for
+//! plain PG by bisection, training PG anew at every size tried, and compare the
+//! bill with one AMR-PG run, which finds its size while it trains.
+
+use super::{run_scenario, RunOptions, RunSummary};
+use crate::error::Result;
+use crate::scenario::{EnvConfig, Method, Scenario};
+use std::fmt::Write;
+use std::time::Instant;
+
+/// One size tried.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    /// Memory size k.
+    pub memory_dim: usize,
+    /// PG's mean cost over the scenario's seeds (the maze: on the test suite).
+    pub cost: f64,
+    /// Whether that cost is within the tolerance of the full size's.
+    pub within: bool,
+    /// Seconds of the run (training and evaluation).
+    pub seconds: f64,
+}
+
+/// What the search found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Search {
+    /// Every size tried, in order (the full size first).
+    pub probes: Vec<Probe>,
+    /// The smallest size within the tolerance.
+    pub found: usize,
+    /// AMR-PG at the full size: mean cost, mean effective dimension, seconds.
+    pub amr: (f64, f64, f64),
+}
+
+/// The cost a search compares: the mean over seeds of `cost` (grid) or of the test
+/// suite's cost (the maze's `testing` suite, else its first).
+fn mean_cost(scenario: &Scenario, summary: &RunSummary, method: Method, metric: &str) -> f64 {
+    let key = match &scenario.env {
+        EnvConfig::Grid(_) => metric.to_owned(),
+        EnvConfig::Maze(_) => {
+            let suite = scenario
+                .suites
+                .iter()
+                .find(|s| s.name == "testing")
+                .unwrap_or(&scenario.suites[0]);
+            format!("{}/{metric}", suite.name)
+        }
+    };
+    let v: Vec<f64> = summary
+        .results
+        .iter()
+        .filter(|r| r.method == method)
+        .filter_map(|r| r.metrics.iter().find(|(k, _)| *k == key).map(|m| m.1))
+        .collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn at_size(scenario: &Scenario, k: usize, method: Method, out: &std::path::Path) -> Scenario {
+    let mut s = scenario.clone();
+    s.policy.memory_dim = k;
+    s.train.methods = vec![method];
+    s.record.path = out.join(format!("{}-k{k}.rrd", method.key()));
+    s
+}
+
+/// Bisects on PG's memory size in `1..=D` for the smallest whose cost is at most
+/// `(1 + tolerance)` times the full size's (assuming cost does not improve as memory
+/// shrinks), then runs AMR-PG once at the full size. Recordings go to `out`.
+pub fn search(
+    scenario: &Scenario,
+    tolerance: f64,
+    out: &std::path::Path,
+    options: &RunOptions,
+    mut report: impl FnMut(&Probe),
+) -> Result<Search> {
+    let full = scenario.policy.memory_dim;
+    let mut probes: Vec<Probe> = Vec::new();
+    let mut probe = |k: usize, limit: Option<f64>| -> Result<Probe> {
+        let s = at_size(scenario, k, Method::Pg, out);
+        let started = Instant::now();
+        let summary = run_scenario(&s, options)?;
+        let cost = mean_cost(&s, &summary, Method::Pg, "cost");
+        let p = Probe {
+            memory_dim: k,
+            cost,
+            within: limit.is_none_or(|l| cost <= l),
+            seconds: started.elapsed().as_secs_f64(),
+        };
+        report(&p);
+        probes.push(p.clone());
+        Ok(p)
+    };
+    let reference = probe(full, None)?.cost;
+    let limit = reference * (1.0 + tolerance);
+    let (mut lo, mut hi) = (1, full);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if probe(mid, Some(limit))?.within {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let s = at_size(scenario, full, Method::Amr, out);
+    let started = Instant::now();
+    let summary = run_scenario(&s, options)?;
+    let amr = (
+        mean_cost(&s, &summary, Method::Amr, "cost"),
+        mean_cost(&s, &summary, Method::Amr, "effective_dims"),
+        started.elapsed().as_secs_f64(),
+    );
+    Ok(Search {
+        probes,
+        found: hi,
+        amr,
+    })
+}
+
+/// The search as a table for people.
+pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
+    let mut t = format!(
+        "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's cost\n{:>8} {:>12} {:>8} {:>10}\n",
+        scenario.name,
+        scenario.seeds.count,
+        100.0 * tolerance,
+        "memory",
+        "PG cost",
+        "within",
+        "seconds"
+    );
+    for p in &s.probes {
+        let _ = writeln!(
+            t,
+            "{:>8} {:>12.4} {:>8} {:>10.1}",
+            p.memory_dim,
+            p.cost,
+            if p.within { "yes" } else { "no" },
+            p.seconds
+        );
+    }
+    let total: f64 = s.probes.iter().map(|p| p.seconds).sum();
+    let _ = writeln!(
+        t,
+        "found: memory {} after {} PG runs, {:.1} s in all\nAMR-PG at memory {}: cost {:.4}, effective dimension {:.1} (mean over seeds), {:.1} s in one run",
+        s.found,
+        s.probes.len(),
+        total,
+        scenario.policy.memory_dim,
+        s.amr.0,
+        s.amr.1,
+        s.amr.2
+    );
+    t
+}
