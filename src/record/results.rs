@@ -169,7 +169,7 @@ fn split_csv(line: &str) -> Vec<String> {
 }
 
 /// Every metric name, in first-seen order.
-fn metric_names(rows: &[ResultRow]) -> Vec<String> {
+pub fn metric_names<'a>(rows: impl IntoIterator<Item = &'a ResultRow>) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     for r in rows {
         for k in r.metrics.keys() {

@@ -47,19 +47,6 @@ pub fn read_shards(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>>
     Ok(rows)
 }
 
-/// Every metric name, in first-seen order.
-fn metric_names(rows: &[(usize, ResultRow)]) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
-    for (_, r) in rows {
-        for k in r.metrics.keys() {
-            if !names.contains(k) {
-                names.push(k.clone());
-            }
-        }
-    }
-    names
-}
-
 fn quote(s: &str) -> String {
     if s.contains(',') || s.contains('"') {
         format!("\"{}\"", s.replace('"', "\"\""))
@@ -70,7 +57,7 @@ fn quote(s: &str) -> String {
 
 /// The sweep's table as CSV.
 pub fn render_csv(sweep: &Sweep, rows: &[(usize, ResultRow)]) -> String {
-    let metrics = metric_names(rows);
+    let metrics = results::metric_names(rows.iter().map(|(_, r)| r));
     let axes: Vec<String> = sweep.axes.iter().map(|a| quote(&a.key)).collect();
     let mut out = String::new();
     let _ = writeln!(
@@ -121,6 +108,20 @@ fn series(rows: &[(usize, ResultRow)]) -> (Vec<(String, String)>, Vec<Method>) {
     (pairs, methods)
 }
 
+/// The values of `metric` in `suite` over the seeds of one cell and method.
+fn values(
+    rows: &[(usize, ResultRow)],
+    cell: usize,
+    m: Method,
+    suite: &str,
+    metric: &str,
+) -> Vec<f64> {
+    rows.iter()
+        .filter(|(i, r)| *i == cell && r.method == m.key() && r.suite == suite)
+        .filter_map(|(_, r)| r.metrics.get(metric).copied())
+        .collect()
+}
+
 fn overview_entity(suite: &str, metric: &str, method: Method) -> String {
     if suite.is_empty() {
         format!("sweep/overview/{metric}/{}", method.key())
@@ -156,11 +157,7 @@ fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> S
     for (ci, c) in sweep.cells.iter().enumerate() {
         for &m in &methods {
             for (suite, metric) in &pairs {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .filter(|(i, r)| *i == ci && r.method == m.key() && &r.suite == suite)
-                    .filter_map(|(_, r)| r.metrics.get(metric).copied())
-                    .collect();
+                let v = values(rows, ci, m, suite, metric);
                 if v.is_empty() {
                     continue;
                 }
@@ -242,11 +239,7 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
         for &m in &methods {
             let means: Vec<f64> = (0..sweep.cells.len())
                 .map(|ci| {
-                    let v: Vec<f64> = rows
-                        .iter()
-                        .filter(|(i, r)| *i == ci && r.method == m.key() && &r.suite == suite)
-                        .filter_map(|(_, r)| r.metrics.get(metric).copied())
-                        .collect();
+                    let v = values(&rows, ci, m, suite, metric);
                     if v.is_empty() {
                         f64::NAN
                     } else {
