@@ -21,3 +21,12 @@ pub fn median_min_max(xs: &[f64]) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
     (v[v.len() / 2], v[0], v[v.len() - 1])
 }
+
+/// Median, min and max of a per-epoch curve over the last tenth of training (at
+/// least its last point): under Adam the 100x count of one epoch is noisy.
+pub fn last_tenth(curve: &[f64]) -> (f64, f64, f64) {
+    if curve.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    median_min_max(&curve[curve.len() - (curve.len() / 10).max(1)..])
+}

@@ -62,6 +62,10 @@ impl JobOutcome {
                     if self.greedy.success { 1.0 } else { 0.0 },
                 ),
                 ("effective_dims".into(), self.effective_dims as f64),
+                (
+                    "effective_dims_late_median".into(),
+                    crate::analysis::stats::last_tenth(&self.curves[2]).0,
+                ),
                 ("minimal_states".into(), self.minimal.memory_states() as f64),
                 ("machine_fidelity".into(), self.fidelity),
             ],

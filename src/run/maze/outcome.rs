@@ -226,5 +226,5 @@ pub fn late_effective_dims(c: &Checkpoint) -> (f64, f64, f64) {
     let Some((_, v)) = c.curves.iter().find(|(n, _)| n == "effective_dims") else {
         return (f64::NAN, f64::NAN, f64::NAN);
     };
-    stats::median_min_max(&v[v.len() - (v.len() / 10).max(1)..])
+    stats::last_tenth(v)
 }
