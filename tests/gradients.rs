@@ -20,25 +20,10 @@ fn grid_config() -> GridConfig {
     }
 }
 
-/// A learner with learning rate 0.1 (the update itself is not exercised here).
+/// A learner with learning rate 0.1 (the update itself is not exercised here), counting
+/// the log-probabilities after each episode's end or not.
 #[allow(clippy::too_many_arguments)]
 fn new_learner<R: Real, H: ActionHead>(
-    arch: Architecture,
-    params: Vec<R>,
-    head: H,
-    lambda: f64,
-    gradient: Gradient,
-    initial: Vec<R>,
-    batch: usize,
-    horizon: usize,
-) -> Learner<R, H> {
-    new_learner_after_end(
-        arch, params, head, lambda, gradient, initial, batch, horizon, false,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn new_learner_after_end<R: Real, H: ActionHead>(
     arch: Architecture,
     params: Vec<R>,
     head: H,
@@ -101,7 +86,7 @@ fn check_learner_after_end<E: Env, H: ActionHead<Action = E::Action>>(
     let mut rng = StdRng::seed_from_u64(seed);
     let params = arch.init_params::<f64>(&mut rng);
     let (batch, horizon) = (env.batch(), env.horizon());
-    let mut learner = new_learner_after_end(
+    let mut learner = new_learner(
         arch,
         params.clone(),
         head,
@@ -231,7 +216,7 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
             let mut rng = StdRng::seed_from_u64(3);
             let arch = maze_like_arch();
             let params = arch.init_params::<f64>(&mut rng);
-            let mut l = new_learner_after_end(
+            let mut l = new_learner(
                 arch,
                 params,
                 head,
@@ -289,6 +274,7 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
         vec![0.0; 5],
         batch,
         horizon,
+        false,
     );
     learner.gradient(&mut env, Actions::Sample(&mut rng));
     let actions = learner.rollouts().actions.clone();
@@ -355,6 +341,7 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
         vec![0.0; 5],
         batch,
         horizon,
+        false,
     );
     full.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
     let diff: f64 = full
@@ -506,6 +493,7 @@ fn sharded_run<R: Real>(
         vec![R::ZERO; 40],
         batch,
         horizon,
+        false,
     )
     .with_shards(shards);
     if compute_finished {
