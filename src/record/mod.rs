@@ -99,6 +99,13 @@ impl Recorder {
         })
     }
 
+    /// Names the recording in the viewer. A recording created with an id sends no
+    /// properties by itself (so that files sharing the id merge without conflict); the
+    /// one file meant to be opened calls this.
+    pub fn send_name(&self, name: &str) -> Result<()> {
+        self.rec().send_recording_name(name).map_err(Error::recording)
+    }
+
     fn rec(&self) -> &RecordingStream {
         self.rec.as_ref().expect("recorder used after finish")
     }

@@ -233,6 +233,7 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
     let rrd = out.join(format!("{}.rrd", file_name(&sweep.name)));
     let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
     let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(&rows))?;
+    rec.send_name(&sweep.name)?;
     rec.markdown("sweep/settings", &summary_markdown(sweep, &rows, &text))?;
     let (pairs, methods) = series(&rows);
     for (suite, metric) in &pairs {
