@@ -103,7 +103,9 @@ impl Recorder {
     /// properties by itself (so that files sharing the id merge without conflict); the
     /// one file meant to be opened calls this.
     pub fn send_name(&self, name: &str) -> Result<()> {
-        self.rec().send_recording_name(name).map_err(Error::recording)
+        self.rec()
+            .send_recording_name(name)
+            .map_err(Error::recording)
     }
 
     fn rec(&self) -> &RecordingStream {
