@@ -54,25 +54,9 @@ fn new_learner<R: Real, H: ActionHead>(
 
 #[allow(clippy::too_many_arguments)]
 /// Builds a learner, samples one batch, then checks the gradient of the objective
-/// on exactly that batch (replayed) against finite differences.
+/// on exactly that batch (replayed) against finite differences; `after_end` counts
+/// the log-probabilities after each episode's end.
 fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
-    name: &str,
-    arch: Architecture,
-    head: H,
-    env: &mut E,
-    initial: Vec<f64>,
-    lambda: f64,
-    gradient: Gradient,
-    seed: u64,
-) {
-    check_learner_after_end(
-        name, arch, head, env, initial, lambda, gradient, seed, false,
-    );
-}
-
-#[allow(clippy::too_many_arguments)]
-/// [`check_learner`], with the log-probabilities after each episode's end counted or not.
-fn check_learner_after_end<E: Env, H: ActionHead<Action = E::Action>>(
     name: &str,
     arch: Architecture,
     head: H,
@@ -138,6 +122,7 @@ fn memory_layer_and_head_one_step() {
         0.0,
         Gradient::FullBptt,
         1,
+        false,
     );
 }
 
@@ -156,6 +141,7 @@ fn grid_bptt_surrogate_with_penalty() {
         0.1,
         Gradient::FullBptt,
         2,
+        false,
     );
 }
 
@@ -184,6 +170,7 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
         0.5,
         Gradient::FullBptt,
         3,
+        false,
     );
 }
 
@@ -197,7 +184,7 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
         min_variance: 1e-3,
     };
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
-    check_learner_after_end(
+    check_learner(
         "ELU/tanh cell, full BPTT, log-probabilities after the end",
         maze_like_arch(),
         head,
