@@ -100,10 +100,19 @@ fn small_maze_arch() -> amr::policy::Architecture {
 
 #[test]
 fn pruning_zero_rows_of_w_m_leaves_every_head_output_unchanged() {
+    pruning_zero_rows(small_maze_arch(), 1);
+}
+
+/// A time-varying memory loses the same dimension at every step.
+#[test]
+fn pruning_a_time_varying_memory_removes_a_dimension_from_every_step() {
+    pruning_zero_rows(amr::policy::paper::maze_network_over(6, &[9, 9], 8, 4), 4);
+}
+
+fn pruning_zero_rows(arch: amr::policy::Architecture, steps: usize) {
     use amr::analysis::prune::{prune, Footprint};
     use amr::policy::{forward_step, Tape};
     use rand::{Rng, SeedableRng};
-    let arch = small_maze_arch();
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let mut params = arch.init_params::<f32>(&mut rng);
     // Dimensions 1, 4 and 6 are dead: their rows of W_m are exactly zero.
@@ -115,12 +124,13 @@ fn pruning_zero_rows_of_w_m_leaves_every_head_output_unchanged() {
     let kept = vec![0, 2, 3, 5, 7];
     let p = prune(&arch, &params, &kept);
     assert_eq!(p.arch.memory_dim, 5);
+    assert_eq!(p.arch.memory_steps(), steps);
     assert_eq!(p.arch.layers[0].inputs, 6 + 5);
     let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
     assert_eq!((before.memory_floats, after.memory_floats), (8, 5));
-    // Parameters lost: 3 memory columns of layer 0 (9 rows), 3 rows of W_m (9 columns),
-    // 3 head columns (2 rows).
-    assert_eq!(before.params - after.params, 3 * 9 + 3 * 9 + 3 * 2);
+    // Parameters lost: 3 memory columns of layer 0 (9 rows), 3 rows of every step's
+    // W_m (9 columns), 3 head columns (2 rows).
+    assert_eq!(before.params - after.params, 3 * 9 + 3 * 9 * steps + 3 * 2);
     let (batch, horizon) = (4, 6);
     let obs: Vec<Vec<f32>> = (0..horizon)
         .map(|_| {

@@ -156,6 +156,121 @@ fn maze_like_arch() -> Architecture {
 }
 
 #[test]
+fn time_varying_grid_memory_bptt_with_penalty() {
+    let g = grid_config();
+    let arch =
+        Architecture::with_memory_steps(5, &[], 4, Activation::Softmax { beta: 2.0 }, 5, g.horizon);
+    assert_eq!(arch.memory_inputs(), g.horizon * 9);
+    let mut env = GridBatch::new(&g, 16);
+    let mut init = vec![0.0; 4];
+    init[0] = 1.0;
+    check_learner(
+        "grid memory, one W_m_t per step, BPTT, lambda 0.1",
+        arch,
+        Categorical { n: 5 },
+        &mut env,
+        init,
+        0.1,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
+}
+
+/// Fewer memory matrices than steps: the last one serves every later step, so its
+/// gradient sums over those steps.
+#[test]
+fn time_varying_maze_cell_with_fewer_matrices_than_steps() {
+    let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
+    let arch = Architecture::with_memory_steps(
+        4,
+        &[(7, Activation::Elu), (6, Activation::Tanh)],
+        5,
+        Activation::Tanh,
+        2,
+        3,
+    );
+    check_learner(
+        "ELU/tanh cell, 3 memory matrices over 5 steps, BPTT, lambda 0.5",
+        arch,
+        Gaussian {
+            mean_scale: 20.0,
+            min_variance: 1e-3,
+        },
+        &mut env,
+        vec![0.0; 5],
+        0.5,
+        Gradient::FullBptt,
+        4,
+        false,
+    );
+}
+
+/// A time-varying memory whose matrices are all equal is the time-invariant network:
+/// the same rollout, and the tied weight's gradient is the sum of the per-step ones.
+#[test]
+fn equal_memory_matrices_are_the_time_invariant_network() {
+    let (batch, horizon, steps) = (6, 5, 5);
+    let hidden = [(7, Activation::Elu), (6, Activation::Tanh)];
+    let one = Architecture::new(4, &hidden, 5, Activation::Tanh, 2);
+    let many = Architecture::with_memory_steps(4, &hidden, 5, Activation::Tanh, 2, steps);
+    let p1 = one.init_params::<f64>(&mut StdRng::seed_from_u64(9));
+    let (w1, wt) = (one.memory_weights(), many.memory_weights());
+    let inputs = one.memory_inputs();
+    let mut pt = vec![0.0; many.num_params];
+    pt[..w1.start].copy_from_slice(&p1[..w1.start]);
+    for (r, row) in p1[w1.clone()].chunks_exact(inputs).enumerate() {
+        for s in 0..steps {
+            let at = wt.start + r * inputs * steps + s * inputs;
+            pt[at..at + inputs].copy_from_slice(row);
+        }
+    }
+    pt[wt.end..].copy_from_slice(&p1[w1.end..]);
+    let head = Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    };
+    let run = |arch: Architecture, params: Vec<f64>| {
+        let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 3);
+        let mut learner = new_learner(
+            arch,
+            params,
+            head,
+            0.0,
+            Gradient::FullBptt,
+            vec![0.0; 5],
+            batch,
+            horizon,
+            false,
+        );
+        let loss = learner.gradient(&mut env, Actions::Sample(&mut StdRng::seed_from_u64(1)));
+        let actions = learner.rollouts().actions.clone();
+        (loss, actions, learner.grad().to_vec())
+    };
+    let (loss1, actions1, g1) = run(one, p1);
+    let (loss_t, actions_t, gt) = run(many, pt);
+    assert_eq!(
+        actions1, actions_t,
+        "equal matrices sample the same actions"
+    );
+    assert_eq!(loss1, loss_t);
+    assert!(g1[w1.clone()].iter().any(|g| g.abs() > 1e-3));
+    for (i, &g) in g1[w1.clone()].iter().enumerate() {
+        let (r, c) = (i / inputs, i % inputs);
+        let sum: f64 = (0..steps)
+            .map(|s| gt[wt.start + r * inputs * steps + s * inputs + c])
+            .sum();
+        assert!((g - sum).abs() < 1e-12, "W_m[{r}][{c}]: {g} vs sum {sum}");
+    }
+    for (a, b) in g1[..w1.start].iter().zip(&gt[..wt.start]) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    for (a, b) in g1[w1.end..].iter().zip(&gt[wt.end..]) {
+        assert!((a - b).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
     check_learner(
@@ -454,14 +569,16 @@ fn sharded_run<R: Real>(
     case: &BatchCase,
     shards: usize,
     compute_finished: bool,
+    memory_steps: usize,
 ) -> (u64, Vec<f64>, Vec<u64>) {
     // Wide enough that the weight-gradient products are split across threads too.
-    let arch = Architecture::new(
+    let arch = Architecture::with_memory_steps(
         4,
         &[(96, Activation::Elu), (64, Activation::Tanh)],
         40,
         Activation::Tanh,
         2,
+        memory_steps,
     );
     let head = Gaussian {
         mean_scale: 20.0,
@@ -499,26 +616,29 @@ fn sharded_run<R: Real>(
 /// and the steps after an episode has ended are skipped (in the weight gradients too,
 /// block by block): the sampled actions, the loss and the gradient are bit-identical
 /// for any shard count and with those steps computed, in f64 and in the f32 that
-/// training uses.
+/// training uses, with one memory matrix or one per step.
 #[test]
 fn sharded_and_skipping_batches_give_the_same_rollout_and_gradient() {
-    for (case, run) in [
+    for (case, run, memory_steps) in [
         (
             BatchCase::ragged(),
-            sharded_run::<f64> as fn(&BatchCase, usize, bool) -> _,
+            sharded_run::<f64> as fn(&BatchCase, usize, bool, usize) -> _,
+            1,
         ),
-        (BatchCase::ragged(), sharded_run::<f32>),
-        (BatchCase::long(), sharded_run::<f64>),
-        (BatchCase::long(), sharded_run::<f32>),
+        (BatchCase::ragged(), sharded_run::<f32>, 1),
+        (BatchCase::long(), sharded_run::<f64>, 1),
+        (BatchCase::long(), sharded_run::<f32>, 1),
+        (BatchCase::long(), sharded_run::<f32>, 20),
+        (BatchCase::ragged(), sharded_run::<f64>, 2),
     ] {
-        let one = run(&case, 1, true);
+        let one = run(&case, 1, true, memory_steps);
         assert!(one.2.iter().any(|&g| f64::from_bits(g).abs() > 1e-6));
         for (shards, compute) in [(1, false), (2, true), (2, false), (3, true), (3, false)] {
             let how = format!(
-                "{} x {} rows, {shards} shards, finished episodes computed: {compute}",
+                "{} x {} rows, {memory_steps} memory matrices, {shards} shards, finished episodes computed: {compute}",
                 case.horizon, case.batch
             );
-            let (loss, actions, grad) = run(&case, shards, compute);
+            let (loss, actions, grad) = run(&case, shards, compute, memory_steps);
             assert_eq!(actions, one.1, "sampled actions differ with {how}");
             assert_eq!(loss, one.0, "loss differs with {how}");
             for (i, (a, b)) in grad.iter().zip(&one.2).enumerate() {

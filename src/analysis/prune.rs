@@ -45,12 +45,13 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         .iter()
         .map(|l| (l.outputs, l.activation))
         .collect();
-    let small = Architecture::new(
+    let small = Architecture::with_memory_steps(
         arch.obs_dim,
         &hidden,
         kept.len(),
         arch.layers[mem].activation,
         arch.head_dim(),
+        arch.memory_steps(),
     );
     let mut out = vec![0.0f32; small.num_params];
     let head = arch.layers.len() - 1;
@@ -71,10 +72,15 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
             (0..old.inputs).collect()
         };
         debug_assert_eq!((rows.len(), cols.len()), (new.outputs, new.inputs));
+        // A time-varying layer keeps the same columns of every step's matrix.
+        let cols: Vec<usize> = (0..old.steps)
+            .flat_map(|s| cols.iter().map(move |&c| s * old.inputs + c))
+            .collect();
+        let (old_width, new_width) = (old.inputs * old.steps, new.inputs * new.steps);
         for (nr, &r) in rows.iter().enumerate() {
             for (nc, &c) in cols.iter().enumerate() {
-                out[new.weight_offset + nr * new.inputs + nc] =
-                    params[old.weight_offset + r * old.inputs + c];
+                out[new.weight_offset + nr * new_width + nc] =
+                    params[old.weight_offset + r * old_width + c];
             }
         }
         if let (Some(ob), Some(nb)) = (old.bias_offset, new.bias_offset) {

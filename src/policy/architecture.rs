@@ -1,6 +1,11 @@
 //! What a network looks like, independent of its parameter values: the layer table of
 //! `[y_t; m_{t-1}] -> hidden... -> W_m (no bias) = m_t -> head`, where every weight
 //! lives in one flat parameter vector, and the initial draw of those parameters.
+//!
+//! A time-varying memory (paper section 4) has one `W_m_t` per step, stored side by
+//! side as the one matrix `[W_m_0 | W_m_1 | ...]` the penalty acts on: row `i` of it
+//! is dimension `i`'s incoming weights at every step, so a dead row removes the same
+//! dimension at every step.
 
 use crate::linalg::Real;
 use rand::Rng;
@@ -31,16 +36,25 @@ pub struct Layer {
     pub outputs: usize,
     /// Nonlinearity applied to `W x + b`.
     pub activation: Activation,
-    /// Offset of the `outputs x inputs` weight matrix in the parameter vector.
+    /// Offset of the `outputs x (steps * inputs)` weight matrix in the parameter vector.
     pub weight_offset: usize,
     /// Offset of the bias vector, if the layer has one.
     pub bias_offset: Option<usize>,
+    /// Number of weight matrices side by side, one per time step (1: the same at
+    /// every step; only the memory layer of a time-varying memory has more).
+    pub steps: usize,
 }
 
 impl Layer {
-    /// Number of weights (without the bias).
+    /// Number of weights (without the bias), every step's matrix together.
     pub fn weight_len(&self) -> usize {
-        self.inputs * self.outputs
+        self.inputs * self.outputs * self.steps
+    }
+
+    /// Which of the layer's matrices step `t` uses: its own, or the last one for
+    /// steps beyond the stored ones.
+    pub fn step_index(&self, t: usize) -> usize {
+        t.min(self.steps - 1)
     }
 }
 
@@ -66,11 +80,28 @@ impl Architecture {
         memory_activation: Activation,
         head_dim: usize,
     ) -> Self {
+        Self::with_memory_steps(obs_dim, hidden, memory_dim, memory_activation, head_dim, 1)
+    }
+
+    /// The layer table of [`Architecture::new`] with `memory_steps` memory matrices
+    /// `W_m_0 ... W_m_{memory_steps-1}` (1: a time-invariant memory).
+    pub fn with_memory_steps(
+        obs_dim: usize,
+        hidden: &[(usize, Activation)],
+        memory_dim: usize,
+        memory_activation: Activation,
+        head_dim: usize,
+        memory_steps: usize,
+    ) -> Self {
+        assert!(
+            memory_steps >= 1,
+            "a memory layer needs at least one matrix"
+        );
         let mut layers = Vec::new();
         let mut offset = 0;
-        let mut push = |inputs: usize, outputs: usize, activation, bias: bool| {
+        let mut push = |inputs: usize, outputs: usize, activation, bias: bool, steps: usize| {
             let weight_offset = offset;
-            offset += inputs * outputs;
+            offset += inputs * outputs * steps;
             let bias_offset = bias.then(|| {
                 let b = offset;
                 offset += outputs;
@@ -82,15 +113,16 @@ impl Architecture {
                 activation,
                 weight_offset,
                 bias_offset,
+                steps,
             });
         };
         let mut width = obs_dim + memory_dim;
         for &(h, act) in hidden {
-            push(width, h, act, true);
+            push(width, h, act, true, 1);
             width = h;
         }
-        push(width, memory_dim, memory_activation, false);
-        push(memory_dim, head_dim, Activation::Identity, true);
+        push(width, memory_dim, memory_activation, false, memory_steps);
+        push(memory_dim, head_dim, Activation::Identity, true, 1);
         Architecture {
             obs_dim,
             memory_dim,
@@ -119,9 +151,15 @@ impl Architecture {
         self.obs_dim + self.memory_dim
     }
 
-    /// Columns of `W_m`: the inputs of the memory layer, the group size `g` of the penalty.
+    /// Columns of `W_m` (every step's matrix side by side): the group size `g` of the penalty.
     pub fn memory_inputs(&self) -> usize {
-        self.layers[self.memory_layer()].inputs
+        let l = &self.layers[self.memory_layer()];
+        l.inputs * l.steps
+    }
+
+    /// Number of memory matrices `W_m_t` (1: time-invariant).
+    pub fn memory_steps(&self) -> usize {
+        self.layers[self.memory_layer()].steps
     }
 
     /// Range of `W_m` in the parameter vector.
@@ -132,7 +170,7 @@ impl Architecture {
 
     /// Multiply-adds of one forward step for one rollout.
     pub fn macs_per_step(&self) -> usize {
-        self.layers.iter().map(Layer::weight_len).sum()
+        self.layers.iter().map(|l| l.inputs * l.outputs).sum()
     }
 
     /// Draws initial parameters: weights ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), biases likewise

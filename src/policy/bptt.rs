@@ -142,10 +142,10 @@ pub fn backward<R: Real>(
                 };
                 if !needs_packing(skip, live_k) {
                     let all = 0..live_k.len();
-                    backward_chain(arch, w, &out, all, hg_k, &mut dz_k, carry_k, gradient);
+                    backward_chain(arch, w, t, &out, all, hg_k, &mut dz_k, carry_k, gradient);
                 } else {
                     backward_live_rows(
-                        arch, w, &out, live_k, hg_k, &mut dz_k, carry_k, gradient, pack_k,
+                        arch, w, t, &out, live_k, hg_k, &mut dz_k, carry_k, gradient, pack_k,
                     );
                 }
             },
@@ -161,6 +161,7 @@ pub fn backward<R: Real>(
 fn backward_chain<'o, R: Real>(
     arch: &Architecture,
     w: &Weights<R>,
+    t: usize,
     out: &impl Fn(usize, usize) -> &'o [R],
     rows: impl Iterator<Item = usize> + Clone,
     head_grad: &[R],
@@ -173,7 +174,7 @@ fn backward_chain<'o, R: Real>(
     let head = arch.head();
     gemm_packed(
         Mat::new(head_grad, n, head.outputs),
-        &w.backward[nl - 1],
+        w.backward_at(arch, nl - 1, t),
         dz[nl - 2],
     );
     for li in (0..nl - 1).rev() {
@@ -189,10 +190,10 @@ fn backward_chain<'o, R: Real>(
         }
         let d = Mat::new(&*d, n, width);
         if li > 0 {
-            gemm_packed(d, &w.backward[li], lower[li - 1]);
+            gemm_packed(d, w.backward_at(arch, li, t), lower[li - 1]);
         } else if gradient == Gradient::FullBptt {
             // Only the memory half of the cell input needs a gradient (packed so).
-            gemm_packed(d, &w.backward[0], carry);
+            gemm_packed(d, w.backward_at(arch, 0, t), carry);
         }
     }
 }
@@ -205,6 +206,7 @@ fn backward_chain<'o, R: Real>(
 fn backward_live_rows<'o, R: Real>(
     arch: &Architecture,
     w: &Weights<R>,
+    t: usize,
     out: &impl Fn(usize, usize) -> &'o [R],
     live: &[bool],
     head_grad: &[R],
@@ -225,6 +227,7 @@ fn backward_live_rows<'o, R: Real>(
         backward_chain(
             arch,
             w,
+            t,
             out,
             live_rows(live),
             hg_p,
@@ -282,7 +285,7 @@ fn weight_gradients<R: Real>(
         // Blocks of at least 32 output rows, so that the head is not split.
         let parts = tape.shards().min(out / 32).max(1);
         let starts: Vec<usize> = (0..=parts).map(|k| k * out / parts).collect();
-        let gws = split_rows(gw, &starts, inp);
+        let gws = split_rows(gw, &starts, inp * layer.steps);
         let gbs: Vec<Option<&mut [R]>> = match gb {
             Some(g) => split_rows(g, &starts, 1).into_iter().map(Some).collect(),
             None => (0..parts).map(|_| None).collect(),
@@ -293,7 +296,27 @@ fn weight_gradients<R: Real>(
             let dz_cols = |r: std::ops::Range<usize>| {
                 Mat::new(&dz[r.start * out..r.end * out], r.len(), out).columns(cols.clone())
             };
-            if !tape.skip_finished {
+            if layer.steps > 1 {
+                // Each step's rows add to that step's matrix (finished rows are zero
+                // in `dZ` and in `X`, so they need no skipping).
+                let (b, width) = (tape.batch, inp * layer.steps);
+                let mut step_grad = vec![R::ZERO; cols.len() * inp];
+                for t in 0..tape.steps {
+                    let block = t * b..(t + 1) * b;
+                    let x_t = Mat::new(&x[block.start * inp..block.end * inp], b, inp);
+                    gemm(dz_cols(block).t(), x_t, R::ZERO, &mut step_grad);
+                    let at = layer.step_index(t) * inp;
+                    for (g_row, s_row) in gw_k
+                        .chunks_exact_mut(width)
+                        .zip(step_grad.chunks_exact(inp))
+                    {
+                        g_row[at..at + inp]
+                            .iter_mut()
+                            .zip(s_row)
+                            .for_each(|(g, &v)| *g += v);
+                    }
+                }
+            } else if !tape.skip_finished {
                 gemm(dz_cols(0..rows).t(), Mat::new(x, rows, inp), R::ONE, gw_k);
             } else {
                 let mut pack = vec![R::ZERO; GRAD_BLOCK_ROWS.min(rows) * (inp + cols.len())];

@@ -78,11 +78,12 @@ pub fn forward_step<'t, R: Real>(
         let live_k = &live[rows];
         if !needs_packing(skip, live_k) {
             fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
-            layer_chain(arch, weights, x_k, &mut outs_k);
+            layer_chain(arch, weights, t, x_k, &mut outs_k);
         } else {
             forward_live_rows(
                 arch,
                 weights,
+                t,
                 obs_k,
                 prev_k,
                 live_k,
@@ -111,14 +112,21 @@ fn fill_inputs<R: Real>(
     }
 }
 
-/// Every layer of the cell and the head for a block of rows, from the cell input `x`
-/// into `outs[l]`.
-fn layer_chain<R: Real>(arch: &Architecture, w: &Weights<R>, x: &[R], outs: &mut [&mut [R]]) {
+/// Every layer of the cell and the head at step `t` for a block of rows, from the
+/// cell input `x` into `outs[l]`.
+fn layer_chain<R: Real>(
+    arch: &Architecture,
+    w: &Weights<R>,
+    t: usize,
+    x: &[R],
+    outs: &mut [&mut [R]],
+) {
     let rows = x.len() / arch.input_dim();
     for (li, layer) in arch.layers.iter().enumerate() {
         let (before, rest) = outs.split_at_mut(li);
         let input: &[R] = if li == 0 { x } else { before[li - 1] };
-        dense_forward(layer, &w.forward[li], &w.params, input, rest[0], rows);
+        let wt = w.forward_at(arch, li, t);
+        dense_forward(layer, wt, &w.params, input, rest[0], rows);
     }
 }
 
@@ -130,6 +138,7 @@ fn layer_chain<R: Real>(arch: &Architecture, w: &Weights<R>, x: &[R], outs: &mut
 fn forward_live_rows<R: Real>(
     arch: &Architecture,
     weights: &Weights<R>,
+    t: usize,
     obs: &[R],
     prev: &[R],
     live: &[bool],
@@ -143,7 +152,7 @@ fn forward_live_rows<R: Real>(
     let mut outs_p = split_consecutive(rest, n, arch.layers.iter().map(|l| l.outputs));
     if n > 0 {
         fill_inputs(arch, obs, prev, live_rows(live), x_p);
-        layer_chain(arch, weights, x_p, &mut outs_p);
+        layer_chain(arch, weights, t, x_p, &mut outs_p);
     }
     unpack_rows(x_p, live, nin, x);
     for ((o_p, o), l) in outs_p.iter().zip(outs.iter_mut()).zip(&arch.layers) {

@@ -4,13 +4,18 @@
 use super::architecture::{Activation, Layer};
 use crate::linalg::{gemm_packed, Mat, PackedB, Real};
 
-/// Layer `layer`'s weights `W` (`outputs x inputs`) as a view into `params`.
+/// Layer `layer`'s weights `W` (`outputs x (steps * inputs)`) as a view into `params`.
 pub(super) fn weights<'p, R: Real>(layer: &Layer, params: &'p [R]) -> Mat<'p, R> {
     Mat::new(
         &params[layer.weight_offset..layer.weight_offset + layer.weight_len()],
         layer.outputs,
-        layer.inputs,
+        layer.inputs * layer.steps,
     )
+}
+
+/// The weights matrix `s` of layer `layer` (`outputs x inputs`), see [`Layer::step_index`].
+pub(super) fn step_weights<'p, R: Real>(layer: &Layer, params: &'p [R], s: usize) -> Mat<'p, R> {
+    weights(layer, params).columns(s * layer.inputs..(s + 1) * layer.inputs)
 }
 
 /// `out = act(input W^T + b)`, with `wt` holding `W^T` and the bias read from `params`.

@@ -6,12 +6,25 @@ use super::heads::Gaussian;
 
 /// Section 5.1: `[y; m] -> softmax(beta W_m [y; m]) = m -> linear -> softmax`.
 pub fn grid_network(obs_dim: usize, memory_dim: usize, beta: f64, actions: usize) -> Architecture {
-    Architecture::new(
+    grid_network_over(obs_dim, memory_dim, beta, actions, 1)
+}
+
+/// [`grid_network`] with `memory_steps` memory matrices `W_m_t` (section 4's
+/// time-varying memory; 1: time-invariant).
+pub fn grid_network_over(
+    obs_dim: usize,
+    memory_dim: usize,
+    beta: f64,
+    actions: usize,
+    memory_steps: usize,
+) -> Architecture {
+    Architecture::with_memory_steps(
         obs_dim,
         &[],
         memory_dim,
         Activation::Softmax { beta },
         actions,
+        memory_steps,
     )
 }
 
@@ -25,6 +38,17 @@ pub fn grid_initial_memory(memory_dim: usize) -> Vec<f32> {
 /// The appendix's maze network: `[y; m] -> ELU -> tanh -> tanh (W_m, no bias) = m ->
 /// Gaussian`, with the first hidden layer ELU and the others tanh.
 pub fn maze_network(obs_dim: usize, hidden: &[usize], memory_dim: usize) -> Architecture {
+    maze_network_over(obs_dim, hidden, memory_dim, 1)
+}
+
+/// [`maze_network`] with `memory_steps` memory matrices `W_m_t` (section 4's
+/// time-varying memory; 1: time-invariant).
+pub fn maze_network_over(
+    obs_dim: usize,
+    hidden: &[usize],
+    memory_dim: usize,
+    memory_steps: usize,
+) -> Architecture {
     let hidden: Vec<(usize, Activation)> = hidden
         .iter()
         .enumerate()
@@ -39,7 +63,14 @@ pub fn maze_network(obs_dim: usize, hidden: &[usize], memory_dim: usize) -> Arch
             )
         })
         .collect();
-    Architecture::new(obs_dim, &hidden, memory_dim, Activation::Tanh, 2)
+    Architecture::with_memory_steps(
+        obs_dim,
+        &hidden,
+        memory_dim,
+        Activation::Tanh,
+        2,
+        memory_steps,
+    )
 }
 
 /// The maze's Gaussian turn-command head: mean `mean_scale x z_0`, variance `exp(z_1) + 1e-3`.

@@ -3,8 +3,13 @@
 //! threads compute, and which episodes were still running at each step.
 
 use super::architecture::Architecture;
-use super::layer::weights;
+use super::layer::step_weights;
 use crate::linalg::{PackedB, Real};
+
+/// One empty packed operand per stored step of `layer`.
+fn packs<R: Real>(layer: &super::architecture::Layer) -> Vec<PackedB<R>> {
+    (0..layer.steps).map(|_| PackedB::default()).collect()
+}
 
 /// The forward pass of a batch over time, kept for BPTT.
 ///
@@ -35,15 +40,29 @@ pub struct Tape<R> {
 }
 
 /// The parameters of one episode batch, as the passes use them: a layer's weights
-/// are the same at every step, so they are packed for the products once per batch.
+/// are the same at every step (or, time-varying, the same at every step `t` of every
+/// batch), so they are packed for the products once per batch.
 pub(super) struct Weights<R> {
     /// The parameter vector (the biases are read from it).
     pub(super) params: Vec<R>,
-    /// Each layer's `W^T` (`inputs x outputs`), the right operand of its forward product.
-    pub(super) forward: Vec<PackedB<R>>,
+    /// Each layer's `W^T` (`inputs x outputs`) per stored step, the right operand of
+    /// its forward product.
+    pub(super) forward: Vec<Vec<PackedB<R>>>,
     /// Each layer's `W` (`outputs x inputs`; for the first layer only the memory
-    /// columns), the right operand of BPTT's input gradient.
-    pub(super) backward: Vec<PackedB<R>>,
+    /// columns) per stored step, the right operand of BPTT's input gradient.
+    pub(super) backward: Vec<Vec<PackedB<R>>>,
+}
+
+impl<R: Real> Weights<R> {
+    /// Layer `li`'s packed `W^T` at time step `t`.
+    pub(super) fn forward_at(&self, arch: &Architecture, li: usize, t: usize) -> &PackedB<R> {
+        &self.forward[li][arch.layers[li].step_index(t)]
+    }
+
+    /// Layer `li`'s packed `W` (input-gradient operand) at time step `t`.
+    pub(super) fn backward_at(&self, arch: &Architecture, li: usize, t: usize) -> &PackedB<R> {
+        &self.backward[li][arch.layers[li].step_index(t)]
+    }
 }
 
 impl<R: Real> Tape<R> {
@@ -66,8 +85,8 @@ impl<R: Real> Tape<R> {
             packed: Vec::new(),
             weights: Weights {
                 params: vec![R::ZERO; arch.num_params],
-                forward: arch.layers.iter().map(|_| PackedB::default()).collect(),
-                backward: arch.layers.iter().map(|_| PackedB::default()).collect(),
+                forward: arch.layers.iter().map(packs).collect(),
+                backward: arch.layers.iter().map(packs).collect(),
             },
             pool: None,
         }
@@ -122,14 +141,16 @@ impl<R: Real> Tape<R> {
         let w = &mut self.weights;
         w.params.copy_from_slice(params);
         for (li, l) in arch.layers.iter().enumerate() {
-            w.forward[li].pack(weights(l, params).t());
             // BPTT needs the first layer's input gradient for the memory half only.
             let inputs = if li == 0 {
                 arch.obs_dim..l.inputs
             } else {
                 0..l.inputs
             };
-            w.backward[li].pack(weights(l, params).columns(inputs));
+            for s in 0..l.steps {
+                w.forward[li][s].pack(step_weights(l, params, s).t());
+                w.backward[li][s].pack(step_weights(l, params, s).columns(inputs.clone()));
+            }
         }
         self.steps = 0;
     }

@@ -206,6 +206,7 @@ impl Checker<'_> {
             memory_dim,
             beta: self.positive("policy.beta", p.beta.unwrap_or(Defaults::BETA))?,
             hidden,
+            time_varying: p.time_varying.unwrap_or(false),
         })
     }
 

@@ -153,6 +153,9 @@ pub struct PolicyConfig {
     pub beta: f64,
     /// Widths of the hidden cell layers before the memory layer (maze: ELU, then tanh).
     pub hidden: Vec<usize>,
+    /// One memory matrix `W_m_t` per step of the horizon, penalised as one stacked
+    /// matrix (paper section 4), instead of one `W_m` for every step.
+    pub time_varying: bool,
 }
 
 /// Algorithm 1's settings, shared by both methods.

@@ -67,6 +67,7 @@ pub(super) struct RawPolicy {
     pub(super) memory_dim: Option<usize>,
     pub(super) beta: Option<f64>,
     pub(super) hidden: Option<Vec<usize>>,
+    pub(super) time_varying: Option<bool>,
 }
 
 #[derive(Deserialize, Default)]

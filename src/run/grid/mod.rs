@@ -13,7 +13,7 @@ use crate::analysis::{
 };
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::error::{Error, Result};
-use crate::policy::paper::{grid_initial_memory, grid_network};
+use crate::policy::paper::{grid_initial_memory, grid_network_over};
 use crate::policy::{Architecture, Categorical};
 use crate::scenario::{EnvConfig, GridConfig, Scenario};
 use crate::train::{fit, EpochStats, Fitted, Learner, Observer, StopFlag};
@@ -23,11 +23,16 @@ use std::time::Instant;
 
 /// The grid's network for a scenario (section 5.1).
 pub fn architecture(scenario: &Scenario) -> Architecture {
-    grid_network(
+    let steps = match (&scenario.env, scenario.policy.time_varying) {
+        (EnvConfig::Grid(g), true) => g.horizon,
+        _ => 1,
+    };
+    grid_network_over(
         OBS_DIM,
         scenario.policy.memory_dim,
         scenario.policy.beta,
         ACTION_NAMES.len(),
+        steps,
     )
 }
 

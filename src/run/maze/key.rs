@@ -49,6 +49,14 @@ mod v2 {
 
     #[allow(dead_code)]
     #[derive(Debug)]
+    pub(super) struct PolicyConfig<'a> {
+        pub memory_dim: usize,
+        pub beta: f64,
+        pub hidden: &'a [usize],
+    }
+
+    #[allow(dead_code)]
+    #[derive(Debug)]
     pub(super) struct SensorConfig {
         pub rays: usize,
         pub fov_deg: f64,
@@ -97,7 +105,11 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     let mut key = format!(
         "amr maze training v2\nmaze: {:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
         frozen(cfg),
-        scenario.policy,
+        v2::PolicyConfig {
+            memory_dim: scenario.policy.memory_dim,
+            beta: scenario.policy.beta,
+            hidden: &scenario.policy.hidden,
+        },
         t.epochs,
         t.rollouts,
         t.learning_rate,
@@ -118,6 +130,9 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     }
     if t.logprob_after_end {
         key += "\nlogprob_after_end";
+    }
+    if scenario.policy.time_varying {
+        key += "\npolicy time_varying";
     }
     key
 }

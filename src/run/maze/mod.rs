@@ -18,7 +18,7 @@ use crate::env::physics::World;
 use crate::env::robot::Pose;
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::policy::paper::{maze_head, maze_network};
+use crate::policy::paper::{maze_head, maze_network_over};
 use crate::policy::{Architecture, Gaussian};
 use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, Scenario};
 use crate::train::checkpoint::{self, Checkpoint, Progress, RngState};
@@ -29,10 +29,16 @@ use std::time::Instant;
 
 /// The appendix's network for a maze scenario.
 pub fn architecture(scenario: &Scenario, cfg: &MazeConfig) -> Architecture {
-    maze_network(
+    let steps = if scenario.policy.time_varying {
+        cfg.horizon
+    } else {
+        1
+    };
+    maze_network_over(
         cfg.obs_dim(),
         &scenario.policy.hidden,
         scenario.policy.memory_dim,
+        steps,
     )
 }
 
