@@ -199,3 +199,78 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
         assert!((m("pruned_cost") - m("cost")).abs() < 1e-3, "{}", r.suite);
     }
 }
+
+/// `[prune] fine_tune_epochs`: the pruned network trains further without the penalty,
+/// is saved under the trained policy's folder, recorded beside the unpruned one, and
+/// a second run loads it instead of fine-tuning again.
+#[test]
+fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
+    use amr::run::{run_scenario, RunOptions};
+    use amr::scenario::{self, Method};
+    use amr::train::checkpoint::Checkpoint;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let mut s = scenario::load(&path).unwrap();
+    let dir = crate::common::TempDir::new("tune-maze");
+    s.checkpoints = dir.path().join("checkpoints");
+    s.record.path = dir.path().join("first.rrd");
+    s.train.methods = vec![Method::Amr];
+    s.train.epochs = 20;
+    s.prune.enabled = true;
+    s.prune.fine_tune_epochs = 5;
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    run_scenario(&s, &options).unwrap();
+    let saved: Vec<_> = std::fs::read_dir(
+        s.checkpoints
+            .read_dir()
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path()
+            .join("pruned"),
+    )
+    .unwrap()
+    .map(|e| e.unwrap().path())
+    .collect();
+    assert_eq!(saved.len(), 1, "one reduced policy saved: {saved:?}");
+    let tuned = Checkpoint::load(&saved[0]).unwrap();
+    assert_eq!(tuned.curves[0].1.len(), 5, "five fine-tuning epochs");
+    assert!(tuned.key.contains("fine_tune_epochs 5"));
+
+    let got = amr::record::reader::entities(&s.record.path).unwrap();
+    for who in ["amr", "amr-pruned", "amr-tuned"] {
+        for e in [
+            format!("/world/testing/maze_00/{who}/seed_00/path"),
+            format!("/world/testing/maze_00/{who}/seed_00/robot"),
+            format!("/memory/testing/maze_00/{who}/seed_00/activation"),
+        ] {
+            assert!(got.contains_key(&e), "missing {e}");
+        }
+    }
+    let curve = got.get("/curves/cost/amr-tuned/seed_00");
+    assert!(curve.is_some_and(|t| t.contains("epoch")), "{curve:?}");
+
+    let first = amr::record::results::read(&s.record.path).unwrap();
+    for r in &first {
+        for k in ["tuned_cost", "tuned_success", "pruned_cost"] {
+            assert!(r.metrics.contains_key(k), "{}: no {k}", r.suite);
+        }
+    }
+    // The second run loads the saved reduction: the same file, the same results.
+    let modified = std::fs::metadata(&saved[0]).unwrap().modified().unwrap();
+    s.record.path = dir.path().join("second.rrd");
+    run_scenario(&s, &options).unwrap();
+    let again = amr::record::results::read(&s.record.path).unwrap();
+    assert_eq!(first.len(), again.len());
+    for (a, b) in first.iter().zip(&again) {
+        assert_eq!(a.metrics, b.metrics, "{}", a.suite);
+    }
+    assert_eq!(
+        std::fs::metadata(&saved[0]).unwrap().modified().unwrap(),
+        modified
+    );
+}

@@ -139,6 +139,9 @@ pub struct MazeLayoutSpec<'a> {
     pub suites: &'a [&'a str],
     /// Training curves: `(metric, title)`.
     pub curves: &'a [(&'a str, &'a str)],
+    /// Reduced policies shown after the methods in the suite tabs: `(name, label)`,
+    /// e.g. `("amr-pruned", "AMR-PG pruned")`.
+    pub reduced: &'a [(String, String)],
 }
 
 /// The maze blueprint: overview (curves, Table 1, saliency), training rollouts over
@@ -192,24 +195,27 @@ pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
             .into(),
     ];
     for suite in spec.suites {
-        let columns: Vec<ContainerLike> = spec
+        let policies = spec
             .methods
             .iter()
-            .map(|&m| {
-                let who = format!("{} seed {seed}, {suite}, maze 0", m.label());
+            .map(|m| (m.key().to_owned(), m.label().to_owned()))
+            .chain(spec.reduced.iter().cloned());
+        let columns: Vec<ContainerLike> = policies
+            .map(|(key, label)| {
+                let who = format!("{label} seed {seed}, {suite}, maze 0");
                 Vertical::new([
                     Spatial2DView::new(format!("{who}: path, robot, rays (step timeline)"))
                         .with_origin("/")
                         .with_contents([
                             format!("+ /{}/**", paths::suite_map(suite, 0)),
-                            format!("+ /{}/**", paths::episode(suite, 0, m, seed)),
+                            format!("+ /{}/**", paths::episode(suite, 0, &key, seed)),
                         ])
                         .into(),
                     TensorView::new(format!("{who}: memory activation (step x dim)"))
-                        .with_origin(paths::episode_memory(suite, 0, m, seed))
+                        .with_origin(paths::episode_memory(suite, 0, &key, seed))
                         .into(),
                     TimeSeriesView::new(format!("{who}: most salient memory dims (step timeline)"))
-                        .with_origin(paths::episode_salient(suite, 0, m, seed))
+                        .with_origin(paths::episode_salient(suite, 0, &key, seed))
                         .into(),
                 ])
                 .with_row_shares([2.0, 1.0, 1.0])

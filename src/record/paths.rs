@@ -21,7 +21,22 @@ pub fn seed_key(seed: u64) -> String {
 
 /// `pg/seed_03`: the part of every per-run path that names the method and seed.
 pub fn run(method: Method, seed: u64) -> String {
-    format!("{}/{}", method.key(), seed_key(seed))
+    policy_run(method.key(), seed)
+}
+
+/// `amr-pruned/seed_03`: [`run`] for any policy name (a method, or a reduced policy).
+pub fn policy_run(policy: &str, seed: u64) -> String {
+    format!("{policy}/{}", seed_key(seed))
+}
+
+/// The name of a method's pruned policy (`amr-pruned`), used where a method's is.
+pub fn pruned(method: Method) -> String {
+    format!("{}-pruned", method.key())
+}
+
+/// The name of a method's pruned policy after fine-tuning (`amr-tuned`).
+pub fn tuned(method: Method) -> String {
+    format!("{}-tuned", method.key())
 }
 
 /// Static world geometry shared by every run: `world/map`.
@@ -81,7 +96,12 @@ pub fn curve_mean(metric: &str, method: Method) -> String {
 
 /// One training curve of one run: `curves/cost/pg/seed_03`.
 pub fn curve(metric: &str, method: Method, seed: u64) -> String {
-    format!("curves/{metric}/{}/{}", method.key(), seed_key(seed))
+    policy_curve(metric, method.key(), seed)
+}
+
+/// [`curve`] for any policy name: `curves/cost/amr-tuned/seed_03` (fine-tuning).
+pub fn policy_curve(metric: &str, policy: &str, seed: u64) -> String {
+    format!("curves/{metric}/{}", policy_run(policy, seed))
 }
 
 /// Root of one training-curve metric: `curves/cost`.
@@ -103,24 +123,28 @@ pub fn suite_map(suite: &str, maze: usize) -> String {
     format!("{WORLD}/{suite}/maze_{maze:02}/map")
 }
 
-/// Root of one evaluation episode's spatial data: `world/testing/maze_03/amr/seed_01`.
-pub fn episode(suite: &str, maze: usize, method: Method, seed: u64) -> String {
-    format!("{WORLD}/{suite}/maze_{maze:02}/{}", run(method, seed))
+/// Root of one evaluation episode's spatial data: `world/testing/maze_03/amr/seed_01`
+/// (`policy`: a method's key, or a reduced policy's name such as `amr-pruned`).
+pub fn episode(suite: &str, maze: usize, policy: &str, seed: u64) -> String {
+    format!(
+        "{WORLD}/{suite}/maze_{maze:02}/{}",
+        policy_run(policy, seed)
+    )
 }
 
 /// Memory activations of one evaluation episode (steps x dims).
-pub fn episode_memory(suite: &str, maze: usize, method: Method, seed: u64) -> String {
+pub fn episode_memory(suite: &str, maze: usize, policy: &str, seed: u64) -> String {
     format!(
         "memory/{suite}/maze_{maze:02}/{}/activation",
-        run(method, seed)
+        policy_run(policy, seed)
     )
 }
 
 /// The most salient memory dimensions of one evaluation episode, as lines over `step`.
-pub fn episode_salient(suite: &str, maze: usize, method: Method, seed: u64) -> String {
+pub fn episode_salient(suite: &str, maze: usize, policy: &str, seed: u64) -> String {
     format!(
         "memory/{suite}/maze_{maze:02}/{}/salient",
-        run(method, seed)
+        policy_run(policy, seed)
     )
 }
 

@@ -13,6 +13,12 @@ pub fn method_color(m: Method) -> Rgb {
     }
 }
 
+/// Colour of a pruned policy (purple, apart from both methods' colours).
+pub const PRUNED_COLOR: Rgb = [150, 80, 200];
+
+/// Colour of a pruned policy after fine-tuning (teal).
+pub const TUNED_COLOR: Rgb = [0, 160, 140];
+
 /// A lighter shade of a colour, for the per-seed curves behind the mean.
 pub fn faded(c: Rgb) -> Rgb {
     c.map(|v| ((v as u16 + 2 * 255) / 3) as u8)

@@ -148,6 +148,7 @@ impl Checker<'_> {
             (None, _) => PruneConfig {
                 enabled: false,
                 methods: vec![Method::Amr],
+                fine_tune_epochs: 0,
             },
             (Some(_), EnvConfig::Grid(_)) => {
                 return self.fail(
@@ -158,6 +159,7 @@ impl Checker<'_> {
             (Some(p), EnvConfig::Maze(_)) => PruneConfig {
                 enabled: p.enabled.unwrap_or(true),
                 methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
+                fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),
             },
         };
         Ok(Scenario {

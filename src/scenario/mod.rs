@@ -212,6 +212,8 @@ pub struct PruneConfig {
     pub enabled: bool,
     /// Whose policies (default AMR-PG's).
     pub methods: Vec<Method>,
+    /// Epochs of PG (no penalty) that train the pruned network further (0: none).
+    pub fine_tune_epochs: usize,
 }
 
 /// How trained maze policies are evaluated.

@@ -46,6 +46,7 @@ pub(super) struct RawScenario {
 pub(super) struct RawPrune {
     pub(super) enabled: Option<bool>,
     pub(super) methods: Option<Vec<Method>>,
+    pub(super) fine_tune_epochs: Option<usize>,
 }
 
 #[derive(Deserialize)]

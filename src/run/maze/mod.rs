@@ -5,13 +5,14 @@ pub mod evaluate;
 mod key;
 pub mod outcome;
 pub mod record;
+pub mod reduce;
 pub mod report;
 
 pub use key::training_key;
-pub use outcome::{JobOutcome, PrunedOutcome, Trained, CURVES};
+pub use outcome::{JobOutcome, PrunedOutcome, Trained, TunedOutcome, CURVES};
 
 use super::{jobs, learner_config, progress, run_jobs, Job, RunOptions, RunSummary};
-use crate::analysis::prune::{prune, Footprint};
+use crate::analysis::prune::Footprint;
 use crate::analysis::{effective_dimension, kept_dimensions, saliency};
 use crate::env::maze::{draw_starts, palette, MazeBatch, MazeSets};
 use crate::env::physics::World;
@@ -53,7 +54,40 @@ struct MazeObserver<'a> {
     on_epoch: &'a (dyn Fn() + Sync),
 }
 
-impl MazeObserver<'_> {
+impl<'a> MazeObserver<'a> {
+    /// An observer of `epochs` epochs of `job`, its checkpoint named by `key`.
+    fn new(
+        scenario: &'a Scenario,
+        cfg: &'a MazeConfig,
+        key: String,
+        job: &Job,
+        epochs: usize,
+        on_epoch: &'a (dyn Fn() + Sync),
+    ) -> Self {
+        MazeObserver {
+            scenario,
+            cfg,
+            varied_start: !cfg.start.is_fixed(),
+            last_epoch: epochs - 1,
+            checkpoint: Checkpoint {
+                key,
+                method: job.method,
+                seed: job.seed,
+                gradient: scenario.train.gradient,
+                params: Vec::new(),
+                curves: CURVES
+                    .iter()
+                    .map(|(k, _)| (k.to_string(), Vec::with_capacity(epochs)))
+                    .collect(),
+                saliency_epochs: Vec::new(),
+                saliency: Vec::new(),
+                samples: Vec::new(),
+                train_seconds: 0.0,
+            },
+            on_epoch,
+        }
+    }
+
     fn samples(&self, epoch: usize) -> bool {
         epoch.is_multiple_of(self.scenario.record.sample_every) || epoch == self.last_epoch
     }
@@ -153,28 +187,8 @@ fn train(
         palette(cfg, None),
         draw_starts(&cfg.start, tc.rollouts, &mut rng),
     );
-    let mut observer = MazeObserver {
-        scenario,
-        cfg,
-        varied_start: !cfg.start.is_fixed(),
-        last_epoch: tc.epochs - 1,
-        checkpoint: Checkpoint {
-            key: training_key(scenario, cfg, job.method),
-            method: job.method,
-            seed: job.seed,
-            gradient: tc.gradient,
-            params: Vec::new(),
-            curves: CURVES
-                .iter()
-                .map(|(k, _)| (k.to_string(), Vec::with_capacity(tc.epochs)))
-                .collect(),
-            saliency_epochs: Vec::new(),
-            saliency: Vec::new(),
-            samples: Vec::new(),
-            train_seconds: 0.0,
-        },
-        on_epoch,
-    };
+    let key = training_key(scenario, cfg, job.method);
+    let mut observer = MazeObserver::new(scenario, cfg, key, job, tc.epochs, on_epoch);
     let mut next = 0;
     let mut seconds_before = 0.0;
     if let Some(path) = t
@@ -483,22 +497,47 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         };
         let suites = evaluate_all(&arch, &trained.checkpoint.params);
         let p = &scenario.prune;
-        let pruned = (p.enabled && p.methods.contains(&job.method)).then(|| {
+        let pruned = if p.enabled && p.methods.contains(&job.method) {
             let mut kept = kept_dimensions(&sal, scenario.analysis.saliency_cutoff);
             if kept.is_empty() {
                 // Every row of W_m is zero: keep one (it outputs 0, so nothing changes);
                 // the layers need a width.
                 kept.push(0);
             }
-            let small = prune(&arch, &trained.checkpoint.params, &kept);
-            let again = evaluate_all(&small.arch, &small.params);
-            PrunedOutcome::new(
-                kept.len(),
+            let r = reduce::reduce(
+                scenario,
+                cfg,
+                &sets.train_worlds,
+                job,
+                &trained.checkpoint,
+                &kept,
+                shards,
+                options,
+            )?;
+            let small = &r.pruned;
+            let small_saliency = |params: &[f32]| {
+                saliency(
+                    &params[small.arch.memory_weights()],
+                    small.arch.memory_inputs(),
+                )
+            };
+            let tuned = r.tuned.map(|c| TunedOutcome {
+                saliency: small_saliency(&c.params),
+                suites: evaluate_all(&small.arch, &c.params),
+                checkpoint: c,
+            });
+            Some(PrunedOutcome::new(
+                kept,
+                small_saliency(&small.params),
                 (Footprint::of(&arch), Footprint::of(&small.arch)),
                 &suites,
-                again,
-            )
-        });
+                evaluate_all(&small.arch, &small.params),
+                r.path,
+                tuned,
+            ))
+        } else {
+            None
+        };
         Ok(JobOutcome {
             job: *job,
             effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),

@@ -54,21 +54,43 @@ pub struct Episode {
 pub struct PrunedOutcome {
     /// Memory dimensions kept (D').
     pub memory_dim: usize,
+    /// The original indices of the kept dimensions.
+    pub kept: Vec<usize>,
+    /// Saliency of the kept dimensions in the pruned network.
+    pub saliency: Vec<f64>,
     /// Memory floats and parameters before and after.
     pub footprint: (Footprint, Footprint),
     /// Per suite, in scenario order: the pruned policy's evaluation, the largest
     /// command difference from the unpruned policy over every step of every episode,
     /// and the largest trajectory-cost difference.
     pub suites: Vec<(SuiteRun, f64, f64)>,
+    /// Where the reduced network is saved (the fine-tuned one, if fine-tuned).
+    pub path: std::path::PathBuf,
+    /// The pruned network after fine-tuning without the penalty, if asked for.
+    pub tuned: Option<TunedOutcome>,
+}
+
+/// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
+#[derive(Clone, Debug)]
+pub struct TunedOutcome {
+    /// Its parameters and fine-tuning curves.
+    pub checkpoint: Checkpoint,
+    /// Saliency of the kept dimensions after fine-tuning.
+    pub saliency: Vec<f64>,
+    /// One evaluation per suite, in scenario order.
+    pub suites: Vec<SuiteRun>,
 }
 
 impl PrunedOutcome {
     /// Compares the pruned policy's suites with the unpruned ones (same order).
     pub fn new(
-        memory_dim: usize,
+        kept: Vec<usize>,
+        saliency: Vec<f64>,
         footprint: (Footprint, Footprint),
         full: &[SuiteRun],
         pruned: Vec<SuiteRun>,
+        path: std::path::PathBuf,
+        tuned: Option<TunedOutcome>,
     ) -> Self {
         let suites = full
             .iter()
@@ -86,9 +108,13 @@ impl PrunedOutcome {
             })
             .collect();
         PrunedOutcome {
-            memory_dim,
+            memory_dim: kept.len(),
+            kept,
+            saliency,
             footprint,
             suites,
+            path,
+            tuned,
         }
     }
 }
@@ -204,6 +230,23 @@ impl JobOutcome {
                 ));
                 metrics.push((format!("{name}/pruned_max_command_diff"), *command));
                 metrics.push((format!("{name}/pruned_max_cost_diff"), *cost));
+            }
+            for run in p.tuned.iter().flat_map(|t| &t.suites) {
+                let name = &run.suite;
+                metrics.push((format!("{name}/tuned_cost"), run.mean(|e| e.cost)));
+                metrics.push((
+                    format!("{name}/tuned_success"),
+                    run.mean(|e| e.success as u8 as f64),
+                ));
+                for (metric, class) in [
+                    ("tuned_wall_following", PathClass::WallFollowing),
+                    ("tuned_diagonal", PathClass::Diagonal),
+                ] {
+                    metrics.push((
+                        format!("{name}/{metric}"),
+                        run.mean(|e| (e.class == class) as u8 as f64),
+                    ));
+                }
             }
         }
         SeedResult {

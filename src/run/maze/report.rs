@@ -223,28 +223,45 @@ pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
     for o in outcomes {
         let Some(p) = &o.pruned else { continue };
+        let tuned = p.tuned.as_ref();
         if t.is_empty() {
             let _ = writeln!(
                 t,
-                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again\n{:<7} {:>4}  {:<16} {:>13} {:>15} {:>15} {:>10} {:>10}",
-                "method", "seed", "suite", "memory", "cost full", "cost pruned", "max |du|", "max |dC|"
+                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again{}\n{:<7} {:>4}  {:<16} {:>13} {:>15} {:>15} {:>10} {:>10}{}",
+                if tuned.is_some() { ", then after fine-tuning the smaller network" } else { "" },
+                "method", "seed", "suite", "memory", "cost full", "cost pruned", "max |du|", "max |dC|",
+                if tuned.is_some() { format!(" {:>15} {:>13}", "cost tuned", "success tuned") } else { String::new() }
             );
         }
         let (a, b) = p.footprint;
         let _ = writeln!(
             t,
-            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}",
+            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}{}; saved as {}",
             o.job.method.label(),
             o.job.seed,
             a.memory_floats,
             b.memory_floats,
             a.params,
-            b.params
+            b.params,
+            tuned.map_or(String::new(), |c| format!(
+                ", fine-tuned {} epochs in {:.1} s",
+                c.checkpoint.curves.first().map_or(0, |(_, v)| v.len()),
+                c.checkpoint.train_seconds
+            )),
+            p.path.display()
         );
-        for ((run, command, cost), full) in p.suites.iter().zip(&o.suites) {
+        for (i, ((run, command, cost), full)) in p.suites.iter().zip(&o.suites).enumerate() {
+            let after = tuned.map_or(String::new(), |c| {
+                let s = &c.suites[i];
+                format!(
+                    " {:>15.4} {:>13.3}",
+                    s.mean(|e| e.cost),
+                    s.mean(|e| e.success as u8 as f64)
+                )
+            });
             let _ = writeln!(
                 t,
-                "{:<7} {:>4}  {:<16} {:>13} {:>15.4} {:>15.4} {:>10.2e} {:>10.2e}",
+                "{:<7} {:>4}  {:<16} {:>13} {:>15.4} {:>15.4} {:>10.2e} {:>10.2e}{after}",
                 o.job.method.label(),
                 o.job.seed,
                 run.suite,
