@@ -29,12 +29,12 @@ fn shipped() -> Vec<(PathBuf, Scenario)> {
 /// `(entity, timeline)` pairs the README promises for one run of the scenario (seed 0).
 fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
     let mut out = vec![("/summary".to_owned(), "static")];
-    let methods = ["pg", "amr"];
+    let methods: Vec<&str> = s.train.methods.iter().map(|m| m.key()).collect();
     match &s.env {
         EnvConfig::Grid(_) => {
             out.push(("/world/map/cells".into(), "static"));
             out.push(("/world/map/markers".into(), "static"));
-            for m in methods {
+            for &m in &methods {
                 let run = format!("{m}/seed_00");
                 out.push((format!("/world/{run}/path"), "static"));
                 out.push((format!("/world/{run}/robot"), "step"));
@@ -62,7 +62,39 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
         }
         EnvConfig::Maze(_) => {
             out.push(("/training/map/boxes".into(), "static"));
-            for m in methods {
+            let p = &s.prune;
+            for m in p
+                .methods
+                .iter()
+                .filter(|m| p.enabled && s.train.methods.contains(m))
+            {
+                let mut reduced = vec![format!("{}-pruned", m.key())];
+                if p.fine_tune_epochs > 0 {
+                    reduced.push(format!("{}-tuned", m.key()));
+                    out.push((format!("/curves/cost/{}-tuned/seed_00", m.key()), "epoch"));
+                }
+                for who in reduced {
+                    for suite in &s.suites {
+                        let at = format!("{}/maze_00/{who}/seed_00", suite.name);
+                        out.push((format!("/world/{at}/path"), "static"));
+                        out.push((format!("/world/{at}/robot"), "step"));
+                        out.push((format!("/memory/{at}/activation"), "static"));
+                    }
+                }
+                for suite in &s.suites {
+                    for metric in [
+                        "pruned_cost",
+                        "pruned_memory_dim",
+                        "pruned_max_command_diff",
+                    ] {
+                        out.push((
+                            format!("/results/{}/{}/{metric}", m.key(), suite.name),
+                            "seed",
+                        ));
+                    }
+                }
+            }
+            for &m in &methods {
                 let run = format!("{m}/seed_00");
                 out.push((format!("/training/{run}/samples"), "epoch"));
                 out.push((format!("/memory/{run}/saliency"), "static"));
@@ -116,6 +148,7 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
         let dir = TempDir::new("shipped");
         s.seeds = Seeds { start: 0, count: 1 };
         s.train.epochs = 2;
+        s.prune.fine_tune_epochs = s.prune.fine_tune_epochs.min(2);
         s.checkpoints = dir.path().join("checkpoints");
         s.record.path = dir.path().join("brief.rrd");
         let options = RunOptions {
