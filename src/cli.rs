@@ -127,6 +127,12 @@ pub enum Command {
         /// `table` or `markdown` for people; `csv` (one row per method, seed and suite) or `json` for scripts.
         #[arg(long, value_enum, default_value = "table")]
         format: crate::record::results::Format,
+        /// Only these metrics, comma-separated (e.g. `cost,success`).
+        #[arg(long, value_delimiter = ',')]
+        metrics: Vec<String>,
+        /// Only these suites, comma-separated (e.g. `testing,new-colours`).
+        #[arg(long, value_delimiter = ',')]
+        suites: Vec<String>,
     },
 }
 
@@ -312,12 +318,19 @@ pub fn execute(cli: Cli) -> Result<()> {
             no_torch,
             python,
         }),
-        Command::Results { recording, format } => {
+        Command::Results {
+            recording,
+            format,
+            metrics,
+            suites,
+        } => {
             let rows = if recording.extension().and_then(|e| e.to_str()) == Some("csv") {
                 crate::record::results::read_csv(&recording)?
             } else {
                 crate::record::results::read(&recording)?
             };
+            let rows = crate::record::results::select(rows, &metrics, &suites)
+                .map_err(|e| Error::Usage(format!("{}: {e}", recording.display())))?;
             print!("{}", crate::record::results::render(&rows, format));
             Ok(())
         }

@@ -274,3 +274,35 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
         modified
     );
 }
+
+/// `amr results --metrics --suites`: the shipped per-seed CSV, narrowed; a name the
+/// file does not have is refused with the names it has.
+#[test]
+fn results_can_be_narrowed_to_some_metrics_and_suites() {
+    use amr::record::results::{read_csv, render, select, Format};
+    let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("results/maze-paper-amr-seeds-0-3.csv");
+    let rows = read_csv(&csv).unwrap();
+    let want = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let some = select(
+        rows.clone(),
+        &want(&["cost", "success"]),
+        &want(&["testing"]),
+    )
+    .unwrap();
+    assert_eq!(some.len(), 4, "one row per seed");
+    for r in &some {
+        assert_eq!(r.suite, "testing");
+        assert_eq!(r.metrics.keys().collect::<Vec<_>>(), ["cost", "success"]);
+    }
+    let md = render(&some, Format::Markdown);
+    assert_eq!(
+        md.lines().count(),
+        2 + 2,
+        "header, rule, cost, success:\n{md}"
+    );
+    let e = select(rows.clone(), &want(&["cots"]), &[]).unwrap_err();
+    assert!(e.contains("`cots`") && e.contains("cost, diagonal"), "{e}");
+    let e = select(rows, &[], &want(&["tesing"])).unwrap_err();
+    assert!(e.contains("`tesing`") && e.contains("testing"), "{e}");
+}

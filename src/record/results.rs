@@ -181,6 +181,42 @@ pub fn metric_names<'a>(rows: impl IntoIterator<Item = &'a ResultRow>) -> Vec<St
     names
 }
 
+/// The rows of the given suites (all if empty) with only the given metrics (all if
+/// empty); a name that no row has is an error listing the names there are.
+pub fn select(
+    rows: Vec<ResultRow>,
+    metrics: &[String],
+    suites: &[String],
+) -> std::result::Result<Vec<ResultRow>, String> {
+    let known = metric_names(&rows);
+    if let Some(m) = metrics.iter().find(|m| !known.contains(m)) {
+        return Err(format!(
+            "no metric `{m}` (--metrics); it has: {}",
+            known.join(", ")
+        ));
+    }
+    let mut names: Vec<&str> = rows.iter().map(|r| r.suite.as_str()).collect();
+    names.dedup();
+    names.sort();
+    names.dedup();
+    if let Some(x) = suites.iter().find(|x| !names.contains(&x.as_str())) {
+        return Err(format!(
+            "no suite `{x}` (--suites); it has: {}",
+            names.join(", ")
+        ));
+    }
+    Ok(rows
+        .into_iter()
+        .filter(|r| suites.is_empty() || suites.contains(&r.suite))
+        .map(|mut r| {
+            if !metrics.is_empty() {
+                r.metrics.retain(|k, _| metrics.contains(k));
+            }
+            r
+        })
+        .collect())
+}
+
 /// The rows in `format`.
 pub fn render(rows: &[ResultRow], format: Format) -> String {
     let metrics = metric_names(rows);
