@@ -8,6 +8,12 @@ fn adam_matches_hand_computed_steps() {
     let mut adam = Adam::new(2, 0.1);
     // Step 1: m_hat = g and v_hat = g^2, so each parameter moves by lr * sign(g).
     adam.step(&mut p, &[0.5, -0.1]);
+    // And the step's metric (sqrt(v_hat) + eps) / lr is |g| / lr.
+    let metric = adam.metric(0..2);
+    assert!(
+        (metric[0] - 5.0).abs() < 1e-6 && (metric[1] - 1.0).abs() < 1e-6,
+        "{metric:?}"
+    );
     assert!((p[0] - 0.9).abs() < 1e-7, "{p:?}");
     assert!((p[1] + 1.9).abs() < 1e-7, "{p:?}");
     // Step 2, second parameter by hand: m = 0.9*(-0.01) + 0.1*0.3 = 0.021,
@@ -34,6 +40,42 @@ fn the_group_soft_threshold_shrinks_rows_and_zeroes_the_small_ones() {
     let mut w = vec![3.0f64, 4.0];
     prox(&mut w, 2, 6.0);
     assert_eq!(w, [0.0, 0.0]);
+}
+
+/// The proximal step in a diagonal metric: equal weights give the soft-threshold with
+/// `tau / d`; a row is zero exactly when `||d z|| <= tau`; otherwise the result
+/// satisfies the optimality condition `tau w / ||w|| + d (w - z) = 0`.
+#[test]
+fn the_scaled_group_soft_threshold_solves_its_problem() {
+    use amr::train::group_lasso::{prox, prox_scaled};
+    // Equal weights d = 2, tau = 2: the soft-threshold with threshold 1.
+    let mut a = vec![3.0f64, 4.0, 0.3, 0.4];
+    let mut b = a.clone();
+    prox_scaled(&mut a, &[2.0; 4], 2, 2.0);
+    prox(&mut b, 2, 1.0);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-12, "{a:?} vs {b:?}");
+    }
+    // ||d z|| = ||[1 * 0.6, 4 * 0.2]|| = 1 <= tau = 1: exactly zero; with tau = 0.99 not.
+    let mut w = vec![0.6f64, 0.2];
+    prox_scaled(&mut w, &[1.0, 4.0], 2, 1.0);
+    assert_eq!(w, [0.0, 0.0]);
+    let z = [0.6f64, 0.2];
+    let d = [1.0, 4.0];
+    let mut w = z.to_vec();
+    prox_scaled(&mut w, &d, 2, 0.99);
+    assert!(w.iter().all(|&v| v > 0.0), "{w:?}");
+    // Unequal weights, a row well away from zero: check the optimality condition.
+    let (z, d, tau) = ([3.0f64, -1.0, 0.5], [1.0, 10.0, 0.1], 2.0);
+    let mut w = z.to_vec();
+    prox_scaled(&mut w, &d, 3, tau);
+    let norm = w.iter().map(|v| v * v).sum::<f64>().sqrt();
+    for j in 0..3 {
+        let residual = tau * w[j] / norm + d[j] * (w[j] - z[j]);
+        assert!(residual.abs() < 1e-9, "coordinate {j}: {residual} ({w:?})");
+    }
+    // A heavier coordinate (d = 10) keeps more of itself than a light one (d = 0.1).
+    assert!(w[1] / z[1] > w[2] / z[2], "{w:?}");
 }
 
 #[test]

@@ -49,6 +49,16 @@ impl<R: Real> Adam<R> {
         (self.m, self.v, self.t) = (m, v, t);
     }
 
+    /// The metric of the last step on the parameters `range`: `(sqrt(v_hat) + eps) / lr`
+    /// per parameter, so that the step was `m_hat / metric`.
+    pub fn metric(&self, range: std::ops::Range<usize>) -> Vec<f64> {
+        let c2 = 1.0 - self.beta2.powi(self.t.max(1));
+        self.v[range]
+            .iter()
+            .map(|v| ((v.to_f64() / c2).sqrt() + self.epsilon) / self.learning_rate)
+            .collect()
+    }
+
     /// `params <- params - lr * m_hat / (sqrt(v_hat) + eps)`.
     pub fn step(&mut self, params: &mut [R], grad: &[R]) {
         assert_eq!(params.len(), self.m.len());

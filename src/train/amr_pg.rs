@@ -11,7 +11,8 @@
 //!
 //! With `penalty = "proximal"` the penalty leaves line 3 and follows line 4 as
 //! `W_m <- prox_{lr lambda sqrt(g) ||.||_2,1}(W_m)` (group_lasso::prox), which zeroes
-//! dead rows exactly.
+//! dead rows exactly; `"proximal-adam"` takes that step in Adam's metric instead
+//! (group_lasso::prox_scaled).
 
 use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
@@ -294,12 +295,20 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         // Line 4: the Adam step.
         let clock = Instant::now();
         self.adam.step(&mut self.params, &self.grad);
-        if self.config.penalty == group_lasso::Penalty::Proximal && self.config.lambda > 0.0 {
-            // The penalty's proximal step with Adam's step size (docs/measures.md).
-            let cols = self.arch.memory_inputs();
-            let threshold = self.config.learning_rate * self.config.lambda * (cols as f64).sqrt();
-            let wm = self.arch.memory_weights();
-            group_lasso::prox(&mut self.params[wm], cols, threshold);
+        let (cols, wm) = (self.arch.memory_inputs(), self.arch.memory_weights());
+        let tau = self.config.lambda * (cols as f64).sqrt();
+        match self.config.penalty {
+            _ if self.config.lambda == 0.0 => {}
+            group_lasso::Penalty::Subgradient => {}
+            group_lasso::Penalty::Proximal => {
+                // The penalty's proximal step with Adam's step size (docs/measures.md).
+                let threshold = self.config.learning_rate * tau;
+                group_lasso::prox(&mut self.params[wm], cols, threshold);
+            }
+            group_lasso::Penalty::ProximalAdam => {
+                let d = self.adam.metric(wm.clone());
+                group_lasso::prox_scaled(&mut self.params[wm], &d, cols, tau);
+            }
         }
         if !self.params.iter().all(|p| p.is_finite()) {
             return Err(NonFinite::Parameters);

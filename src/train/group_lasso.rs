@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 /// How the penalty enters the update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Penalty {
     /// Its subgradient is added to the gradient before the Adam step (the paper's
     /// Algorithm 1): dead rows jitter around zero at about Adam's step size.
@@ -16,6 +16,10 @@ pub enum Penalty {
     /// After each Adam step on the cost gradient alone, every row of `W_m` is
     /// shrunk by the group soft-threshold, so dead rows are exactly zero.
     Proximal,
+    /// The proximal step in Adam's metric (see [`prox_scaled`]): a row stays zero
+    /// while its first-moment cost gradient is within the penalty's reach, however
+    /// small Adam's normalised step makes that gradient look.
+    ProximalAdam,
 }
 
 /// The proximal step of `threshold * ||.||_2` on every row of a row-major
@@ -36,6 +40,58 @@ pub fn prox<R: Real>(w: &mut [R], cols: usize, threshold: f64) {
         let k = R::from_f64(keep);
         row.iter_mut()
             .for_each(|v| *v = if keep == 0.0 { R::ZERO } else { *v * k });
+    }
+}
+
+/// The proximal step of `tau * ||.||_2` in the metric `diag(d)` on every row of a
+/// row-major `rows x cols` matrix `z`: each row becomes
+/// `argmin_w tau ||w|| + 1/2 sum_j d_j (w_j - z_j)^2`.
+///
+/// The row is zero exactly when `||d z|| <= tau`. Otherwise `w_j = d_j z_j / (d_j + s)`
+/// with `s = tau / ||w||`, the root of the increasing `s ||d z / (d + s)|| - tau`,
+/// found by bisection (no closed form when the `d_j` differ; with equal `d_j = d` it
+/// is the soft-threshold of [`prox`] with `tau / d`).
+pub fn prox_scaled<R: Real>(z: &mut [R], d: &[f64], cols: usize, tau: f64) {
+    assert_eq!(z.len(), d.len(), "one metric weight per entry");
+    for (row, d) in z.chunks_exact_mut(cols).zip(d.chunks_exact(cols)) {
+        let dz: f64 = row
+            .iter()
+            .zip(d)
+            .map(|(v, &dj)| (dj * v.to_f64()).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if dz <= tau {
+            row.iter_mut().for_each(|v| *v = R::ZERO);
+            continue;
+        }
+        let f = |s: f64| {
+            let norm = row
+                .iter()
+                .zip(d)
+                .map(|(v, &dj)| (dj * v.to_f64() / (dj + s)).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            s * norm - tau
+        };
+        let (mut lo, mut hi) = (0.0, tau.max(f64::MIN_POSITIVE));
+        while f(hi) < 0.0 {
+            hi *= 2.0;
+        }
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if f(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let s = 0.5 * (lo + hi);
+        for (v, &dj) in row.iter_mut().zip(d) {
+            *v = R::from_f64(dj * v.to_f64() / (dj + s));
+        }
     }
 }
 
