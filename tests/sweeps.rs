@@ -102,6 +102,16 @@ fn bad_axes_name_the_file_the_key_and_the_cell() {
     );
     let e = bad("\"train.lambda\" = []");
     assert!(e.contains("has no values"), "{e}");
+    let f = write(
+        dir.path(),
+        "bad.toml",
+        "base = \"grid.toml\"\nname = \"s\"\ndescription = \"d\"\n[sweep]\nreference = \"lambda=0.2\"\naxes = { \"train.lambda\" = [0.1, 0.3] }\n",
+    );
+    let e = sweep::load(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("sweep.reference") && e.contains("lambda=0.1, lambda=0.3"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -111,15 +121,24 @@ fn a_sweeps_table_equals_running_each_cell_alone() {
     let f = write(
         dir.path(),
         "lam.toml",
-        "base = \"grid.toml\"\nname = \"lam\"\ndescription = \"d\"\n[train]\nepochs = 20\n[sweep]\nseeds = 2\naxes = { \"train.lambda\" = [0.0, 0.1] }\n",
+        "base = \"grid.toml\"\nname = \"lam\"\ndescription = \"d\"\n[train]\nepochs = 20\n[sweep]\nseeds = 2\nreference = \"lambda=0.1\"\naxes = { \"train.lambda\" = [0.0, 0.1] }\n",
     );
     let s = sweep::load(&f).unwrap();
+    assert_eq!(s.reference, Some(1));
     let options = RunOptions {
         quiet: true,
         ..Default::default()
     };
     let (csv, rrd) = sweep::run(&s, &dir.path().join("out"), &options).unwrap();
     assert!(rrd.exists());
+    // The path over cells: the mean line, and the reference cell marked on it.
+    let got = amr::record::reader::entities(&rrd).unwrap();
+    for e in [
+        "/sweep/by_cell/cost/amr/mean",
+        "/sweep/by_cell/cost/amr/reference",
+    ] {
+        assert!(got.get(e).is_some_and(|t| t.contains("cell")), "{e}");
+    }
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(

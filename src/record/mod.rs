@@ -11,7 +11,7 @@ pub mod style;
 use crate::error::{Error, Result};
 use rerun::{
     BarChart, Color, GraphEdges, GraphNodes, LineStrips2D, Points2D, RecordingStream, Scalars,
-    SeriesLines, Tensor, TextDocument, TimeColumn,
+    SeriesLines, SeriesPoints, Tensor, TextDocument, TimeColumn,
 };
 use std::path::{Path, PathBuf};
 
@@ -385,6 +385,29 @@ impl Recorder {
             )
             .map_err(Error::recording)?;
         self.scalars(entity, timeline, times, values)
+    }
+
+    /// Logs one value at one time as a large labelled point (e.g. a reference setting).
+    pub fn marker(
+        &self,
+        entity: &str,
+        timeline: &'static str,
+        time: i64,
+        value: f64,
+        name: &str,
+        color: Rgb,
+    ) -> Result<()> {
+        self.rec()
+            .log_static(
+                entity,
+                &SeriesPoints::new()
+                    .with_names([name])
+                    .with_colors([Color::from_rgb(color[0], color[1], color[2])])
+                    .with_markers([rerun::components::MarkerShape::Diamond])
+                    .with_marker_sizes([8.0]),
+            )
+            .map_err(Error::recording)?;
+        self.scalars(entity, timeline, &[time], &[value])
     }
 
     /// Logs scalars against a sequence timeline (no style).

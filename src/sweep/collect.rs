@@ -151,7 +151,12 @@ fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> S
     );
     md += "| # | cell |\n|---|---|\n";
     for (i, c) in sweep.cells.iter().enumerate() {
-        let _ = writeln!(md, "| {i} | `{}` |", c.name);
+        let mark = if sweep.reference == Some(i) {
+            " (reference)"
+        } else {
+            ""
+        };
+        let _ = writeln!(md, "| {i} | `{}`{mark} |", c.name);
     }
     md += "\n## Mean ± std over seeds\n\n| cell | method | suite | metric | value |\n|---|---|---|---|---|\n";
     for (ci, c) in sweep.cells.iter().enumerate() {
@@ -249,6 +254,35 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
                 })
                 .collect();
             rec.static_bars(&overview_entity(suite, metric, m), &means, method_color(m))?;
+            // The path: the mean over seeds against the cell index, the reference marked.
+            let root = format!("{}/{}", by_cell_root(suite, metric), m.key());
+            let (cells, finite): (Vec<i64>, Vec<f64>) = means
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(i, &v)| (i as i64, v))
+                .unzip();
+            rec.curve(
+                &format!("{root}/mean"),
+                CELL,
+                &cells,
+                &finite,
+                &SeriesStyle {
+                    name: format!("{} mean over seeds", m.label()),
+                    color: method_color(m),
+                    width: 3.5,
+                },
+            )?;
+            if let Some(r) = sweep.reference.filter(|&r| means[r].is_finite()) {
+                rec.marker(
+                    &format!("{root}/reference"),
+                    CELL,
+                    r as i64,
+                    means[r],
+                    &format!("reference: {}", sweep.cells[r].name),
+                    [20, 20, 20],
+                )?;
+            }
             // The spread: each seed's value against the cell index, one series per seed.
             let mut seeds: Vec<i64> = rows.iter().map(|(_, r)| r.seed).collect();
             seeds.sort();

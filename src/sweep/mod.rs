@@ -68,6 +68,9 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// The cells, the first axis varying slowest.
     pub cells: Vec<Cell>,
+    /// The cell `[sweep] reference` names (e.g. the paper's setting), marked in the
+    /// recording's plots and tables.
+    pub reference: Option<usize>,
 }
 
 /// Whether the file at `path` is a sweep (has a `[sweep]` table) rather than a scenario.
@@ -197,8 +200,17 @@ pub fn load(path: &Path) -> Result<Sweep> {
         .to_owned();
     let mut seeds = None;
     let mut axes = Vec::new();
+    let mut reference = None;
     for (k, v) in sweep {
         match (k.as_str(), v) {
+            ("reference", toml::Value::String(name)) => reference = Some(name),
+            ("reference", v) => {
+                return Err(invalid(
+                    path,
+                    "sweep.reference",
+                    format!("must be a cell name such as \"lambda=0.1\", got {v}"),
+                ))
+            }
             ("seeds", toml::Value::Integer(n)) if n >= 1 => seeds = Some(n as u64),
             ("seeds", v) => {
                 return Err(invalid(
@@ -237,7 +249,7 @@ pub fn load(path: &Path) -> Result<Sweep> {
                 return Err(invalid(
                     path,
                     &format!("sweep.{other}"),
-                    "unknown key; allowed: seeds, axes",
+                    "unknown key; allowed: seeds, axes, reference",
                 ))
             }
         }
@@ -278,12 +290,27 @@ pub fn load(path: &Path) -> Result<Sweep> {
             scenario: s,
         });
     }
+    let reference = match reference {
+        None => None,
+        Some(r) => match cells.iter().position(|c| c.name == r) {
+            Some(i) => Some(i),
+            None => {
+                let names: Vec<&str> = cells.iter().map(|c| c.name.as_str()).collect();
+                return Err(invalid(
+                    path,
+                    "sweep.reference",
+                    format!("no cell is named \"{r}\"; the cells: {}", names.join(", ")),
+                ));
+            }
+        },
+    };
     Ok(Sweep {
         name,
         description,
         source: path.to_owned(),
         axes,
         cells,
+        reference,
     })
 }
 
