@@ -198,6 +198,20 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
         );
         assert!((m("pruned_cost") - m("cost")).abs() < 1e-3, "{}", r.suite);
     }
+    // `keep = "nonzero"` keeps every row that is not exactly zero: at least the salient
+    // ones, and the pruned policy acts as the full one (evaluated from the checkpoint).
+    let salient = amr::record::results::read(&s.record.path).unwrap();
+    s.prune.keep = amr::scenario::PruneKeep::Nonzero;
+    s.record.path = dir.path().join("nonzero.rrd");
+    run_scenario(&s, &options).unwrap();
+    let rows = amr::record::results::read(&s.record.path).unwrap();
+    for (r, before) in rows.iter().zip(&salient) {
+        let m = |k: &str| r.metrics[k];
+        assert!(m("pruned_memory_dim") >= before.metrics["pruned_memory_dim"]);
+        assert!(m("pruned_memory_dim") < 300.0, "{}: nothing was cut", r.suite);
+        assert!(m("pruned_max_command_diff") < 1e-4, "{}", r.suite);
+        assert!(m("pruned_max_cost_diff") < 1e-4, "{}", r.suite);
+    }
 }
 
 /// `[prune] fine_tune_epochs`: the pruned network trains further without the penalty,

@@ -5,7 +5,7 @@
 use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
     AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, GridConfig,
-    Method, Mode, PolicyConfig, PruneConfig, RecordConfig, Scenario, Seeds, TrainConfig,
+    Method, Mode, PolicyConfig, PruneConfig, PruneKeep, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -149,6 +149,7 @@ impl Checker<'_> {
                 enabled: false,
                 methods: vec![Method::Amr],
                 fine_tune_epochs: 0,
+                keep: PruneKeep::Salient,
             },
             (Some(_), EnvConfig::Grid(_)) => {
                 return self.fail(
@@ -160,6 +161,7 @@ impl Checker<'_> {
                 enabled: p.enabled.unwrap_or(true),
                 methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
                 fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),
+                keep: p.keep.unwrap_or(PruneKeep::Salient),
             },
         };
         Ok(Scenario {

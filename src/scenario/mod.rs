@@ -214,6 +214,19 @@ pub struct PruneConfig {
     pub methods: Vec<Method>,
     /// Epochs of PG (no penalty) that train the pruned network further (0: none).
     pub fine_tune_epochs: usize,
+    /// Which dimensions the pruned network keeps.
+    pub keep: PruneKeep,
+}
+
+/// Which memory dimensions a pruned network keeps (`[prune] keep`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PruneKeep {
+    /// Those the saliency cut-off keeps (the effective dimensions).
+    Salient,
+    /// Every dimension whose row of `W_m` is not exactly zero (with a proximal
+    /// penalty: the pruned network then acts as the full one up to rounding).
+    Nonzero,
 }
 
 /// How trained maze policies are evaluated.

@@ -47,6 +47,7 @@ pub(super) struct RawPrune {
     pub(super) enabled: Option<bool>,
     pub(super) methods: Option<Vec<Method>>,
     pub(super) fine_tune_epochs: Option<usize>,
+    pub(super) keep: Option<super::PruneKeep>,
 }
 
 #[derive(Deserialize)]

@@ -21,7 +21,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::policy::paper::{maze_head, maze_network_over};
 use crate::policy::{Architecture, Gaussian};
-use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, Scenario};
+use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, PruneKeep, Scenario};
 use crate::train::checkpoint::{self, Checkpoint, Progress, RngState};
 use crate::train::{fit, EpochStats, Fitted, Learner, Observer};
 use rand::{Rng, SeedableRng};
@@ -498,7 +498,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         let suites = evaluate_all(&arch, &trained.checkpoint.params);
         let p = &scenario.prune;
         let pruned = if p.enabled && p.methods.contains(&job.method) {
-            let mut kept = kept_dimensions(&sal, scenario.analysis.saliency_cutoff);
+            let mut kept = match p.keep {
+                PruneKeep::Salient => kept_dimensions(&sal, scenario.analysis.saliency_cutoff),
+                PruneKeep::Nonzero => (0..sal.len()).filter(|&i| sal[i] > 0.0).collect(),
+            };
             if kept.is_empty() {
                 // Every row of W_m is zero: keep one (it outputs 0, so nothing changes);
                 // the layers need a width.
