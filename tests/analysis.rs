@@ -208,7 +208,11 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     for (r, before) in rows.iter().zip(&salient) {
         let m = |k: &str| r.metrics[k];
         assert!(m("pruned_memory_dim") >= before.metrics["pruned_memory_dim"]);
-        assert!(m("pruned_memory_dim") < 300.0, "{}: nothing was cut", r.suite);
+        assert!(
+            m("pruned_memory_dim") < 300.0,
+            "{}: nothing was cut",
+            r.suite
+        );
         assert!(m("pruned_max_command_diff") < 1e-4, "{}", r.suite);
         assert!(m("pruned_max_cost_diff") < 1e-4, "{}", r.suite);
     }

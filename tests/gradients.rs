@@ -145,6 +145,14 @@ fn grid_bptt_surrogate_with_penalty() {
     );
 }
 
+/// The maze's Gaussian head (mean scale 20, variance floor 1e-3).
+fn maze_gaussian() -> Gaussian {
+    Gaussian {
+        mean_scale: 20.0,
+        min_variance: 1e-3,
+    }
+}
+
 fn maze_like_arch() -> Architecture {
     Architecture::new(
         4,
@@ -193,10 +201,7 @@ fn time_varying_maze_cell_with_fewer_matrices_than_steps() {
     check_learner(
         "ELU/tanh cell, 3 memory matrices over 5 steps, BPTT, lambda 0.5",
         arch,
-        Gaussian {
-            mean_scale: 20.0,
-            min_variance: 1e-3,
-        },
+        maze_gaussian(),
         &mut env,
         vec![0.0; 5],
         0.5,
@@ -226,10 +231,7 @@ fn equal_memory_matrices_are_the_time_invariant_network() {
         }
     }
     pt[wt.end..].copy_from_slice(&p1[w1.end..]);
-    let head = Gaussian {
-        mean_scale: 20.0,
-        min_variance: 1e-3,
-    };
+    let head = maze_gaussian();
     let run = |arch: Architecture, params: Vec<f64>| {
         let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 3);
         let mut learner = new_learner(
@@ -276,10 +278,7 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
     check_learner(
         "ELU/tanh cell + Gaussian head, BPTT over 5 steps, lambda 0.5",
         maze_like_arch(),
-        Gaussian {
-            mean_scale: 20.0,
-            min_variance: 1e-3,
-        },
+        maze_gaussian(),
         &mut env,
         vec![0.0; 5],
         0.5,
@@ -294,10 +293,7 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
 /// differences of that larger objective.
 #[test]
 fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
-    let head = Gaussian {
-        mean_scale: 20.0,
-        min_variance: 1e-3,
-    };
+    let head = maze_gaussian();
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(6, 5, 4, 7);
     check_learner(
         "ELU/tanh cell, full BPTT, log-probabilities after the end",
@@ -359,10 +355,7 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
 #[test]
 fn one_step_truncation_is_the_gradient_with_detached_memory() {
     let arch = maze_like_arch();
-    let head = Gaussian {
-        mean_scale: 20.0,
-        min_variance: 1e-3,
-    };
+    let head = maze_gaussian();
     let (batch, horizon) = (5, 4);
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 11);
     let mut rng = StdRng::seed_from_u64(5);
@@ -515,10 +508,7 @@ fn action_head_log_prob_gradients() {
         lp.is_finite() && (lp - expected).abs() < 1e-9,
         "log p = {lp}"
     );
-    let gauss = Gaussian {
-        mean_scale: 20.0,
-        min_variance: 1e-3,
-    };
+    let gauss = maze_gaussian();
     let z = [0.05, -0.7];
     for u in [-3.0, 0.4, 2.5] {
         let mut g = vec![0.0; 2];
@@ -580,10 +570,7 @@ fn sharded_run<R: Real>(
         2,
         memory_steps,
     );
-    let head = Gaussian {
-        mean_scale: 20.0,
-        min_variance: 1e-3,
-    };
+    let head = maze_gaussian();
     let (batch, horizon) = (case.batch, case.horizon);
     let params = arch.init_params::<R>(&mut StdRng::seed_from_u64(21));
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 13);

@@ -143,6 +143,40 @@ impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for MazeObserver<'_> {
     }
 }
 
+/// A maze learner of `method` from `params` and its training batch, the first start
+/// poses drawn from `rng` (the training scenario's rollouts, horizon and step size).
+#[allow(clippy::too_many_arguments)]
+fn learner_and_batch<'w>(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &'w [World],
+    arch: Architecture,
+    params: Vec<f32>,
+    method: Method,
+    shards: usize,
+    rng: &mut impl Rng,
+) -> (Learner<f32, Gaussian>, MazeBatch<'w>) {
+    let tc = &scenario.train;
+    let memory = vec![0.0; arch.memory_dim];
+    let learner = Learner::new(
+        arch,
+        params,
+        maze_head(cfg.robot.mean_scale),
+        learner_config(tc, method),
+        memory,
+        tc.rollouts,
+        cfg.horizon,
+    )
+    .with_shards(shards);
+    let env = MazeBatch::new(
+        cfg,
+        worlds,
+        palette(cfg, None),
+        draw_starts(&cfg.start, tc.rollouts, rng),
+    );
+    (learner, env)
+}
+
 /// Where one job's training stands, and where it keeps its progress.
 struct TrainingJob<'a> {
     scenario: &'a Scenario,
@@ -171,21 +205,15 @@ fn train(
     // ChaCha12 is StdRng's generator (the same stream), with a position we can save.
     let mut rng = ChaCha12Rng::seed_from_u64(job.seed);
     let params = arch.init_params::<f32>(&mut rng);
-    let mut learner = Learner::new(
-        arch.clone(),
-        params,
-        maze_head(cfg.robot.mean_scale),
-        learner_config(tc, job.method),
-        vec![0.0; arch.memory_dim],
-        tc.rollouts,
-        cfg.horizon,
-    )
-    .with_shards(shards);
-    let mut env = MazeBatch::new(
+    let (mut learner, mut env) = learner_and_batch(
+        scenario,
         cfg,
         worlds,
-        palette(cfg, None),
-        draw_starts(&cfg.start, tc.rollouts, &mut rng),
+        arch.clone(),
+        params,
+        job.method,
+        shards,
+        &mut rng,
     );
     let key = training_key(scenario, cfg, job.method);
     let mut observer = MazeObserver::new(scenario, cfg, key, job, tc.epochs, on_epoch);

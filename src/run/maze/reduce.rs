@@ -2,16 +2,14 @@
 //! smaller network optionally fine-tuned without the penalty, and the result saved
 //! as a checkpoint of its own beside the trained one, so a second run loads it.
 
-use super::{architecture, MazeObserver};
+use super::{architecture, learner_and_batch, MazeObserver};
 use crate::analysis::prune::{prune, Pruned};
-use crate::env::maze::{draw_starts, palette, MazeBatch};
 use crate::env::physics::World;
 use crate::error::{Error, Result};
-use crate::policy::paper::maze_head;
-use crate::run::{learner_config, Job, RunOptions};
+use crate::run::{Job, RunOptions};
 use crate::scenario::{MazeConfig, Method, Scenario};
 use crate::train::checkpoint::{self, stable_hash, Checkpoint};
-use crate::train::{fit, Fitted, Learner};
+use crate::train::{fit, Fitted};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use std::path::{Path, PathBuf};
@@ -122,25 +120,17 @@ fn fine_tune(
     options: &RunOptions,
 ) -> Result<Checkpoint> {
     let started = Instant::now();
-    let tc = &scenario.train;
     let epochs = scenario.prune.fine_tune_epochs;
     let mut rng = ChaCha12Rng::seed_from_u64(job.seed ^ FINE_TUNE_STREAM);
-    let d = pruned.arch.memory_dim;
-    let mut learner = Learner::new(
-        pruned.arch.clone(),
-        pruned.params.clone(),
-        maze_head(cfg.robot.mean_scale),
-        learner_config(tc, Method::Pg),
-        vec![0.0; d],
-        tc.rollouts,
-        cfg.horizon,
-    )
-    .with_shards(shards);
-    let mut env = MazeBatch::new(
+    let (mut learner, mut env) = learner_and_batch(
+        scenario,
         cfg,
         worlds,
-        palette(cfg, None),
-        draw_starts(&cfg.start, tc.rollouts, &mut rng),
+        pruned.arch.clone(),
+        pruned.params.clone(),
+        Method::Pg,
+        shards,
+        &mut rng,
     );
     let mut observer = MazeObserver::new(scenario, cfg, key.to_owned(), job, epochs, &|| ());
     let label = format!("{} (pruned, fine-tuning)", job.label());
