@@ -354,7 +354,33 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
 /// `log pi(u_t | q(y_t, m_{t-1}))` evaluated with the *recorded* `m_{t-1}` held fixed.
 #[test]
 fn one_step_truncation_is_the_gradient_with_detached_memory() {
-    let arch = maze_like_arch();
+    one_step_check(1);
+    // With one memory matrix per step (fewer than the 4 steps: the last serves two).
+    one_step_check(3);
+}
+
+/// `W_m_t` of a time-varying network as the one memory matrix of `one`, the
+/// time-invariant network of the same widths (the other layers copied as they are).
+fn memory_at_step(arch: &Architecture, one: &Architecture, p: &[f64], t: usize) -> Vec<f64> {
+    let (wm, w1) = (arch.memory_weights(), one.memory_weights());
+    let (inputs, s) = (
+        one.memory_inputs(),
+        arch.layers[arch.memory_layer()].step_index(t),
+    );
+    let mut q = vec![0.0; one.num_params];
+    q[..w1.start].copy_from_slice(&p[..wm.start]);
+    for (r, row) in q[w1.clone()].chunks_exact_mut(inputs).enumerate() {
+        let at = wm.start + r * inputs * arch.memory_steps() + s * inputs;
+        row.copy_from_slice(&p[at..at + inputs]);
+    }
+    q[w1.end..].copy_from_slice(&p[wm.end..]);
+    q
+}
+
+fn one_step_check(memory_steps: usize) {
+    let hidden = [(7, Activation::Elu), (6, Activation::Tanh)];
+    let arch = Architecture::with_memory_steps(4, &hidden, 5, Activation::Tanh, 2, memory_steps);
+    let one = Architecture::new(4, &hidden, 5, Activation::Tanh, 2);
     let head = maze_gaussian();
     let (batch, horizon) = (5, 4);
     let mut env: ScriptedEnv<f64> = ScriptedEnv::new(batch, horizon, 4, 11);
@@ -406,15 +432,17 @@ fn one_step_truncation_is_the_gradient_with_detached_memory() {
     let mut weights = vec![0.0; batch];
     normalised_costs(&env.costs, &mut weights);
     check_gradient(
-        "one-step truncation",
+        &format!("one-step truncation, {memory_steps} memory matrices"),
         &params,
         &analytic,
         |p| {
             let mut loss = 0.0;
             for t in 0..horizon {
-                let mut one = Tape::new(&arch, batch, 1);
-                one.reset(&arch, p, &recorded[t]);
-                let z = forward_step(&arch, &mut one, &obs_at(t), &vec![true; batch]).to_vec();
+                // Step t alone, from the recorded memory, with step t's weights.
+                let q = memory_at_step(&arch, &one, p, t);
+                let mut single = Tape::new(&one, batch, 1);
+                single.reset(&one, &q, &recorded[t]);
+                let z = forward_step(&one, &mut single, &obs_at(t), &vec![true; batch]).to_vec();
                 for i in 0..batch {
                     if chosen[t * batch + i] {
                         let lp: f64 = head.log_prob(&z[i * 2..i * 2 + 2], actions[t * batch + i]);
