@@ -299,7 +299,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
 fn results_can_be_narrowed_to_some_metrics_and_suites() {
     use amr::record::results::{read_csv, render, select, Format};
     let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("results/maze-paper-amr-seeds-0-3.csv");
+        .join("results/maze-paper-amr-seeds-0-4.csv");
     let rows = read_csv(&csv).unwrap();
     let want = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let some = select(
@@ -308,7 +308,7 @@ fn results_can_be_narrowed_to_some_metrics_and_suites() {
         &want(&["testing"]),
     )
     .unwrap();
-    assert_eq!(some.len(), 4, "one row per seed");
+    assert_eq!(some.len(), 5, "one row per seed");
     for r in &some {
         assert_eq!(r.suite, "testing");
         assert_eq!(r.metrics.keys().collect::<Vec<_>>(), ["cost", "success"]);
