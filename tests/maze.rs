@@ -575,9 +575,9 @@ fn sigint_and_sigterm_stop_the_binary_with_saved_progress_and_130_or_143() {
     }
 }
 
-/// The trained paper-config policies that ship in `checkpoints/` load, hold the
-/// configuration key of today's `maze.toml` (so its evaluation-only scenarios find
-/// them) and the parameter count of its network.
+/// The trained paper-config policies that ship in `checkpoints/`, one per job of
+/// `maze.toml`, load, hold the configuration key of today's `maze.toml` (so its
+/// evaluation-only scenarios find them) and the parameter count of its network.
 #[test]
 fn shipped_paper_policies_load_and_match_maze_toml() {
     use amr::run::maze::{architecture, training_key};
@@ -604,5 +604,7 @@ fn shipped_paper_policies_load_and_match_maze_toml() {
             shipped += 1;
         }
     }
-    assert!(shipped > 0, "no shipped policy under {}", dir.display());
+    // Every job of maze.toml ships, so its evaluation-only scenarios never train.
+    let jobs = s.train.methods.len() * s.seeds.count as usize;
+    assert_eq!(shipped, jobs, "shipped policies under {}", dir.display());
 }
