@@ -132,8 +132,8 @@ pub fn record(
             saliency: &p.saliency,
             dims: &p.kept,
         };
-        let runs: Vec<_> = p.suites.iter().map(|(run, _, _)| run.clone()).collect();
-        record_episodes(&rec, cfg, &pruned, seed, &runs, last_epoch)?;
+        let runs = p.suites.iter().map(|(run, _, _)| run);
+        record_episodes(&rec, cfg, &pruned, seed, runs, last_epoch)?;
         let Some(t) = &p.tuned else { continue };
         let tuned = Policy {
             key: paths::tuned(m),
@@ -176,12 +176,12 @@ struct Policy<'a> {
 /// Every detailed episode of every suite: path, robot and rays on the step timeline,
 /// the memory heat map (steps x the policy's dimensions) and the four most salient
 /// dimensions as lines, named by their index in the unpruned network.
-fn record_episodes(
+fn record_episodes<'s>(
     rec: &Recorder,
     cfg: &MazeConfig,
     policy: &Policy,
     seed: u64,
-    suites: &[super::outcome::SuiteRun],
+    suites: impl IntoIterator<Item = &'s super::outcome::SuiteRun>,
     last_epoch: i64,
 ) -> Result<()> {
     let salient = top_dims(policy.saliency, 4);
