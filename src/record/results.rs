@@ -196,7 +196,6 @@ pub fn select(
         ));
     }
     let mut names: Vec<&str> = rows.iter().map(|r| r.suite.as_str()).collect();
-    names.dedup();
     names.sort();
     names.dedup();
     if let Some(x) = suites.iter().find(|x| !names.contains(&x.as_str())) {

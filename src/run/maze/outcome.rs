@@ -52,9 +52,7 @@ pub struct Episode {
 /// The AMR-PG policy with its cut memory dimensions removed, evaluated again.
 #[derive(Clone, Debug)]
 pub struct PrunedOutcome {
-    /// Memory dimensions kept (D').
-    pub memory_dim: usize,
-    /// The original indices of the kept dimensions.
+    /// The original indices of the kept dimensions (D' of them).
     pub kept: Vec<usize>,
     /// Saliency of the kept dimensions in the pruned network.
     pub saliency: Vec<f64>,
@@ -82,6 +80,11 @@ pub struct TunedOutcome {
 }
 
 impl PrunedOutcome {
+    /// Memory dimensions kept (D').
+    pub fn memory_dim(&self) -> usize {
+        self.kept.len()
+    }
+
     /// Compares the pruned policy's suites with the unpruned ones (same order).
     pub fn new(
         kept: Vec<usize>,
@@ -108,7 +111,6 @@ impl PrunedOutcome {
             })
             .collect();
         PrunedOutcome {
-            memory_dim: kept.len(),
             kept,
             saliency,
             footprint,
@@ -222,7 +224,7 @@ impl JobOutcome {
         if let Some(p) = &o.pruned {
             for (run, command, cost) in &p.suites {
                 let name = &run.suite;
-                metrics.push((format!("{name}/pruned_memory_dim"), p.memory_dim as f64));
+                metrics.push((format!("{name}/pruned_memory_dim"), p.memory_dim() as f64));
                 metrics.push((format!("{name}/pruned_cost"), run.mean(|e| e.cost)));
                 metrics.push((
                     format!("{name}/pruned_success"),

@@ -34,12 +34,12 @@ pub fn record(
         let m = o.job.method;
         reduced.push((
             paths::pruned(m),
-            format!("{} pruned to {}", m.label(), p.memory_dim),
+            format!("{} pruned to {}", m.label(), p.memory_dim()),
         ));
         if p.tuned.is_some() {
             reduced.push((
                 paths::tuned(m),
-                format!("{} pruned to {}, fine-tuned", m.label(), p.memory_dim),
+                format!("{} pruned to {}, fine-tuned", m.label(), p.memory_dim()),
             ));
         }
     }
