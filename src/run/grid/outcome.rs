@@ -48,6 +48,7 @@ pub const FIDELITY_SAMPLES: usize = 1000;
 impl JobOutcome {
     /// The per-seed metrics recorded under `results/{method}/`.
     pub fn seed_result(&self) -> SeedResult {
+        let (late_median, late_min, late_max) = crate::analysis::stats::last_tenth(&self.curves[2]);
         SeedResult {
             method: self.job.method,
             seed: self.job.seed,
@@ -62,10 +63,9 @@ impl JobOutcome {
                     if self.greedy.success { 1.0 } else { 0.0 },
                 ),
                 ("effective_dims".into(), self.effective_dims as f64),
-                (
-                    "effective_dims_late_median".into(),
-                    crate::analysis::stats::last_tenth(&self.curves[2]).0,
-                ),
+                ("effective_dims_late_median".into(), late_median),
+                ("effective_dims_late_min".into(), late_min),
+                ("effective_dims_late_max".into(), late_max),
                 ("minimal_states".into(), self.minimal.memory_states() as f64),
                 ("machine_fidelity".into(), self.fidelity),
             ],

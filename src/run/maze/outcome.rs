@@ -216,10 +216,10 @@ impl JobOutcome {
                 format!("{}/effective_dims", s.suite),
                 o.effective_dims as f64,
             ));
-            metrics.push((
-                format!("{}/effective_dims_late_median", s.suite),
-                late_effective_dims(&o.trained.checkpoint).0,
-            ));
+            let (median, min, max) = late_effective_dims(&o.trained.checkpoint);
+            metrics.push((format!("{}/effective_dims_late_median", s.suite), median));
+            metrics.push((format!("{}/effective_dims_late_min", s.suite), min));
+            metrics.push((format!("{}/effective_dims_late_max", s.suite), max));
         }
         if let Some(p) = &o.pruned {
             for (run, command, cost) in &p.suites {
