@@ -293,9 +293,10 @@ pub fn execute(cli: Cli) -> Result<()> {
             };
             let found = crate::run::memory_search::search(&s, tolerance, &out, &options, |p| {
                 eprintln!(
-                    "memory {:>4}: PG cost {:.4} ({:.1} s){}",
+                    "memory {:>4}: PG cost {:.4} ({:.1} s of training, {:.1} s in this run){}",
                     p.memory_dim,
                     p.cost,
+                    p.train_seconds,
                     p.seconds,
                     if p.within { "" } else { ", over the tolerance" }
                 );

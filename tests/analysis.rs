@@ -240,7 +240,8 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
         silent: true,
         ..Default::default()
     };
-    run_scenario(&s, &options).unwrap();
+    let trained = run_scenario(&s, &options).unwrap().train_seconds;
+    assert!(trained > 0.0);
     let saved: Vec<_> = std::fs::read_dir(
         s.checkpoints
             .read_dir()
@@ -281,7 +282,9 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
     // The second run loads the saved reduction: the same file, the same results.
     let modified = std::fs::metadata(&saved[0]).unwrap().modified().unwrap();
     s.record.path = dir.path().join("second.rrd");
-    run_scenario(&s, &options).unwrap();
+    let reloaded = run_scenario(&s, &options).unwrap();
+    // A reloaded job's training time is its checkpoint's, not this run's.
+    assert_eq!(reloaded.train_seconds, trained);
     let again = amr::record::results::read(&s.record.path).unwrap();
     assert_eq!(first.len(), again.len());
     for (a, b) in first.iter().zip(&again) {

@@ -17,8 +17,10 @@ pub struct Probe {
     pub cost: f64,
     /// Whether that cost is within the tolerance of the full size's.
     pub within: bool,
-    /// Seconds of the run (training and evaluation).
+    /// Seconds of the run (training and evaluation; only what this run did).
     pub seconds: f64,
+    /// Seconds of training summed over the seeds, resumed and reloaded runs counted whole.
+    pub train_seconds: f64,
 }
 
 /// What the search found.
@@ -28,7 +30,7 @@ pub struct Search {
     pub probes: Vec<Probe>,
     /// The smallest size within the tolerance.
     pub found: usize,
-    /// AMR-PG at the full size: mean cost, mean effective dimension, seconds.
+    /// AMR-PG at the full size: mean cost, mean effective dimension, training seconds.
     pub amr: (f64, f64, f64),
 }
 
@@ -85,6 +87,7 @@ pub fn search(
             cost,
             within: limit.is_none_or(|l| cost <= l),
             seconds: started.elapsed().as_secs_f64(),
+            train_seconds: summary.train_seconds,
         };
         report(&p);
         probes.push(p.clone());
@@ -102,12 +105,11 @@ pub fn search(
         }
     }
     let s = at_size(scenario, full, Method::Amr, out);
-    let started = Instant::now();
     let summary = run_scenario(&s, options)?;
     let amr = (
         mean_cost(&s, &summary, Method::Amr, "cost"),
         mean_cost(&s, &summary, Method::Amr, "effective_dims"),
-        started.elapsed().as_secs_f64(),
+        summary.train_seconds,
     );
     Ok(Search {
         probes,
@@ -119,29 +121,29 @@ pub fn search(
 /// The search as a table for people.
 pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
     let mut t = format!(
-        "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's cost\n{:>8} {:>12} {:>8} {:>10}\n",
+        "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's cost\n{:>8} {:>12} {:>8} {:>12}\n",
         scenario.name,
         scenario.seeds.count,
         100.0 * tolerance,
         "memory",
         "PG cost",
         "within",
-        "seconds"
+        "training s"
     );
     for p in &s.probes {
         let _ = writeln!(
             t,
-            "{:>8} {:>12.4} {:>8} {:>10.1}",
+            "{:>8} {:>12.4} {:>8} {:>12.1}",
             p.memory_dim,
             p.cost,
             if p.within { "yes" } else { "no" },
-            p.seconds
+            p.train_seconds
         );
     }
-    let total: f64 = s.probes.iter().map(|p| p.seconds).sum();
+    let total: f64 = s.probes.iter().map(|p| p.train_seconds).sum();
     let _ = writeln!(
         t,
-        "found: memory {} after {} PG runs, {:.1} s in all\nAMR-PG at memory {}: cost {:.4}, effective dimension {:.1} (mean over seeds), {:.1} s in one run",
+        "found: memory {} after {} PG runs, {:.1} s of training in all (summed over seeds)\nAMR-PG at memory {}: cost {:.4}, effective dimension {:.1} (mean over seeds), {:.1} s of training in one run",
         s.found,
         s.probes.len(),
         total,

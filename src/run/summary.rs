@@ -43,6 +43,9 @@ pub struct RunSummary {
     pub elapsed: Duration,
     /// Of which writing the recording.
     pub recording_time: Duration,
+    /// Training time summed over the jobs, each counted whole even when it was resumed
+    /// or loaded from its checkpoint (a grid job, never saved, counts this run's time).
+    pub train_seconds: f64,
 }
 
 impl RunSummary {
@@ -74,6 +77,7 @@ impl RunSummary {
 #[allow(clippy::too_many_arguments)]
 pub fn finish(
     started: std::time::Instant,
+    train_seconds: f64,
     results: Vec<SeedResult>,
     verdicts: Vec<String>,
     tables: &[String],
@@ -89,6 +93,7 @@ pub fn finish(
         recording,
         elapsed: started.elapsed(),
         recording_time: record_started.elapsed(),
+        train_seconds,
     };
     if !silent {
         summary.print(tables, quiet);

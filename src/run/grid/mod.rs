@@ -119,9 +119,11 @@ pub fn train_one(
             greedy: greedy_episode(grid, &arch, &learner.params, &initial),
             minimal: MinimalMachine::default(),
             fidelity: 0.0,
+            train_seconds: 0.0,
         },
         on_epoch,
     };
+    let started = Instant::now();
     let fitted = fit(
         &mut learner,
         &mut env,
@@ -140,6 +142,7 @@ pub fn train_one(
         });
     }
     let mut outcome = observer.outcome;
+    outcome.train_seconds = started.elapsed().as_secs_f64();
     outcome.effective_dims =
         effective_dimension(&outcome.saliency, scenario.analysis.saliency_cutoff);
     outcome.minimal = outcome.greedy.machine.minimise();
@@ -183,8 +186,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let verdicts = report::verdicts(scenario, &outcomes);
     let tables = report::tables(scenario, &outcomes);
     let summary_md = report::markdown(scenario, &tables, &verdicts, started.elapsed());
+    let train_seconds = outcomes.iter().map(|o| o.train_seconds).sum();
     super::summary::finish(
         started,
+        train_seconds,
         results,
         verdicts,
         &tables,

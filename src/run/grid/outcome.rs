@@ -39,6 +39,8 @@ pub struct JobOutcome {
     /// How often the minimised machine's action is the network's greedy one, over
     /// [`FIDELITY_SAMPLES`] episodes of uniformly random actions.
     pub fidelity: f64,
+    /// Seconds of training.
+    pub train_seconds: f64,
 }
 
 /// Random-action episodes over which a machine's fidelity to its network is measured

@@ -597,8 +597,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     table += &report::pruned_table(&outcomes);
     let elapsed = started.elapsed();
     let summary_md = report::markdown(scenario, &table, &verdicts, &outcomes, elapsed);
+    let train_seconds = outcomes
+        .iter()
+        .map(|o| o.trained.checkpoint.train_seconds)
+        .sum();
     super::summary::finish(
         started,
+        train_seconds,
         results,
         verdicts,
         std::slice::from_ref(&table),
