@@ -63,6 +63,10 @@ pub enum Command {
         /// Merge the shards into the sweep's CSV and recording.
         #[arg(long, conflicts_with_all = ["plan", "slurm"])]
         collect: bool,
+        /// With --collect: merge the shards that exist and name the jobs still missing
+        /// (the CSV of a sweep that is still running).
+        #[arg(long, requires = "collect")]
+        partial: bool,
         /// Write Slurm scripts (a job array over the plan and a collect job after it),
         /// with limits from a job measured on this machine.
         #[arg(long, conflicts_with = "plan")]
@@ -203,6 +207,7 @@ pub fn execute(cli: Cli) -> Result<()> {
             plan,
             job,
             collect,
+            partial,
             slurm,
             out,
             threads,
@@ -227,6 +232,22 @@ pub fn execute(cli: Cli) -> Result<()> {
                 command: resume_command(),
                 silent: false,
             };
+            if collect && partial {
+                let (csv, rrd, missing) = crate::sweep::collect_partial(&sweep, &out)?;
+                println!(
+                    "partial sweep table ({} of {} jobs; missing: {}): {}\nrecording: {}",
+                    sweep.jobs().len() - missing.len(),
+                    sweep.jobs().len(),
+                    missing
+                        .iter()
+                        .map(usize::to_string)
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    csv.display(),
+                    rrd.display()
+                );
+                return Ok(());
+            }
             if collect {
                 let (csv, rrd) = crate::sweep::collect(&sweep, &out)?;
                 println!(

@@ -220,6 +220,21 @@ fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_i
         e.contains(&format!("1 of {n} jobs")) && e.contains(&format!(": {}", n - 1)),
         "{e}"
     );
+    // A partial merge holds every row but the missing job's, and names it.
+    let (partial, _, missing) = sweep::collect_partial(&s, &shards).unwrap();
+    assert_eq!(missing, vec![n - 1]);
+    let last = &s.jobs()[n - 1];
+    let local_rows = std::fs::read_to_string(&local).unwrap();
+    let expected: Vec<&str> = local_rows
+        .lines()
+        .filter(|l| {
+            !l.contains(&format!(",{},{},", last.method.key(), last.seed))
+                || !l.starts_with(&s.cells[last.cell].name)
+        })
+        .collect();
+    let partial_rows = std::fs::read_to_string(partial).unwrap();
+    assert_eq!(partial_rows.lines().collect::<Vec<_>>(), expected);
+    assert!(expected.len() < local_rows.lines().count());
     sweep::run_job(&s, n - 1, &shards, &options).unwrap();
     let (collected, _) = sweep::collect(&s, &shards).unwrap();
     assert_eq!(

@@ -22,26 +22,41 @@ pub const CELL: &str = "cell";
 
 /// Reads every job's shard; a missing one is an error naming the jobs still to run.
 pub fn read_shards(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
-    let jobs = sweep.jobs();
-    let missing: Vec<String> = jobs
-        .iter()
-        .filter(|j| !shard_path(sweep, out, j).exists())
-        .map(|j| j.index.to_string())
-        .collect();
+    let missing = missing_jobs(sweep, out);
     if !missing.is_empty() {
         return Err(Error::Usage(format!(
-            "{}: {} of {} jobs have no shard in {} yet: {} (run them with --job K)",
+            "{}: {} of {} jobs have no shard in {} yet: {} (run them with --job K, or merge what exists with --collect --partial)",
             sweep.source.display(),
             missing.len(),
-            jobs.len(),
+            sweep.jobs().len(),
             out.join("jobs").display(),
-            missing.join(" ")
+            join(&missing)
         )));
     }
+    read_finished(sweep, out)
+}
+
+/// The indices of the jobs whose shard does not exist yet.
+pub fn missing_jobs(sweep: &Sweep, out: &Path) -> Vec<usize> {
+    let jobs = sweep.jobs();
+    let missing = jobs.iter().filter(|j| !shard_path(sweep, out, j).exists());
+    missing.map(|j| j.index).collect()
+}
+
+fn join(jobs: &[usize]) -> String {
+    let names: Vec<String> = jobs.iter().map(usize::to_string).collect();
+    names.join(" ")
+}
+
+/// The rows of every shard that exists.
+fn read_finished(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
     let mut rows = Vec::new();
-    for j in &jobs {
-        for r in results::read(&shard_path(sweep, out, j))? {
-            rows.push((j.cell, r));
+    for j in &sweep.jobs() {
+        let shard = shard_path(sweep, out, j);
+        if shard.exists() {
+            for r in results::read(&shard)? {
+                rows.push((j.cell, r));
+            }
         }
     }
     Ok(rows)
@@ -139,7 +154,12 @@ fn by_cell_root(suite: &str, metric: &str) -> String {
 }
 
 /// Mean ± std over seeds per cell, method and (suite, metric), as a markdown table.
-fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> String {
+fn summary_markdown(
+    sweep: &Sweep,
+    rows: &[(usize, ResultRow)],
+    missing: &[usize],
+    text: &str,
+) -> String {
     let (pairs, methods) = series(rows);
     let mut md = format!(
         "# {}\n\n{}\n\nSweep file `{}`, {} cells, {} jobs; rows per seed in the CSV beside this recording.\n\n",
@@ -149,6 +169,15 @@ fn summary_markdown(sweep: &Sweep, rows: &[(usize, ResultRow)], text: &str) -> S
         sweep.cells.len(),
         sweep.jobs().len()
     );
+    if !missing.is_empty() {
+        let _ = writeln!(
+            md,
+            "**Partial**: {} of {} jobs not run yet (jobs {}); the means below are over the seeds that exist.\n",
+            missing.len(),
+            sweep.jobs().len(),
+            join(missing)
+        );
+    }
     md += "| # | cell |\n|---|---|\n";
     for (i, c) in sweep.cells.iter().enumerate() {
         let mark = if sweep.reference == Some(i) {
@@ -230,6 +259,32 @@ fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
 /// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
 pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
     let rows = read_shards(sweep, out)?;
+    write_collected(sweep, out, &rows, &[])
+}
+
+/// As [`collect`] from the shards that exist (at least one), for a sweep still running;
+/// also returns the jobs left out, which the recording's summary names.
+pub fn collect_partial(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf, Vec<usize>)> {
+    let missing = missing_jobs(sweep, out);
+    if missing.len() == sweep.jobs().len() {
+        return Err(Error::Usage(format!(
+            "{}: no job has a shard in {} yet (run them with --job K)",
+            sweep.source.display(),
+            out.join("jobs").display()
+        )));
+    }
+    let rows = read_finished(sweep, out)?;
+    let (csv, rrd) = write_collected(sweep, out, &rows, &missing)?;
+    Ok((csv, rrd, missing))
+}
+
+fn write_collected(
+    sweep: &Sweep,
+    out: &Path,
+    rows: &[(usize, ResultRow)],
+    missing: &[usize],
+) -> Result<(PathBuf, PathBuf)> {
+    let rows = rows.to_vec();
     let csv = out.join(format!("{}.csv", file_name(&sweep.name)));
     std::fs::write(&csv, render_csv(sweep, &rows)).map_err(|source| Error::Io {
         path: csv.clone(),
@@ -239,7 +294,10 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
     let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
     let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(&rows))?;
     rec.send_name(&sweep.name)?;
-    rec.markdown("sweep/settings", &summary_markdown(sweep, &rows, &text))?;
+    rec.markdown(
+        "sweep/settings",
+        &summary_markdown(sweep, &rows, missing, &text),
+    )?;
     let (pairs, methods) = series(&rows);
     for (suite, metric) in &pairs {
         for &m in &methods {
@@ -311,7 +369,11 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
         }
     }
     // Each cell's training curves, from its shards, under sweep/curves/CELL/...
-    for j in sweep.jobs() {
+    for j in sweep
+        .jobs()
+        .into_iter()
+        .filter(|j| !missing.contains(&j.index))
+    {
         let shard = shard_path(sweep, out, &j);
         let curves = read_scalars(&shard, "curves", paths::EPOCH)
             .map_err(|e| Error::Recording(format!("{}: {e}", shard.display())))?;

@@ -15,7 +15,7 @@ mod collect;
 mod jobs;
 pub mod slurm;
 
-pub use collect::{collect, read_shards, render_csv};
+pub use collect::{collect, collect_partial, missing_jobs, read_shards, render_csv};
 pub use jobs::{job_scenario, recording_id, run_job, shard_path};
 
 use crate::error::{Error, Result};
