@@ -137,6 +137,10 @@ pub enum Command {
         /// Only these suites, comma-separated (e.g. `testing,new-colours`).
         #[arg(long, value_delimiter = ',')]
         suites: Vec<String>,
+        /// One line per method (a sweep: per cell and method) and suite, a column per
+        /// metric, each the mean ± std over the seeds (with `table` or `markdown`).
+        #[arg(long)]
+        means: bool,
     },
 }
 
@@ -345,6 +349,7 @@ pub fn execute(cli: Cli) -> Result<()> {
             format,
             metrics,
             suites,
+            means,
         } => {
             let rows = if recording.extension().and_then(|e| e.to_str()) == Some("csv") {
                 crate::record::results::read_csv(&recording)?
@@ -353,6 +358,21 @@ pub fn execute(cli: Cli) -> Result<()> {
             };
             let rows = crate::record::results::select(rows, &metrics, &suites)
                 .map_err(|e| Error::Usage(format!("{}: {e}", recording.display())))?;
+            if means {
+                use crate::record::results::{render_means, Format};
+                let markdown = match format {
+                    Format::Table => false,
+                    Format::Markdown => true,
+                    Format::Csv | Format::Json => {
+                        return Err(Error::Usage(
+                            "--means prints for people: use it with --format table or markdown"
+                                .into(),
+                        ))
+                    }
+                };
+                print!("{}", render_means(&rows, markdown));
+                return Ok(());
+            }
             print!("{}", crate::record::results::render(&rows, format));
             Ok(())
         }

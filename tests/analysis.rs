@@ -327,3 +327,41 @@ fn results_can_be_narrowed_to_some_metrics_and_suites() {
     let e = select(rows, &[], &want(&["tesing"])).unwrap_err();
     assert!(e.contains("`tesing`") && e.contains("testing"), "{e}");
 }
+
+/// `amr results --means`: one line per method and suite, each metric's mean ± std over
+/// the seeds, computed here by hand from two rows.
+#[test]
+fn results_means_give_one_line_per_method_and_suite() {
+    use amr::record::results::{render_means, ResultRow};
+    let row = |method: &str, seed, cost: f64, dims: f64| ResultRow {
+        method: method.into(),
+        seed,
+        suite: "testing".into(),
+        metrics: [
+            ("cost".to_owned(), cost),
+            ("effective_dims".to_owned(), dims),
+        ]
+        .into(),
+    };
+    let rows = vec![
+        row("amr@lambda=0.1", 0, 30.0, 4.0),
+        row("amr@lambda=0.1", 1, 34.0, 8.0),
+        row("pg", 0, 40.0, 300.0),
+    ];
+    let md = render_means(&rows, true);
+    let lines: Vec<&str> = md.lines().collect();
+    assert_eq!(
+        lines[0],
+        "| method | suite | seeds | cost | effective_dims |"
+    );
+    // Mean 32, population std 2 (as every mean ± std the tool prints).
+    assert_eq!(
+        lines[2],
+        "| amr@lambda=0.1 | testing | 2 | 32.000 ± 2.000 | 6.000 ± 2.000 |"
+    );
+    assert_eq!(
+        lines[3],
+        "| pg | testing | 1 | 40.000 ± 0.000 | 300.000 ± 0.000 |"
+    );
+    assert_eq!(render_means(&rows, false).lines().count(), 3);
+}

@@ -344,3 +344,81 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
     }
     out
 }
+
+/// The rows as one line per method and suite with a column per metric, each the mean ±
+/// std over the seeds (the compact view of a sweep: one line per cell and method);
+/// `markdown` for documents.
+pub fn render_means(rows: &[ResultRow], markdown: bool) -> String {
+    let metrics = metric_names(rows);
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
+            groups.push((&r.suite, &r.method));
+        }
+    }
+    let mut table: Vec<Vec<String>> = vec![["method", "suite", "seeds"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(metrics.iter().cloned())
+        .collect()];
+    for (suite, method) in groups {
+        let mine: Vec<&ResultRow> = rows
+            .iter()
+            .filter(|r| r.suite == suite && r.method == method)
+            .collect();
+        let mut line = vec![
+            method.to_owned(),
+            if suite.is_empty() { "-" } else { suite }.to_owned(),
+            mine.len().to_string(),
+        ];
+        for m in &metrics {
+            let v: Vec<f64> = mine
+                .iter()
+                .filter_map(|r| r.metrics.get(m).copied())
+                .collect();
+            line.push(if v.is_empty() {
+                "-".to_owned()
+            } else {
+                let (mean, std) = mean_std(&v);
+                format!("{mean:.3} ± {std:.3}")
+            });
+        }
+        table.push(line);
+    }
+    let mut out = String::new();
+    if markdown {
+        for (i, line) in table.iter().enumerate() {
+            let _ = writeln!(out, "| {} |", line.join(" | "));
+            if i == 0 {
+                let _ = writeln!(out, "|{}", "---|".repeat(line.len()));
+            }
+        }
+        return out;
+    }
+    let widths: Vec<usize> = (0..table[0].len())
+        .map(|c| {
+            table
+                .iter()
+                .map(|l| l[c].chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    for line in &table {
+        let cells: Vec<String> = line
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(c, (v, &w))| {
+                let pad = w - v.chars().count();
+                if c < 2 {
+                    format!("{v}{}", " ".repeat(pad))
+                } else {
+                    format!("{}{v}", " ".repeat(pad))
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "{}", cells.join("  ").trim_end());
+    }
+    out
+}
