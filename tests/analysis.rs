@@ -197,6 +197,12 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
             m("pruned_max_command_diff")
         );
         assert!((m("pruned_cost") - m("cost")).abs() < 1e-3, "{}", r.suite);
+        let change = (m("pruned_cost") - m("cost")) / m("cost");
+        assert!(
+            (m("pruned_cost_change") - change).abs() < 1e-12,
+            "{}",
+            r.suite
+        );
     }
     // `keep = "nonzero"` keeps every row that is not exactly zero: at least the salient
     // ones, and the pruned policy acts as the full one (evaluated from the checkpoint).

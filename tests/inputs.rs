@@ -57,6 +57,33 @@ fn wrong_types_and_enum_values_name_the_key() {
 }
 
 #[test]
+fn prune_keys_are_checked_and_exist_only_for_the_maze() {
+    let dir = TempDir::new("prune-keys");
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let maze = |extra: &str| {
+        let f = dir.path().join("bad.toml");
+        let base = quick.display().to_string();
+        std::fs::write(
+            &f,
+            format!("base = {base:?}\nname = \"t\"\n[prune]\n{extra}"),
+        )
+        .unwrap();
+        scenario::load(&f).map_err(|e| e.to_string())
+    };
+    let ok = maze("").unwrap();
+    assert_eq!(
+        ok.prune.cost_tolerance, 0.05,
+        "the memory search's tolerance"
+    );
+    let msg = maze("cost_tolerance = -0.1\n").unwrap_err();
+    assert_mentions(&msg, &["bad.toml", "prune.cost_tolerance", ">= 0"]);
+    let msg = maze("keep = \"largest\"\n").unwrap_err();
+    assert_mentions(&msg, &["bad.toml", "largest", "salient", "nonzero"]);
+    let msg = parse_err(&format!("{GOOD}[prune]\n"));
+    assert_mentions(&msg, &["bad.toml", "prune", "[maze]"]);
+}
+
+#[test]
 fn out_of_range_values_name_the_key_and_the_range() {
     let cases: &[(&str, &str, &[&str])] = &[
         ("epochs = 2", "epochs = 0", &["train.epochs", ">= 1"]),

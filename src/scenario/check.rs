@@ -68,6 +68,8 @@ impl Defaults {
     const GRID_GOAL: [i32; 2] = [1, 5];
     const GRID_HORIZON: usize = 8;
     const BORDER: Border = Border::Open;
+    /// The memory search's default tolerance: one notion of "as good" for a smaller memory.
+    const PRUNE_COST_TOLERANCE: f64 = 0.05;
 }
 
 /// Checks one file's values; every message names `path`.
@@ -150,6 +152,7 @@ impl Checker<'_> {
                 methods: vec![Method::Amr],
                 fine_tune_epochs: 0,
                 keep: PruneKeep::Salient,
+                cost_tolerance: Defaults::PRUNE_COST_TOLERANCE,
             },
             (Some(_), EnvConfig::Grid(_)) => {
                 return self.fail(
@@ -162,6 +165,11 @@ impl Checker<'_> {
                 methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
                 fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),
                 keep: p.keep.unwrap_or(PruneKeep::Salient),
+                cost_tolerance: self.non_negative(
+                    "prune.cost_tolerance",
+                    p.cost_tolerance
+                        .unwrap_or(Defaults::PRUNE_COST_TOLERANCE),
+                )?,
             },
         };
         Ok(Scenario {

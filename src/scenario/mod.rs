@@ -216,6 +216,9 @@ pub struct PruneConfig {
     pub fine_tune_epochs: usize,
     /// Which dimensions the pruned network keeps.
     pub keep: PruneKeep,
+    /// The largest change of a suite's mean cost, as a fraction of the full policy's,
+    /// at which the pruned policy still counts as the full one.
+    pub cost_tolerance: f64,
 }
 
 /// Which memory dimensions a pruned network keeps (`[prune] keep`).

@@ -594,7 +594,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &arch, &outcomes);
     let mut table = report::table(scenario, &outcomes);
-    table += &report::pruned_table(&outcomes);
+    table += &report::pruned_table(scenario, &outcomes);
     let elapsed = started.elapsed();
     let summary_md = report::markdown(scenario, &table, &verdicts, &outcomes, elapsed);
     let train_seconds = outcomes

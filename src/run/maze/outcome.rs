@@ -232,6 +232,12 @@ impl JobOutcome {
                 ));
                 metrics.push((format!("{name}/pruned_max_command_diff"), *command));
                 metrics.push((format!("{name}/pruned_max_cost_diff"), *cost));
+                let full = o.suites.iter().find(|s| &s.suite == name);
+                let full = full.map_or(f64::NAN, |s| s.mean(|e| e.cost));
+                metrics.push((
+                    format!("{name}/pruned_cost_change"),
+                    (run.mean(|e| e.cost) - full) / full,
+                ));
             }
             for run in p.tuned.iter().flat_map(|t| &t.suites) {
                 let name = &run.suite;

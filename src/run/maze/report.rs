@@ -219,7 +219,11 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
 /// The hard reduction, when `[prune]` is on: per pruned job, the memory and parameter
 /// footprint before and after, and per suite the cost and success of both networks
 /// with the largest command and cost differences. Empty when nothing was pruned.
-pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
+/// The hard reductions: footprint, every suite's cost before and after (within
+/// `[prune] cost_tolerance` or not), the largest action and cost differences.
+pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
+    let tolerance = scenario.prune.cost_tolerance;
+    let within = format!("within {}%", 100.0 * tolerance);
     let mut t = String::new();
     for o in outcomes {
         let Some(p) = &o.pruned else { continue };
@@ -227,9 +231,9 @@ pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
         if t.is_empty() {
             let _ = writeln!(
                 t,
-                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again{}\n{:<7} {:>4}  {:<16} {:>13} {:>15} {:>15} {:>10} {:>10}{}",
+                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again{}\n{:<7} {:>4}  {:<16} {:>13} {:>15} {:>15} {:>9} {:>10} {:>10}{}",
                 if tuned.is_some() { ", then after fine-tuning the smaller network" } else { "" },
-                "method", "seed", "suite", "memory", "cost full", "cost pruned", "max |du|", "max |dC|",
+                "method", "seed", "suite", "memory", "cost full", "cost pruned", within, "max |du|", "max |dC|",
                 if tuned.is_some() { format!(" {:>15} {:>13}", "cost tuned", "success tuned") } else { String::new() }
             );
         }
@@ -250,7 +254,13 @@ pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
             )),
             p.path.display()
         );
+        let mut worst: (f64, &str) = (0.0, "");
         for (i, ((run, command, cost), full)) in p.suites.iter().zip(&o.suites).enumerate() {
+            let (before, after_pruning) = (full.mean(|e| e.cost), run.mean(|e| e.cost));
+            let change = (after_pruning - before) / before;
+            if change.abs() >= worst.0.abs() {
+                worst = (change, &run.suite);
+            }
             let after = tuned.map_or(String::new(), |c| {
                 let s = &c.suites[i];
                 format!(
@@ -261,17 +271,35 @@ pub fn pruned_table(outcomes: &[JobOutcome]) -> String {
             });
             let _ = writeln!(
                 t,
-                "{:<7} {:>4}  {:<16} {:>13} {:>15.4} {:>15.4} {:>10.2e} {:>10.2e}{after}",
+                "{:<7} {:>4}  {:<16} {:>13} {:>15.4} {:>15.4} {:>9} {:>10.2e} {:>10.2e}{after}",
                 o.job.method.label(),
                 o.job.seed,
                 run.suite,
                 format!("{} -> {}", a.memory_floats, b.memory_floats),
-                full.mean(|e| e.cost),
-                run.mean(|e| e.cost),
+                before,
+                after_pruning,
+                if change.abs() <= tolerance {
+                    "yes"
+                } else {
+                    "no"
+                },
                 command,
                 cost
             );
         }
+        let _ = writeln!(
+            t,
+            "{:<7} {:>4}  largest change of a suite's mean cost: {:+.2} % ({}); {}",
+            o.job.method.label(),
+            o.job.seed,
+            100.0 * worst.0,
+            worst.1,
+            if worst.0.abs() <= tolerance {
+                format!("every suite {within}")
+            } else {
+                format!("NOT {within} ([prune] cost_tolerance)")
+            }
+        );
     }
     t
 }
