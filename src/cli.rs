@@ -330,6 +330,13 @@ pub fn execute(cli: Cli) -> Result<()> {
                 "{}",
                 crate::run::memory_search::render(&s, tolerance, &found)
             );
+            let csv = out.join("search.csv");
+            let text = crate::run::memory_search::render_csv(&s, tolerance, &found);
+            std::fs::write(&csv, text).map_err(|source| Error::Io {
+                path: csv.clone(),
+                source,
+            })?;
+            println!("table: {}", csv.display());
             Ok(())
         }
         Command::List { dir } => list(&dir),

@@ -165,4 +165,13 @@ fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
         assert!(!below.within);
     }
     assert!(found.amr.1 >= 1.0 && found.amr.2 > 0.0);
+    // The CSV: a header, a row per PG size in the order tried, then AMR-PG.
+    let csv = amr::run::memory_search::render_csv(&s, 0.05, &found);
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), p.len() + 2);
+    for (row, q) in rows[1..].iter().zip(p) {
+        let expected = format!("pg,{},{},{},", q.memory_dim, q.cost, q.within as u8);
+        assert!(row.starts_with(&expected), "{row}");
+    }
+    assert!(rows[rows.len() - 1].starts_with("amr,10,"));
 }

@@ -154,3 +154,23 @@ pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
     );
     t
 }
+
+/// The search as CSV, one row per run: PG at every size tried in order, then AMR-PG
+/// (its `memory_dim` the full size, `effective_dims` the mean it ended with).
+pub fn render_csv(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
+    let mut t = String::from(
+        "method,memory_dim,cost,within_tolerance,tolerance,effective_dims,train_seconds,seeds\n",
+    );
+    let seeds = scenario.seeds.count;
+    for p in &s.probes {
+        let _ = writeln!(
+            t,
+            "pg,{},{},{},{tolerance},,{},{seeds}",
+            p.memory_dim, p.cost, p.within as u8, p.train_seconds
+        );
+    }
+    let (cost, dims, seconds) = s.amr;
+    let full = scenario.policy.memory_dim;
+    let _ = writeln!(t, "amr,{full},{cost},,{tolerance},{dims},{seconds},{seeds}");
+    t
+}
