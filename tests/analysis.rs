@@ -371,3 +371,17 @@ fn results_means_give_one_line_per_method_and_suite() {
     );
     assert_eq!(render_means(&rows, false).lines().count(), 3);
 }
+
+/// The last tenth of a per-epoch curve, by hand: its median, range and the sum of its
+/// rises (dimensions that came back), which is 0 for a count that only falls.
+#[test]
+fn the_last_tenth_of_a_curve_gives_its_range_and_its_rises() {
+    use amr::analysis::stats::{last_tenth, late_rises};
+    let mut curve = vec![300.0; 90];
+    curve.extend([10.0, 8.0, 9.0, 9.0, 7.0, 12.0, 12.0, 11.0, 11.0, 13.0]);
+    assert_eq!(last_tenth(&curve), (11.0, 7.0, 13.0));
+    // 8 -> 9, 7 -> 12, 11 -> 13; the fall from 300 to 10 lies before the window.
+    assert_eq!(late_rises(&curve), 1.0 + 5.0 + 2.0);
+    let falling: Vec<f64> = (0..100).rev().map(f64::from).collect();
+    assert_eq!(late_rises(&falling), 0.0);
+}

@@ -28,5 +28,17 @@ pub fn last_tenth(curve: &[f64]) -> (f64, f64, f64) {
     if curve.is_empty() {
         return (f64::NAN, f64::NAN, f64::NAN);
     }
-    median_min_max(&curve[curve.len() - (curve.len() / 10).max(1)..])
+    median_min_max(tenth(curve))
+}
+
+fn tenth(curve: &[f64]) -> &[f64] {
+    &curve[curve.len() - (curve.len() / 10).max(1)..]
+}
+
+/// The sum of the rises of a curve over its last tenth (`sum max(0, c_t - c_{t-1})`):
+/// for the effective dimension, how many dimensions came back, which separates a
+/// count that jitters from one that only falls while rows keep dying.
+pub fn late_rises(curve: &[f64]) -> f64 {
+    let tail = tenth(curve);
+    tail.windows(2).map(|w| (w[1] - w[0]).max(0.0)).sum()
 }

@@ -68,6 +68,10 @@ impl JobOutcome {
                 ("effective_dims_late_median".into(), late_median),
                 ("effective_dims_late_min".into(), late_min),
                 ("effective_dims_late_max".into(), late_max),
+                (
+                    "effective_dims_late_rises".into(),
+                    crate::analysis::stats::late_rises(&self.curves[2]),
+                ),
                 ("minimal_states".into(), self.minimal.memory_states() as f64),
                 ("machine_fidelity".into(), self.fidelity),
             ],

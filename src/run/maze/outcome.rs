@@ -220,6 +220,10 @@ impl JobOutcome {
             metrics.push((format!("{}/effective_dims_late_median", s.suite), median));
             metrics.push((format!("{}/effective_dims_late_min", s.suite), min));
             metrics.push((format!("{}/effective_dims_late_max", s.suite), max));
+            metrics.push((
+                format!("{}/effective_dims_late_rises", s.suite),
+                late_effective_dims_rises(&o.trained.checkpoint),
+            ));
         }
         if let Some(p) = &o.pruned {
             for (run, command, cost) in &p.suites {
@@ -269,6 +273,15 @@ impl AsRef<Job> for JobOutcome {
     fn as_ref(&self) -> &Job {
         &self.job
     }
+}
+
+/// How many dimensions came back over the last tenth of training (the rises of the
+/// effective-dimension curve).
+pub fn late_effective_dims_rises(c: &Checkpoint) -> f64 {
+    c.curves
+        .iter()
+        .find(|(n, _)| n == "effective_dims")
+        .map_or(f64::NAN, |(_, v)| stats::late_rises(v))
 }
 
 /// Median, min and max of the effective-dimension curve over the last tenth of training:
