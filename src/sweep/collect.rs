@@ -12,7 +12,7 @@ use crate::record::style::method_color;
 use crate::record::{paths, Recorder, SeriesStyle};
 use crate::scenario::Method;
 use rerun::blueprint::{
-    BarChartView, Blueprint, ContainerLike, Grid, Tabs, TextDocumentView, TimeSeriesView,
+    BarChartView, Blueprint, ContainerLike, Grid, Tabs, TextDocumentView, TimePanel, TimeSeriesView,
 };
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -212,8 +212,53 @@ fn summary_markdown(
     md
 }
 
+/// The metrics a sweep is read by first, in this order: their paths over the cells
+/// open the recording (in the grid's results or the maze's `testing` suite).
+const HEADLINE: [&str; 8] = [
+    "cost",
+    "success",
+    "effective_dims",
+    "effective_dims_late_median",
+    "pruned_memory_dim",
+    "memory_states",
+    "wall_following",
+    "diagonal",
+];
+
+/// The headline `(suite, metric)` pairs present in the rows.
+fn headline(pairs: &[(String, String)]) -> Vec<(String, String)> {
+    let suite = if pairs.iter().any(|(s, _)| s == "testing") {
+        "testing"
+    } else {
+        pairs.first().map_or("", |(s, _)| s.as_str())
+    };
+    HEADLINE
+        .iter()
+        .filter_map(|m| pairs.iter().find(|(s, k)| s == suite && k == m).cloned())
+        .collect()
+}
+
+fn path_view((suite, metric): &(String, String)) -> ContainerLike {
+    TimeSeriesView::new(format!(
+        "{suite} {metric}: every seed, by cell (x = cell #)"
+    ))
+    .with_origin(format!("/{}", by_cell_root(suite, metric)))
+    .into()
+}
+
 fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
     let (pairs, methods) = series(rows);
+    // The sweep is read along its cells: the headline paths first, on the cell timeline.
+    let first: ContainerLike = Grid::new(
+        std::iter::once(
+            TextDocumentView::new("Sweep")
+                .with_origin("/sweep/settings")
+                .into(),
+        )
+        .chain(headline(&pairs).iter().map(path_view))
+        .collect::<Vec<ContainerLike>>(),
+    )
+    .into();
     let bars: Vec<ContainerLike> = pairs
         .iter()
         .flat_map(|(suite, metric)| {
@@ -229,31 +274,14 @@ fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
             })
         })
         .collect();
-    let overview: ContainerLike = Grid::new(
-        std::iter::once(
-            TextDocumentView::new("Sweep")
-                .with_origin("/sweep/settings")
-                .into(),
-        )
-        .chain(bars)
-        .collect::<Vec<ContainerLike>>(),
-    )
-    .into();
-    let spread: Vec<ContainerLike> = pairs
-        .iter()
-        .map(|(suite, metric)| {
-            TimeSeriesView::new(format!(
-                "{suite} {metric}: every seed, by cell (x = cell #)"
-            ))
-            .with_origin(format!("/{}", by_cell_root(suite, metric)))
-            .into()
-        })
-        .collect();
-    let spread: ContainerLike = Grid::new(spread).into();
-    let curves: ContainerLike = TimeSeriesView::new("Training curves, every cell")
-        .with_origin("/sweep/curves")
-        .into();
-    Blueprint::new(Tabs::new(vec![overview, spread, curves]))
+    let overview: ContainerLike = Grid::new(bars).into();
+    let spread: ContainerLike = Grid::new(pairs.iter().map(path_view).collect::<Vec<_>>()).into();
+    let curves: ContainerLike =
+        TimeSeriesView::new("Training curves, every cell (on the epoch timeline)")
+            .with_origin("/sweep/curves")
+            .into();
+    Blueprint::new(Tabs::new(vec![first, overview, spread, curves]))
+        .with_time_panel(TimePanel::new().with_timeline(CELL))
 }
 
 /// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
