@@ -376,7 +376,7 @@ fn results_means_give_one_line_per_method_and_suite() {
 /// rises (dimensions that came back), which is 0 for a count that only falls.
 #[test]
 fn the_last_tenth_of_a_curve_gives_its_range_and_its_rises() {
-    use amr::analysis::stats::{last_tenth, late_rises};
+    use amr::analysis::stats::{last_tenth, late_rises, late_share_near_median};
     let mut curve = vec![300.0; 90];
     curve.extend([10.0, 8.0, 9.0, 9.0, 7.0, 12.0, 12.0, 11.0, 11.0, 13.0]);
     assert_eq!(last_tenth(&curve), (11.0, 7.0, 13.0));
@@ -384,4 +384,6 @@ fn the_last_tenth_of_a_curve_gives_its_range_and_its_rises() {
     assert_eq!(late_rises(&curve), 1.0 + 5.0 + 2.0);
     let falling: Vec<f64> = (0..100).rev().map(f64::from).collect();
     assert_eq!(late_rises(&falling), 0.0);
+    // Within 3 of the median 11: 8, 9, 9, 12, 12, 11, 11, 13 and 10, not 7.
+    assert_eq!(late_share_near_median(&curve, 3.0), 0.9);
 }

@@ -31,8 +31,25 @@ pub fn last_tenth(curve: &[f64]) -> (f64, f64, f64) {
     median_min_max(tenth(curve))
 }
 
+/// How far from its median the late effective dimension may be and still count as
+/// settled ("a few dimensions").
+pub const STEADY_BAND: f64 = 3.0;
+
 fn tenth(curve: &[f64]) -> &[f64] {
     &curve[curve.len() - (curve.len() / 10).max(1)..]
+}
+
+/// The fraction of the last tenth of a curve within `band` of that tenth's median: for
+/// the effective dimension with `band` 3, how often the count is where it settles, a
+/// burst of revived rows for a few epochs aside.
+pub fn late_share_near_median(curve: &[f64], band: f64) -> f64 {
+    if curve.is_empty() {
+        return f64::NAN;
+    }
+    let tail = tenth(curve);
+    let (median, _, _) = median_min_max(tail);
+    let near = tail.iter().filter(|&&c| (c - median).abs() <= band).count();
+    near as f64 / tail.len() as f64
 }
 
 /// The sum of the rises of a curve over its last tenth (`sum max(0, c_t - c_{t-1})`):

@@ -72,6 +72,13 @@ impl JobOutcome {
                     "effective_dims_late_rises".into(),
                     crate::analysis::stats::late_rises(&self.curves[2]),
                 ),
+                (
+                    "effective_dims_late_steady".into(),
+                    crate::analysis::stats::late_share_near_median(
+                        &self.curves[2],
+                        crate::analysis::stats::STEADY_BAND,
+                    ),
+                ),
                 ("minimal_states".into(), self.minimal.memory_states() as f64),
                 ("machine_fidelity".into(), self.fidelity),
             ],

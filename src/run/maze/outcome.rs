@@ -220,10 +220,9 @@ impl JobOutcome {
             metrics.push((format!("{}/effective_dims_late_median", s.suite), median));
             metrics.push((format!("{}/effective_dims_late_min", s.suite), min));
             metrics.push((format!("{}/effective_dims_late_max", s.suite), max));
-            metrics.push((
-                format!("{}/effective_dims_late_rises", s.suite),
-                late_effective_dims_rises(&o.trained.checkpoint),
-            ));
+            let (rises, steady) = late_effective_dims_motion(&o.trained.checkpoint);
+            metrics.push((format!("{}/effective_dims_late_rises", s.suite), rises));
+            metrics.push((format!("{}/effective_dims_late_steady", s.suite), steady));
         }
         if let Some(p) = &o.pruned {
             for (run, command, cost) in &p.suites {
@@ -275,13 +274,16 @@ impl AsRef<Job> for JobOutcome {
     }
 }
 
-/// How many dimensions came back over the last tenth of training (the rises of the
-/// effective-dimension curve).
-pub fn late_effective_dims_rises(c: &Checkpoint) -> f64 {
-    c.curves
-        .iter()
-        .find(|(n, _)| n == "effective_dims")
-        .map_or(f64::NAN, |(_, v)| stats::late_rises(v))
+/// How the effective dimension moved over the last tenth of training: the dimensions
+/// that came back (its rises) and the share of epochs within a few of its median.
+pub fn late_effective_dims_motion(c: &Checkpoint) -> (f64, f64) {
+    let curve = c.curves.iter().find(|(n, _)| n == "effective_dims");
+    curve.map_or((f64::NAN, f64::NAN), |(_, v)| {
+        (
+            stats::late_rises(v),
+            stats::late_share_near_median(v, stats::STEADY_BAND),
+        )
+    })
 }
 
 /// Median, min and max of the effective-dimension curve over the last tenth of training:
