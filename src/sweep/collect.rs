@@ -312,7 +312,6 @@ fn write_collected(
     rows: &[(usize, ResultRow)],
     missing: &[usize],
 ) -> Result<(PathBuf, PathBuf)> {
-    let rows = rows.to_vec();
     let csv = out.join(format!("{}.csv", file_name(&sweep.name)));
     std::fs::write(&csv, render_csv(sweep, &rows)).map_err(|source| Error::Io {
         path: csv.clone(),
