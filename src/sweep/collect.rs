@@ -313,24 +313,24 @@ fn write_collected(
     missing: &[usize],
 ) -> Result<(PathBuf, PathBuf)> {
     let csv = out.join(format!("{}.csv", file_name(&sweep.name)));
-    std::fs::write(&csv, render_csv(sweep, &rows)).map_err(|source| Error::Io {
+    std::fs::write(&csv, render_csv(sweep, rows)).map_err(|source| Error::Io {
         path: csv.clone(),
         source,
     })?;
     let rrd = out.join(format!("{}.rrd", file_name(&sweep.name)));
     let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
-    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(&rows))?;
+    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(rows))?;
     rec.send_name(&sweep.name)?;
     rec.markdown(
         "sweep/settings",
-        &summary_markdown(sweep, &rows, missing, &text),
+        &summary_markdown(sweep, rows, missing, &text),
     )?;
-    let (pairs, methods) = series(&rows);
+    let (pairs, methods) = series(rows);
     for (suite, metric) in &pairs {
         for &m in &methods {
             let means: Vec<f64> = (0..sweep.cells.len())
                 .map(|ci| {
-                    let v = values(&rows, ci, m, suite, metric);
+                    let v = values(rows, ci, m, suite, metric);
                     if v.is_empty() {
                         f64::NAN
                     } else {
