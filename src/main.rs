@@ -4,6 +4,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    amr::train::stop::default_sigpipe();
     let cli = amr::cli::Cli::parse();
     match amr::cli::execute(cli) {
         Ok(()) => ExitCode::SUCCESS,

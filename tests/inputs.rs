@@ -344,3 +344,21 @@ fn maze_geometry_must_fit_the_arena_before_any_work() {
         &["bad.toml", "suites[", ".start", "outside the arena"],
     );
 }
+
+/// Printing into a pipe whose reader is gone (`amr results FILE | head`) ends the
+/// process as SIGPIPE does any Unix tool: no panic, no message.
+#[test]
+fn a_closed_pipe_ends_the_process_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .arg("list")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.signal(), Some(13), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -8,12 +8,15 @@ use std::sync::Arc;
 static SIGNALLED: AtomicI32 = AtomicI32::new(0);
 
 const SIGINT: i32 = 2;
+const SIGPIPE: i32 = 13;
 const SIGTERM: i32 = 15;
+/// `SIG_DFL`: the signal's default action.
+const DEFAULT_ACTION: usize = 0;
 
 extern "C" {
     // From the C library std already links: the two calls the handler needs, without
     // another dependency for them.
-    fn signal(signum: i32, handler: extern "C" fn(i32)) -> usize;
+    fn signal(signum: i32, handler: usize) -> usize;
     fn _exit(status: i32) -> !;
 }
 
@@ -26,9 +29,18 @@ extern "C" fn on_signal(signum: i32) {
 
 /// Routes SIGINT and SIGTERM to [`StopFlag::signals`] (the CLI calls this once).
 pub fn install_signal_handlers() {
+    let handler = on_signal as extern "C" fn(i32) as usize;
     unsafe {
-        signal(SIGINT, on_signal);
-        signal(SIGTERM, on_signal);
+        signal(SIGINT, handler);
+        signal(SIGTERM, handler);
+    }
+}
+
+/// Lets a closed pipe end the process quietly, as it does any Unix tool (`amr results
+/// FILE | head`): Rust programs start with SIGPIPE ignored, so printing would panic.
+pub fn default_sigpipe() {
+    unsafe {
+        signal(SIGPIPE, DEFAULT_ACTION);
     }
 }
 
