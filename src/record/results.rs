@@ -216,6 +216,17 @@ pub fn select(
         .collect())
 }
 
+/// The (suite, method) pairs of the rows, in first-seen order: one block of a table each.
+fn groups(rows: &[ResultRow]) -> Vec<(&str, &str)> {
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
+            groups.push((&r.suite, &r.method));
+        }
+    }
+    groups
+}
+
 /// The rows in `format`.
 pub fn render(rows: &[ResultRow], format: Format) -> String {
     let metrics = metric_names(rows);
@@ -288,13 +299,7 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
                     "mean ± std"
                 );
             }
-            let mut groups: Vec<(&str, &str)> = Vec::new();
-            for r in rows {
-                if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
-                    groups.push((&r.suite, &r.method));
-                }
-            }
-            for (suite, method) in groups {
+            for (suite, method) in groups(rows) {
                 let mine: Vec<&ResultRow> = rows
                     .iter()
                     .filter(|r| r.suite == suite && r.method == method)
@@ -350,18 +355,12 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
 /// `markdown` for documents.
 pub fn render_means(rows: &[ResultRow], markdown: bool) -> String {
     let metrics = metric_names(rows);
-    let mut groups: Vec<(&str, &str)> = Vec::new();
-    for r in rows {
-        if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
-            groups.push((&r.suite, &r.method));
-        }
-    }
     let mut table: Vec<Vec<String>> = vec![["method", "suite", "seeds"]
         .iter()
         .map(|s| s.to_string())
         .chain(metrics.iter().cloned())
         .collect()];
-    for (suite, method) in groups {
+    for (suite, method) in groups(rows) {
         let mine: Vec<&ResultRow> = rows
             .iter()
             .filter(|r| r.suite == suite && r.method == method)
