@@ -185,6 +185,9 @@ impl JobOutcome {
     pub fn seed_result(&self) -> SeedResult {
         let o = self;
         let mut metrics = Vec::new();
+        // Training-curve figures: the same for every suite, computed once.
+        let (median, min, max) = late_effective_dims(&o.trained.checkpoint);
+        let (rises, steady) = late_effective_dims_motion(&o.trained.checkpoint);
         for s in &o.suites {
             let n = s.episodes.len() as f64;
             metrics.push((format!("{}/cost", s.suite), s.mean(|e| e.cost)));
@@ -216,11 +219,9 @@ impl JobOutcome {
                 format!("{}/effective_dims", s.suite),
                 o.effective_dims as f64,
             ));
-            let (median, min, max) = late_effective_dims(&o.trained.checkpoint);
             metrics.push((format!("{}/effective_dims_late_median", s.suite), median));
             metrics.push((format!("{}/effective_dims_late_min", s.suite), min));
             metrics.push((format!("{}/effective_dims_late_max", s.suite), max));
-            let (rises, steady) = late_effective_dims_motion(&o.trained.checkpoint);
             metrics.push((format!("{}/effective_dims_late_rises", s.suite), rises));
             metrics.push((format!("{}/effective_dims_late_steady", s.suite), steady));
         }
