@@ -70,6 +70,16 @@ fn paper_grid() -> PaperGrid {
             assert_eq!(get(m, metric).len(), 20, "{m}/{metric}");
         }
     }
+    // The recorded 0/1 outcome is the count the verdict line prints, seed by seed.
+    for m in ["pg", "amr"] {
+        let (states, success) = (get(m, "memory_states"), get(m, "success"));
+        let two: Vec<f64> = states
+            .iter()
+            .zip(&success)
+            .map(|(&n, &ok)| f64::from(u8::from(n == 2.0 && ok == 1.0)))
+            .collect();
+        assert_eq!(get(m, "two_state_goal"), two, "{m}");
+    }
     // What was recorded is what the run returned.
     for r in &summary.results {
         let v = get(r.method.key(), "memory_states");

@@ -55,6 +55,7 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                     "effective_dims",
                     "minimal_states",
                     "machine_fidelity",
+                    "two_state_goal",
                 ] {
                     out.push((format!("/results/{m}/{r}"), "seed"));
                 }

@@ -48,6 +48,12 @@ pub struct JobOutcome {
 pub const FIDELITY_SAMPLES: usize = 1000;
 
 impl JobOutcome {
+    /// Whether the greedy policy is the paper's memory-optimal answer: 2 memory states
+    /// and the goal reached.
+    pub fn found_two_state_machine(&self) -> bool {
+        self.greedy.machine.memory_states() == 2 && self.greedy.success
+    }
+
     /// The per-seed metrics recorded under `results/{method}/`.
     pub fn seed_result(&self) -> SeedResult {
         let (late_median, late_min, late_max) = crate::analysis::stats::last_tenth(&self.curves[2]);
@@ -80,6 +86,16 @@ impl JobOutcome {
                     ),
                 ),
                 ("minimal_states".into(), self.minimal.memory_states() as f64),
+                // The paper's figure-4 outcome as one 0/1 figure, so a seed table's
+                // mean is the share of seeds that found the memory-optimal machine.
+                (
+                    "two_state_goal".into(),
+                    if self.found_two_state_machine() {
+                        1.0
+                    } else {
+                        0.0
+                    },
+                ),
                 ("machine_fidelity".into(), self.fidelity),
             ],
         }

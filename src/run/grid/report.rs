@@ -82,10 +82,7 @@ fn verdict(method: Method, runs: &[&JobOutcome]) -> String {
         .map(|r| r.greedy.machine.memory_states() as f64)
         .collect();
     let n = runs.len();
-    let two = runs
-        .iter()
-        .filter(|r| r.greedy.machine.memory_states() == 2 && r.greedy.success)
-        .count();
+    let two = runs.iter().filter(|r| r.found_two_state_machine()).count();
     let goal = runs.iter().filter(|r| r.greedy.success).count();
     let (mean, _) = stats::mean_std(&states);
     let (_, min, max) = stats::median_min_max(&states);
