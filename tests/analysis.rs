@@ -1,6 +1,6 @@
 //! The analysis rules on hand-made inputs: the path classifier and the 100x cut-off.
 
-use amr::analysis::paths::{classify, PathClass, PathRule};
+use amr::analysis::paths::{classify, classify_by_side, PathClass, PathRule};
 use amr::analysis::{effective_dimension, kept_dimensions};
 
 /// The maze's default rule (`[analysis]` defaults): walls' inner faces at x = -4.9 and
@@ -41,6 +41,52 @@ fn paths_along_the_walls_through_the_corridor_and_elsewhere_get_their_class() {
     let mut around = line([-4.0, 0.0], [4.5, 0.0], 20);
     around.extend(line([4.5, 0.0], [4.5, 9.0], 20));
     assert_eq!(classify(&around, 0.05, &rule()), PathClass::Other);
+}
+
+/// The upper-left obstacle of `maze.toml`'s mazes: centre x = -2, y in [5.2, 7.2].
+const RED: [f64; 2] = [-2.0, 6.0];
+
+#[test]
+fn the_side_rule_names_the_route_the_band_rule_misses() {
+    // North 1.5 m off the left wall (x = -3.4, outside the 1.2 m band), over the
+    // obstacle and east 1.3 m under the top wall: the wall route, though no point is
+    // in the band, so the band rule calls it diagonal (it ends through the corridor).
+    let mut wide = line([-4.0, 0.0], [-3.4, 8.6], 20);
+    wide.extend(line([-3.4, 8.6], [1.0, 8.4], 10));
+    wide.extend(line([1.0, 8.4], [3.0, 9.0], 5));
+    assert_eq!(classify(&wide, 0.05, &rule()), PathClass::Diagonal);
+    assert_eq!(
+        classify_by_side(&wide, 0.05, RED, 0.5),
+        PathClass::WallFollowing
+    );
+    // Start to goal straight: it crosses y = 6 at x = -4 + 7 * 6/9 = 0.67, east of -2.
+    let diagonal = line([-4.0, 0.0], [3.0, 9.0], 40);
+    assert_eq!(
+        classify_by_side(&diagonal, 0.05, RED, 0.5),
+        PathClass::Diagonal
+    );
+    // The crossing is interpolated between points: from (-2.5, 5) to (-1.3, 7) it is
+    // at x = -1.9, just east of the centre; shifted 0.2 m west, at -2.1.
+    let east = vec![[-2.5, 5.0], [-1.3, 7.0], [3.0, 9.0]];
+    assert_eq!(classify_by_side(&east, 0.05, RED, 0.5), PathClass::Diagonal);
+    let west: Vec<[f32; 2]> = east.iter().map(|p| [p[0] - 0.2, p[1]]).collect();
+    assert_eq!(
+        classify_by_side(&west, 0.05, RED, 0.5),
+        PathClass::WallFollowing
+    );
+    // Only the first northward crossing counts: a path that goes up west of the
+    // obstacle, drops back below its centre line east of it and rises again is the
+    // wall route.
+    let mut back = line([-4.0, 0.0], [-4.0, 9.0], 10);
+    back.extend(line([0.0, 5.0], [0.0, 9.0], 5));
+    assert_eq!(
+        classify_by_side(&back, 0.05, RED, 0.5),
+        PathClass::WallFollowing
+    );
+    // A path ending far from the goal, or one that never reaches the line, has none.
+    assert_eq!(classify_by_side(&wide, 0.51, RED, 0.5), PathClass::Other);
+    let low = line([-4.0, 0.0], [4.0, 5.9], 20);
+    assert_eq!(classify_by_side(&low, 0.05, RED, 0.5), PathClass::Other);
 }
 
 #[test]

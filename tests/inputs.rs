@@ -57,6 +57,44 @@ fn wrong_types_and_enum_values_name_the_key() {
 }
 
 #[test]
+fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
+    let dir = TempDir::new("path-rule-keys");
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let maze = |extra: &str| {
+        let f = dir.path().join("bad.toml");
+        let base = quick.display().to_string();
+        std::fs::write(&f, format!("base = {base:?}\n[analysis]\n{extra}")).unwrap();
+        scenario::load(&f).map_err(|e| e.to_string())
+    };
+    let ok = maze("path_rule = \"sides\"\nroute_obstacle = \"obstacle2\"\n").unwrap();
+    assert_eq!(ok.analysis.path_rule, scenario::PathRuleKind::Sides);
+    assert_eq!(ok.analysis.route_obstacle, 1);
+    let default = maze("").unwrap();
+    assert_eq!(default.analysis.path_rule, scenario::PathRuleKind::Bands);
+    assert_eq!(default.analysis.route_obstacle, 0);
+    let msg = maze("path_rule = \"corners\"\n").unwrap_err();
+    assert_mentions(
+        &msg,
+        &["bad.toml", "path_rule", "corners", "bands", "sides"],
+    );
+    let msg = maze("route_obstacle = \"red\"\n").unwrap_err();
+    assert_mentions(
+        &msg,
+        &[
+            "bad.toml",
+            "analysis.route_obstacle",
+            "red",
+            "obstacle1",
+            "obstacle2",
+        ],
+    );
+    let msg = parse_err(&format!(
+        "{GOOD}\n[analysis]\nroute_obstacle = \"obstacle1\"\n"
+    ));
+    assert_mentions(&msg, &["bad.toml", "analysis.route_obstacle", "[maze]"]);
+}
+
+#[test]
 fn prune_keys_are_checked_and_exist_only_for_the_maze() {
     let dir = TempDir::new("prune-keys");
     let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");

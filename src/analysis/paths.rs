@@ -8,6 +8,11 @@
 //! obstacles, and `other` when it does neither. A path that ends farther from the goal
 //! than `within` (normalised distance) is `other` whatever its shape: a robot that
 //! crashed on the way shows no strategy.
+//!
+//! The band rule reads the paper's description literally and mislabels a route that
+//! keeps a metre or two off the walls. [`classify_by_side`] asks instead on which
+//! side of the upper-left obstacle the path goes north: between it and the left wall
+//! (the wall route) or between the two obstacles (the diagonal).
 
 /// A path's strategy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -79,5 +84,30 @@ pub fn classify(path: &[[f32; 2]], final_distance: f64, rule: &PathRule) -> Path
         PathClass::Diagonal
     } else {
         PathClass::Other
+    }
+}
+
+/// Labels a path by the side on which it passes the obstacle centred at `obstacle`:
+/// where it first crosses the obstacle's centre line northwards, west of the centre
+/// is [`PathClass::WallFollowing`] and east is [`PathClass::Diagonal`]. A path that
+/// ends farther from the goal than `within`, or never crosses the line, is `Other`.
+pub fn classify_by_side(
+    path: &[[f32; 2]],
+    final_distance: f64,
+    obstacle: [f64; 2],
+    within: f64,
+) -> PathClass {
+    if final_distance > within {
+        return PathClass::Other;
+    }
+    let [cx, cy] = obstacle;
+    let crossing = path.windows(2).find_map(|w| {
+        let (a, b) = (w[0].map(f64::from), w[1].map(f64::from));
+        (a[1] < cy && b[1] >= cy).then(|| a[0] + (b[0] - a[0]) * (cy - a[1]) / (b[1] - a[1]))
+    });
+    match crossing {
+        Some(x) if x < cx => PathClass::WallFollowing,
+        Some(_) => PathClass::Diagonal,
+        None => PathClass::Other,
     }
 }

@@ -5,7 +5,8 @@
 use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
     AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, GridConfig,
-    Method, Mode, PolicyConfig, PruneConfig, PruneKeep, RecordConfig, Scenario, Seeds, TrainConfig,
+    Method, Mode, PathRuleKind, PolicyConfig, PruneConfig, PruneKeep, RecordConfig, Scenario,
+    Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -175,7 +176,7 @@ impl Checker<'_> {
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
             train: self.train(raw.train, &d, &env)?,
-            analysis: self.analysis(raw.analysis)?,
+            analysis: self.analysis(raw.analysis, &env)?,
             record,
             evaluate,
             prune,
@@ -296,7 +297,7 @@ impl Checker<'_> {
         Ok(EvaluateConfig { actions, samples })
     }
 
-    fn analysis(&self, a: RawAnalysis) -> Result<AnalysisConfig> {
+    fn analysis(&self, a: RawAnalysis, env: &EnvConfig) -> Result<AnalysisConfig> {
         let cutoff = a.saliency_cutoff.unwrap_or(Defaults::SALIENCY_CUTOFF);
         if !(cutoff.is_finite() && cutoff > 1.0) {
             return self.fail(
@@ -333,7 +334,28 @@ impl Checker<'_> {
                 "analysis.strategy_within",
                 a.strategy_within.unwrap_or(Defaults::STRATEGY_WITHIN),
             )?,
+            path_rule: a.path_rule.unwrap_or(PathRuleKind::Bands),
+            route_obstacle: self.route_obstacle(a.route_obstacle, env)?,
         })
+    }
+
+    /// The obstacle named by `analysis.route_obstacle` (default: the first), by index.
+    fn route_obstacle(&self, name: Option<String>, env: &EnvConfig) -> Result<usize> {
+        let key = "analysis.route_obstacle";
+        let Some(name) = name else { return Ok(0) };
+        let EnvConfig::Maze(m) = env else {
+            return self.fail(key, "exists only for [maze] scenarios");
+        };
+        match m.obstacles.iter().position(|o| o.name == name) {
+            Some(i) => Ok(i),
+            None => {
+                let names: Vec<&str> = m.obstacles.iter().map(|o| o.name.as_str()).collect();
+                self.fail(
+                    key,
+                    format!("no obstacle named {name:?}; allowed: {names:?}"),
+                )
+            }
+        }
     }
 
     fn record(&self, r: RawRecord, name: &str, d: &Defaults) -> Result<RecordConfig> {

@@ -258,6 +258,20 @@ pub struct AnalysisConfig {
     pub top_wall_y: f64,
     /// Path classifier: only paths ending within this normalised distance get a strategy.
     pub strategy_within: f64,
+    /// Which rule gives a maze path its class (`wall_following`, `diagonal`, `other`).
+    pub path_rule: PathRuleKind,
+    /// Index (in `[[maze.obstacles]]`) of the obstacle whose side decides the route.
+    pub route_obstacle: usize,
+}
+
+/// The rule behind a maze path's class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PathRuleKind {
+    /// Share of the path within a band along the left and top walls, else the corridor.
+    Bands,
+    /// The side of the route obstacle on which the path goes north.
+    Sides,
 }
 
 /// What goes into the recording besides the results.

@@ -2,7 +2,7 @@
 //! keys rejected by serde (its message names the key and the allowed ones).
 
 use super::maze::{RawMaze, RawSuite};
-use super::{Border, EvalActions, FirstMemory, Method, Mode};
+use super::{Border, EvalActions, FirstMemory, Method, Mode, PathRuleKind};
 use crate::policy::Gradient;
 use crate::train::group_lasso::Penalty;
 use serde::Deserialize;
@@ -105,6 +105,8 @@ pub(super) struct RawAnalysis {
     pub(super) left_wall_x: Option<f64>,
     pub(super) top_wall_y: Option<f64>,
     pub(super) strategy_within: Option<f64>,
+    pub(super) path_rule: Option<PathRuleKind>,
+    pub(super) route_obstacle: Option<String>,
 }
 
 #[derive(Deserialize, Default)]

@@ -4,15 +4,15 @@
 //! for the recording.
 
 use super::outcome::{Episode, EpisodeDetail, SuiteRun};
-use crate::analysis::paths::{classify, PathRule};
-use crate::env::maze::{draw_starts, palette, MazeBatch};
+use crate::analysis::paths::{classify, classify_by_side, PathClass, PathRule};
+use crate::env::maze::{draw_starts, palette, Layout, MazeBatch};
 use crate::env::physics::World;
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
 use crate::env::Env;
 use crate::policy::paper::maze_head;
 use crate::policy::{Architecture, Tape};
-use crate::scenario::{EvalActions, MazeConfig, Scenario, SuiteConfig};
+use crate::scenario::{EvalActions, MazeConfig, PathRuleKind, Scenario, SuiteConfig};
 use crate::train::checkpoint;
 use crate::train::{rollout, Actions, Rollouts};
 use rand::rngs::StdRng;
@@ -39,7 +39,7 @@ pub fn evaluate(
     scenario: &Scenario,
     cfg: &MazeConfig,
     suite: &SuiteConfig,
-    worlds: &[World],
+    (layouts, worlds): (&[Layout], &[World]),
     arch: &Architecture,
     params: &[f32],
     detailed: usize,
@@ -90,8 +90,20 @@ pub fn evaluate(
         .map(|i| {
             let path: Vec<[f32; 2]> = env.traces()[i].iter().map(Pose::xy).collect();
             let final_distance = env.normalised_distance(i) as f64;
+            let route = layouts[i % layouts.len()]
+                .obstacles
+                .get(a.route_obstacle)
+                .map_or(PathClass::Other, |c| {
+                    let centre = c.map(f64::from);
+                    classify_by_side(&path, final_distance, centre, a.strategy_within)
+                });
+            let class = match a.path_rule {
+                PathRuleKind::Bands => classify(&path, final_distance, &rule),
+                PathRuleKind::Sides => route,
+            };
             Episode {
-                class: classify(&path, final_distance, &rule),
+                class,
+                route,
                 path,
                 cost: out.costs[i],
                 final_distance,

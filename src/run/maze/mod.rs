@@ -509,12 +509,11 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                 .suites
                 .iter()
                 .map(|s| {
-                    let (_, w) = sets.get(s.mazes);
                     evaluate::evaluate(
                         scenario,
                         cfg,
                         s,
-                        w,
+                        sets.get(s.mazes),
                         arch,
                         params,
                         scenario.record.episodes,

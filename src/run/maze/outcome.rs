@@ -43,8 +43,10 @@ pub struct Episode {
     pub success: bool,
     /// Stopped by a collision.
     pub collided: bool,
-    /// Strategy label.
+    /// Strategy label, by the scenario's `[analysis] path_rule`.
     pub class: PathClass,
+    /// Strategy label by the side of the route obstacle, whatever the rule.
+    pub route: PathClass,
     /// The command of every step (0 once the episode is over).
     pub commands: Vec<f64>,
 }
@@ -215,6 +217,15 @@ impl JobOutcome {
                 format!("{}/other", s.suite),
                 s.mean(|e| (e.class == PathClass::Other) as u8 as f64),
             ));
+            for (metric, route) in [
+                ("route_wall", PathClass::WallFollowing),
+                ("route_diagonal", PathClass::Diagonal),
+            ] {
+                metrics.push((
+                    format!("{}/{metric}", s.suite),
+                    s.mean(|e| (e.route == route) as u8 as f64),
+                ));
+            }
             metrics.push((
                 format!("{}/effective_dims", s.suite),
                 o.effective_dims as f64,
