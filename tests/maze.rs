@@ -608,3 +608,38 @@ fn shipped_paper_policies_load_and_match_maze_toml() {
     let jobs = s.train.methods.len() * s.seeds.count as usize;
     assert_eq!(shipped, jobs, "shipped policies under {}", dir.display());
 }
+
+/// The authors'-setup policies that ship hold `maze-authors.toml`'s key, so its run
+/// evaluates them instead of training them again.
+#[test]
+fn shipped_authors_policies_match_maze_authors_toml() {
+    use amr::run::maze::{architecture, training_key};
+    use amr::train::checkpoint;
+    let s = load("maze-authors.toml");
+    let EnvConfig::Maze(cfg) = &s.env else {
+        panic!("maze-authors.toml is a maze")
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
+    let arch = architecture(&s, cfg);
+    let key = training_key(&s, cfg, Method::Amr);
+    let found: Vec<_> = s
+        .seeds
+        .iter()
+        .map(|seed| (seed, checkpoint::path(&dir, &key, Method::Amr, seed)))
+        .filter(|(_, p)| p.exists())
+        .collect();
+    assert!(
+        found.len() >= 2,
+        "AMR-PG seeds 0-1 ship under {}",
+        dir.display()
+    );
+    for (seed, path) in found {
+        let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (c.key.as_str(), c.method, c.seed),
+            (key.as_str(), Method::Amr, seed)
+        );
+        assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
+        assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
+    }
+}
