@@ -56,16 +56,22 @@ fn wrong_types_and_enum_values_name_the_key() {
     assert_mentions(&msg, &["bad.toml"]);
 }
 
+/// Loads `bad.toml` in `dir`: `maze-quick.toml` as its base, then `body`.
+fn on_maze_quick(dir: &TempDir, body: &str) -> Result<scenario::Scenario, String> {
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let f = dir.path().join("bad.toml");
+    std::fs::write(
+        &f,
+        format!("base = {:?}\n{body}", quick.display().to_string()),
+    )
+    .unwrap();
+    scenario::load(&f).map_err(|e| e.to_string())
+}
+
 #[test]
 fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
     let dir = TempDir::new("path-rule-keys");
-    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
-    let maze = |extra: &str| {
-        let f = dir.path().join("bad.toml");
-        let base = quick.display().to_string();
-        std::fs::write(&f, format!("base = {base:?}\n[analysis]\n{extra}")).unwrap();
-        scenario::load(&f).map_err(|e| e.to_string())
-    };
+    let maze = |extra: &str| on_maze_quick(&dir, &format!("[analysis]\n{extra}"));
     let ok = maze("path_rule = \"sides\"\nroute_obstacle = \"obstacle2\"\n").unwrap();
     assert_eq!(ok.analysis.path_rule, scenario::PathRuleKind::Sides);
     assert_eq!(ok.analysis.route_obstacle, 1);
@@ -97,17 +103,7 @@ fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
 #[test]
 fn prune_keys_are_checked_and_exist_only_for_the_maze() {
     let dir = TempDir::new("prune-keys");
-    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
-    let maze = |extra: &str| {
-        let f = dir.path().join("bad.toml");
-        let base = quick.display().to_string();
-        std::fs::write(
-            &f,
-            format!("base = {base:?}\nname = \"t\"\n[prune]\n{extra}"),
-        )
-        .unwrap();
-        scenario::load(&f).map_err(|e| e.to_string())
-    };
+    let maze = |extra: &str| on_maze_quick(&dir, &format!("name = \"t\"\n[prune]\n{extra}"));
     let ok = maze("").unwrap();
     assert_eq!(
         ok.prune.cost_tolerance, 0.05,

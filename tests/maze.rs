@@ -575,19 +575,33 @@ fn sigint_and_sigterm_stop_the_binary_with_saved_progress_and_130_or_143() {
     }
 }
 
+/// A shipped maze scenario, its maze, its checkpoint folder and its network.
+fn shipped_in(
+    file: &str,
+) -> (
+    Scenario,
+    MazeConfig,
+    std::path::PathBuf,
+    amr::policy::Architecture,
+) {
+    let s = load(file);
+    let EnvConfig::Maze(cfg) = s.env.clone() else {
+        panic!("{file} is a maze")
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
+    let arch = amr::run::maze::architecture(&s, &cfg);
+    (s, cfg, dir, arch)
+}
+
 /// The trained paper-config policies that ship in `checkpoints/`, one per job of
 /// `maze.toml`, load, hold the configuration key of today's `maze.toml` (so its
 /// evaluation-only scenarios find them) and the parameter count of its network.
 #[test]
 fn shipped_paper_policies_load_and_match_maze_toml() {
-    use amr::run::maze::{architecture, training_key};
+    use amr::run::maze::training_key;
     use amr::train::checkpoint;
-    let s = load("maze.toml");
-    let EnvConfig::Maze(cfg) = &s.env else {
-        panic!("maze.toml is a maze")
-    };
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
-    let arch = architecture(&s, cfg);
+    let (s, cfg, dir, arch) = shipped_in("maze.toml");
+    let cfg = &cfg;
     let mut shipped = 0;
     for &m in &s.train.methods {
         let key = training_key(&s, cfg, m);
@@ -613,15 +627,10 @@ fn shipped_paper_policies_load_and_match_maze_toml() {
 /// evaluates them instead of training them again.
 #[test]
 fn shipped_authors_policies_match_maze_authors_toml() {
-    use amr::run::maze::{architecture, training_key};
+    use amr::run::maze::training_key;
     use amr::train::checkpoint;
-    let s = load("maze-authors.toml");
-    let EnvConfig::Maze(cfg) = &s.env else {
-        panic!("maze-authors.toml is a maze")
-    };
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
-    let arch = architecture(&s, cfg);
-    let key = training_key(&s, cfg, Method::Amr);
+    let (s, cfg, dir, arch) = shipped_in("maze-authors.toml");
+    let key = training_key(&s, &cfg, Method::Amr);
     let found: Vec<_> = s
         .seeds
         .iter()
