@@ -30,6 +30,9 @@ pub struct Trained {
     pub fresh: bool,
 }
 
+/// A yes/no question about an episode (its path class, its route).
+type EpisodeIs = fn(&Episode) -> bool;
+
 /// One evaluation episode's outcome.
 #[derive(Clone, Debug)]
 pub struct Episode {
@@ -205,25 +208,18 @@ impl JobOutcome {
                 format!("{}/collisions", s.suite),
                 s.mean(|e| e.collided as u8 as f64) * n,
             ));
-            metrics.push((
-                format!("{}/wall_following", s.suite),
-                s.mean(|e| (e.class == PathClass::WallFollowing) as u8 as f64),
-            ));
-            metrics.push((
-                format!("{}/diagonal", s.suite),
-                s.mean(|e| (e.class == PathClass::Diagonal) as u8 as f64),
-            ));
-            metrics.push((
-                format!("{}/other", s.suite),
-                s.mean(|e| (e.class == PathClass::Other) as u8 as f64),
-            ));
-            for (metric, route) in [
-                ("route_wall", PathClass::WallFollowing),
-                ("route_diagonal", PathClass::Diagonal),
-            ] {
+            // Shares of episodes per class: by the scenario's rule, then by the side rule.
+            let shares: [(&str, EpisodeIs); 5] = [
+                ("wall_following", |e| e.class == PathClass::WallFollowing),
+                ("diagonal", |e| e.class == PathClass::Diagonal),
+                ("other", |e| e.class == PathClass::Other),
+                ("route_wall", |e| e.route == PathClass::WallFollowing),
+                ("route_diagonal", |e| e.route == PathClass::Diagonal),
+            ];
+            for (metric, is) in shares {
                 metrics.push((
                     format!("{}/{metric}", s.suite),
-                    s.mean(|e| (e.route == route) as u8 as f64),
+                    s.mean(|e| is(e) as u8 as f64),
                 ));
             }
             metrics.push((
