@@ -593,62 +593,59 @@ fn shipped_in(
     (s, cfg, dir, arch)
 }
 
-/// The trained paper-config policies that ship in `checkpoints/`, one per job of
-/// `maze.toml`, load, hold the configuration key of today's `maze.toml` (so its
-/// evaluation-only scenarios find them) and the parameter count of its network.
-#[test]
-fn shipped_paper_policies_load_and_match_maze_toml() {
+/// The trained policies of `file` that ship in `checkpoints/`, per method in the
+/// order of its `[train] methods`: each one found loads and holds the file's
+/// configuration key (so its run evaluates it instead of training it again), its
+/// method and seed, the parameter count of its network and a full training curve.
+fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
     use amr::run::maze::training_key;
     use amr::train::checkpoint;
-    let (s, cfg, dir, arch) = shipped_in("maze.toml");
-    let cfg = &cfg;
-    let mut shipped = 0;
-    for &m in &s.train.methods {
-        let key = training_key(&s, cfg, m);
-        for seed in s.seeds.iter() {
-            let path = checkpoint::path(&dir, &key, m, seed);
-            if !path.exists() {
-                continue;
-            }
-            let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(c.key, key, "{}", path.display());
-            assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
-            assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
-            assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
-            shipped += 1;
-        }
-    }
-    // Every job of maze.toml ships, so its evaluation-only scenarios never train.
-    let jobs = s.train.methods.len() * s.seeds.count as usize;
-    assert_eq!(shipped, jobs, "shipped policies under {}", dir.display());
+    let (s, cfg, dir, arch) = shipped_in(file);
+    s.train
+        .methods
+        .iter()
+        .map(|&m| {
+            let key = training_key(&s, &cfg, m);
+            let seeds = s
+                .seeds
+                .iter()
+                .filter(|&seed| {
+                    let path = checkpoint::path(&dir, &key, m, seed);
+                    if !path.exists() {
+                        return false;
+                    }
+                    let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                    assert_eq!(c.key, key, "{}", path.display());
+                    assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
+                    assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
+                    assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
+                    true
+                })
+                .collect();
+            (m, seeds)
+        })
+        .collect()
 }
 
-/// The authors'-setup policies that ship hold `maze-authors.toml`'s key, so its run
-/// evaluates them instead of training them again.
+/// Every job of `maze.toml` ships, so its evaluation-only scenarios never train.
+#[test]
+fn shipped_paper_policies_load_and_match_maze_toml() {
+    for (m, seeds) in shipped_seeds("maze.toml") {
+        assert_eq!(
+            seeds,
+            vec![0, 1, 2, 3, 4],
+            "{m:?} seeds shipped for maze.toml"
+        );
+    }
+}
+
+/// The authors'-setup policies the README's table cites ship with `maze-authors.toml`.
 #[test]
 fn shipped_authors_policies_match_maze_authors_toml() {
-    use amr::run::maze::training_key;
-    use amr::train::checkpoint;
-    let (s, cfg, dir, arch) = shipped_in("maze-authors.toml");
-    let key = training_key(&s, &cfg, Method::Amr);
-    let found: Vec<_> = s
-        .seeds
-        .iter()
-        .map(|seed| (seed, checkpoint::path(&dir, &key, Method::Amr, seed)))
-        .filter(|(_, p)| p.exists())
-        .collect();
-    assert!(
-        found.len() >= 2,
-        "AMR-PG seeds 0-1 ship under {}",
-        dir.display()
+    let shipped = shipped_seeds("maze-authors.toml");
+    assert_eq!(
+        shipped,
+        vec![(Method::Pg, vec![0]), (Method::Amr, vec![0, 1, 2, 3])],
+        "seeds shipped for maze-authors.toml"
     );
-    for (seed, path) in found {
-        let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(
-            (c.key.as_str(), c.method, c.seed),
-            (key.as_str(), Method::Amr, seed)
-        );
-        assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
-        assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
-    }
 }
