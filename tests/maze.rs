@@ -428,9 +428,36 @@ fn checkpoint_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
 #[test]
 fn a_run_stopped_twice_at_random_epochs_resumes_bit_for_bit() {
     let dir = TempDir::new("resume");
-    let whole = resumable(dir.path(), "whole");
+    stopped_twice_and_resumed(dir.path(), |_| {});
+}
+
+/// The dead rows' gradient sums are part of the progress: without them a resumed run
+/// would revive rows the whole run keeps at zero.
+#[test]
+fn a_run_with_the_averaged_proximal_step_resumes_bit_for_bit() {
+    let dir = TempDir::new("resume-averaged");
+    let whole = stopped_twice_and_resumed(dir.path(), |s| {
+        s.train.methods = vec![amr::scenario::Method::Amr];
+        s.train.penalty = amr::train::group_lasso::Penalty::ProximalAdamAveraged;
+        s.train.lambda = 0.2;
+    });
+    let dims = read_scalars(&whole.record.path, "curves/effective_dims", paths::EPOCH).unwrap();
+    let (_, last) = dims.values().next().unwrap().last().copied().unwrap();
+    assert!(
+        last < 24.0,
+        "rows died (and had sums to save): {last} of 24"
+    );
+}
+
+/// Runs the small resumable maze whole, then stopped twice at epochs drawn from the
+/// clock and resumed, in `dir`, and checks that both give the same bytes; returns the
+/// whole run's scenario.
+fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario)) -> Scenario {
+    let mut whole = resumable(dir, "whole");
+    modify(&mut whole);
     let reference = run_scenario(&whole, &quiet()).unwrap();
-    let parts = resumable(dir.path(), "parts");
+    let mut parts = resumable(dir, "parts");
+    modify(&mut parts);
     // Stop after a delay drawn from the clock: the epoch it lands on is not chosen.
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -475,6 +502,7 @@ fn a_run_stopped_twice_at_random_epochs_resumes_bit_for_bit() {
     );
     let series = |s: &Scenario| read_scalars(&s.record.path, "curves", paths::EPOCH).unwrap();
     assert_eq!(series(&parts), series(&whole), "recorded training curves");
+    whole
 }
 
 #[test]

@@ -113,3 +113,51 @@ fn proximal_penalty_gives_exact_zero_rows_that_stay_counted_the_same() {
     }
     assert_eq!(checked, 2);
 }
+
+/// The averaged zero test by hand (tau = 1, rows of two): a dead row comes back only
+/// when the mean of its gradients since it died exceeds tau, and a row that is alive
+/// before the step forgets its sum.
+#[test]
+fn a_dead_row_revives_only_when_its_mean_gradient_since_death_exceeds_the_threshold() {
+    use amr::train::group_lasso::DeadRows;
+    let mut dead = DeadRows::new(3, 2);
+    let zero = [0.0f64; 6];
+    // Row 0: gradient norm 3 > 1, and the prox moved it: revived, its sum forgotten.
+    // Row 1: gradient norm exactly 1: held at zero although the prox moved it.
+    // Row 2: alive before the step: untouched, no sum.
+    let before = [0.0, 0.0, 0.0, 0.0, 0.7, 0.1];
+    let mut w = [0.5, 0.0, 0.2, 0.2, 0.6, 0.1];
+    dead.hold(&before, &mut w, &[3.0, 0.0, 0.6, 0.8, 9.0, 9.0], 1.0);
+    assert_eq!(w, [0.5, 0.0, 0.0, 0.0, 0.6, 0.1]);
+    assert_eq!(dead.state().1, [0, 1, 0]);
+    assert_eq!(dead.state().0, [0.0, 0.0, 0.6, 0.8, 0.0, 0.0]);
+    // Row 1 again, gradient [2, 0]: mean [1.3, 0.4], norm 1.36 > 1: revived.
+    let mut w = [0.0, 0.0, 0.1, 0.1, 0.6, 0.1];
+    let before = [0.0, 0.0, 0.0, 0.0, 0.6, 0.1];
+    dead.hold(&before, &mut w, &[0.0, 0.0, 2.0, 0.0, 0.0, 0.0], 1.0);
+    assert_eq!(w, [0.0, 0.0, 0.1, 0.1, 0.6, 0.1]);
+    assert_eq!(dead.state().1, [1, 0, 0]);
+    // Nine quiet epochs (0.1 each) on row 0, then one batch five times the threshold:
+    // the mean (0.9 + 5) / 10 = 0.59 keeps it dead, where Adam's average would not.
+    let mut dead = DeadRows::new(1, 2);
+    for _ in 0..9 {
+        let mut w = [0.3, 0.0];
+        dead.hold(&zero[..2], &mut w, &[0.1, 0.0], 1.0);
+        assert_eq!(w, [0.0, 0.0]);
+    }
+    let mut w = [0.3, 0.0];
+    dead.hold(&zero[..2], &mut w, &[5.0, 0.0], 1.0);
+    assert_eq!(w, [0.0, 0.0]);
+    assert_eq!(dead.state().1, [10]);
+    assert!((dead.state().0[0] - 5.9).abs() < 1e-12);
+    // Where the prox itself kept the row at zero, the sum keeps growing.
+    let mut w = [0.0, 0.0];
+    dead.hold(&zero[..2], &mut w, &[30.0, 0.0], 1.0);
+    assert_eq!((w, dead.state().1[0]), ([0.0, 0.0], 11));
+    // Restoring checks the shape.
+    let (sum, count) = (dead.state().0.to_vec(), dead.state().1.to_vec());
+    let mut other = DeadRows::new(1, 2);
+    other.restore(sum.clone(), count.clone()).unwrap();
+    assert_eq!(other, dead);
+    assert!(DeadRows::new(2, 2).restore(sum, count).is_err());
+}

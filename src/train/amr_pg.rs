@@ -12,7 +12,8 @@
 //! With `penalty = "proximal"` the penalty leaves line 3 and follows line 4 as
 //! `W_m <- prox_{lr lambda sqrt(g) ||.||_2,1}(W_m)` (group_lasso::prox), which zeroes
 //! dead rows exactly; `"proximal-adam"` takes that step in Adam's metric instead
-//! (group_lasso::prox_scaled).
+//! (group_lasso::prox_scaled), and `"proximal-adam-averaged"` lets a dead row come back
+//! only when the mean of its gradients since it died agrees (group_lasso::DeadRows).
 
 use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
@@ -117,6 +118,9 @@ pub struct Learner<R, H: ActionHead> {
     pub initial_memory: Vec<R>,
     /// The optimiser (its state is part of a run's progress).
     pub adam: Adam<R>,
+    /// The dead rows' gradient sums of `penalty = "proximal-adam-averaged"` (part of a
+    /// run's progress too).
+    pub dead_rows: Option<group_lasso::DeadRows>,
     tape: Tape<R>,
     ws: Workspace<R>,
     grad: Vec<R>,
@@ -147,8 +151,11 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         tape.set_skip_finished(&arch, !config.logprob_after_end);
         let mut rollouts = Rollouts::new(batch, horizon, arch.obs_dim);
         rollouts.policy_after_end = config.logprob_after_end;
+        let dead_rows = (config.penalty == group_lasso::Penalty::ProximalAdamAveraged)
+            .then(|| group_lasso::DeadRows::new(arch.memory_dim, arch.memory_inputs()));
         Learner {
             adam: Adam::new(arch.num_params, config.learning_rate),
+            dead_rows,
             tape,
             ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
@@ -294,8 +301,12 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         }
         // Line 4: the Adam step.
         let clock = Instant::now();
-        self.adam.step(&mut self.params, &self.grad);
         let (cols, wm) = (self.arch.memory_inputs(), self.arch.memory_weights());
+        let before = self
+            .dead_rows
+            .as_ref()
+            .map(|_| self.params[wm.clone()].to_vec());
+        self.adam.step(&mut self.params, &self.grad);
         let tau = self.config.lambda * (cols as f64).sqrt();
         match self.config.penalty {
             _ if self.config.lambda == 0.0 => {}
@@ -305,9 +316,12 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
                 let threshold = self.config.learning_rate * tau;
                 group_lasso::prox(&mut self.params[wm], cols, threshold);
             }
-            group_lasso::Penalty::ProximalAdam => {
+            group_lasso::Penalty::ProximalAdam | group_lasso::Penalty::ProximalAdamAveraged => {
                 let d = self.adam.metric(wm.clone());
-                group_lasso::prox_scaled(&mut self.params[wm], &d, cols, tau);
+                group_lasso::prox_scaled(&mut self.params[wm.clone()], &d, cols, tau);
+                if let (Some(dead), Some(before)) = (&mut self.dead_rows, &before) {
+                    dead.hold(before, &mut self.params[wm.clone()], &self.grad[wm], tau);
+                }
             }
         }
         if !self.params.iter().all(|p| p.is_finite()) {

@@ -240,6 +240,9 @@ pub struct Progress {
     pub adam: (Vec<f32>, Vec<f32>, i32),
     /// The job's RNG.
     pub rng: RngState,
+    /// The dead rows' gradient sums and epoch counts, for the penalty that keeps them
+    /// (written last and only then, so other runs' files are as before).
+    pub dead_rows: Option<(Vec<f64>, Vec<u64>)>,
 }
 
 /// Where a ChaCha generator stands: its seed, stream and word position.
@@ -295,6 +298,11 @@ impl Progress {
         w.0.extend_from_slice(&self.rng.seed);
         w.u64(self.rng.stream);
         w.0.extend_from_slice(&self.rng.word_pos.to_le_bytes());
+        if let Some((sum, count)) = &self.dead_rows {
+            w.f64s(sum);
+            w.u64(count.len() as u64);
+            count.iter().for_each(|&n| w.u64(n));
+        }
         write_atomically(path, PROGRESS_MAGIC, &w.0)
     }
 
@@ -323,6 +331,16 @@ impl Progress {
             let word_pos = u128::from_le_bytes(r.take(16)?.try_into().expect("16 bytes"));
             let v = moments.pop().expect("two moments");
             let m = moments.pop().expect("two moments");
+            let dead_rows = if r.at < r.data.len() {
+                let sum = r.f64s()?;
+                let n = r.len()?;
+                let count = (0..n)
+                    .map(|_| r.u64())
+                    .collect::<std::result::Result<_, _>>()?;
+                Some((sum, count))
+            } else {
+                None
+            };
             Ok(Progress {
                 checkpoint,
                 epoch,
@@ -332,6 +350,7 @@ impl Progress {
                     stream,
                     word_pos,
                 },
+                dead_rows,
             })
         };
         let p = parse(&mut r).map_err(|m| unusable(path, m))?;

@@ -20,6 +20,10 @@ pub enum Penalty {
     /// while its first-moment cost gradient is within the penalty's reach, however
     /// small Adam's normalised step makes that gradient look.
     ProximalAdam,
+    /// The step of `ProximalAdam`, but a zero row comes back only when the mean of
+    /// its cost gradients since it died also exceeds the threshold (the zero test of
+    /// regularised dual averaging, see [`DeadRows`]): one noisy batch cannot revive it.
+    ProximalAdamAveraged,
 }
 
 /// The proximal step of `threshold * ||.||_2` on every row of a row-major
@@ -91,6 +95,88 @@ pub fn prox_scaled<R: Real>(z: &mut [R], d: &[f64], cols: usize, tau: f64) {
         let s = 0.5 * (lo + hi);
         for (v, &dj) in row.iter_mut().zip(d) {
             *v = R::from_f64(dj * v.to_f64() / (dj + s));
+        }
+    }
+}
+
+/// Every zero row's cost gradients summed since it became zero, for the zero test of
+/// [`Penalty::ProximalAdamAveraged`].
+///
+/// The test of [`prox_scaled`] at a zero row compares Adam's first moment, an average
+/// over about ten batches, with `tau`, so one batch with a large REINFORCE gradient
+/// lifts many dead rows at once (docs/measures.md). Regularised dual averaging (Xiao,
+/// 2010) keeps a coordinate at zero while the mean of all its gradients is within the
+/// penalty's reach; here that mean runs over the epochs since the row died, so its
+/// noise falls as one over the root of that time and a row that stays unneeded stays
+/// zero, while a row whose gradient keeps pointing away from zero still comes back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeadRows {
+    cols: usize,
+    /// Per row, the sum of the cost gradient over the epochs since it died.
+    sum: Vec<f64>,
+    /// Per row, how many epochs that sum holds (0: the row is alive).
+    count: Vec<u64>,
+}
+
+impl DeadRows {
+    /// No row dead yet, for a `rows x cols` matrix.
+    pub fn new(rows: usize, cols: usize) -> Self {
+        DeadRows {
+            cols,
+            sum: vec![0.0; rows * cols],
+            count: vec![0; rows],
+        }
+    }
+
+    /// The sums and counts, to save a run's progress.
+    pub fn state(&self) -> (&[f64], &[u64]) {
+        (&self.sum, &self.count)
+    }
+
+    /// Restores what [`DeadRows::state`] returned, refusing another shape.
+    pub fn restore(&mut self, sum: Vec<f64>, count: Vec<u64>) -> Result<(), String> {
+        if sum.len() != self.sum.len() || count.len() != self.count.len() {
+            return Err(format!(
+                "dead-row sums for {} x {} entries, this network has {} x {}",
+                count.len(),
+                sum.len() / count.len().max(1),
+                self.count.len(),
+                self.cols
+            ));
+        }
+        (self.sum, self.count) = (sum, count);
+        Ok(())
+    }
+
+    /// After the proximal step: `before` is `W` before the Adam step, `w` after the
+    /// prox, `grad` the cost gradient of the step. A row that was zero before adds
+    /// `grad` to its sum and is set back to zero unless the mean exceeds `tau`; a row
+    /// that is nonzero after the step starts afresh (its sum begins when it next dies).
+    pub fn hold<R: Real>(&mut self, before: &[R], w: &mut [R], grad: &[R], tau: f64) {
+        let c = self.cols;
+        for (i, ((b, row), g)) in before
+            .chunks_exact(c)
+            .zip(w.chunks_exact_mut(c))
+            .zip(grad.chunks_exact(c))
+            .enumerate()
+        {
+            let sum = &mut self.sum[i * c..(i + 1) * c];
+            if b.iter().any(|v| *v != R::ZERO) {
+                sum.iter_mut().for_each(|s| *s = 0.0);
+                self.count[i] = 0;
+                continue;
+            }
+            sum.iter_mut().zip(g).for_each(|(s, g)| *s += g.to_f64());
+            self.count[i] += 1;
+            let n = self.count[i] as f64;
+            let mean = sum.iter().map(|s| (s / n).powi(2)).sum::<f64>().sqrt();
+            if mean <= tau {
+                row.iter_mut().for_each(|v| *v = R::ZERO);
+            } else if row.iter().any(|v| *v != R::ZERO) {
+                // Revived (both averages beyond the penalty's reach).
+                sum.iter_mut().for_each(|s| *s = 0.0);
+                self.count[i] = 0;
+            }
         }
     }
 }

@@ -250,6 +250,21 @@ fn train(
         learner.params.copy_from_slice(&c.params);
         let (m, v, steps) = p.adam;
         learner.adam.restore(m, v, steps);
+        match (&mut learner.dead_rows, p.dead_rows) {
+            (None, None) => {}
+            (Some(dead), Some((sum, count))) => {
+                dead.restore(sum, count).map_err(|message| Error::BadCheckpoint {
+                    path: path.to_owned(),
+                    message: format!("{message}; delete it, or run again with --retrain"),
+                })?
+            }
+            _ => {
+                return Err(Error::BadCheckpoint {
+                    path: path.to_owned(),
+                    message: "its dead-row sums do not match the scenario's penalty; delete it, or run again with --retrain".into(),
+                })
+            }
+        }
         rng = p.rng.restore();
         next = p.epoch;
         seconds_before = c.train_seconds;
@@ -274,6 +289,10 @@ fn train(
                 epoch,
                 adam: (m.to_vec(), v.to_vec(), steps),
                 rng: RngState::of(rng),
+                dead_rows: learner
+                    .dead_rows
+                    .as_ref()
+                    .map(|d| (d.state().0.to_vec(), d.state().1.to_vec())),
             }
             .save(path)?;
             Ok::<_, Error>(Some(path.clone()))
