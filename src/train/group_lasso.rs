@@ -154,6 +154,12 @@ impl DeadRows {
     /// that is nonzero after the step starts afresh (its sum begins when it next dies).
     pub fn hold<R: Real>(&mut self, before: &[R], w: &mut [R], grad: &[R], tau: f64) {
         let c = self.cols;
+        assert!(
+            before.len() == self.sum.len()
+                && w.len() == self.sum.len()
+                && grad.len() == self.sum.len(),
+            "one gradient sum per entry of W_m"
+        );
         for (i, ((b, row), g)) in before
             .chunks_exact(c)
             .zip(w.chunks_exact_mut(c))
