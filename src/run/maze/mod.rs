@@ -289,10 +289,10 @@ fn train(
                 epoch,
                 adam: (m.to_vec(), v.to_vec(), steps),
                 rng: RngState::of(rng),
-                dead_rows: learner
-                    .dead_rows
-                    .as_ref()
-                    .map(|d| (d.state().0.to_vec(), d.state().1.to_vec())),
+                dead_rows: learner.dead_rows.as_ref().map(|d| {
+                    let (sum, count) = d.state();
+                    (sum.to_vec(), count.to_vec())
+                }),
             }
             .save(path)?;
             Ok::<_, Error>(Some(path.clone()))
