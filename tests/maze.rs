@@ -428,7 +428,7 @@ fn checkpoint_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
 #[test]
 fn a_run_stopped_twice_at_random_epochs_resumes_bit_for_bit() {
     let dir = TempDir::new("resume");
-    stopped_twice_and_resumed(dir.path(), |_| {});
+    stopped_twice_and_resumed(dir.path(), |_| {}, StopAt::Clock);
 }
 
 /// The dead rows' gradient sums are part of the progress: without them a resumed run
@@ -436,11 +436,15 @@ fn a_run_stopped_twice_at_random_epochs_resumes_bit_for_bit() {
 #[test]
 fn a_run_with_the_averaged_proximal_step_resumes_bit_for_bit() {
     let dir = TempDir::new("resume-averaged");
-    let whole = stopped_twice_and_resumed(dir.path(), |s| {
-        s.train.methods = vec![amr::scenario::Method::Amr];
-        s.train.penalty = amr::train::group_lasso::Penalty::ProximalAdamAveraged;
-        s.train.lambda = 0.2;
-    });
+    let whole = stopped_twice_and_resumed(
+        dir.path(),
+        |s| {
+            s.train.methods = vec![amr::scenario::Method::Amr];
+            s.train.penalty = amr::train::group_lasso::Penalty::ProximalAdamAveraged;
+            s.train.lambda = 0.2;
+        },
+        StopAt::DeadRows,
+    );
     let dims = read_scalars(&whole.record.path, "curves/effective_dims", paths::EPOCH).unwrap();
     let (_, last) = dims.values().next().unwrap().last().copied().unwrap();
     assert!(
@@ -449,32 +453,82 @@ fn a_run_with_the_averaged_proximal_step_resumes_bit_for_bit() {
     );
 }
 
-/// Runs the small resumable maze whole, then stopped twice at epochs drawn from the
-/// clock and resumed, in `dir`, and checks that both give the same bytes; returns the
-/// whole run's scenario.
-fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario)) -> Scenario {
+/// When the test asks a stopped-and-resumed run to stop.
+#[derive(Clone, Copy, PartialEq)]
+enum StopAt {
+    /// After a delay drawn from the clock: the epoch it lands on is not chosen.
+    Clock,
+    /// Once a saved progress (every `checkpoint_every` epochs) holds a dead row with
+    /// gradient sums, later than the previous stop: the stop lands while rows are dead.
+    DeadRows,
+}
+
+/// The progress files under a checkpoints folder.
+fn progress_files(dir: &Path) -> Vec<std::path::PathBuf> {
+    let Ok(subs) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    subs.flat_map(|sub| std::fs::read_dir(sub.unwrap().path()).unwrap())
+        .map(|f| f.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "progress"))
+        .collect()
+}
+
+/// The epoch of a saved progress that holds a dead row with gradient sums.
+fn epoch_with_dead_rows(progress: &Path) -> Option<usize> {
+    let p = amr::train::checkpoint::Progress::load(progress).ok()?;
+    let (_, counts) = p.dead_rows?;
+    counts.iter().any(|&n| n > 0).then_some(p.epoch)
+}
+
+/// Runs the small resumable maze whole, then stopped twice (`at`) and resumed, in
+/// `dir`, and checks that both give the same bytes; returns the whole run's scenario.
+fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario), at: StopAt) -> Scenario {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
     let mut whole = resumable(dir, "whole");
     modify(&mut whole);
     let reference = run_scenario(&whole, &quiet()).unwrap();
     let mut parts = resumable(dir, "parts");
     modify(&mut parts);
-    // Stop after a delay drawn from the clock: the epoch it lands on is not chosen.
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .subsec_nanos() as u64;
     let mut stops = 0;
+    let mut last_stop = 0;
     for delay_ms in [150 + nanos % 400, 100 + (nanos / 7) % 300] {
         let stop = amr::train::StopFlag::manual();
         let options = RunOptions {
             stop: stop.clone(),
             ..quiet()
         };
-        let stopper = std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-            stop.request();
-        });
+        let finished = Arc::new(AtomicBool::new(false));
+        let stopper = {
+            let finished = finished.clone();
+            let checkpoints = parts.checkpoints.clone();
+            std::thread::spawn(move || match at {
+                StopAt::Clock => {
+                    std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+                    stop.request();
+                }
+                StopAt::DeadRows => {
+                    while !finished.load(Ordering::SeqCst) {
+                        let dead = progress_files(&checkpoints)
+                            .iter()
+                            .filter_map(|p| epoch_with_dead_rows(p))
+                            .any(|epoch| epoch > last_stop);
+                        if dead {
+                            stop.request();
+                            return;
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(2));
+                    }
+                }
+            })
+        };
         let r = run_scenario(&parts, &options);
+        finished.store(true, Ordering::SeqCst);
         stopper.join().unwrap();
         match r {
             Err(Error::Interrupted { saved, .. }) => {
@@ -483,6 +537,14 @@ fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario)) -> Scen
                     !saved.is_empty() && saved.iter().all(|l| l.contains("epoch")),
                     "{saved:?}"
                 );
+                if at == StopAt::DeadRows {
+                    let epochs: Vec<usize> = progress_files(&parts.checkpoints)
+                        .iter()
+                        .filter_map(|p| epoch_with_dead_rows(p))
+                        .collect();
+                    assert!(!epochs.is_empty(), "no dead row at the stop: {saved:?}");
+                    last_stop = epochs.into_iter().max().unwrap();
+                }
             }
             Ok(_) => break,
             Err(e) => panic!("{e}"),
