@@ -735,7 +735,10 @@ fn shipped_authors_policies_match_maze_authors_toml() {
     let shipped = shipped_seeds("maze-authors.toml");
     assert_eq!(
         shipped,
-        vec![(Method::Pg, vec![0, 1]), (Method::Amr, vec![0, 1, 2, 3, 4])],
+        vec![
+            (Method::Pg, vec![0, 1, 2]),
+            (Method::Amr, vec![0, 1, 2, 3, 4])
+        ],
         "seeds shipped for maze-authors.toml"
     );
 }
