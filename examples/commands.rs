@@ -38,14 +38,16 @@ fn run(scenario: &str, checkpoint: &str, greedy: bool) -> amr::Result<()> {
         s.evaluate.samples = 1;
     }
     let EnvConfig::Maze(cfg) = s.env.clone() else {
-        eprintln!("{scenario} is not a maze scenario");
-        return Ok(());
+        return Err(amr::Error::Usage(format!(
+            "{scenario} is not a maze scenario"
+        )));
     };
     let arch = amr::run::maze::architecture(&s, &cfg);
     let sets = MazeSets::new(&cfg);
     let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {
-        eprintln!("{scenario} has no `testing` suite");
-        return Ok(());
+        return Err(amr::Error::Usage(format!(
+            "{scenario} has no `testing` suite"
+        )));
     };
     let run = evaluate(
         &s,

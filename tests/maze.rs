@@ -474,11 +474,17 @@ fn progress_files(dir: &Path) -> Vec<std::path::PathBuf> {
         .collect()
 }
 
-/// The epoch of a saved progress that holds a dead row with gradient sums.
-fn epoch_with_dead_rows(progress: &Path) -> Option<usize> {
-    let p = amr::train::checkpoint::Progress::load(progress).ok()?;
-    let (_, counts) = p.dead_rows?;
-    counts.iter().any(|&n| n > 0).then_some(p.epoch)
+/// The epochs of the saved progresses under a checkpoints folder that hold a dead row
+/// with gradient sums (a file being replaced is skipped).
+fn dead_row_epochs(dir: &Path) -> Vec<usize> {
+    progress_files(dir)
+        .iter()
+        .filter_map(|f| {
+            let p = amr::train::checkpoint::Progress::load(f).ok()?;
+            let (_, counts) = p.dead_rows?;
+            counts.iter().any(|&n| n > 0).then_some(p.epoch)
+        })
+        .collect()
 }
 
 /// Runs the small resumable maze whole, then stopped twice (`at`) and resumed, in
@@ -514,11 +520,7 @@ fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario), at: Sto
                 }
                 StopAt::DeadRows => {
                     while !finished.load(Ordering::SeqCst) {
-                        let dead = progress_files(&checkpoints)
-                            .iter()
-                            .filter_map(|p| epoch_with_dead_rows(p))
-                            .any(|epoch| epoch > last_stop);
-                        if dead {
+                        if dead_row_epochs(&checkpoints).iter().any(|&e| e > last_stop) {
                             stop.request();
                             return;
                         }
@@ -538,10 +540,7 @@ fn stopped_twice_and_resumed(dir: &Path, modify: impl Fn(&mut Scenario), at: Sto
                     "{saved:?}"
                 );
                 if at == StopAt::DeadRows {
-                    let epochs: Vec<usize> = progress_files(&parts.checkpoints)
-                        .iter()
-                        .filter_map(|p| epoch_with_dead_rows(p))
-                        .collect();
+                    let epochs = dead_row_epochs(&parts.checkpoints);
                     assert!(!epochs.is_empty(), "no dead row at the stop: {saved:?}");
                     last_stop = epochs.into_iter().max().unwrap();
                 }
