@@ -716,28 +716,12 @@ fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
         .collect()
 }
 
-/// Every job of `maze.toml` ships, so its evaluation-only scenarios never train.
+/// Every job of `maze.toml` and `maze-authors.toml` ships, so running them from a clone never trains.
 #[test]
-fn shipped_paper_policies_load_and_match_maze_toml() {
-    for (m, seeds) in shipped_seeds("maze.toml") {
-        assert_eq!(
-            seeds,
-            vec![0, 1, 2, 3, 4],
-            "{m:?} seeds shipped for maze.toml"
-        );
+fn shipped_paper_policies_load_and_match_their_scenarios() {
+    for file in ["maze.toml", "maze-authors.toml"] {
+        for (m, seeds) in shipped_seeds(file) {
+            assert_eq!(seeds, vec![0, 1, 2, 3, 4], "{m:?} seeds shipped for {file}");
+        }
     }
-}
-
-/// The authors'-setup policies the README's table cites ship with `maze-authors.toml`.
-#[test]
-fn shipped_authors_policies_match_maze_authors_toml() {
-    let shipped = shipped_seeds("maze-authors.toml");
-    assert_eq!(
-        shipped,
-        vec![
-            (Method::Pg, vec![0, 1, 2]),
-            (Method::Amr, vec![0, 1, 2, 3, 4])
-        ],
-        "seeds shipped for maze-authors.toml"
-    );
 }
