@@ -720,7 +720,10 @@ fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
 #[test]
 fn shipped_paper_policies_load_and_match_their_scenarios() {
     for file in ["maze.toml", "maze-authors.toml"] {
-        for (m, seeds) in shipped_seeds(file) {
+        let shipped = shipped_seeds(file);
+        let methods: Vec<Method> = shipped.iter().map(|(m, _)| *m).collect();
+        assert_eq!(methods, vec![Method::Pg, Method::Amr], "methods of {file}");
+        for (m, seeds) in shipped {
             assert_eq!(seeds, vec![0, 1, 2, 3, 4], "{m:?} seeds shipped for {file}");
         }
     }
