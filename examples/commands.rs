@@ -5,7 +5,7 @@
 //! (`greedy`: the mean command once per maze instead of the scenario's evaluation).
 
 use amr::env::maze::MazeSets;
-use amr::run::maze::evaluate::evaluate;
+use amr::kinds::maze::evaluate::evaluate;
 use amr::scenario::{EnvConfig, EvalActions};
 use amr::train::checkpoint::Checkpoint;
 use std::path::Path;
@@ -42,7 +42,7 @@ fn run(scenario: &str, checkpoint: &str, greedy: bool) -> amr::Result<()> {
             "{scenario} is not a maze scenario"
         )));
     };
-    let arch = amr::run::maze::architecture(&s, &cfg);
+    let arch = amr::kinds::maze::architecture(&s, &cfg);
     let sets = MazeSets::new(&cfg);
     let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {
         return Err(amr::Error::Usage(format!(

@@ -92,7 +92,8 @@ impl fmt::Display for Error {
                 saved,
                 resume,
             } => {
-                let name = crate::train::stop::name(*signal);
+                // SIGTERM is 15; anything else that stops a run is reported as SIGINT.
+                let name = if *signal == 15 { "SIGTERM" } else { "SIGINT" };
                 write!(f, "interrupted by {name}")?;
                 if saved.is_empty() {
                     write!(f, "; nothing to resume from (no job had saved progress)")?;

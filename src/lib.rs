@@ -4,13 +4,16 @@
 //! policy with a group-LASSO penalty on the incoming weights of the memory layer, so
 //! that whole memory dimensions die out.
 //!
-//! Data flows `scenario -> run -> {env, policy, train} -> analysis -> report + record`:
-//! [`scenario`] parses a TOML file into a typed [`scenario::Scenario`]; [`run`] makes
-//! one deterministic job per (method, seed) and holds one folder per scenario kind
-//! ([`run::grid`], [`run::maze`]: driver, job outcome, report, recording);
-//! [`train::fit`] runs Algorithm 1 ([`train::amr_pg`]) on an [`env::Env`] batch with a
-//! [`policy`] network; [`analysis`] reads saliency, Moore machines and path classes
-//! off the result; [`record`] writes the `.rrd` (it is the only module that knows rerun).
+//! Data flows `scenario -> kinds -> {env, policy, train} -> analysis -> report + record`:
+//! [`scenario`] parses a TOML file into a typed [`scenario::Scenario`];
+//! [`kinds::run_scenario`] hands it to its [`kinds::Kind`] (one folder per kind,
+//! [`kinds::grid`], [`kinds::maze`]: driver, job outcome, report, recording), which
+//! makes one deterministic job per (method, seed) with [`run`]'s machinery and trains
+//! each through the one job driver [`train::job`] (seeded generator, named curves,
+//! checkpoints, resume); [`train::fit`] runs Algorithm 1 ([`train::amr_pg`]) on an
+//! [`env::Env`] batch with a [`policy`] network; [`analysis`] reads saliency, Moore
+//! machines and path classes off the result; [`record`] writes the `.rrd` (it is the
+//! only module that knows rerun); [`results`] reads per-seed results back.
 //!
 //! | paper | code |
 //! |---|---|
@@ -22,7 +25,7 @@
 //! | `\|\|W_m\|\|_{2,1}` (times `sqrt(g)`) | [`train::group_lasso`] |
 //! | Algorithm 1 | [`train::amr_pg`] ([`train::Learner::epoch`], looped by [`train::fit`]) |
 //! | lambda | `train.lambda`, [`train::LearnerConfig::lambda`] |
-//! | memory saliency, 100x rule | [`analysis::saliency`] |
+//! | memory saliency, 100x rule | [`policy::saliency`] |
 //! | Moore machine from argmax | [`analysis::moore`] |
 
 pub mod analysis;
@@ -31,9 +34,13 @@ pub mod cli;
 pub mod env;
 pub mod error;
 pub mod fastmath;
+pub mod kinds;
 pub mod linalg;
+pub mod memory_search;
+pub mod method;
 pub mod policy;
 pub mod record;
+pub mod results;
 pub mod run;
 pub mod scenario;
 pub mod sweep;

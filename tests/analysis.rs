@@ -207,7 +207,8 @@ fn pruning_zero_rows(arch: amr::policy::Architecture, steps: usize) {
 
 #[test]
 fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite() {
-    use amr::run::{run_scenario, RunOptions};
+    use amr::kinds::run_scenario;
+    use amr::run::RunOptions;
     use amr::scenario::{self, Method};
     use amr::train::group_lasso::Penalty;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
@@ -226,7 +227,7 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();
-    let rows = amr::record::results::read(&s.record.path).unwrap();
+    let rows = amr::results::read(&s.record.path).unwrap();
     assert_eq!(rows.len(), s.suites.len());
     for r in rows {
         let m = |k: &str| r.metrics[k];
@@ -252,11 +253,11 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     }
     // `keep = "nonzero"` keeps every row that is not exactly zero: at least the salient
     // ones, and the pruned policy acts as the full one (evaluated from the checkpoint).
-    let salient = amr::record::results::read(&s.record.path).unwrap();
+    let salient = amr::results::read(&s.record.path).unwrap();
     s.prune.keep = amr::scenario::PruneKeep::Nonzero;
     s.record.path = dir.path().join("nonzero.rrd");
     run_scenario(&s, &options).unwrap();
-    let rows = amr::record::results::read(&s.record.path).unwrap();
+    let rows = amr::results::read(&s.record.path).unwrap();
     for (r, before) in rows.iter().zip(&salient) {
         let m = |k: &str| r.metrics[k];
         assert!(m("pruned_memory_dim") >= before.metrics["pruned_memory_dim"]);
@@ -275,7 +276,8 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
 /// a second run loads it instead of fine-tuning again.
 #[test]
 fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
-    use amr::run::{run_scenario, RunOptions};
+    use amr::kinds::run_scenario;
+    use amr::run::RunOptions;
     use amr::scenario::{self, Method};
     use amr::train::checkpoint::Checkpoint;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
@@ -325,7 +327,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
     let curve = got.get("/curves/cost/amr-tuned/seed_00");
     assert!(curve.is_some_and(|t| t.contains("epoch")), "{curve:?}");
 
-    let first = amr::record::results::read(&s.record.path).unwrap();
+    let first = amr::results::read(&s.record.path).unwrap();
     for r in &first {
         for k in ["tuned_cost", "tuned_success", "pruned_cost"] {
             assert!(r.metrics.contains_key(k), "{}: no {k}", r.suite);
@@ -337,7 +339,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
     let reloaded = run_scenario(&s, &options).unwrap();
     // A reloaded job's training time is its checkpoint's, not this run's.
     assert_eq!(reloaded.train_seconds, trained);
-    let again = amr::record::results::read(&s.record.path).unwrap();
+    let again = amr::results::read(&s.record.path).unwrap();
     assert_eq!(first.len(), again.len());
     for (a, b) in first.iter().zip(&again) {
         assert_eq!(a.metrics, b.metrics, "{}", a.suite);
@@ -352,7 +354,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
 /// file does not have is refused with the names it has.
 #[test]
 fn results_can_be_narrowed_to_some_metrics_and_suites() {
-    use amr::record::results::{read_csv, render, select, Format};
+    use amr::results::{read_csv, render, select, Format};
     let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("results/maze-paper-amr-seeds-0-4.csv");
     let rows = read_csv(&csv).unwrap();
@@ -380,13 +382,41 @@ fn results_can_be_narrowed_to_some_metrics_and_suites() {
     assert!(e.contains("`tesing`") && e.contains("testing"), "{e}");
 }
 
+/// A sweep's CSV whose cell names hold commas (`command_limits=[-20.0,20.0],...`),
+/// printed again by `amr results --format csv`: every line has as many fields as the
+/// header, the cell is its own column, and the text reads back as the same rows.
+#[test]
+fn results_csv_of_a_sweep_reads_back_as_the_same_rows() {
+    use amr::results::{csv, read_csv, render, Format};
+    let shipped =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/maze-authors-factorial.csv");
+    let rows = read_csv(&shipped).unwrap();
+    assert!(
+        rows.iter().any(|r| r.cell.contains(',')),
+        "the test needs commas in cells"
+    );
+    let text = render(&rows, Format::Csv);
+    let header = csv::split(text.lines().next().unwrap());
+    assert_eq!(&header[..4], ["cell", "method", "seed", "suite"]);
+    for line in text.lines() {
+        assert_eq!(csv::split(line).len(), header.len(), "{line}");
+    }
+    let dir = crate::common::TempDir::new("results-csv-roundtrip");
+    let again = dir.path().join("again.csv");
+    std::fs::write(&again, &text).unwrap();
+    assert_eq!(read_csv(&again).unwrap(), rows);
+    let plain = csv::line(["plain", "a,b", "say \"hi\"", "", "x\ny"]);
+    assert_eq!(plain, "plain,\"a,b\",\"say \"\"hi\"\"\",,\"x\ny\"\n");
+}
+
 /// `amr results --means`: one line per method and suite, each metric's mean ± std over
 /// the seeds, computed here by hand from two rows.
 #[test]
 fn results_means_give_one_line_per_method_and_suite() {
-    use amr::record::results::{render_means, ResultRow};
-    let row = |method: &str, seed, cost: f64, dims: f64| ResultRow {
-        method: method.into(),
+    use amr::results::{render_means, ResultRow};
+    let row = |label: &str, seed, cost: f64, dims: f64| ResultRow {
+        cell: label.split_once('@').map_or("", |(_, c)| c).into(),
+        method: label.split('@').next().unwrap().into(),
         seed,
         suite: "testing".into(),
         metrics: [

@@ -726,3 +726,96 @@ fn a_finished_episode_cannot_continue() {
     forward_step(&arch, &mut tape, &obs, &[true, false]);
     forward_step(&arch, &mut tape, &obs, &[true, true]);
 }
+
+/// `L = sum_t sum_n <c_tn, head_tn>` of one batch replayed from `obs`, the rows of
+/// rollout `n` live while `t < ends[n]` (finished rows have `c = 0`, as a learner's
+/// head gradient has), on a tape that skips finished rows or computes them.
+fn replayed_loss(
+    arch: &Architecture,
+    params: &[f64],
+    obs: &[f64],
+    c: &[f64],
+    ends: &[usize],
+    horizon: usize,
+    skip: bool,
+) -> (f64, Tape<f64>) {
+    let b = ends.len();
+    let mut tape = Tape::new(arch, b, horizon);
+    tape.set_skip_finished(arch, skip);
+    tape.reset(arch, params, &vec![0.1; b * arch.memory_dim]);
+    let (nobs, hd) = (arch.obs_dim, arch.head_dim());
+    let mut loss = 0.0;
+    for t in 0..horizon {
+        let live: Vec<bool> = ends.iter().map(|&e| t < e).collect();
+        let head = forward_step(
+            arch,
+            &mut tape,
+            &obs[t * b * nobs..(t + 1) * b * nobs],
+            &live,
+        );
+        let ct = &c[t * b * hd..(t + 1) * b * hd];
+        loss += head.iter().zip(ct).map(|(h, c)| h * c).sum::<f64>();
+    }
+    (loss, tape)
+}
+
+/// BPTT's gradient with respect to every step's observation, `dL/dy_t`, against
+/// finite differences over several steps: an ELU/tanh cell (the maze's shape) and the
+/// grid's softmax memory with one matrix per step, each on a full tape and on one that
+/// skips finished episodes (some end early), with the exact gradient through the chain.
+#[test]
+fn bptt_gives_the_gradient_with_respect_to_every_observation() {
+    use amr::policy::{backward, observation_gradient, Workspace};
+    let archs = [
+        maze_like_arch(),
+        amr::policy::paper::grid_network_over(4, 5, 2.0, 3, 3),
+    ];
+    let (b, horizon) = (4, 5);
+    let ends = [5, 3, 1, 4];
+    for arch in archs {
+        for skip in [false, true] {
+            let mut rng = StdRng::seed_from_u64(17);
+            let params = arch.init_params::<f64>(&mut rng);
+            let (nobs, hd) = (arch.obs_dim, arch.head_dim());
+            let obs: Vec<f64> = (0..horizon * b * nobs)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let mut c: Vec<f64> = (0..horizon * b * hd)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            for t in 0..horizon {
+                for (n, &e) in ends.iter().enumerate() {
+                    if t >= e {
+                        c[(t * b + n) * hd..(t * b + n + 1) * hd].fill(0.0);
+                    }
+                }
+            }
+            let (_, tape) = replayed_loss(&arch, &params, &obs, &c, &ends, horizon, skip);
+            let mut ws = Workspace::new(&arch, b, horizon);
+            let mut grad = vec![0.0; arch.num_params];
+            backward(&arch, &tape, &c, Gradient::FullBptt, &mut ws, &mut grad);
+            let mut dy = vec![0.0; horizon * b * nobs];
+            observation_gradient(&arch, &tape, &ws, &mut dy);
+            let name = format!(
+                "dL/dy_t, {} layers, skip finished {skip}",
+                arch.layers.len()
+            );
+            check_gradient(
+                &name,
+                &obs,
+                &dy,
+                |o| replayed_loss(&arch, &params, o, &c, &ends, horizon, skip).0,
+                1e-5,
+            );
+            // Finished rows get exactly zero.
+            for t in 0..horizon {
+                for (n, &e) in ends.iter().enumerate() {
+                    if t >= e {
+                        let row = &dy[(t * b + n) * nobs..(t * b + n + 1) * nobs];
+                        assert!(row.iter().all(|&v| v == 0.0), "{name}: t {t} row {n}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -2,8 +2,9 @@
 //! paper's result read back from the recording with rerun's own reader.
 
 use crate::common::TempDir;
+use amr::kinds::run_scenario;
 use amr::record::{paths, reader::read_scalars};
-use amr::run::{run_scenario, RunOptions};
+use amr::run::RunOptions;
 use amr::scenario::{self, Scenario, Seeds};
 use std::path::Path;
 
@@ -149,17 +150,24 @@ fn grid_amr_pg_finds_the_two_state_machine_more_often_than_pg() {
 
 #[test]
 fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
-    use amr::run::memory_search::search;
-    let mut s = load("scenarios/grid.toml");
-    s.train.epochs = 30;
-    s.seeds = amr::scenario::Seeds { start: 0, count: 3 };
+    use amr::memory_search::{search, Sizes};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml");
+    let overrides = scenario::Overrides::new()
+        .set("train.epochs", 30)
+        .set("seeds", 3);
+    let s = scenario::load_with(&path, &overrides).unwrap();
     let dir = crate::common::TempDir::new("memsearch");
     let options = amr::run::RunOptions {
         quiet: true,
         silent: true,
         ..Default::default()
     };
-    let found = search(&s, 0.05, dir.path(), &options, |_| {}).unwrap();
+    let sizes = Sizes {
+        path: &path,
+        overrides: &overrides,
+        out: dir.path(),
+    };
+    let found = search(&s, &sizes, 0.05, &options, |_| {}).unwrap();
     let p = &found.probes;
     assert_eq!(p[0].memory_dim, 10, "the full size first");
     let limit = p[0].cost * 1.05;
@@ -176,7 +184,7 @@ fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
     }
     assert!(found.amr.1 >= 1.0 && found.amr.2 > 0.0);
     // The CSV: a header, a row per PG size in the order tried, then AMR-PG.
-    let csv = amr::run::memory_search::render_csv(&s, 0.05, &found);
+    let csv = amr::memory_search::render_csv(&s, 0.05, &found);
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), p.len() + 2);
     for (row, q) in rows[1..].iter().zip(p) {
@@ -184,4 +192,66 @@ fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
         assert!(row.starts_with(&expected), "{row}");
     }
     assert!(rows[rows.len() - 1].starts_with("amr,10,"));
+}
+
+/// Through the one job driver the grid gains what the maze had: with
+/// `train.save_checkpoints` its jobs save their progress, a run stopped after every
+/// epoch resumes each time where it stopped, and the finished policies are the same
+/// bytes as those of a run never stopped (the training seconds aside); a second run
+/// loads them and prints the same results.
+#[test]
+fn a_grid_run_with_checkpoints_resumes_bit_for_bit_and_reloads() {
+    use amr::train::StopFlag;
+    let dir = TempDir::new("grid-resume");
+    let setup = |name: &str| {
+        let mut s = load("scenarios/grid.toml");
+        s.seeds = Seeds { start: 4, count: 1 };
+        s.train.epochs = 12;
+        s.train.save_checkpoints = true;
+        s.train.checkpoint_every = 5;
+        s.checkpoints = dir.path().join(name);
+        s.record.path = dir.path().join(format!("{name}.rrd"));
+        s
+    };
+    let whole = setup("whole");
+    let reference = run_scenario(&whole, &quiet(1)).unwrap();
+    let parts = setup("parts");
+    let mut stops = 0;
+    let last = loop {
+        // A stop asked for before the run: each job that runs stops after one epoch.
+        let stop = StopFlag::manual();
+        stop.request();
+        let options = RunOptions { stop, ..quiet(1) };
+        match run_scenario(&parts, &options) {
+            Err(amr::Error::Interrupted { saved, .. }) => {
+                assert_eq!(saved.len(), 1, "one job ran and saved: {saved:?}");
+                stops += 1;
+                assert!(stops < 100, "the run never finished");
+            }
+            Ok(summary) => break summary,
+            Err(e) => panic!("{e}"),
+        }
+    };
+    assert!(
+        stops >= 2 * 11,
+        "every epoch of both jobs stopped once: {stops}"
+    );
+    assert_eq!(last.results, reference.results);
+    let bytes = |name: &str| {
+        let mut out = Vec::new();
+        for m in ["pg", "amr"] {
+            let folder = std::fs::read_dir(dir.path().join(name))
+                .unwrap()
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .find(|p| p.join(format!("{m}-seed4.ckpt")).exists())
+                .unwrap_or_else(|| panic!("{name}: no {m} checkpoint"));
+            let b = std::fs::read(folder.join(format!("{m}-seed4.ckpt"))).unwrap();
+            out.push(b[..b.len() - 8].to_vec());
+        }
+        out
+    };
+    assert_eq!(bytes("parts"), bytes("whole"));
+    // Loaded, not trained: the same results again.
+    let again = run_scenario(&whole, &quiet(1)).unwrap();
+    assert_eq!(again.results, reference.results);
 }

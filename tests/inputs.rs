@@ -216,6 +216,16 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
     let (code, err) = amr(&["run", "good.toml", "--out", "r.txt"], d);
     assert_eq!(code, 2);
     assert_mentions(&err, &["--out", ".rrd"]);
+    // A zero count is refused by every command that takes one, never read as 1.
+    for (args, flag) in [
+        (&["run", "good.toml", "--epochs", "0"][..], "--epochs"),
+        (&["memory-search", "good.toml", "--epochs", "0"], "--epochs"),
+        (&["bench", "--reps", "0", "--no-torch"], "--reps"),
+    ] {
+        let (code, err) = amr(args, d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_mentions(&err, &[flag, "at least 1"]);
+    }
 
     // An output that is a directory fails before any training, naming the flag.
     std::fs::create_dir(d.join("taken.rrd")).unwrap();
@@ -255,6 +265,45 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
         "recordings left behind: {leftovers:?}"
     );
     assert!(!d.join("recordings").exists());
+}
+
+/// Command-line settings are merged into the file before it is validated, so the
+/// defaults derived from them follow: the maze's hidden widths come from
+/// `policy.memory_dim` whether the file or a flag (or the memory search) sets it.
+#[test]
+fn overrides_are_merged_before_validation_so_derived_defaults_follow() {
+    // maze.toml without its explicit hidden widths, so they are derived.
+    let dir = TempDir::new("overrides");
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
+    let text: String = std::fs::read_to_string(shipped)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("hidden"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let maze = dir.path().join("derived.toml");
+    std::fs::write(&maze, text).unwrap();
+    let plain = scenario::load(&maze).unwrap();
+    let obs = plain.policy.hidden[0] - plain.policy.memory_dim;
+    assert_eq!(plain.policy.hidden, vec![obs + 300, obs + 300]);
+    let o = scenario::Overrides::new()
+        .set("policy.memory_dim", 7)
+        .set("train.epochs", 12)
+        .set("seeds", 2)
+        .set("first_seed", 3);
+    let s = scenario::load_with(&maze, &o).unwrap();
+    assert_eq!(s.policy.memory_dim, 7);
+    assert_eq!(s.policy.hidden, vec![obs + 7, obs + 7]);
+    assert_eq!(s.train.epochs, 12);
+    assert_eq!(s.seeds.iter().collect::<Vec<_>>(), [3, 4]);
+    // Everything else is the file's.
+    assert_eq!(s.train.rollouts, plain.train.rollouts);
+    assert_eq!(s.suites, plain.suites);
+    // An override is validated like the file: a bad value names the key.
+    let e = scenario::load_with(&maze, &scenario::Overrides::new().set("train.epochs", 0))
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&e, &["derived.toml", "train.epochs", ">= 1"]);
 }
 
 #[test]

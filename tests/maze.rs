@@ -8,9 +8,10 @@ use amr::env::physics::{BoxSpec, World};
 use amr::env::robot::{DiffDrive, Pose};
 use amr::env::sensor::RaySensor;
 use amr::env::Env;
+use amr::kinds::run_scenario;
 use amr::policy::Gradient;
 use amr::record::{paths, reader::read_scalars};
-use amr::run::{run_scenario, RunOptions};
+use amr::run::RunOptions;
 use amr::scenario::{self, EnvConfig, MazeConfig, Method, Scenario, Seeds};
 use amr::train::checkpoint::Checkpoint;
 use amr::Error;
@@ -410,17 +411,12 @@ fn resumable(dir: &Path, checkpoints: &str) -> Scenario {
 /// training seconds, the one value that depends on the clock).
 fn checkpoint_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
     let mut out = std::collections::BTreeMap::new();
-    for sub in std::fs::read_dir(dir).unwrap() {
-        for f in std::fs::read_dir(sub.unwrap().path()).unwrap() {
-            let p = f.unwrap().path();
-            if p.extension().is_some_and(|e| e == "ckpt") {
-                let b = std::fs::read(&p).unwrap();
-                out.insert(
-                    p.file_name().unwrap().to_string_lossy().into_owned(),
-                    b[..b.len() - 8].to_vec(),
-                );
-            }
-        }
+    for p in files_under(dir, "ckpt") {
+        let b = std::fs::read(&p).unwrap();
+        out.insert(
+            p.file_name().unwrap().to_string_lossy().into_owned(),
+            b[..b.len() - 8].to_vec(),
+        );
     }
     out
 }
@@ -465,12 +461,24 @@ enum StopAt {
 
 /// The progress files under a checkpoints folder.
 fn progress_files(dir: &Path) -> Vec<std::path::PathBuf> {
-    let Ok(subs) = std::fs::read_dir(dir) else {
-        return Vec::new();
+    files_under(dir, "progress")
+}
+
+/// The files ending in `.ext` one folder below a checkpoints folder. A run may be
+/// writing there while this looks (the start-up write probe `.amr-write-probe-PID`,
+/// progress files renamed into place), so an entry that is not a folder, or is gone by
+/// the time it is read, is skipped rather than unwrapped.
+fn files_under(dir: &Path, ext: &str) -> Vec<std::path::PathBuf> {
+    let entries = |d: &Path| {
+        std::fs::read_dir(d)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.ok().map(|e| e.path()))
     };
-    subs.flat_map(|sub| std::fs::read_dir(sub.unwrap().path()).unwrap())
-        .map(|f| f.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "progress"))
+    entries(dir)
+        .filter(|sub| sub.is_dir())
+        .flat_map(|sub| entries(&sub).collect::<Vec<_>>())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
         .collect()
 }
 
@@ -678,7 +686,7 @@ fn shipped_in(
         panic!("{file} is a maze")
     };
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(&s.checkpoints);
-    let arch = amr::run::maze::architecture(&s, &cfg);
+    let arch = amr::kinds::maze::architecture(&s, &cfg);
     (s, cfg, dir, arch)
 }
 
@@ -687,7 +695,7 @@ fn shipped_in(
 /// configuration key (so its run evaluates it instead of training it again), its
 /// method and seed, the parameter count of its network and a full training curve.
 fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
-    use amr::run::maze::training_key;
+    use amr::kinds::maze::training_key;
     use amr::train::checkpoint;
     let (s, cfg, dir, arch) = shipped_in(file);
     s.train

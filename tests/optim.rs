@@ -80,7 +80,8 @@ fn the_scaled_group_soft_threshold_solves_its_problem() {
 
 #[test]
 fn proximal_penalty_gives_exact_zero_rows_that_stay_counted_the_same() {
-    use amr::run::{run_scenario, RunOptions};
+    use amr::kinds::run_scenario;
+    use amr::run::RunOptions;
     use amr::scenario;
     use amr::train::group_lasso::Penalty;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/grid.toml");

@@ -3,8 +3,9 @@
 //! entity README's recording layout promises, on the timeline it promises.
 
 use crate::common::TempDir;
+use amr::kinds::run_scenario;
 use amr::record::reader::entities;
-use amr::run::{run_scenario, RunOptions};
+use amr::run::RunOptions;
 use amr::scenario::{self, EnvConfig, Scenario, Seeds};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};

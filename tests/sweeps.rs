@@ -2,8 +2,9 @@
 //! table equal, value by value, to running each cell's scenario on its own.
 
 use crate::common::TempDir;
-use amr::record::results;
-use amr::run::{run_scenario, RunOptions};
+use amr::kinds::run_scenario;
+use amr::results;
+use amr::run::RunOptions;
 use amr::scenario::Seeds;
 use amr::sweep::{self, cell_name, product};
 use std::path::Path;

@@ -6,9 +6,10 @@ pub mod greedy;
 pub mod moore;
 pub mod paths;
 pub mod prune;
-pub mod saliency;
 pub mod stats;
 
 pub use greedy::{greedy_episode, machine_fidelity, GreedyEpisode};
 pub use moore::{MinimalMachine, MooreMachine, Node, TraceStep};
-pub use saliency::{effective_dimension, kept_dimensions, saliency};
+// Saliency is a property of the network's memory layer (the job driver measures it
+// every epoch); it is read here too, with the rest of the analysis.
+pub use crate::policy::saliency::{effective_dimension, kept_dimensions, saliency};

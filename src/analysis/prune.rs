@@ -54,7 +54,7 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         arch.memory_steps(),
     );
     let mut out = vec![0.0f32; small.num_params];
-    let head = arch.layers.len() - 1;
+    let head = arch.head_layer();
     for (li, (old, new)) in arch.layers.iter().zip(&small.layers).enumerate() {
         let rows: Vec<usize> = if li == mem {
             kept.to_vec()

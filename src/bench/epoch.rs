@@ -85,7 +85,7 @@ pub(super) fn time_epochs(
         arch.clone(),
         params,
         maze_head(cfg.robot.mean_scale),
-        crate::run::learner_config(&s.train, crate::scenario::Method::Amr),
+        crate::train::job::learner_config(&s.train, crate::scenario::Method::Amr),
         vec![0.0; arch.memory_dim],
         batch,
         horizon,

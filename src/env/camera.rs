@@ -18,8 +18,8 @@
 //! - the row looks slightly down, so beyond some planar depth it sees the ground.
 
 use super::physics::World;
+use super::rays::RayReading;
 use super::robot::Pose;
-use super::sensor::RayReading;
 use crate::scenario::{CameraConfig, PixelSample, SensorConfig};
 
 /// One camera row: a column per ray, with the renderer's depth and shading.

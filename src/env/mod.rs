@@ -8,6 +8,7 @@ pub mod camera;
 pub mod grid;
 pub mod maze;
 pub mod physics;
+pub mod rays;
 pub mod robot;
 pub mod sensor;
 

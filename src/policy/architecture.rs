@@ -58,6 +58,30 @@ impl Layer {
     }
 }
 
+/// What turns the raw observation into the cell's `y_t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoder {
+    /// `y_t` is the observation itself (the grid's one-hot cell, the maze's rays).
+    Identity,
+}
+
+/// The network's stages, named, as indices into [`Architecture::layers`]: the
+/// encoder in front, then the recurrent cell (hidden layers and the memory layer,
+/// whose incoming rows the group-LASSO penalises), then the head. Everything that
+/// means "the memory layer" or "the head" (the penalty, saliency, pruning, BPTT's
+/// carry) goes through these, never through a layer's position.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stages {
+    /// The encoder in front of the cell.
+    pub encoder: Encoder,
+    /// The cell's layers: `[y_t; m_{t-1}]` goes into the first, the last is the memory.
+    pub cell: std::ops::Range<usize>,
+    /// The memory layer `W_m` (no bias): its output is `m_t`.
+    pub memory: usize,
+    /// The head layer: its output parameterises the action distribution.
+    pub head: usize,
+}
+
 /// What a network looks like, independent of its parameter values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Architecture {
@@ -65,8 +89,10 @@ pub struct Architecture {
     pub obs_dim: usize,
     /// Width of the memory `m_t` (the paper's D).
     pub memory_dim: usize,
-    /// Cell layers (hidden layers, then the memory layer), then the head layer.
+    /// Every dense layer, in the order the forward pass runs them.
     pub layers: Vec<Layer>,
+    /// Which layers are which stage.
+    pub stages: Stages,
     /// Total number of parameters.
     pub num_params: usize,
 }
@@ -123,9 +149,16 @@ impl Architecture {
         }
         push(width, memory_dim, memory_activation, false, memory_steps);
         push(memory_dim, head_dim, Activation::Identity, true, 1);
+        let head = layers.len() - 1;
         Architecture {
             obs_dim,
             memory_dim,
+            stages: Stages {
+                encoder: Encoder::Identity,
+                cell: 0..head,
+                memory: head - 1,
+                head,
+            },
             layers,
             num_params: offset,
         }
@@ -133,12 +166,22 @@ impl Architecture {
 
     /// Index of the memory layer (the one whose weights are `W_m`).
     pub fn memory_layer(&self) -> usize {
-        self.layers.len() - 2
+        self.stages.memory
+    }
+
+    /// Index of the head layer.
+    pub fn head_layer(&self) -> usize {
+        self.stages.head
+    }
+
+    /// The cell's layers (hidden layers, then the memory layer).
+    pub fn cell(&self) -> &[Layer] {
+        &self.layers[self.stages.cell.clone()]
     }
 
     /// The head layer.
     pub fn head(&self) -> &Layer {
-        self.layers.last().expect("an architecture has a head")
+        &self.layers[self.stages.head]
     }
 
     /// Width of the head's output (the distribution parameters).

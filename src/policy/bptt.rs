@@ -26,7 +26,7 @@ pub struct Workspace<R> {
 impl<R: Real> Workspace<R> {
     /// Buffers for `batch` rollouts of up to `horizon` steps.
     pub fn new(arch: &Architecture, batch: usize, horizon: usize) -> Self {
-        let cell = &arch.layers[..arch.layers.len() - 1];
+        let cell = arch.cell();
         let width =
             arch.head_dim() + arch.memory_dim + cell.iter().map(|l| l.outputs).sum::<usize>();
         Workspace {
@@ -154,6 +154,37 @@ pub fn backward<R: Real>(
     weight_gradients(arch, tape, head_grad, ws, grad);
 }
 
+/// `dL/dy_t` of the last [`backward`], for every recorded step and rollout (`steps x
+/// batch x obs_dim`, written to `out`): `dY_t = dZ_0,t W_0,t[:, :obs_dim]`, from the
+/// first layer's pre-activation gradients that [`backward`] keeps. It is what trains an
+/// encoder in front of the cell and what an input saliency map is made of. Computed
+/// apart from the time loop, so that a training step that does not ask for it does
+/// not pay for it; with [`Gradient::OneStep`] it is the gradient of that truncation.
+/// Rows of finished episodes on a skipping tape get zero, as their `dZ` is zero.
+pub fn observation_gradient<R: Real>(
+    arch: &Architecture,
+    tape: &Tape<R>,
+    ws: &Workspace<R>,
+    out: &mut [R],
+) {
+    let (b, nobs) = (tape.batch, arch.obs_dim);
+    let first = &arch.layers[0];
+    let rows = b * first.outputs;
+    assert_eq!(
+        out.len(),
+        tape.steps * b * nobs,
+        "observation gradient buffer has the wrong size"
+    );
+    let w = &tape.weights.params[first.weight_offset..first.weight_offset + first.weight_len()];
+    let w = Mat::new(w, first.outputs, first.inputs * first.steps);
+    for t in 0..tape.steps {
+        let at = first.step_index(t) * first.inputs;
+        let dz = Mat::new(&ws.dz[0][t * rows..(t + 1) * rows], b, first.outputs);
+        let dy = &mut out[t * b * nobs..(t + 1) * b * nobs];
+        gemm(dz, w.columns(at..at + nobs), R::ZERO, dy);
+    }
+}
+
 /// Step `t` of BPTT for a block of rows: from the head gradient and the carry to every
 /// cell layer's `dz`, and the new carry `dL/dm_{t-1}`. Row `j` of the block is row
 /// `rows[j]` of the shard, whose cached output of layer `l` is `out(l, rows[j])`.
@@ -170,14 +201,14 @@ fn backward_chain<'o, R: Real>(
     gradient: Gradient,
 ) {
     let n = carry.len() / arch.memory_dim;
-    let nl = arch.layers.len();
-    let head = arch.head();
+    // The head sits on the memory, the cell's last layer.
+    let (hl, ml) = (arch.head_layer(), arch.memory_layer());
     gemm_packed(
-        Mat::new(head_grad, n, head.outputs),
-        w.backward_at(arch, nl - 1, t),
-        dz[nl - 2],
+        Mat::new(head_grad, n, arch.head().outputs),
+        w.backward_at(arch, hl, t),
+        dz[ml],
     );
-    for li in (0..nl - 1).rev() {
+    for li in arch.stages.cell.clone().rev() {
         let layer = &arch.layers[li];
         let (lower, upper) = dz.split_at_mut(li);
         let d = &mut *upper[0];
@@ -217,7 +248,7 @@ fn backward_live_rows<'o, R: Real>(
 ) {
     let n = live_rows(live).count();
     let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
-    let cell = &arch.layers[..arch.layers.len() - 1];
+    let cell = arch.cell();
     let (hg_p, rest) = pack.split_at_mut(n * hd);
     let (carry_p, rest) = rest.split_at_mut(n * nmem);
     let mut dz_p = split_consecutive(rest, n, cell.iter().map(|l| l.outputs));
@@ -268,7 +299,7 @@ fn weight_gradients<R: Real>(
     let live = &tape.live[..rows];
     for (li, layer) in arch.layers.iter().enumerate() {
         let (inp, out) = (layer.inputs, layer.outputs);
-        let dz = if li + 1 == arch.layers.len() {
+        let dz = if li == arch.head_layer() {
             head_grad
         } else {
             &ws.dz[li][..rows * out]

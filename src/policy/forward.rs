@@ -159,3 +159,25 @@ fn forward_live_rows<R: Real>(
         unpack_rows(o_p, live, l.outputs, o);
     }
 }
+
+impl<R: Real> Tape<R> {
+    /// Records step 0 again from another initial memory (`batch x memory_dim`), with
+    /// the observations and live mask it was recorded with; the later steps keep the
+    /// memory the rollout carried. With the one-step gradient this is the authors'
+    /// grid update, which evaluates `log pi(u_0)` with a zero `m_{-1}` while the
+    /// rollout started from the one-hot start state.
+    pub fn rerecord_first_step(&mut self, arch: &Architecture, initial_memory: &[R]) {
+        assert!(self.steps > 0, "nothing recorded yet");
+        let (b, nin, nobs) = (self.batch, arch.input_dim(), arch.obs_dim);
+        let obs: Vec<R> = self.inputs[..b * nin]
+            .chunks_exact(nin)
+            .flat_map(|row| row[..nobs].to_vec())
+            .collect();
+        let live = self.live[..b].to_vec();
+        let steps = self.steps;
+        self.initial_memory.copy_from_slice(initial_memory);
+        self.steps = 0;
+        forward_step(arch, self, &obs, &live);
+        self.steps = steps;
+    }
+}

@@ -12,11 +12,12 @@ pub mod forward;
 pub mod heads;
 pub mod layer;
 pub mod paper;
+pub mod saliency;
 pub mod tape;
 
 pub use adam::Adam;
-pub use architecture::{Activation, Architecture, Layer};
-pub use bptt::{backward, Gradient, Workspace};
+pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
+pub use bptt::{backward, observation_gradient, Gradient, Workspace};
 pub use forward::forward_step;
 pub use heads::{ActionHead, Categorical, Gaussian};
 pub use tape::Tape;

@@ -155,26 +155,6 @@ impl<R: Real> Tape<R> {
         self.steps = 0;
     }
 
-    /// Records step 0 again from another initial memory (`batch x memory_dim`), with
-    /// the observations and live mask it was recorded with; the later steps keep the
-    /// memory the rollout carried. With the one-step gradient this is the authors'
-    /// grid update, which evaluates `log pi(u_0)` with a zero `m_{-1}` while the
-    /// rollout started from the one-hot start state.
-    pub fn rerecord_first_step(&mut self, arch: &Architecture, initial_memory: &[R]) {
-        assert!(self.steps > 0, "nothing recorded yet");
-        let (b, nin, nobs) = (self.batch, arch.input_dim(), arch.obs_dim);
-        let obs: Vec<R> = self.inputs[..b * nin]
-            .chunks_exact(nin)
-            .flat_map(|row| row[..nobs].to_vec())
-            .collect();
-        let live = self.live[..b].to_vec();
-        let steps = self.steps;
-        self.initial_memory.copy_from_slice(initial_memory);
-        self.steps = 0;
-        super::forward::forward_step(arch, self, &obs, &live);
-        self.steps = steps;
-    }
-
     /// Number of rollouts.
     pub fn batch(&self) -> usize {
         self.batch
@@ -203,7 +183,7 @@ impl<R: Real> Tape<R> {
 
     /// The head output (distribution parameters) at step `t` (`batch x head_dim`).
     pub fn head(&self, arch: &Architecture, t: usize) -> &[R] {
-        self.output(arch, arch.layers.len() - 1, t)
+        self.output(arch, arch.head_layer(), t)
     }
 
     /// The memory `m_t` of rollout `i`.

@@ -2,7 +2,7 @@
 //! curves, results, summary) and one tab per seed comparing the methods side by side.
 
 use super::paths;
-use crate::scenario::Method;
+use crate::method::Method;
 use rerun::blueprint::{
     BarChartView, Blueprint, ContainerLike, GraphView, Grid, Horizontal, Spatial2DView, Tabs,
     TensorView, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
@@ -225,4 +225,78 @@ pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
         tabs.push(Horizontal::new(columns).with_name(*suite).into());
     }
     Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
+}
+
+/// The metrics a sweep is read by first, in this order: their paths over the cells
+/// open the recording (in the grid's results or the maze's `testing` suite).
+const HEADLINE: [&str; 8] = [
+    "cost",
+    "success",
+    "effective_dims",
+    "effective_dims_late_median",
+    "pruned_memory_dim",
+    "memory_states",
+    "wall_following",
+    "diagonal",
+];
+
+/// The headline `(suite, metric)` pairs present in the rows.
+fn headline(pairs: &[(String, String)]) -> Vec<(String, String)> {
+    let suite = if pairs.iter().any(|(s, _)| s == "testing") {
+        "testing"
+    } else {
+        pairs.first().map_or("", |(s, _)| s.as_str())
+    };
+    HEADLINE
+        .iter()
+        .filter_map(|m| pairs.iter().find(|(s, k)| s == suite && k == m).cloned())
+        .collect()
+}
+
+fn path_view((suite, metric): &(String, String)) -> ContainerLike {
+    TimeSeriesView::new(format!(
+        "{suite} {metric}: every seed, by cell (x = cell #)"
+    ))
+    .with_origin(format!("/{}", paths::sweep_by_cell(suite, metric)))
+    .into()
+}
+
+/// A sweep's layout: the headline metrics against the cells with the summary, a bar
+/// chart per `(suite, metric)` pair and method, every seed's spread, and the
+/// training curves of every cell.
+pub fn sweep_layout(pairs: &[(String, String)], methods: &[Method]) -> Blueprint {
+    // The sweep is read along its cells: the headline paths first, on the cell timeline.
+    let first: ContainerLike = Grid::new(
+        std::iter::once(
+            TextDocumentView::new("Sweep")
+                .with_origin(format!("/{}", paths::SWEEP_SETTINGS))
+                .into(),
+        )
+        .chain(headline(pairs).iter().map(path_view))
+        .collect::<Vec<ContainerLike>>(),
+    )
+    .into();
+    let bars: Vec<ContainerLike> = pairs
+        .iter()
+        .flat_map(|(suite, metric)| {
+            methods.iter().map(move |&m| {
+                let title = if suite.is_empty() {
+                    format!("{metric}, {} (mean over seeds, by cell)", m.label())
+                } else {
+                    format!("{suite} {metric}, {} (mean over seeds, by cell)", m.label())
+                };
+                BarChartView::new(title)
+                    .with_origin(format!("/{}", paths::sweep_overview(suite, metric, m)))
+                    .into()
+            })
+        })
+        .collect();
+    let overview: ContainerLike = Grid::new(bars).into();
+    let spread: ContainerLike = Grid::new(pairs.iter().map(path_view).collect::<Vec<_>>()).into();
+    let curves: ContainerLike =
+        TimeSeriesView::new("Training curves, every cell (on the epoch timeline)")
+            .with_origin(format!("/{}", paths::SWEEP_CURVES))
+            .into();
+    Blueprint::new(Tabs::new(vec![first, overview, spread, curves]))
+        .with_time_panel(TimePanel::new().with_timeline(paths::CELL))
 }

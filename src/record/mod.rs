@@ -5,7 +5,6 @@
 pub mod blueprint;
 pub mod paths;
 pub mod reader;
-pub mod results;
 pub mod style;
 
 use crate::error::{Error, Result};

@@ -1,6 +1,6 @@
 //! Every entity path and timeline name of a recording, in one place (README documents them).
 
-use crate::scenario::Method;
+use crate::method::Method;
 
 /// Training iterations.
 pub const EPOCH: &str = "epoch";
@@ -154,4 +154,65 @@ pub const TRAINING_MAP: &str = "training/map";
 /// Sampled training rollouts of one run on the `epoch` timeline.
 pub fn training_samples(method: Method, seed: u64) -> String {
     format!("training/{}/samples", run(method, seed))
+}
+
+/// The timeline of a sweep's per-seed spread: the cell's index in the sweep.
+pub const CELL: &str = "cell";
+
+/// A sweep's markdown summary (what produced it, the mean ± std table).
+pub const SWEEP_SETTINGS: &str = "sweep/settings";
+
+/// Every cell's training curves, copied from the shards: `sweep/curves`.
+pub const SWEEP_CURVES: &str = "sweep/curves";
+
+/// `suite/metric`, or `metric` where results have no suite (the grid).
+fn suite_metric(suite: &str, metric: &str) -> String {
+    if suite.is_empty() {
+        metric.to_owned()
+    } else {
+        format!("{suite}/{metric}")
+    }
+}
+
+/// A method's mean of one metric per cell, as bars: `sweep/overview/testing/cost/amr`.
+pub fn sweep_overview(suite: &str, metric: &str, method: Method) -> String {
+    format!(
+        "sweep/overview/{}/{}",
+        suite_metric(suite, metric),
+        method.key()
+    )
+}
+
+/// One metric against the cell index, every method and seed: `sweep/by_cell/testing/cost`.
+pub fn sweep_by_cell(suite: &str, metric: &str) -> String {
+    format!("sweep/by_cell/{}", suite_metric(suite, metric))
+}
+
+/// A method's mean over seeds against the cell index.
+pub fn sweep_by_cell_mean(suite: &str, metric: &str, method: Method) -> String {
+    format!("{}/{}/mean", sweep_by_cell(suite, metric), method.key())
+}
+
+/// The marker of the sweep's reference cell on a method's mean.
+pub fn sweep_by_cell_reference(suite: &str, metric: &str, method: Method) -> String {
+    format!(
+        "{}/{}/reference",
+        sweep_by_cell(suite, metric),
+        method.key()
+    )
+}
+
+/// One seed's value against the cell index.
+pub fn sweep_by_cell_seed(suite: &str, metric: &str, method: Method, seed: u64) -> String {
+    format!(
+        "{}/{}/{}",
+        sweep_by_cell(suite, metric),
+        method.key(),
+        seed_key(seed)
+    )
+}
+
+/// A shard's curve `rest` (`cost/pg/seed_00`) under its cell: `sweep/curves/CELL/rest`.
+pub fn sweep_cell_curve(cell: &str, rest: &str) -> String {
+    format!("{SWEEP_CURVES}/{cell}/{rest}")
 }

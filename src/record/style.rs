@@ -3,7 +3,7 @@
 //! salient memory dimensions.
 
 use super::Rgb;
-use crate::scenario::Method;
+use crate::method::Method;
 
 /// Colour of each method in every view (the paper's figure 4: PG orange, AMR-PG blue).
 pub fn method_color(m: Method) -> Rgb {

@@ -1,15 +1,12 @@
 //! Running a scenario: one independent, deterministic job per (method, seed), spread
 //! over worker threads, then reported and recorded.
 
-pub mod grid;
-pub mod maze;
-pub mod memory_search;
 pub mod summary;
 
 pub use summary::{RunSummary, SeedResult};
 
 use crate::error::{Error, Result};
-use crate::scenario::{EnvConfig, Method, Scenario};
+use crate::scenario::{Method, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -53,48 +50,6 @@ pub fn writable_dir(dir: &std::path::Path) -> std::result::Result<(), String> {
     std::fs::write(&probe, b"").map_err(|e| format!("cannot write in {}: {e}", dir.display()))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
-}
-
-/// What a run would only find out at the end, checked before any work: where the
-/// recording and the checkpoints go.
-fn preflight(scenario: &Scenario) -> Result<()> {
-    let invalid = |key: &str, message: String| crate::error::Error::Invalid {
-        path: scenario.source.clone(),
-        key: key.into(),
-        message,
-    };
-    writable_file(&scenario.record.path).map_err(|m| invalid("record.path", m))?;
-    if matches!(scenario.env, EnvConfig::Maze(_)) {
-        writable_dir(&scenario.checkpoints).map_err(|m| invalid("checkpoints", m))?;
-    }
-    Ok(())
-}
-
-/// Runs a validated scenario end to end.
-pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
-    preflight(scenario)?;
-    match &scenario.env {
-        EnvConfig::Grid(_) => grid::run(scenario, options),
-        EnvConfig::Maze(_) => maze::run(scenario, options),
-    }
-}
-
-/// Algorithm 1's settings for one method: PG is AMR-PG with `lambda = 0`.
-pub fn learner_config(
-    train: &crate::scenario::TrainConfig,
-    method: Method,
-) -> crate::train::LearnerConfig {
-    crate::train::LearnerConfig {
-        learning_rate: train.learning_rate,
-        lambda: match method {
-            Method::Pg => 0.0,
-            Method::Amr => train.lambda,
-        },
-        gradient: train.gradient,
-        logprob_after_end: train.logprob_after_end,
-        zero_first_memory: train.update_first_memory == crate::scenario::FirstMemory::Zero,
-        penalty: train.penalty,
-    }
 }
 
 /// One unit of work: train one method on one seed.

@@ -23,6 +23,7 @@ pub(super) struct Defaults {
     saliency_every: usize,
     sample_every: usize,
     checkpoint_every: usize,
+    save_checkpoints: bool,
 }
 
 impl Defaults {
@@ -34,8 +35,10 @@ impl Defaults {
         lambda: 0.1,
         saliency_every: 10,
         sample_every: 10,
-        // A grid job takes a fraction of a second: nothing to resume.
+        // A grid job takes a fraction of a second: nothing to resume or reload,
+        // unless a scenario asks for it.
         checkpoint_every: 0,
+        save_checkpoints: false,
     };
     const MAZE: Defaults = Defaults {
         memory_dim: 300,
@@ -46,6 +49,7 @@ impl Defaults {
         saliency_every: 50,
         sample_every: 100,
         checkpoint_every: 100,
+        save_checkpoints: true,
     };
     const MODE: Mode = Mode::Train;
     const SEEDS: u64 = 1;
@@ -173,9 +177,17 @@ impl Checker<'_> {
                 )?,
             },
         };
+        let train = self.train(raw.train, &d, &env)?;
+        let mode = raw.mode.unwrap_or(Defaults::MODE);
+        if mode == Mode::Evaluate && !train.save_checkpoints {
+            return self.fail(
+                "train.save_checkpoints",
+                "an evaluation-only scenario reads its policies from checkpoints: it must be true",
+            );
+        }
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
-            train: self.train(raw.train, &d, &env)?,
+            train,
             analysis: self.analysis(raw.analysis, &env)?,
             record,
             evaluate,
@@ -184,7 +196,7 @@ impl Checker<'_> {
             description: raw.description,
             source: self.path.to_owned(),
             seeds,
-            mode: raw.mode.unwrap_or(Defaults::MODE),
+            mode,
             checkpoints: raw
                 .checkpoints
                 .unwrap_or_else(|| PathBuf::from(Defaults::CHECKPOINTS)),
@@ -240,10 +252,11 @@ impl Checker<'_> {
                 );
             }
         }
-        if t.checkpoint_every.is_some() && d.checkpoint_every == 0 {
+        let save_checkpoints = t.save_checkpoints.unwrap_or(d.save_checkpoints);
+        if t.checkpoint_every.is_some_and(|n| n > 0) && !save_checkpoints {
             return self.fail(
                 "train.checkpoint_every",
-                "progress checkpoints exist only for [maze] scenarios",
+                "progress is saved beside the checkpoints: it needs train.save_checkpoints = true",
             );
         }
         let methods = t.methods.unwrap_or_else(|| Defaults::METHODS.to_vec());
@@ -267,12 +280,15 @@ impl Checker<'_> {
             lambda: self.non_negative("train.lambda", t.lambda.unwrap_or(d.lambda))?,
             gradient,
             methods,
-            checkpoint_every: t.checkpoint_every.unwrap_or(d.checkpoint_every),
+            checkpoint_every: if save_checkpoints {
+                t.checkpoint_every.unwrap_or(d.checkpoint_every)
+            } else {
+                0
+            },
+            save_checkpoints,
             logprob_after_end: t.logprob_after_end.unwrap_or(false),
             update_first_memory,
-            penalty: t
-                .penalty
-                .unwrap_or(crate::train::group_lasso::Penalty::Subgradient),
+            penalty: t.penalty.unwrap_or(super::Penalty::Subgradient),
         })
     }
 

@@ -14,22 +14,103 @@ use std::path::Path;
 /// The evaluation-only maze scenarios use this so that their training part, and so
 /// their checkpoints, are exactly those of `maze.toml`.
 pub fn load(path: &Path) -> Result<Scenario> {
+    load_with(path, &Overrides::default())
+}
+
+/// Settings given beside a scenario file (command-line flags), as dotted keys of the
+/// file (`train.epochs`). They are merged into the file's table *before* validation, so
+/// that every default derived from them (the maze's hidden widths from
+/// `policy.memory_dim`, say) follows them exactly as if the file had said so.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides(Vec<(String, toml::Value)>);
+
+impl Overrides {
+    /// No overrides.
+    pub fn new() -> Self {
+        Overrides::default()
+    }
+
+    /// Sets the dotted `key` to `value` (the last setting of a key wins).
+    pub fn set(mut self, key: &str, value: impl Into<toml::Value>) -> Self {
+        self.0.push((key.to_owned(), value.into()));
+        self
+    }
+
+    /// Sets `key` to a path, or says why it cannot (a path that is not UTF-8 cannot be
+    /// written into TOML).
+    pub fn set_path(self, key: &str, path: &Path) -> std::result::Result<Self, String> {
+        let text = path
+            .to_str()
+            .ok_or_else(|| format!("{} is not valid UTF-8", path.display()))?;
+        Ok(self.set(key, text))
+    }
+
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Writes every override into `table`; a key that runs through something other
+    /// than a table is an error naming it.
+    pub fn apply(&self, table: &mut toml::Table) -> std::result::Result<(), String> {
+        self.0
+            .iter()
+            .try_for_each(|(k, v)| set_key(table, k, v.clone()))
+    }
+}
+
+/// Reads a scenario file, merges `overrides` into it, then parses and validates.
+pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
     let text = read(path)?;
     let table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
-    if !table.contains_key("base") {
+    if !table.contains_key("base") && overrides.is_empty() {
+        // Straight from the text: the parser's messages then carry line and column.
         return parse(&text, path);
     }
     let base = table
         .get("base")
         .and_then(|b| b.as_str())
         .map(|b| path.parent().unwrap_or(Path::new(".")).join(b));
-    let merged = with_base(path, table, 0)?;
-    let raw: RawScenario = toml::Value::Table(merged)
-        .try_into()
-        .map_err(|e| parse_error(path, e))?;
-    let mut s = Checker { path }.scenario(raw)?;
+    let mut merged = with_base(path, table, 0)?;
+    overrides
+        .apply(&mut merged)
+        .map_err(|m| Error::Usage(format!("{}: {m}", path.display())))?;
+    let mut s = from_table(merged, path)?;
     s.base = base;
     Ok(s)
+}
+
+/// Sets the dotted `key` of `table` to `value`, creating tables on the way; a key
+/// that runs through something other than a table is an error naming it.
+pub fn set_key(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut t = table;
+    for (i, p) in parts.iter().enumerate() {
+        if p.is_empty() {
+            return Err(format!("`{key}` has an empty segment"));
+        }
+        if i + 1 == parts.len() {
+            t.insert((*p).to_owned(), value);
+            return Ok(());
+        }
+        let next = t
+            .entry((*p).to_owned())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = match next {
+            toml::Value::Table(inner) => inner,
+            _ => {
+                return Err(format!(
+                    "`{}` is not a table, so `{key}` cannot be set",
+                    parts[..=i].join(".")
+                ))
+            }
+        };
+    }
+    Ok(())
 }
 
 /// A file's table with its `base` chain merged in (the `base` key itself removed).

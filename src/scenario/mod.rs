@@ -6,7 +6,7 @@ mod files;
 mod maze;
 mod raw;
 
-pub use files::{from_table, load, merged_table, parse};
+pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
 
 pub use maze::{
     CameraConfig, ContactTiming, MazeConfig, MazeSet, ObstacleConfig, PixelSample, Range,
@@ -17,41 +17,7 @@ use crate::policy::Gradient;
 use serde::Deserialize;
 use std::path::PathBuf;
 
-/// Which learner a run trains: the paper's two columns.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// Plain REINFORCE: AMR-PG with `lambda = 0`.
-    Pg,
-    /// REINFORCE with the group-LASSO memory penalty.
-    Amr,
-}
-
-impl Method {
-    /// Both methods, PG first.
-    pub const ALL: [Method; 2] = [Method::Pg, Method::Amr];
-
-    /// The method named `key` (see [`Method::key`]).
-    pub fn from_key(key: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.key() == key)
-    }
-
-    /// Name used in scenario files, entity paths and checkpoints (`pg`, `amr`).
-    pub fn key(self) -> &'static str {
-        match self {
-            Method::Pg => "pg",
-            Method::Amr => "amr",
-        }
-    }
-
-    /// Name for people (`PG`, `AMR-PG`).
-    pub fn label(self) -> &'static str {
-        match self {
-            Method::Pg => "PG",
-            Method::Amr => "AMR-PG",
-        }
-    }
-}
+pub use crate::method::Method;
 
 /// The seeds a run trains: `start, start + 1, ..., start + count - 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,8 +139,11 @@ pub struct TrainConfig {
     pub gradient: Gradient,
     /// Which methods to train.
     pub methods: Vec<Method>,
-    /// Epochs between two saves of a job's progress (maze; 0: never).
+    /// Epochs between two saves of a job's progress (0: never).
     pub checkpoint_every: usize,
+    /// Whether trained policies are saved to (and loaded from) the checkpoint folder
+    /// (default: yes for the maze, no for the grid, whose jobs take a fraction of a second).
+    pub save_checkpoints: bool,
     /// Whether the policy keeps sampling after an episode ended (at the goal or in a
     /// contact) and those steps' log-probabilities count in the update, as in the
     /// authors' loss; by default only the steps the episode was running count.
@@ -182,7 +151,27 @@ pub struct TrainConfig {
     /// The `m_{-1}` the update evaluates step 0 with (grid).
     pub update_first_memory: FirstMemory,
     /// How the group-LASSO penalty enters the update.
-    pub penalty: crate::train::group_lasso::Penalty,
+    pub penalty: Penalty,
+}
+
+/// How the penalty enters the update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Penalty {
+    /// Its subgradient is added to the gradient before the Adam step (the paper's
+    /// Algorithm 1): dead rows jitter around zero at about Adam's step size.
+    Subgradient,
+    /// After each Adam step on the cost gradient alone, every row of `W_m` is
+    /// shrunk by the group soft-threshold, so dead rows are exactly zero.
+    Proximal,
+    /// The proximal step in Adam's metric (see [`crate::train::group_lasso::prox_scaled`]): a row stays zero
+    /// while its first-moment cost gradient is within the penalty's reach, however
+    /// small Adam's normalised step makes that gradient look.
+    ProximalAdam,
+    /// The step of `ProximalAdam`, but a zero row comes back only when the mean of
+    /// its cost gradients since it died also exceeds the threshold (the zero test of
+    /// regularised dual averaging, see [`crate::train::group_lasso::DeadRows`]): one noisy batch cannot revive it.
+    ProximalAdamAveraged,
 }
 
 /// The memory before step 0 as the update sees it.
@@ -291,6 +280,15 @@ pub struct RecordConfig {
     /// The recording's id; none (a random one) unless a sweep sets it, so that its
     /// shards merge into one recording.
     pub recording_id: Option<String>,
+}
+
+impl Scenario {
+    /// The folder trained policies are saved to and loaded from, if they are saved.
+    pub fn saved_checkpoints(&self) -> Option<&std::path::Path> {
+        self.train
+            .save_checkpoints
+            .then_some(self.checkpoints.as_path())
+    }
 }
 
 /// A validated scenario.

@@ -2,9 +2,8 @@
 //! keys rejected by serde (its message names the key and the allowed ones).
 
 use super::maze::{RawMaze, RawSuite};
-use super::{Border, EvalActions, FirstMemory, Method, Mode, PathRuleKind};
+use super::{Border, EvalActions, FirstMemory, Method, Mode, PathRuleKind, Penalty};
 use crate::policy::Gradient;
-use crate::train::group_lasso::Penalty;
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -83,6 +82,7 @@ pub(super) struct RawTrain {
     pub(super) gradient: Option<Gradient>,
     pub(super) methods: Option<Vec<Method>>,
     pub(super) checkpoint_every: Option<usize>,
+    pub(super) save_checkpoints: Option<bool>,
     pub(super) logprob_after_end: Option<bool>,
     pub(super) update_first_memory: Option<FirstMemory>,
     pub(super) penalty: Option<Penalty>,

@@ -6,19 +6,14 @@ use super::jobs::{recording_id, shard_path};
 use super::{file_name, Sweep};
 use crate::analysis::stats::mean_std;
 use crate::error::{Error, Result};
+use crate::record::blueprint::sweep_layout;
 use crate::record::reader::read_scalars;
-use crate::record::results::{self, ResultRow};
 use crate::record::style::method_color;
 use crate::record::{paths, Recorder, SeriesStyle};
+use crate::results::{self, csv, ResultRow};
 use crate::scenario::Method;
-use rerun::blueprint::{
-    BarChartView, Blueprint, ContainerLike, Grid, Tabs, TextDocumentView, TimePanel, TimeSeriesView,
-};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-
-/// The timeline of the per-seed spread: the cell's index in the sweep.
-pub const CELL: &str = "cell";
 
 /// Reads every job's shard; a missing one is an error naming the jobs still to run.
 pub fn read_shards(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
@@ -62,42 +57,27 @@ fn read_finished(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
     Ok(rows)
 }
 
-fn quote(s: &str) -> String {
-    if s.contains(',') || s.contains('"') {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
-}
-
 /// The sweep's table as CSV.
 pub fn render_csv(sweep: &Sweep, rows: &[(usize, ResultRow)]) -> String {
     let metrics = results::metric_names(rows.iter().map(|(_, r)| r));
-    let axes: Vec<String> = sweep.axes.iter().map(|a| quote(&a.key)).collect();
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "cell,{},method,seed,suite,{}",
-        axes.join(","),
-        metrics.join(",")
-    );
+    let head = ["cell".to_owned()]
+        .into_iter()
+        .chain(sweep.axes.iter().map(|a| a.key.clone()))
+        .chain(["method", "seed", "suite"].map(String::from))
+        .chain(metrics.iter().cloned());
+    let mut out = csv::line(head);
     for (ci, r) in rows {
         let cell = &sweep.cells[*ci];
-        let settings: Vec<String> = cell.settings.iter().map(|(_, v)| quote(v)).collect();
-        let values: Vec<String> = metrics
-            .iter()
-            .map(|m| r.metrics.get(m).map(|v| v.to_string()).unwrap_or_default())
-            .collect();
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{}",
-            quote(&cell.name),
-            settings.join(","),
-            r.method,
-            r.seed,
-            r.suite,
-            values.join(",")
-        );
+        let fields = [cell.name.clone()]
+            .into_iter()
+            .chain(cell.settings.iter().map(|(_, v)| v.clone()))
+            .chain([r.method.clone(), r.seed.to_string(), r.suite.clone()])
+            .chain(
+                metrics
+                    .iter()
+                    .map(|m| csv::number(r.metrics.get(m).copied())),
+            );
+        out += &csv::line(fields);
     }
     out
 }
@@ -135,22 +115,6 @@ fn values(
         .filter(|(i, r)| *i == cell && r.method == m.key() && r.suite == suite)
         .filter_map(|(_, r)| r.metrics.get(metric).copied())
         .collect()
-}
-
-fn overview_entity(suite: &str, metric: &str, method: Method) -> String {
-    if suite.is_empty() {
-        format!("sweep/overview/{metric}/{}", method.key())
-    } else {
-        format!("sweep/overview/{suite}/{metric}/{}", method.key())
-    }
-}
-
-fn by_cell_root(suite: &str, metric: &str) -> String {
-    if suite.is_empty() {
-        format!("sweep/by_cell/{metric}")
-    } else {
-        format!("sweep/by_cell/{suite}/{metric}")
-    }
 }
 
 /// Mean ± std over seeds per cell, method and (suite, metric), as a markdown table.
@@ -212,78 +176,6 @@ fn summary_markdown(
     md
 }
 
-/// The metrics a sweep is read by first, in this order: their paths over the cells
-/// open the recording (in the grid's results or the maze's `testing` suite).
-const HEADLINE: [&str; 8] = [
-    "cost",
-    "success",
-    "effective_dims",
-    "effective_dims_late_median",
-    "pruned_memory_dim",
-    "memory_states",
-    "wall_following",
-    "diagonal",
-];
-
-/// The headline `(suite, metric)` pairs present in the rows.
-fn headline(pairs: &[(String, String)]) -> Vec<(String, String)> {
-    let suite = if pairs.iter().any(|(s, _)| s == "testing") {
-        "testing"
-    } else {
-        pairs.first().map_or("", |(s, _)| s.as_str())
-    };
-    HEADLINE
-        .iter()
-        .filter_map(|m| pairs.iter().find(|(s, k)| s == suite && k == m).cloned())
-        .collect()
-}
-
-fn path_view((suite, metric): &(String, String)) -> ContainerLike {
-    TimeSeriesView::new(format!(
-        "{suite} {metric}: every seed, by cell (x = cell #)"
-    ))
-    .with_origin(format!("/{}", by_cell_root(suite, metric)))
-    .into()
-}
-
-fn layout(rows: &[(usize, ResultRow)]) -> Blueprint {
-    let (pairs, methods) = series(rows);
-    // The sweep is read along its cells: the headline paths first, on the cell timeline.
-    let first: ContainerLike = Grid::new(
-        std::iter::once(
-            TextDocumentView::new("Sweep")
-                .with_origin("/sweep/settings")
-                .into(),
-        )
-        .chain(headline(&pairs).iter().map(path_view))
-        .collect::<Vec<ContainerLike>>(),
-    )
-    .into();
-    let bars: Vec<ContainerLike> = pairs
-        .iter()
-        .flat_map(|(suite, metric)| {
-            methods.iter().map(move |&m| {
-                let title = if suite.is_empty() {
-                    format!("{metric}, {} (mean over seeds, by cell)", m.label())
-                } else {
-                    format!("{suite} {metric}, {} (mean over seeds, by cell)", m.label())
-                };
-                BarChartView::new(title)
-                    .with_origin(format!("/{}", overview_entity(suite, metric, m)))
-                    .into()
-            })
-        })
-        .collect();
-    let overview: ContainerLike = Grid::new(bars).into();
-    let spread: ContainerLike = Grid::new(pairs.iter().map(path_view).collect::<Vec<_>>()).into();
-    let curves: ContainerLike =
-        TimeSeriesView::new("Training curves, every cell (on the epoch timeline)")
-            .with_origin("/sweep/curves")
-            .into();
-    Blueprint::new(Tabs::new(vec![first, overview, spread, curves]))
-        .with_time_panel(TimePanel::new().with_timeline(CELL))
-}
-
 /// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
 pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
     let rows = read_shards(sweep, out)?;
@@ -319,13 +211,14 @@ fn write_collected(
     })?;
     let rrd = out.join(format!("{}.rrd", file_name(&sweep.name)));
     let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
-    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout(rows))?;
+    let (pairs, methods) = series(rows);
+    let layout = sweep_layout(&pairs, &methods);
+    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout)?;
     rec.send_name(&sweep.name)?;
     rec.markdown(
-        "sweep/settings",
+        paths::SWEEP_SETTINGS,
         &summary_markdown(sweep, rows, missing, &text),
     )?;
-    let (pairs, methods) = series(rows);
     for (suite, metric) in &pairs {
         for &m in &methods {
             let means: Vec<f64> = (0..sweep.cells.len())
@@ -338,9 +231,9 @@ fn write_collected(
                     }
                 })
                 .collect();
-            rec.static_bars(&overview_entity(suite, metric, m), &means, method_color(m))?;
+            let overview = paths::sweep_overview(suite, metric, m);
+            rec.static_bars(&overview, &means, method_color(m))?;
             // The path: the mean over seeds against the cell index, the reference marked.
-            let root = format!("{}/{}", by_cell_root(suite, metric), m.key());
             let (cells, finite): (Vec<i64>, Vec<f64>) = means
                 .iter()
                 .enumerate()
@@ -348,8 +241,8 @@ fn write_collected(
                 .map(|(i, &v)| (i as i64, v))
                 .unzip();
             rec.curve(
-                &format!("{root}/mean"),
-                CELL,
+                &paths::sweep_by_cell_mean(suite, metric, m),
+                paths::CELL,
                 &cells,
                 &finite,
                 &SeriesStyle {
@@ -360,8 +253,8 @@ fn write_collected(
             )?;
             if let Some(r) = sweep.reference.filter(|&r| means[r].is_finite()) {
                 rec.marker(
-                    &format!("{root}/reference"),
-                    CELL,
+                    &paths::sweep_by_cell_reference(suite, metric, m),
+                    paths::CELL,
                     r as i64,
                     means[r],
                     &format!("reference: {}", sweep.cells[r].name),
@@ -382,8 +275,8 @@ fn write_collected(
                     continue;
                 }
                 rec.curve(
-                    &format!("{}/{}/seed_{seed:02}", by_cell_root(suite, metric), m.key()),
-                    CELL,
+                    &paths::sweep_by_cell_seed(suite, metric, m, seed as u64),
+                    paths::CELL,
                     &cells,
                     &values,
                     &SeriesStyle {
@@ -412,7 +305,7 @@ fn write_collected(
                 continue;
             }
             let (times, vals): (Vec<i64>, Vec<f64>) = values.into_iter().unzip();
-            let target = format!("sweep/curves/{cell}/{rest}");
+            let target = paths::sweep_cell_curve(&cell, rest);
             rec.curve(
                 &target,
                 paths::EPOCH,

@@ -3,7 +3,8 @@
 
 use super::{file_name, Sweep, SweepJob};
 use crate::error::{Error, Result};
-use crate::run::{run_scenario, RunOptions};
+use crate::kinds::run_scenario;
+use crate::run::RunOptions;
 use crate::scenario::{Scenario, Seeds};
 use std::path::{Path, PathBuf};
 

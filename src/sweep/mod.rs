@@ -139,35 +139,6 @@ pub fn product(sizes: &[usize]) -> Vec<Vec<usize>> {
     out
 }
 
-/// Sets the dotted `key` of `table` to `value`, creating tables on the way; a key
-/// that runs through something other than a table is an error naming it.
-fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> std::result::Result<(), String> {
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut t = table;
-    for (i, p) in parts.iter().enumerate() {
-        if p.is_empty() {
-            return Err(format!("`{key}` has an empty segment"));
-        }
-        if i + 1 == parts.len() {
-            t.insert((*p).to_owned(), value);
-            return Ok(());
-        }
-        let next = t
-            .entry((*p).to_owned())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = match next {
-            toml::Value::Table(inner) => inner,
-            _ => {
-                return Err(format!(
-                    "`{}` is not a table, so `{key}` cannot be set",
-                    parts[..=i].join(".")
-                ))
-            }
-        };
-    }
-    Ok(())
-}
-
 fn invalid(path: &Path, key: &str, message: impl Into<String>) -> Error {
     Error::Invalid {
         path: path.to_owned(),
@@ -264,7 +235,8 @@ pub fn load(path: &Path) -> Result<Sweep> {
         let mut settings = Vec::new();
         for (axis, &i) in axes.iter().zip(&pick) {
             let key = format!("sweep.axes.\"{}\"", axis.key);
-            set(&mut t, &axis.key, axis.values[i].clone()).map_err(|m| invalid(path, &key, m))?;
+            scenario::set_key(&mut t, &axis.key, axis.values[i].clone())
+                .map_err(|m| invalid(path, &key, m))?;
             settings.push((axis.key.clone(), value_text(&axis.values[i])));
         }
         let cell = cell_name(&settings);

@@ -5,7 +5,8 @@
 use super::jobs::job_scenario;
 use super::{file_name, Sweep};
 use crate::error::{Error, Result};
-use crate::run::{run_scenario, RunOptions};
+use crate::kinds::run_scenario;
+use crate::run::RunOptions;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -121,6 +121,14 @@ impl R<'_> {
 }
 
 impl Checkpoint {
+    /// The training curve `name`, a value per epoch.
+    pub fn curve(&self, name: &str) -> Option<&[f64]> {
+        self.curves
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+
     fn write(&self, w: &mut W) {
         w.str(&self.key);
         w.str(self.method.key());

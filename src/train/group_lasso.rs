@@ -4,27 +4,8 @@
 //! weighting that the authors' code applies.
 
 use crate::linalg::Real;
-use serde::Deserialize;
 
-/// How the penalty enters the update.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Penalty {
-    /// Its subgradient is added to the gradient before the Adam step (the paper's
-    /// Algorithm 1): dead rows jitter around zero at about Adam's step size.
-    Subgradient,
-    /// After each Adam step on the cost gradient alone, every row of `W_m` is
-    /// shrunk by the group soft-threshold, so dead rows are exactly zero.
-    Proximal,
-    /// The proximal step in Adam's metric (see [`prox_scaled`]): a row stays zero
-    /// while its first-moment cost gradient is within the penalty's reach, however
-    /// small Adam's normalised step makes that gradient look.
-    ProximalAdam,
-    /// The step of `ProximalAdam`, but a zero row comes back only when the mean of
-    /// its cost gradients since it died also exceeds the threshold (the zero test of
-    /// regularised dual averaging, see [`DeadRows`]): one noisy batch cannot revive it.
-    ProximalAdamAveraged,
-}
+pub use crate::scenario::Penalty;
 
 /// The proximal step of `threshold * ||.||_2` on every row of a row-major
 /// `rows x cols` matrix: `row <- row * max(0, 1 - threshold / ||row||)`; a row whose

@@ -5,6 +5,7 @@ pub mod amr_pg;
 pub mod checkpoint;
 pub mod fit;
 pub mod group_lasso;
+pub mod job;
 pub mod rollout;
 pub mod stop;
 

@@ -3,8 +3,9 @@
 
 use crate::analysis::{GreedyEpisode, MinimalMachine};
 use crate::run::{Job, SeedResult};
+use crate::train::job::Trained;
 
-/// Training curves of a grid run: `(metric, title)`, in the order of [`JobOutcome::curves`].
+/// Training curves of a grid run: `(metric, title)`, in checkpoint order.
 pub const CURVES: [(&str, &str); 4] = [
     ("cost", "Mean trajectory cost (sampled rollouts)"),
     (
@@ -20,14 +21,8 @@ pub const CURVES: [(&str, &str); 4] = [
 pub struct JobOutcome {
     /// Which job.
     pub job: Job,
-    /// Epoch index of every curve point.
-    pub epochs: Vec<i64>,
-    /// Curves in the order of [`CURVES`].
-    pub curves: [Vec<f64>; 4],
-    /// Epochs at which saliency was snapshot.
-    pub saliency_epochs: Vec<i64>,
-    /// The snapshots.
-    pub saliency_history: Vec<Vec<f64>>,
+    /// The trained policy, its named curves and saliency snapshots.
+    pub trained: Trained,
     /// Final saliency per memory dimension.
     pub saliency: Vec<f64>,
     /// Final effective memory dimension.
@@ -39,8 +34,6 @@ pub struct JobOutcome {
     /// How often the minimised machine's action is the network's greedy one, over
     /// [`FIDELITY_SAMPLES`] episodes of uniformly random actions.
     pub fidelity: f64,
-    /// Seconds of training.
-    pub train_seconds: f64,
 }
 
 /// Random-action episodes over which a machine's fidelity to its network is measured
@@ -54,9 +47,18 @@ impl JobOutcome {
         self.greedy.machine.memory_states() == 2 && self.greedy.success
     }
 
+    /// The training curve `name` (one of [`CURVES`]), a value per epoch.
+    pub fn curve(&self, name: &str) -> &[f64] {
+        self.trained
+            .checkpoint
+            .curve(name)
+            .unwrap_or_else(|| panic!("a grid job records the curve {name}"))
+    }
+
     /// The per-seed metrics recorded under `results/{method}/`.
     pub fn seed_result(&self) -> SeedResult {
-        let (late_median, late_min, late_max) = crate::analysis::stats::last_tenth(&self.curves[2]);
+        let dims = self.curve("effective_dims");
+        let (late_median, late_min, late_max) = crate::analysis::stats::last_tenth(dims);
         SeedResult {
             method: self.job.method,
             seed: self.job.seed,
@@ -76,12 +78,12 @@ impl JobOutcome {
                 ("effective_dims_late_max".into(), late_max),
                 (
                     "effective_dims_late_rises".into(),
-                    crate::analysis::stats::late_rises(&self.curves[2]),
+                    crate::analysis::stats::late_rises(dims),
                 ),
                 (
                     "effective_dims_late_steady".into(),
                     crate::analysis::stats::late_share_near_median(
-                        &self.curves[2],
+                        dims,
                         crate::analysis::stats::STEADY_BAND,
                     ),
                 ),

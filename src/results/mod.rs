@@ -1,11 +1,14 @@
-//! Per-seed results read back from a recording's `results/` entities (the `seed`
-//! timeline), printed for people (a table with mean ± std over seeds) or for scripts
-//! (CSV, one row per method, seed and suite; JSON, the same rows as objects).
+//! `amr results`: per-seed results read back from a recording's `results/` entities
+//! (the `seed` timeline) or from a per-seed CSV, narrowed, and printed for people (a
+//! table with mean ± std over seeds) or for scripts (CSV, one row per cell, method,
+//! seed and suite; JSON, the same rows as objects).
 
-use super::paths;
-use super::reader::read_scalars;
+pub mod csv;
+
 use crate::analysis::stats::mean_std;
 use crate::error::{Error, Result};
+use crate::record::paths;
+use crate::record::reader::read_scalars;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
@@ -23,9 +26,12 @@ pub enum Format {
     Markdown,
 }
 
-/// One row: a method, a seed, a suite (empty for the grid) and its metrics.
-#[derive(Clone, Debug, PartialEq)]
+/// One row: a sweep cell (empty outside a sweep), a method, a seed, a suite (empty for
+/// the grid) and its metrics.
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct ResultRow {
+    /// The sweep cell's name (`lambda=0.1`), or empty for a plain run.
+    pub cell: String,
     /// Method key (`pg`, `amr`).
     pub method: String,
     /// Training seed.
@@ -34,6 +40,17 @@ pub struct ResultRow {
     pub suite: String,
     /// `metric -> value`.
     pub metrics: BTreeMap<String, f64>,
+}
+
+impl ResultRow {
+    /// The row's group in tables: `method`, or `method@cell` in a sweep.
+    pub fn label(&self) -> String {
+        if self.cell.is_empty() {
+            self.method.clone()
+        } else {
+            format!("{}@{}", self.method, self.cell)
+        }
+    }
 }
 
 /// Every per-seed result of a recording; an error naming the file when it is not a
@@ -70,6 +87,7 @@ pub fn read(path: &Path) -> Result<Vec<ResultRow>> {
     let mut out: Vec<ResultRow> = rows
         .into_iter()
         .map(|((method, seed, suite), metrics)| ResultRow {
+            cell: String::new(),
             method,
             seed,
             suite,
@@ -88,7 +106,7 @@ pub fn read(path: &Path) -> Result<Vec<ResultRow>> {
 }
 
 /// The rows of a per-seed CSV as `amr results --format csv` or `amr sweep` writes it
-/// (a sweep's rows name their cell: `method@cell`); an error names the file and line.
+/// (a sweep's rows name their cell); an error names the file and line.
 pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_owned(),
@@ -97,7 +115,7 @@ pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
     let bad =
         |line: usize, what: String| Error::Usage(format!("{}:{line}: {what}", path.display()));
     let mut lines = text.lines();
-    let header: Vec<String> = split_csv(lines.next().unwrap_or_default());
+    let header: Vec<String> = csv::split(lines.next().unwrap_or_default());
     let col = |name: &str| header.iter().position(|h| h == name);
     let (Some(mc), Some(sc), Some(uc)) = (col("method"), col("seed"), col("suite")) else {
         return Err(bad(
@@ -112,7 +130,7 @@ pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
         if line.trim().is_empty() {
             continue;
         }
-        let f = split_csv(line);
+        let f = csv::split(line);
         if f.len() != header.len() {
             return Err(bad(
                 i + 2,
@@ -132,12 +150,9 @@ pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
                 .map_err(|_| bad(i + 2, format!("{name} = `{v}` is not a number")))?;
             metrics.insert(name.clone(), v);
         }
-        let method = match cell {
-            Some(c) => format!("{}@{}", f[mc], f[c]),
-            None => f[mc].clone(),
-        };
         rows.push(ResultRow {
-            method,
+            cell: cell.map(|c| f[c].clone()).unwrap_or_default(),
+            method: f[mc].clone(),
             seed,
             suite: f[uc].clone(),
             metrics,
@@ -147,25 +162,6 @@ pub fn read_csv(path: &Path) -> Result<Vec<ResultRow>> {
         return Err(bad(2, "no rows".into()));
     }
     Ok(rows)
-}
-
-/// Splits one CSV line, honouring double quotes.
-fn split_csv(line: &str) -> Vec<String> {
-    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
 }
 
 /// Every metric name, in first-seen order.
@@ -216,12 +212,13 @@ pub fn select(
         .collect())
 }
 
-/// The (suite, method) pairs of the rows, in first-seen order: one block of a table each.
-fn groups(rows: &[ResultRow]) -> Vec<(&str, &str)> {
-    let mut groups: Vec<(&str, &str)> = Vec::new();
+/// The (suite, label) pairs of the rows, in first-seen order: one block of a table each.
+fn groups(rows: &[ResultRow]) -> Vec<(String, String)> {
+    let mut groups: Vec<(String, String)> = Vec::new();
     for r in rows {
-        if !groups.contains(&(r.suite.as_str(), r.method.as_str())) {
-            groups.push((&r.suite, &r.method));
+        let g = (r.suite.clone(), r.label());
+        if !groups.contains(&g) {
+            groups.push(g);
         }
     }
     groups
@@ -233,31 +230,37 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
     let mut out = String::new();
     match format {
         Format::Csv => {
-            let _ = writeln!(out, "method,seed,suite,{}", metrics.join(","));
+            // The cell column only where there are cells, so a plain run's CSV keeps its shape.
+            let cells = rows.iter().any(|r| !r.cell.is_empty());
+            let head = ["cell", "method", "seed", "suite"];
+            let head = &head[usize::from(!cells)..];
+            out += &csv::line(head.iter().map(|s| s.to_string()).chain(metrics.clone()));
             for r in rows {
-                let vals: Vec<String> = metrics
+                let keys = [
+                    r.cell.clone(),
+                    r.method.clone(),
+                    r.seed.to_string(),
+                    r.suite.clone(),
+                ];
+                let vals = metrics
                     .iter()
-                    .map(|m| r.metrics.get(m).map(|v| v.to_string()).unwrap_or_default())
-                    .collect();
-                let _ = writeln!(
-                    out,
-                    "{},{},{},{}",
-                    r.method,
-                    r.seed,
-                    r.suite,
-                    vals.join(",")
-                );
+                    .map(|m| csv::number(r.metrics.get(m).copied()));
+                out += &csv::line(keys[usize::from(!cells)..].iter().cloned().chain(vals));
             }
         }
         Format::Json => {
             let objects: Vec<String> = rows
                 .iter()
                 .map(|r| {
-                    let mut fields = vec![
+                    let mut fields = Vec::new();
+                    if !r.cell.is_empty() {
+                        fields.push(format!("\"cell\": {}", json_string(&r.cell)));
+                    }
+                    fields.extend([
                         format!("\"method\": \"{}\"", r.method),
                         format!("\"seed\": {}", r.seed),
                         format!("\"suite\": \"{}\"", r.suite),
-                    ];
+                    ]);
                     fields.extend(r.metrics.iter().map(|(k, &v)| {
                         // `Display` of an f64 is the shortest text that reads back as the same value.
                         let v = if v.is_finite() {
@@ -302,8 +305,9 @@ pub fn render(rows: &[ResultRow], format: Format) -> String {
             for (suite, method) in groups(rows) {
                 let mine: Vec<&ResultRow> = rows
                     .iter()
-                    .filter(|r| r.suite == suite && r.method == method)
+                    .filter(|r| r.suite == suite && r.label() == method)
                     .collect();
+                let suite = suite.as_str();
                 for m in &metrics {
                     let per_seed: Vec<Option<f64>> = seeds
                         .iter()
@@ -363,11 +367,15 @@ pub fn render_means(rows: &[ResultRow], markdown: bool) -> String {
     for (suite, method) in groups(rows) {
         let mine: Vec<&ResultRow> = rows
             .iter()
-            .filter(|r| r.suite == suite && r.method == method)
+            .filter(|r| r.suite == suite && r.label() == method)
             .collect();
         let mut line = vec![
-            method.to_owned(),
-            if suite.is_empty() { "-" } else { suite }.to_owned(),
+            method,
+            if suite.is_empty() {
+                "-".to_owned()
+            } else {
+                suite
+            },
             mine.len().to_string(),
         ];
         for m in &metrics {
@@ -419,5 +427,20 @@ pub fn render_means(rows: &[ResultRow], markdown: bool) -> String {
             .collect();
         let _ = writeln!(out, "{}", cells.join("  ").trim_end());
     }
+    out
+}
+
+/// `s` as a JSON string literal.
+fn json_string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
     out
 }

@@ -2,18 +2,15 @@
 //! smaller network optionally fine-tuned without the penalty, and the result saved
 //! as a checkpoint of its own beside the trained one, so a second run loads it.
 
-use super::{architecture, learner_and_batch, MazeObserver};
+use super::{architecture, MazeTraining};
 use crate::analysis::prune::{prune, Pruned};
 use crate::env::physics::World;
 use crate::error::{Error, Result};
 use crate::run::{Job, RunOptions};
 use crate::scenario::{MazeConfig, Method, Scenario};
 use crate::train::checkpoint::{self, stable_hash, Checkpoint};
-use crate::train::{fit, Fitted};
-use rand::SeedableRng;
-use rand_chacha::ChaCha12Rng;
+use crate::train::job::{self, learner_config, Control};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Mixed into the job's seed for the fine-tuning stream, so that its rollouts are
 /// not a replay of the first training epochs' draws.
@@ -119,43 +116,38 @@ fn fine_tune(
     shards: usize,
     options: &RunOptions,
 ) -> Result<Checkpoint> {
-    let started = Instant::now();
     let epochs = scenario.prune.fine_tune_epochs;
-    let mut rng = ChaCha12Rng::seed_from_u64(job.seed ^ FINE_TUNE_STREAM);
-    let (mut learner, mut env) = learner_and_batch(
+    let kind = MazeTraining {
         scenario,
         cfg,
         worlds,
-        pruned.arch.clone(),
-        pruned.params.clone(),
-        Method::Pg,
-        shards,
-        &mut rng,
-    );
-    let mut observer = MazeObserver::new(scenario, cfg, key.to_owned(), job, epochs, &|| ());
+    };
     let label = format!("{} (pruned, fine-tuning)", job.label());
-    match fit(
-        &mut learner,
-        &mut env,
-        &mut rng,
-        0..epochs,
-        &label,
-        &mut observer,
-        &options.stop,
-    )? {
-        Fitted::Stopped { next, signal } if next < epochs => {
-            return Err(Error::Interrupted {
-                signal,
-                saved: vec![format!(
-                    "{label}: stopped at epoch {next} of {epochs}, the fine-tuning is not saved (the trained policy is)"
-                )],
-                resume: options.command.clone(),
-            })
-        }
-        _ => {}
-    }
-    let mut c = observer.checkpoint;
-    c.params = learner.params;
-    c.train_seconds = started.elapsed().as_secs_f64();
-    Ok(c)
+    let spec = job::JobSpec {
+        key: key.to_owned(),
+        label: label.clone(),
+        stream: job.seed ^ FINE_TUNE_STREAM,
+        epochs,
+        learner: learner_config(&scenario.train, Method::Pg),
+        ..kind.spec(job)
+    };
+    let ctl = Control {
+        retrain: true,
+        stop: &options.stop,
+        resume: &options.command,
+        shards,
+        on_epoch: &|| (),
+        say: &|_| (),
+    };
+    let arch = pruned.arch.clone();
+    job::train(&kind, &spec, arch, Some(pruned.params.clone()), None, &ctl).map_err(|e| match e {
+        Error::Interrupted { signal, resume, .. } => Error::Interrupted {
+            signal,
+            saved: vec![format!(
+                "{label}: stopped before epoch {epochs}, the fine-tuning is not saved (the trained policy is)"
+            )],
+            resume,
+        },
+        e => e,
+    })
 }

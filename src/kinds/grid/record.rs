@@ -69,10 +69,11 @@ pub fn record(
             [0.0, 1.0],
         )?;
         rec.static_bars(&paths::saliency(m, seed), &run.saliency, color)?;
+        let c = &run.trained.checkpoint;
         rec.bars_per_epoch(
             &paths::saliency_over_epochs(m, seed),
-            &run.saliency_epochs,
-            &run.saliency_history,
+            &c.saliency_epochs,
+            &c.saliency,
             color,
         )?;
         let (nodes, edges) = machine_graph(&run.greedy.machine, color);
@@ -80,13 +81,14 @@ pub fn record(
         let minimal = run.minimal.as_machine(&run.greedy.machine);
         let (nodes, edges) = machine_graph(&minimal, color);
         rec.static_graph(&paths::minimal_machine(m, seed), &nodes, &edges)?;
-        for (i, (metric, _)) in CURVES.iter().enumerate() {
+        let epochs: Vec<i64> = (0..scenario.train.epochs as i64).collect();
+        for (metric, _) in CURVES {
             // One legend name per method: the plot legend groups series by name.
             rec.curve(
                 &paths::curve(metric, m, seed),
                 paths::EPOCH,
-                &run.epochs,
-                &run.curves[i],
+                &epochs,
+                run.curve(metric),
                 &SeriesStyle {
                     name: m.label().to_string(),
                     color: faded(color),
@@ -97,14 +99,15 @@ pub fn record(
     }
     for &m in &scenario.train.methods {
         let mine = of_method(outcomes, m);
-        for (i, (metric, _)) in CURVES.iter().enumerate() {
-            let mean: Vec<f64> = (0..mine[0].epochs.len())
-                .map(|e| mine.iter().map(|r| r.curves[i][e]).sum::<f64>() / mine.len() as f64)
+        let epochs: Vec<i64> = (0..scenario.train.epochs as i64).collect();
+        for (metric, _) in CURVES {
+            let mean: Vec<f64> = (0..epochs.len())
+                .map(|e| mine.iter().map(|r| r.curve(metric)[e]).sum::<f64>() / mine.len() as f64)
                 .collect();
             rec.curve(
                 &paths::curve_mean(metric, m),
                 paths::EPOCH,
-                &mine[0].epochs,
+                &epochs,
                 &mean,
                 &SeriesStyle {
                     name: format!("{} mean over {} seeds", m.label(), mine.len()),

@@ -8,6 +8,7 @@ use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
 use crate::run::{Job, SeedResult};
 use crate::train::checkpoint::Checkpoint;
+use crate::train::job::Trained;
 
 /// Training curves of a maze run: `(metric, title)`, in checkpoint order.
 pub const CURVES: [(&str, &str); 5] = [
@@ -20,15 +21,6 @@ pub const CURVES: [(&str, &str); 5] = [
     ),
     ("effective_dims", "Effective memory dimension (100x rule)"),
 ];
-
-/// A trained policy and its training history (fresh or from a checkpoint).
-#[derive(Clone, Debug)]
-pub struct Trained {
-    /// The checkpoint contents.
-    pub checkpoint: Checkpoint,
-    /// Whether it was trained in this run.
-    pub fresh: bool,
-}
 
 /// A yes/no question about an episode (its path class, its route).
 type EpisodeIs = fn(&Episode) -> bool;

@@ -2,10 +2,12 @@
 //! plain PG by bisection, training PG anew at every size tried, and compare the
 //! bill with one AMR-PG run, which finds its size while it trains.
 
-use super::{run_scenario, RunOptions, RunSummary};
-use crate::error::Result;
-use crate::scenario::{EnvConfig, Method, Scenario};
+use crate::error::{Error, Result};
+use crate::kinds::run_scenario;
+use crate::run::{RunOptions, RunSummary};
+use crate::scenario::{EnvConfig, Method, Overrides, Scenario};
 use std::fmt::Write;
+use std::path::Path;
 use std::time::Instant;
 
 /// One size tried.
@@ -57,28 +59,47 @@ fn mean_cost(scenario: &Scenario, summary: &RunSummary, method: Method, metric: 
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-fn at_size(scenario: &Scenario, k: usize, method: Method, out: &std::path::Path) -> Scenario {
-    let mut s = scenario.clone();
-    s.policy.memory_dim = k;
-    s.train.methods = vec![method];
-    s.record.path = out.join(format!("{}-k{k}.rrd", method.key()));
-    s
+/// Where the sizes a search tries come from: the scenario file and the command line's
+/// overrides, loaded again at every size so that whatever derives from
+/// `policy.memory_dim` (the maze's hidden widths) follows it; recordings go to `out`.
+pub struct Sizes<'a> {
+    /// The scenario file.
+    pub path: &'a Path,
+    /// The command line's overrides of it.
+    pub overrides: &'a Overrides,
+    /// The folder of every size's recording.
+    pub out: &'a Path,
+}
+
+impl Sizes<'_> {
+    /// The scenario at memory size `k`, training `method` alone.
+    fn at(&self, k: usize, method: Method) -> Result<Scenario> {
+        let record = self.out.join(format!("{}-k{k}.rrd", method.key()));
+        let o = self
+            .overrides
+            .clone()
+            .set("policy.memory_dim", k as i64)
+            .set("train.methods", vec![method.key()])
+            .set_path("record.path", &record)
+            .map_err(|m| Error::Usage(format!("{}: {m}", record.display())))?;
+        crate::scenario::load_with(self.path, &o)
+    }
 }
 
 /// Bisects on PG's memory size in `1..=D` for the smallest whose cost is at most
 /// `(1 + tolerance)` times the full size's (assuming cost does not improve as memory
-/// shrinks), then runs AMR-PG once at the full size. Recordings go to `out`.
+/// shrinks), then runs AMR-PG once at the full size.
 pub fn search(
     scenario: &Scenario,
+    sizes: &Sizes,
     tolerance: f64,
-    out: &std::path::Path,
     options: &RunOptions,
     mut report: impl FnMut(&Probe),
 ) -> Result<Search> {
     let full = scenario.policy.memory_dim;
     let mut probes: Vec<Probe> = Vec::new();
     let mut probe = |k: usize, limit: Option<f64>| -> Result<Probe> {
-        let s = at_size(scenario, k, Method::Pg, out);
+        let s = sizes.at(k, Method::Pg)?;
         let started = Instant::now();
         let summary = run_scenario(&s, options)?;
         let cost = mean_cost(&s, &summary, Method::Pg, "cost");
@@ -104,7 +125,7 @@ pub fn search(
             lo = mid + 1;
         }
     }
-    let s = at_size(scenario, full, Method::Amr, out);
+    let s = sizes.at(full, Method::Amr)?;
     let summary = run_scenario(&s, options)?;
     let amr = (
         mean_cost(&s, &summary, Method::Amr, "cost"),
@@ -158,19 +179,40 @@ pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
 /// The search as CSV, one row per run: PG at every size tried in order, then AMR-PG
 /// (its `memory_dim` the full size, `effective_dims` the mean it ended with).
 pub fn render_csv(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
-    let mut t = String::from(
-        "method,memory_dim,cost,within_tolerance,tolerance,effective_dims,train_seconds,seeds\n",
-    );
-    let seeds = scenario.seeds.count;
+    use crate::results::csv;
+    let mut t = csv::line([
+        "method",
+        "memory_dim",
+        "cost",
+        "within_tolerance",
+        "tolerance",
+        "effective_dims",
+        "train_seconds",
+        "seeds",
+    ]);
+    let (tol, seeds) = (tolerance.to_string(), scenario.seeds.count.to_string());
     for p in &s.probes {
-        let _ = writeln!(
-            t,
-            "pg,{},{},{},{tolerance},,{},{seeds}",
-            p.memory_dim, p.cost, p.within as u8, p.train_seconds
-        );
+        t += &csv::line([
+            "pg".to_owned(),
+            p.memory_dim.to_string(),
+            p.cost.to_string(),
+            u8::from(p.within).to_string(),
+            tol.clone(),
+            String::new(),
+            p.train_seconds.to_string(),
+            seeds.clone(),
+        ]);
     }
     let (cost, dims, seconds) = s.amr;
-    let full = scenario.policy.memory_dim;
-    let _ = writeln!(t, "amr,{full},{cost},,{tolerance},{dims},{seconds},{seeds}");
+    t += &csv::line([
+        "amr".to_owned(),
+        scenario.policy.memory_dim.to_string(),
+        cost.to_string(),
+        String::new(),
+        tol,
+        dims.to_string(),
+        seconds.to_string(),
+        seeds,
+    ]);
     t
 }

@@ -3,8 +3,9 @@
 
 use super::outcome::JobOutcome;
 use crate::analysis::stats;
-use crate::run::{learner_config, of_method};
+use crate::run::of_method;
 use crate::scenario::{Method, Scenario};
+use crate::train::job::learner_config;
 use std::fmt::Write;
 use std::time::Duration;
 

@@ -6,12 +6,12 @@
 //! line only when it differs from its default, so every policy trained before it
 //! existed keeps its key, and a run with the new setting trains anew.
 
-use crate::run::learner_config;
 use crate::scenario::{
     ContactTiming, MazeConfig, Method, ObstacleConfig, Scenario, SensorModel, StartConfig,
     WallConfig,
 };
 use crate::train::group_lasso::Penalty;
+use crate::train::job::learner_config;
 
 /// The configuration structs of trainer version 2, field for field; only their
 /// `Debug` output matters, so the names must not change.

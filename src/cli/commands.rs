@@ -1,0 +1,314 @@
+//! One function per command. Each turns its raw arguments into overrides of the
+//! scenario (checked here, so that a message names the flag), loads and validates
+//! the scenario with them, and hands it to the library.
+
+use super::{signals, BenchArgs, ListArgs, MemorySearchArgs, ResultsArgs, RunArgs, SweepArgs};
+use crate::error::{Error, Result};
+use crate::kinds::run_scenario;
+use crate::run::{writable_dir, writable_file, RunOptions};
+use crate::scenario::{self, Overrides, Seeds};
+use std::path::{Path, PathBuf};
+
+/// `amr run`: one scenario, trained (or loaded), evaluated, reported and recorded.
+pub fn run(a: RunArgs) -> Result<()> {
+    if crate::sweep::is_sweep(&a.scenario) {
+        return Err(Error::Usage(format!(
+            "{} is a sweep (it has a [sweep] table): run it with `amr sweep {}`",
+            a.scenario.display(),
+            a.scenario.display()
+        )));
+    }
+    let mut o = with_seeds_and_epochs(Overrides::new(), a.seeds, a.epochs)?;
+    if let Some(out) = &a.out {
+        if out.extension().and_then(|e| e.to_str()) != Some("rrd") {
+            return Err(Error::Usage(format!(
+                "--out {}: the recording file must end in .rrd",
+                out.display()
+            )));
+        }
+        writable_file(out).map_err(|m| flag("--out", out, m))?;
+        o = o
+            .set_path("record.path", out)
+            .map_err(|m| flag("--out", out, m))?;
+    }
+    if let Some(dir) = &a.checkpoints {
+        writable_dir(dir).map_err(|m| flag("--checkpoints", dir, m))?;
+        o = o
+            .set_path("checkpoints", dir)
+            .map_err(|m| flag("--checkpoints", dir, m))?;
+    }
+    let s = scenario::load_with(&a.scenario, &o)?;
+    signals::install_handlers();
+    let options = RunOptions {
+        quiet: a.quiet,
+        threads: a.threads,
+        retrain: a.retrain,
+        no_train: a.no_train,
+        stop: signals::stop_flag(),
+        command: resume_command(),
+        silent: false,
+    };
+    run_scenario(&s, &options)?;
+    Ok(())
+}
+
+/// `amr sweep`: the plan, one job, the collection, Slurm scripts, or the whole sweep.
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    let sweep = crate::sweep::load(&a.sweep)?;
+    if a.plan {
+        print!("{}", sweep.plan());
+        return Ok(());
+    }
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(crate::sweep::file_name(&sweep.name)));
+    writable_dir(&out).map_err(|m| flag("--out", &out, m))?;
+    if a.collect && a.partial {
+        let (csv, rrd, missing) = crate::sweep::collect_partial(&sweep, &out)?;
+        let missing: Vec<String> = missing.iter().map(usize::to_string).collect();
+        println!(
+            "partial sweep table ({} of {} jobs; missing: {}): {}\nrecording: {}",
+            sweep.jobs().len() - missing.len(),
+            sweep.jobs().len(),
+            missing.join(" "),
+            csv.display(),
+            rrd.display()
+        );
+        return Ok(());
+    }
+    if a.collect {
+        let (csv, rrd) = crate::sweep::collect(&sweep, &out)?;
+        println!(
+            "sweep table: {}\nrecording: {}",
+            csv.display(),
+            rrd.display()
+        );
+        return Ok(());
+    }
+    if a.slurm {
+        return write_slurm(&sweep, &out);
+    }
+    signals::install_handlers();
+    let options = RunOptions {
+        quiet: a.quiet,
+        threads: a.threads,
+        stop: signals::stop_flag(),
+        command: resume_command(),
+        ..RunOptions::default()
+    };
+    if let Some(k) = a.job {
+        let shard = crate::sweep::run_job(&sweep, k, &out, &options)?;
+        println!("shard: {}", shard.display());
+        return Ok(());
+    }
+    let (csv, rrd) = crate::sweep::run(&sweep, &out, &options)?;
+    println!(
+        "sweep table: {}\nrecording: {}",
+        csv.display(),
+        rrd.display()
+    );
+    Ok(())
+}
+
+/// `amr memory-search`: PG's smallest memory by bisection, beside one AMR-PG run.
+pub fn memory_search(a: MemorySearchArgs) -> Result<()> {
+    use crate::memory_search;
+    if !(a.tolerance.is_finite() && a.tolerance >= 0.0) {
+        return Err(Error::Usage(format!(
+            "--tolerance {}: must be a fraction >= 0, e.g. 0.05",
+            a.tolerance
+        )));
+    }
+    let o = with_seeds_and_epochs(Overrides::new(), a.seeds, a.epochs)?;
+    let s = scenario::load_with(&a.scenario, &o)?;
+    if s.mode == scenario::Mode::Evaluate {
+        return Err(Error::Usage(format!(
+            "{}: an evaluation-only scenario trains nothing to search over; use the scenario it evaluates",
+            a.scenario.display()
+        )));
+    }
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("searches").join(&s.name));
+    writable_dir(&out).map_err(|m| flag("--out", &out, m))?;
+    signals::install_handlers();
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        threads: a.threads,
+        stop: signals::stop_flag(),
+        command: resume_command(),
+        ..RunOptions::default()
+    };
+    let sizes = memory_search::Sizes {
+        path: &a.scenario,
+        overrides: &o,
+        out: &out,
+    };
+    let found = memory_search::search(&s, &sizes, a.tolerance, &options, |p| {
+        eprintln!(
+            "memory {:>4}: PG cost {:.4} ({:.1} s of training, {:.1} s in this run){}",
+            p.memory_dim,
+            p.cost,
+            p.train_seconds,
+            p.seconds,
+            if p.within { "" } else { ", over the tolerance" }
+        );
+    })?;
+    print!("{}", memory_search::render(&s, a.tolerance, &found));
+    let csv = out.join("search.csv");
+    let text = memory_search::render_csv(&s, a.tolerance, &found);
+    std::fs::write(&csv, text).map_err(|source| Error::Io {
+        path: csv.clone(),
+        source,
+    })?;
+    println!("table: {}", csv.display());
+    Ok(())
+}
+
+/// `amr list`: every scenario and sweep file of a folder, a line each.
+pub fn list(a: ListArgs) -> Result<()> {
+    let dir = &a.dir;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| Error::Io {
+            path: dir.to_owned(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("toml"))
+        .collect();
+    files.sort();
+    for f in files {
+        if crate::sweep::is_sweep(&f) {
+            match crate::sweep::load(&f) {
+                Ok(s) => println!(
+                    "{:<38} {} (sweep: {} cells, {} jobs)",
+                    f.display(),
+                    s.description,
+                    s.cells.len(),
+                    s.jobs().len()
+                ),
+                Err(e) => println!("{:<38} (invalid: {e})", f.display()),
+            }
+            continue;
+        }
+        match scenario::load(&f) {
+            Ok(s) => println!("{:<38} {}", f.display(), s.description),
+            Err(e) => println!("{:<38} (invalid: {e})", f.display()),
+        }
+    }
+    Ok(())
+}
+
+/// `amr bench`: the performance figures.
+pub fn bench(a: BenchArgs) -> Result<()> {
+    if a.reps == 0 {
+        return Err(Error::Usage("--reps must be at least 1".into()));
+    }
+    crate::bench::run(&crate::bench::BenchOptions {
+        reps: a.reps,
+        scenarios: a.scenarios,
+        no_torch: a.no_torch,
+        python: a.python,
+    })
+}
+
+/// `amr results`: per-seed results of a recording or CSV, narrowed and printed.
+pub fn results(a: ResultsArgs) -> Result<()> {
+    use crate::results::{read, read_csv, render, render_means, select, Format};
+    let path = &a.recording;
+    let rows = if path.extension().and_then(|e| e.to_str()) == Some("csv") {
+        read_csv(path)?
+    } else {
+        read(path)?
+    };
+    let rows = select(rows, &a.metrics, &a.suites)
+        .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+    if a.means {
+        let markdown = match a.format {
+            Format::Table => false,
+            Format::Markdown => true,
+            Format::Csv | Format::Json => {
+                return Err(Error::Usage(
+                    "--means prints for people: use it with --format table or markdown".into(),
+                ))
+            }
+        };
+        print!("{}", render_means(&rows, markdown));
+        return Ok(());
+    }
+    print!("{}", render(&rows, a.format));
+    Ok(())
+}
+
+/// `--seeds` and `--epochs` as overrides; `--epochs 0` is refused.
+fn with_seeds_and_epochs(
+    mut o: Overrides,
+    seeds: Option<Seeds>,
+    epochs: Option<usize>,
+) -> Result<Overrides> {
+    if let Some(seeds) = seeds {
+        o = o
+            .set("seeds", seeds.count as i64)
+            .set("first_seed", seeds.start as i64);
+    }
+    if let Some(e) = epochs {
+        if e == 0 {
+            return Err(Error::Usage("--epochs must be at least 1".into()));
+        }
+        o = o.set("train.epochs", e as i64);
+    }
+    Ok(o)
+}
+
+/// A message about a flag's path.
+fn flag(name: &str, path: &Path, message: String) -> Error {
+    Error::Usage(format!("{name} {}: {message}", path.display()))
+}
+
+/// Measures a job, writes the Slurm scripts and says how to submit them.
+fn write_slurm(sweep: &crate::sweep::Sweep, out: &Path) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Io { path, source }
+    };
+    let cwd = std::env::current_dir().map_err(io(Path::new(".")))?;
+    let out = if out.is_absolute() {
+        out.to_owned()
+    } else {
+        cwd.join(out)
+    };
+    let mut sweep = sweep.clone();
+    if sweep.source.is_relative() {
+        sweep.source = cwd.join(&sweep.source);
+    }
+    let amr = std::env::current_exe().map_err(io(Path::new("amr")))?;
+    let scratch = out.join("slurm").join("probe");
+    eprintln!("measuring one job per cell (1 and 3 epochs) ...");
+    let cost = crate::sweep::slurm::measure(&sweep, &scratch)?;
+    let _ = std::fs::remove_dir_all(&scratch);
+    let scripts = crate::sweep::slurm::write_scripts(&sweep, &out, &cwd, &amr, &cost)?;
+    let (time, mem) = crate::sweep::slurm::limits(&cost);
+    println!(
+        "{} jobs; one job takes about {:.0} s here: each task asks for --time={time} --mem={mem}M\n\
+         wrote {}, {} and {}\n\
+         submit with:  sh {}",
+        sweep.jobs().len(),
+        cost.seconds,
+        scripts.array.display(),
+        scripts.collect.display(),
+        scripts.submit.display(),
+        scripts.submit.display()
+    );
+    Ok(())
+}
+
+/// The command line that ran, minus `--retrain` (which would start over): running it
+/// again resumes an interrupted run.
+fn resume_command() -> String {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--retrain")
+        .collect();
+    format!("amr {}", args.join(" "))
+}

@@ -1,0 +1,196 @@
+//! The command line: flags parsed into raw arguments ([`Cli`]), merged into the
+//! scenario before it is validated ([`scenario::Overrides`]), then one function per
+//! command (`run`, `sweep`, `memory-search`, `list`, `bench`, `results`).
+
+mod commands;
+pub mod signals;
+
+use crate::error::Error;
+use crate::scenario::Seeds;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Active memory reduction (AMR-PG) sandbox: train PG and AMR-PG recurrent policies,
+/// compare them, and write everything to a Rerun recording.
+#[derive(Parser, Debug)]
+#[command(name = "amr", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Train (and evaluate) PG and AMR-PG on a scenario and write a .rrd recording.
+    Run(RunArgs),
+    /// Run a sweep (a scenario plus axes): every cell x method x seed on this machine,
+    /// then one CSV over all cells.
+    Sweep(SweepArgs),
+    /// The binary-search baseline: PG's smallest memory size within a tolerance of the
+    /// full size's cost, by bisection (each size a full PG run), beside one AMR-PG run.
+    MemorySearch(MemorySearchArgs),
+    /// List the shipped scenarios with a one-line description each.
+    List(ListArgs),
+    /// Time a paper-config maze epoch by phase, the GEMM peak, the full grid run and
+    /// (if PyTorch is installed) the same update in PyTorch.
+    Bench(BenchArgs),
+    /// Print the per-seed results stored in a recording (read back with rerun's reader).
+    Results(ResultsArgs),
+}
+
+/// `amr run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file, e.g. scenarios/grid.toml.
+    pub scenario: PathBuf,
+    /// Where to write the recording (default: the scenario's record.path).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Seeds to train: a count N (seeds 0..N) or a range A..B (A included, B excluded).
+    #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
+    pub seeds: Option<Seeds>,
+    /// Override the scenario's train.epochs.
+    #[arg(long, value_name = "N")]
+    pub epochs: Option<usize>,
+    /// Threads (0: one per core): job workers, then row shards within a job when jobs are
+    /// fewer than threads (README, Determinism).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bar and no notices: print only the results tables and errors.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Train even where a trained policy is saved (maze; ignored by evaluation-only scenarios).
+    #[arg(long)]
+    pub retrain: bool,
+    /// Evaluation-only scenarios: stop instead of training the policies they miss.
+    #[arg(long)]
+    pub no_train: bool,
+    /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoints: Option<PathBuf>,
+}
+
+/// `amr sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Sweep file, e.g. scenarios/grid-lambda.toml.
+    pub sweep: PathBuf,
+    /// Print the job list (index, cell, method, seed) and stop.
+    #[arg(long)]
+    pub plan: bool,
+    /// Run job K of the plan alone and write its shard (checkpoint and recording).
+    #[arg(long, value_name = "K", conflicts_with_all = ["plan", "collect", "slurm"])]
+    pub job: Option<usize>,
+    /// Merge the shards into the sweep's CSV and recording.
+    #[arg(long, conflicts_with_all = ["plan", "slurm"])]
+    pub collect: bool,
+    /// With --collect: merge the shards that exist and name the jobs still missing
+    /// (the CSV of a sweep that is still running).
+    #[arg(long, requires = "collect")]
+    pub partial: bool,
+    /// Write Slurm scripts (a job array over the plan and a collect job after it),
+    /// with limits from a job measured on this machine.
+    #[arg(long, conflicts_with = "plan")]
+    pub slurm: bool,
+    /// Output folder (default: sweeps/NAME).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Threads (0: one per core), as for `amr run`.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bars and no notices.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `amr memory-search`.
+#[derive(Args, Debug)]
+pub struct MemorySearchArgs {
+    /// Scenario file, e.g. scenarios/grid.toml.
+    pub scenario: PathBuf,
+    /// Allowed cost increase over the full size, as a fraction.
+    #[arg(long, default_value_t = 0.05)]
+    pub tolerance: f64,
+    /// Seeds per size: a count N or a range A..B (default: the scenario's).
+    #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
+    pub seeds: Option<Seeds>,
+    /// Override the scenario's train.epochs.
+    #[arg(long, value_name = "N")]
+    pub epochs: Option<usize>,
+    /// Folder for the recordings of every size (default: searches/NAME).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Threads (0: one per core), as for `amr run`.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// `amr list`.
+#[derive(Args, Debug)]
+pub struct ListArgs {
+    /// Folder to look in.
+    #[arg(long, default_value = "scenarios")]
+    pub dir: PathBuf,
+}
+
+/// `amr bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Timed repetitions after one warm-up (at least 1).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Folder with maze.toml and grid.toml.
+    #[arg(long, default_value = "scenarios")]
+    pub scenarios: PathBuf,
+    /// Do not run the PyTorch reference.
+    #[arg(long)]
+    pub no_torch: bool,
+    /// Python interpreter for the PyTorch reference (one with torch installed).
+    #[arg(long, default_value = "python3")]
+    pub python: PathBuf,
+}
+
+/// `amr results`.
+#[derive(Args, Debug)]
+pub struct ResultsArgs {
+    /// A .rrd written by `amr run`, or a per-seed .csv (from `--format csv` or `amr sweep`).
+    pub recording: PathBuf,
+    /// `table` or `markdown` for people; `csv` (one row per method, seed and suite) or `json` for scripts.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: crate::results::Format,
+    /// Only these metrics, comma-separated (e.g. `cost,success`).
+    #[arg(long, value_delimiter = ',')]
+    pub metrics: Vec<String>,
+    /// Only these suites, comma-separated (e.g. `testing,new-colours`).
+    #[arg(long, value_delimiter = ',')]
+    pub suites: Vec<String>,
+    /// One line per method (a sweep: per cell and method) and suite, a column per
+    /// metric, each the mean ± std over the seeds (with `table` or `markdown`).
+    #[arg(long)]
+    pub means: bool,
+}
+
+/// Runs a parsed command line.
+pub fn execute(cli: Cli) -> crate::Result<()> {
+    match cli.command {
+        Command::Run(a) => commands::run(a),
+        Command::Sweep(a) => commands::sweep(a),
+        Command::MemorySearch(a) => commands::memory_search(a),
+        Command::List(a) => commands::list(a),
+        Command::Bench(a) => commands::bench(a),
+        Command::Results(a) => commands::results(a),
+    }
+}
+
+/// The process's exit code for an error: 1 when the work itself failed (training
+/// diverged, the recording could not be written), 128 + signal when a signal stopped
+/// it, 2 for bad input.
+pub fn exit_code(e: &Error) -> u8 {
+    match e {
+        Error::NonFinite { .. } | Error::Recording(_) => 1,
+        Error::Interrupted { signal, .. } => signals::exit_code(*signal),
+        _ => 2,
+    }
+}

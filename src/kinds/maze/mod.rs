@@ -1,0 +1,308 @@
+//! The maze scenario (paper section 5.2): train PG and AMR-PG (or load them from
+//! checkpoints), evaluate every suite, classify the paths, print Table 1, record.
+
+pub mod evaluate;
+mod key;
+pub mod outcome;
+pub mod record;
+pub mod reduce;
+pub mod report;
+pub mod training;
+
+pub use key::training_key;
+pub use outcome::{JobOutcome, PrunedOutcome, TunedOutcome, CURVES};
+pub use training::{architecture, MazeTraining};
+
+use crate::analysis::prune::Footprint;
+use crate::analysis::{effective_dimension, kept_dimensions, saliency};
+use crate::env::maze::MazeSets;
+use crate::env::physics::World;
+use crate::error::{Error, Result};
+use crate::policy::Architecture;
+use crate::run::{jobs, progress, run_jobs, Job, RunOptions, RunSummary};
+use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, PruneKeep, Scenario};
+use crate::train::job::{self, checkpoint_path, Control, Trainable};
+use std::time::Instant;
+
+/// The driver's controls for a job of this run.
+fn control<'a>(
+    options: &'a RunOptions,
+    retrain: bool,
+    shards: usize,
+    on_epoch: &'a (dyn Fn() + Sync),
+    say: &'a (dyn Fn(String) + Sync),
+) -> Control<'a> {
+    Control {
+        retrain,
+        stop: &options.stop,
+        resume: &options.command,
+        shards,
+        on_epoch,
+        say,
+    }
+}
+
+/// The jobs whose trained policy has no checkpoint yet.
+fn untrained<'j>(scenario: &Scenario, cfg: &MazeConfig, jobs: &'j [Job]) -> Vec<&'j Job> {
+    jobs.iter()
+        .filter(|j| {
+            let key = training_key(scenario, cfg, j.method);
+            !checkpoint_path(&scenario.checkpoints, &key, j.method, j.seed).exists()
+        })
+        .collect()
+}
+
+/// The scenario that trains what an evaluation-only one evaluates, for messages.
+fn trainer(scenario: &Scenario) -> String {
+    scenario.base.as_ref().map_or_else(
+        || "the scenario that trains these policies".to_owned(),
+        |b| b.display().to_string(),
+    )
+}
+
+/// An evaluation-only scenario whose policies are not all trained: refuse under
+/// `--no-train`, else say what will be trained and about how long it takes (one
+/// epoch of a throwaway learner timed on this machine), then let the run train them
+/// exactly as the base scenario would.
+fn announce_training(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    worlds: &[World],
+    missing: &[&Job],
+    options: &RunOptions,
+    workers: usize,
+) -> Result<()> {
+    let first = missing[0];
+    let path = checkpoint_path(
+        &scenario.checkpoints,
+        &training_key(scenario, cfg, first.method),
+        first.method,
+        first.seed,
+    );
+    let names: Vec<String> = missing.iter().map(|j| j.label()).collect();
+    if options.no_train {
+        return Err(Error::MissingCheckpoint {
+            path,
+            hint: format!(
+                "{} only evaluates trained policies and --no-train forbids training them; train them first with `amr run {}` (same seeds); missing: {}",
+                scenario.source.display(),
+                trainer(scenario),
+                names.join(", ")
+            ),
+        });
+    }
+    if options.quiet {
+        return Ok(());
+    }
+    let per_epoch = epoch_seconds(scenario, cfg, worlds)?;
+    let epochs = scenario.train.epochs;
+    let rounds = missing.len().div_ceil(workers.max(1));
+    eprintln!(
+        "{}: no trained policy for {} ({} of them, {epochs} epochs each); training them as `amr run {}` would, into {}: about {:.0} min ({per_epoch:.2} s per epoch measured now, {} job(s) at a time; later epochs run longer episodes). Use --no-train to refuse instead.",
+        scenario.source.display(),
+        names.join(", "),
+        missing.len(),
+        trainer(scenario),
+        scenario.checkpoints.display(),
+        rounds as f64 * epochs as f64 * per_epoch / 60.0,
+        workers.max(1),
+    );
+    Ok(())
+}
+
+/// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
+fn epoch_seconds(scenario: &Scenario, cfg: &MazeConfig, worlds: &[World]) -> Result<f64> {
+    let mut probe = scenario.clone();
+    probe.train.epochs = 1;
+    let kind = MazeTraining {
+        scenario: &probe,
+        cfg,
+        worlds,
+    };
+    let job = Job {
+        method: Method::Amr,
+        seed: scenario.seeds.start,
+    };
+    let options = RunOptions::default();
+    let started = Instant::now();
+    let ctl = control(&options, true, 1, &|| (), &|_| ());
+    job::train(
+        &kind,
+        &kind.spec(&job),
+        kind.architecture(),
+        None,
+        None,
+        &ctl,
+    )?;
+    Ok(started.elapsed().as_secs_f64())
+}
+
+/// Trains (or loads), evaluates, reports and records the maze scenario.
+pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    let started = Instant::now();
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        unreachable!("run_scenario dispatches on the environment");
+    };
+    let sets = MazeSets::new(cfg);
+    let arch = architecture(scenario, cfg);
+    let jobs = jobs(scenario);
+    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
+    let missing = untrained(scenario, cfg, &jobs);
+    if scenario.mode == Mode::Evaluate && !missing.is_empty() {
+        announce_training(
+            scenario,
+            cfg,
+            &sets.train_worlds,
+            &missing,
+            options,
+            workers,
+        )?;
+    }
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
+    let tick = || bar.inc(1);
+    let say = |line: String| match (options.quiet, bar.is_hidden()) {
+        (true, _) => {}
+        (false, true) => eprintln!("{line}"),
+        (false, false) => bar.println(line),
+    };
+    let kind = MazeTraining {
+        scenario,
+        cfg,
+        worlds: &sets.train_worlds,
+    };
+    let retrain = options.retrain && scenario.mode == Mode::Train;
+    let outcomes = run_jobs(&jobs, workers, |job| {
+        let ctl = control(options, retrain, shards, &tick, &say);
+        let dir = scenario.saved_checkpoints();
+        let trained = job::obtain_or_train(&kind, &kind.spec(job), dir, &ctl)?;
+        let wm = &trained.checkpoint.params[arch.memory_weights()];
+        let sal = saliency(wm, arch.memory_inputs());
+        let evaluate_all = |arch: &Architecture, params: &[f32]| -> Vec<_> {
+            scenario
+                .suites
+                .iter()
+                .map(|s| {
+                    evaluate::evaluate(
+                        scenario,
+                        cfg,
+                        s,
+                        sets.get(s.mazes),
+                        arch,
+                        params,
+                        scenario.record.episodes,
+                        job.seed,
+                    )
+                })
+                .collect()
+        };
+        let suites = evaluate_all(&arch, &trained.checkpoint.params);
+        let p = &scenario.prune;
+        let pruned = if p.enabled && p.methods.contains(&job.method) {
+            let mut kept = match p.keep {
+                PruneKeep::Salient => kept_dimensions(&sal, scenario.analysis.saliency_cutoff),
+                PruneKeep::Nonzero => (0..sal.len()).filter(|&i| sal[i] > 0.0).collect(),
+            };
+            if kept.is_empty() {
+                // Every row of W_m is zero: keep one (it outputs 0, so nothing changes);
+                // the layers need a width.
+                kept.push(0);
+            }
+            let r = reduce::reduce(
+                scenario,
+                cfg,
+                &sets.train_worlds,
+                job,
+                &trained.checkpoint,
+                &kept,
+                shards,
+                options,
+            )?;
+            let small = &r.pruned;
+            let small_saliency = |params: &[f32]| {
+                saliency(
+                    &params[small.arch.memory_weights()],
+                    small.arch.memory_inputs(),
+                )
+            };
+            let tuned = r.tuned.map(|c| TunedOutcome {
+                saliency: small_saliency(&c.params),
+                suites: evaluate_all(&small.arch, &c.params),
+                checkpoint: c,
+            });
+            Some(PrunedOutcome::new(
+                kept,
+                small_saliency(&small.params),
+                (Footprint::of(&arch), Footprint::of(&small.arch)),
+                &suites,
+                evaluate_all(&small.arch, &small.params),
+                r.path,
+                tuned,
+            ))
+        } else {
+            None
+        };
+        Ok(JobOutcome {
+            job: *job,
+            effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
+            saliency: sal,
+            trained,
+            suites,
+            pruned,
+        })
+    })?;
+    bar.finish_and_clear();
+    if let Some(signal) = options.stop.requested() {
+        // Every job finished training first: the next run loads them all.
+        return Err(Error::Interrupted {
+            signal,
+            saved: vec![format!(
+                "every job's trained policy, in {}",
+                scenario.checkpoints.display()
+            )],
+            resume: options.command.clone(),
+        });
+    }
+
+    let results = outcomes.iter().map(JobOutcome::seed_result).collect();
+    let verdicts = report::verdicts(scenario, &arch, &outcomes);
+    let mut table = report::table(scenario, &outcomes);
+    table += &report::pruned_table(scenario, &outcomes);
+    let elapsed = started.elapsed();
+    let summary_md = report::markdown(scenario, &table, &verdicts, &outcomes, elapsed);
+    let train_seconds = outcomes
+        .iter()
+        .map(|o| o.trained.checkpoint.train_seconds)
+        .sum();
+    crate::run::summary::finish(
+        started,
+        train_seconds,
+        results,
+        verdicts,
+        std::slice::from_ref(&table),
+        options.quiet,
+        options.silent,
+        |r| record::record(scenario, cfg, &sets, &arch, &outcomes, r, &summary_md),
+    )
+}
+
+/// The maze kind (paper section 5.2).
+pub struct Maze;
+
+impl super::Kind for Maze {
+    fn section(&self) -> &'static str {
+        "maze"
+    }
+
+    fn about(&self) -> &'static str {
+        "a unicycle in a 2-D maze seen through an RGB-D ray fan or camera row (paper 5.2)"
+    }
+
+    fn owns(&self, env: &EnvConfig) -> bool {
+        matches!(env, EnvConfig::Maze(_))
+    }
+
+    fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+        run(scenario, options)
+    }
+}

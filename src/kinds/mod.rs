@@ -1,0 +1,57 @@
+//! Scenario kinds: one folder each (its driver, outcome, report and recording), all
+//! behind [`Kind`] and listed once in [`KINDS`]. What every kind shares (the job
+//! driver, checkpoints, resume, the training loop) is in [`crate::train::job`] and
+//! [`crate::run`]; a kind brings its world, network, evaluation and recording.
+
+pub mod grid;
+pub mod maze;
+
+use crate::error::Result;
+use crate::run::{RunOptions, RunSummary};
+use crate::scenario::{EnvConfig, Scenario};
+
+/// A kind of scenario: the section of a scenario file that selects it, and how it
+/// runs a validated scenario end to end.
+pub trait Kind: Sync {
+    /// The scenario file's section that selects this kind (`grid` for `[grid]`).
+    fn section(&self) -> &'static str;
+    /// One line on what it is (the paper's example it reproduces).
+    fn about(&self) -> &'static str;
+    /// Whether `env` is this kind's section.
+    fn owns(&self, env: &EnvConfig) -> bool;
+    /// Trains (or loads), evaluates, reports and records a scenario of this kind.
+    fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary>;
+}
+
+/// Every kind, in the order `amr list` and messages name them.
+pub static KINDS: [&dyn Kind; 2] = [&grid::Grid, &maze::Maze];
+
+/// The kind of a validated scenario.
+pub fn of(scenario: &Scenario) -> &'static dyn Kind {
+    KINDS
+        .iter()
+        .copied()
+        .find(|k| k.owns(&scenario.env))
+        .expect("every environment section belongs to a registered kind")
+}
+
+/// What a run would only find out at the end, checked before any work: where the
+/// recording and the checkpoints go.
+fn preflight(scenario: &Scenario) -> Result<()> {
+    let invalid = |key: &str, message: String| crate::error::Error::Invalid {
+        path: scenario.source.clone(),
+        key: key.into(),
+        message,
+    };
+    crate::run::writable_file(&scenario.record.path).map_err(|m| invalid("record.path", m))?;
+    if let Some(dir) = scenario.saved_checkpoints() {
+        crate::run::writable_dir(dir).map_err(|m| invalid("checkpoints", m))?;
+    }
+    Ok(())
+}
+
+/// Runs a validated scenario end to end.
+pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
+    preflight(scenario)?;
+    of(scenario).run(scenario, options)
+}

@@ -1,0 +1,220 @@
+//! The maze section of a scenario file: arena, obstacles, goal, starts, robot,
+//! sensor, and the evaluation suites.
+
+mod check;
+mod raw;
+
+pub(super) use raw::{RawMaze, RawSuite};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A surface colour as written in a scenario file: RGB channels in 0..=1 (drawn as [`crate::record::Rgb`]).
+pub type Color = [f64; 3];
+
+/// A range `[lo, hi]` from which a value is drawn uniformly (`lo == hi`: fixed).
+pub type Range = [f64; 2];
+
+/// A fixed box: a wall.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallConfig {
+    /// Name, used to address its colour in a suite (`left`, `top`, ...).
+    pub name: String,
+    /// Centre in metres.
+    pub center: [f64; 2],
+    /// Half extents in metres.
+    pub half_extents: [f64; 2],
+    /// Training colour.
+    pub color: Color,
+}
+
+/// A box whose centre is drawn once per maze.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObstacleConfig {
+    /// Name (`obstacle1`, ...).
+    pub name: String,
+    /// Range of the centre's x.
+    pub x: Range,
+    /// Range of the centre's y.
+    pub y: Range,
+    /// Half extents in metres.
+    pub half_extents: [f64; 2],
+    /// Training colour.
+    pub color: Color,
+}
+
+/// Where episodes start: pose ranges, drawn per episode (fixed when lo == hi).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartConfig {
+    /// x in metres.
+    pub x: Range,
+    /// y in metres.
+    pub y: Range,
+    /// Heading in degrees from +y, anticlockwise.
+    pub theta_deg: Range,
+}
+
+impl StartConfig {
+    /// Whether every episode starts from the same pose (every range has lo = hi).
+    pub fn is_fixed(&self) -> bool {
+        [self.x, self.y, self.theta_deg]
+            .iter()
+            .all(|r| r[0] == r[1])
+    }
+}
+
+/// The differential-drive robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotConfig {
+    /// Disc radius in metres.
+    pub radius: f64,
+    /// Forward speed in m/s.
+    pub speed: f64,
+    /// Time step in seconds.
+    pub dt: f64,
+    /// Heading rate per unit of turn command, rad/s.
+    pub turn_gain: f64,
+    /// The turn command is clipped to `[-limit, limit]` (unless `command_limits` says
+    /// otherwise); the fed-back previous command is divided by it.
+    pub command_limit: f64,
+    /// Turn command mean = `mean_scale` x network output.
+    pub mean_scale: f64,
+    /// The clip `[lo, hi]` applied to the sampled command; what is clipped is what
+    /// the robot executes and what it is fed back. Default `[-limit, limit]`; the
+    /// authors' code applies only the upper limit (`[-inf, 20]`).
+    pub command_limits: [f64; 2],
+}
+
+/// How the RGB-D observation is formed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorModel {
+    /// Evenly spaced rays, linear depth `clamp(d, min, max) / max`, flat colours,
+    /// black where nothing is in range.
+    Rays,
+    /// One pixel row of a pinhole camera as pybullet's TinyRenderer draws it: pixel
+    /// column angles, planar depth cut at the near and far planes, the depth-buffer
+    /// value, shaded colours, the ground and the white clear colour.
+    Camera,
+}
+
+/// Where a rasteriser samples a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PixelSample {
+    /// At its integer corner, `ndc = 2k / w - 1` (TinyRenderer's rasteriser).
+    Corner,
+    /// At its centre, `ndc = (2k + 1) / w - 1` (OpenGL's convention).
+    Centre,
+}
+
+/// The camera of `model = "camera"`: a `columns x image_rows` image with a square
+/// field of view `fov_deg`, near plane `min_range`, far plane `max_range`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraConfig {
+    /// Height of the camera above the ground, metres.
+    pub height: f64,
+    /// Rows of the rendered image.
+    pub image_rows: usize,
+    /// The image row that is observed (0 = top).
+    pub row: usize,
+    /// Where pixels are sampled.
+    pub pixel_sample: PixelSample,
+    /// Direction towards the light, world frame `[x, y, z]` (z up); normalised on use.
+    pub light: [f64; 3],
+    /// Ambient, diffuse and specular coefficients of the renderer's shading.
+    pub shading: [f64; 3],
+    /// Colour of the ground plane.
+    pub ground_color: Color,
+}
+
+/// The RGB-D ray array.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorConfig {
+    /// Number of rays.
+    pub rays: usize,
+    /// Field of view in degrees, centred on the heading.
+    pub fov_deg: f64,
+    /// Nearest depth in metres.
+    pub min_range: f64,
+    /// Farthest depth in metres: beyond it a ray sees nothing.
+    pub max_range: f64,
+    /// Ray fan or camera row.
+    pub model: SensorModel,
+    /// The camera, for `model = "camera"`.
+    pub camera: CameraConfig,
+}
+
+/// When contacts and the goal are tested within a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactTiming {
+    /// On the pose the step reaches: the robot stops at the first touching pose.
+    Ours,
+    /// On the pose the step starts from (the authors' collision sphere lags one
+    /// step): the robot stops one step after the first touching (or goal) pose.
+    Authors,
+}
+
+/// The continuous maze (paper section 5.2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MazeConfig {
+    /// Steps per episode T.
+    pub horizon: usize,
+    /// Number of fixed training mazes.
+    pub training_mazes: usize,
+    /// Number of fixed test mazes.
+    pub test_mazes: usize,
+    /// Seed of the maze draws (shared by every method and training seed).
+    pub maze_seed: u64,
+    /// Walls.
+    pub walls: Vec<WallConfig>,
+    /// Obstacles.
+    pub obstacles: Vec<ObstacleConfig>,
+    /// Goal centre.
+    pub goal: [f64; 2],
+    /// Goal disc radius (seen by the sensor, passable).
+    pub goal_radius: f64,
+    /// Goal colour.
+    pub goal_color: Color,
+    /// Normalised distance under which the goal counts as reached.
+    pub goal_distance: f64,
+    /// Training start distribution.
+    pub start: StartConfig,
+    /// Robot.
+    pub robot: RobotConfig,
+    /// Sensor.
+    pub sensor: SensorConfig,
+    /// When contacts and the goal are tested.
+    pub contact_timing: ContactTiming,
+}
+
+impl MazeConfig {
+    /// Width of the observation `y_t`: RGB and depth of every ray, then the previous
+    /// command divided by its limit (17 rays: 69).
+    pub fn obs_dim(&self) -> usize {
+        4 * self.sensor.rays + 1
+    }
+}
+
+/// Which fixed maze set a suite runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MazeSet {
+    /// The training mazes.
+    Train,
+    /// The test mazes.
+    Test,
+}
+
+/// One evaluation suite: a maze set, optional colour overrides, optional other starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteConfig {
+    /// Name used in entity paths and tables (`testing`, `swapped-colours`, ...).
+    pub name: String,
+    /// Maze set.
+    pub mazes: MazeSet,
+    /// Colour overrides by surface name.
+    pub colors: BTreeMap<String, Color>,
+    /// Start distribution, if not the training one.
+    pub start: Option<StartConfig>,
+}
