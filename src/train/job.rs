@@ -15,7 +15,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::policy::saliency::{effective_dimension, saliency};
 use crate::policy::{ActionHead, Architecture};
-use crate::scenario::{FirstMemory, Method, TrainConfig};
+use crate::scenario::{FirstMemory, Method, Scenario, TrainConfig};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -106,6 +106,25 @@ pub struct JobSpec<'a> {
     pub saliency_every: usize,
     /// The saliency cut-off of the effective dimension.
     pub saliency_cutoff: f64,
+}
+
+impl<'a> JobSpec<'a> {
+    /// A scenario's job `(method, seed)` trained under `key`, as every kind trains
+    /// it: all of `train.epochs`, from its own seed, the scenario's snapshot settings.
+    pub fn of(scenario: &'a Scenario, key: String, method: Method, seed: u64) -> Self {
+        JobSpec {
+            key,
+            label: format!("{} seed {seed}", method.label()),
+            method,
+            seed,
+            stream: seed,
+            epochs: scenario.train.epochs,
+            train: &scenario.train,
+            learner: learner_config(&scenario.train, method),
+            saliency_every: scenario.record.saliency_every,
+            saliency_cutoff: scenario.analysis.saliency_cutoff,
+        }
+    }
 }
 
 /// What the driver needs from the run around it.

@@ -16,7 +16,7 @@ use crate::policy::{Architecture, Categorical};
 use crate::run::{jobs, progress, run_jobs, Job, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, GridConfig, Scenario};
 use crate::train::checkpoint::Checkpoint;
-use crate::train::job::{self, learner_config, Control, JobRng, JobSpec, Trainable};
+use crate::train::job::{self, Control, JobRng, JobSpec, Trainable};
 use crate::train::{EpochStats, Learner};
 use std::time::Instant;
 
@@ -47,18 +47,12 @@ impl GridTraining<'_> {
     /// The driver's view of `job`: its training key, all epochs, its own seed.
     pub fn spec(&self, job: &Job) -> JobSpec<'_> {
         let s = self.scenario;
-        JobSpec {
-            key: key::training_key(s, self.grid, job.method),
-            label: job.label(),
-            method: job.method,
-            seed: job.seed,
-            stream: job.seed,
-            epochs: s.train.epochs,
-            train: &s.train,
-            learner: learner_config(&s.train, job.method),
-            saliency_every: s.record.saliency_every,
-            saliency_cutoff: s.analysis.saliency_cutoff,
-        }
+        JobSpec::of(
+            s,
+            key::training_key(s, self.grid, job.method),
+            job.method,
+            job.seed,
+        )
     }
 }
 

@@ -12,7 +12,7 @@ use crate::policy::{Architecture, Gaussian};
 use crate::run::Job;
 use crate::scenario::{MazeConfig, Scenario};
 use crate::train::checkpoint::Checkpoint;
-use crate::train::job::{learner_config, JobRng, JobSpec, Trainable};
+use crate::train::job::{JobRng, JobSpec, Trainable};
 use crate::train::{EpochStats, Learner};
 use rand::Rng;
 
@@ -50,18 +50,12 @@ impl MazeTraining<'_> {
     /// The driver's view of `job`: its training key, all epochs, its own seed.
     pub fn spec(&self, job: &Job) -> JobSpec<'_> {
         let s = self.scenario;
-        JobSpec {
-            key: super::training_key(s, self.cfg, job.method),
-            label: job.label(),
-            method: job.method,
-            seed: job.seed,
-            stream: job.seed,
-            epochs: s.train.epochs,
-            train: &s.train,
-            learner: learner_config(&s.train, job.method),
-            saliency_every: s.record.saliency_every,
-            saliency_cutoff: s.analysis.saliency_cutoff,
-        }
+        JobSpec::of(
+            s,
+            super::training_key(s, self.cfg, job.method),
+            job.method,
+            job.seed,
+        )
     }
 }
 
