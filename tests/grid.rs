@@ -197,7 +197,8 @@ fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
 /// Through the one job driver the grid gains what the maze had: with
 /// `train.save_checkpoints` its jobs save their progress, a run stopped after every
 /// epoch resumes each time where it stopped, and the finished policies are the same
-/// bytes as those of a run never stopped (the training seconds aside); a second run
+/// bytes as those of a run never stopped (the training seconds and the checksum
+/// over them aside); a second run
 /// loads them and prints the same results.
 #[test]
 fn a_grid_run_with_checkpoints_resumes_bit_for_bit_and_reloads() {
@@ -246,7 +247,7 @@ fn a_grid_run_with_checkpoints_resumes_bit_for_bit_and_reloads() {
                 .find(|p| p.join(format!("{m}-seed4.ckpt")).exists())
                 .unwrap_or_else(|| panic!("{name}: no {m} checkpoint"));
             let b = std::fs::read(folder.join(format!("{m}-seed4.ckpt"))).unwrap();
-            out.push(b[..b.len() - 8].to_vec());
+            out.push(b[..b.len() - 12].to_vec());
         }
         out
     };

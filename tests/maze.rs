@@ -407,15 +407,16 @@ fn resumable(dir: &Path, checkpoints: &str) -> Scenario {
     s
 }
 
-/// Every final checkpoint under `dir`, by file name, without its last 8 bytes (the
-/// training seconds, the one value that depends on the clock).
+/// Every final checkpoint under `dir`, by file name, without its last 12 bytes (the
+/// training seconds, the one value that depends on the clock, and the checksum over
+/// them).
 fn checkpoint_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
     let mut out = std::collections::BTreeMap::new();
     for p in files_under(dir, "ckpt") {
         let b = std::fs::read(&p).unwrap();
         out.insert(
             p.file_name().unwrap().to_string_lossy().into_owned(),
-            b[..b.len() - 8].to_vec(),
+            b[..b.len() - 12].to_vec(),
         );
     }
     out

@@ -247,6 +247,17 @@ fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_i
         "job index past the plan"
     );
     assert_eq!(sweep::recording_id(&s), "amr-sweep-lam");
+    // A shard changed after its job finished (one byte flipped) is refused by name,
+    // with the command that makes it again.
+    let shard = sweep::shard_path(&s, &shards, &s.jobs()[1]);
+    let mut bytes = std::fs::read(&shard).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle] ^= 1;
+    std::fs::write(&shard, bytes).unwrap();
+    let e = sweep::collect(&s, &shards).unwrap_err().to_string();
+    let name = shard.file_name().unwrap().to_string_lossy();
+    assert!(e.contains(name.as_ref()) && e.contains("checksum"), "{e}");
+    assert!(e.contains("--job 1"), "{e}");
 }
 
 #[test]

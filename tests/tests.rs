@@ -7,6 +7,7 @@ mod fastmath;
 mod gradients;
 mod grid;
 mod inputs;
+mod integrity;
 mod linalg;
 mod maze;
 mod moore;

@@ -2,7 +2,7 @@
 //! suite, with the cell's settings as columns) and its recording (what produced it,
 //! an overview per metric over cells and methods, each cell's training curves).
 
-use super::jobs::{recording_id, shard_path};
+use super::jobs::{recording_id, shard_path, verify};
 use super::{file_name, Sweep};
 use crate::analysis::stats::mean_std;
 use crate::error::{Error, Result};
@@ -49,6 +49,7 @@ fn read_finished(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
     for j in &sweep.jobs() {
         let shard = shard_path(sweep, out, j);
         if shard.exists() {
+            verify(sweep, &shard, j)?;
             for r in results::read(&shard)? {
                 rows.push((j.cell, r));
             }

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
 use crate::run::RunOptions;
 use crate::scenario::{Scenario, Seeds};
+use crate::train::checkpoint::checksum;
 use std::path::{Path, PathBuf};
 
 /// The shard of a job: `OUT/jobs/K-CELL-METHOD-seedS.rrd`.
@@ -50,5 +51,55 @@ pub fn run_job(sweep: &Sweep, index: usize, out: &Path, options: &RunOptions) ->
     })?;
     let s = job_scenario(sweep, out, job);
     run_scenario(&s, options)?;
+    seal(&s.record.path)?;
     Ok(s.record.path)
+}
+
+/// The checksum file beside a shard: `SHARD.rrd.crc32`, the shard's CRC-32 in hex.
+pub fn checksum_path(shard: &Path) -> PathBuf {
+    let mut p = shard.as_os_str().to_owned();
+    p.push(".crc32");
+    PathBuf::from(p)
+}
+
+/// Writes the checksum of a finished shard beside it.
+fn seal(shard: &Path) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Io { path, source }
+    };
+    let bytes = std::fs::read(shard).map_err(io(shard))?;
+    let sum = format!("{:08x}\n", checksum(&bytes));
+    let path = checksum_path(shard);
+    std::fs::write(&path, sum).map_err(io(&path))
+}
+
+/// Checks a shard against the checksum written beside it when it was finished; a
+/// shard without one (written before shards had checksums) is read with a notice.
+pub fn verify(sweep: &Sweep, shard: &Path, job: &SweepJob) -> Result<()> {
+    let again = format!(
+        "delete it and run the job again: amr sweep {} --job {}",
+        sweep.source.display(),
+        job.index
+    );
+    let Ok(stored) = std::fs::read_to_string(checksum_path(shard)) else {
+        eprintln!(
+            "notice: {} has no checksum file beside it: read as it is",
+            shard.display()
+        );
+        return Ok(());
+    };
+    let bytes = std::fs::read(shard).map_err(|source| Error::Io {
+        path: shard.to_owned(),
+        source,
+    })?;
+    let actual = format!("{:08x}", checksum(&bytes));
+    if stored.trim() != actual {
+        return Err(Error::Usage(format!(
+            "{}: the shard's checksum does not match its content (stored {}, computed {actual}): it changed after it was written; {again}",
+            shard.display(),
+            stored.trim()
+        )));
+    }
+    Ok(())
 }

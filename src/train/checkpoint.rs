@@ -3,7 +3,10 @@
 //!
 //! Layout (little endian): magic `AMRCKPT\n`, format version `u32`, then sections of
 //! `u64` lengths followed by their contents: key text, method, seed, gradient reach,
-//! parameters (`f32`), curves, saliency snapshots, sampled training paths.
+//! parameters (`f32`), curves, saliency snapshots, sampled training paths; last, the
+//! CRC-32 of every byte before it (format 2), so that a file changed after it was
+//! written (one flipped bit anywhere) is refused instead of evaluated. Format-1 files
+//! (no checksum) still load, with a one-line notice.
 
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -12,8 +15,19 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"AMRCKPT\n";
-/// Bumped whenever the layout changes; older files are refused with a clear message.
-pub const VERSION: u32 = 1;
+/// Bumped whenever the layout changes; files of other versions are refused with a
+/// clear message, but for [`UNCHECKED_VERSION`].
+pub const VERSION: u32 = 2;
+
+/// The format before checksums: the same layout without the trailing CRC-32. Still
+/// read (the policies it holds are no less valid), with a notice that its integrity
+/// cannot be checked.
+pub const UNCHECKED_VERSION: u32 = 1;
+
+/// The CRC-32 (IEEE) of `bytes`.
+pub fn checksum(bytes: &[u8]) -> u32 {
+    crc32fast::hash(bytes)
+}
 
 /// Everything a trained run leaves behind.
 #[derive(Clone, Debug, PartialEq)]
@@ -396,15 +410,20 @@ fn write_atomically(path: &Path, magic: &[u8; 8], body: &[u8]) -> Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(format!(".partial-{}", std::process::id()));
     let tmp = PathBuf::from(tmp);
+    let mut data = Vec::with_capacity(body.len() + 16);
+    data.extend_from_slice(magic);
+    data.extend_from_slice(&VERSION.to_le_bytes());
+    data.extend_from_slice(body);
+    let crc = checksum(&data);
+    data.extend_from_slice(&crc.to_le_bytes());
     let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(magic).map_err(io)?;
-    f.write_all(&VERSION.to_le_bytes()).map_err(io)?;
-    f.write_all(body).map_err(io)?;
+    f.write_all(&data).map_err(io)?;
     f.sync_all().map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// The file's bytes after checking its magic and version.
+/// The file's bytes (magic, version and body, without the checksum) after checking
+/// its magic, its version and its checksum.
 fn read_file(path: &Path, magic: &[u8; 8]) -> Result<Vec<u8>> {
     let mut data = Vec::new();
     std::fs::File::open(path)
@@ -414,13 +433,37 @@ fn read_file(path: &Path, magic: &[u8; 8]) -> Result<Vec<u8>> {
         return Err(unusable(path, "not an amr checkpoint of this kind".into()));
     }
     let version = u32::from_le_bytes(data[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
-        return Err(Error::BadCheckpoint {
+    match version {
+        VERSION => {
+            if data.len() < 16 {
+                return Err(unusable(path, "truncated file".into()));
+            }
+            let (content, tail) = data.split_at(data.len() - 4);
+            let stored = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+            let actual = checksum(content);
+            if stored != actual {
+                return Err(unusable(
+                    path,
+                    format!(
+                        "its checksum does not match its content (stored {stored:08x}, computed {actual:08x}): the file changed after it was written (damaged, truncated or edited)"
+                    ),
+                ));
+            }
+            data.truncate(data.len() - 4);
+            Ok(data)
+        }
+        UNCHECKED_VERSION => {
+            eprintln!(
+                "notice: {} is a format-{UNCHECKED_VERSION} file without a checksum: read as it is (saving it again adds one)",
+                path.display()
+            );
+            Ok(data)
+        }
+        _ => Err(Error::BadCheckpoint {
             path: path.to_owned(),
             message: format!(
-                "format version {version}, this build reads version {VERSION}: retrain with --retrain"
+                "format version {version}, this build reads versions {UNCHECKED_VERSION} and {VERSION}: retrain with --retrain"
             ),
-        });
+        }),
     }
-    Ok(data)
 }
