@@ -445,3 +445,80 @@ fn a_closed_pipe_ends_the_process_quietly() {
     assert_eq!(out.status.signal(), Some(13), "{:?}: {stderr}", out.status);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// `docs/keys.md` is held against the schema itself, so the reference cannot drift:
+/// every key it documents is one the parser knows (a probe `key = {}` is refused for
+/// its type, not as an unknown field), and every key the parser knows in a
+/// documented section is documented (serde lists them when it refuses a probe key).
+#[test]
+fn the_keys_reference_is_the_schema() {
+    use std::collections::{BTreeMap, BTreeSet};
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/keys.md"))
+        .unwrap();
+    let ticked =
+        |s: &str| -> Vec<String> { s.split('`').skip(1).step_by(2).map(str::to_owned).collect() };
+    let mut documented: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for line in doc.lines().filter(|l| l.starts_with("| `")) {
+        let cells: Vec<&str> = line.split('|').collect();
+        let first = cells[1].trim();
+        let names = ticked(first);
+        let (section, keys): (String, Vec<String>) = match names[0].strip_prefix('[') {
+            Some(head) => {
+                let (sec, key) = head.split_once(']').unwrap();
+                let sec = sec.trim_matches(|c| c == '[' || c == ']').to_owned();
+                let mut keys: Vec<String> = names[1..].to_vec();
+                let key = key.trim_matches(']').trim();
+                if !key.is_empty() {
+                    keys.insert(0, key.to_owned());
+                }
+                if keys.is_empty() {
+                    // An array of tables documented in one row: its keys are in the
+                    // "allowed" column (`name`, `center` m, ...).
+                    keys = ticked(cells[3]);
+                }
+                (sec, keys)
+            }
+            None => (String::new(), names),
+        };
+        documented.entry(section).or_default().extend(keys);
+    }
+    assert!(documented.len() > 10, "the table was read: {documented:?}");
+    // A probe of `key` in `section`: a table header (an array of tables for the
+    // documented `[[...]]` sections), then the key.
+    let arrays: BTreeSet<&str> = ["suites", "maze.walls", "maze.obstacles"].into();
+    let probe = |section: &str, key: &str, value: &str| {
+        let text = match section {
+            "" => format!("{key} = {value}\n"),
+            s if arrays.contains(s) => format!("[[{s}]]\n{key} = {value}\n"),
+            s => format!("[{s}]\n{key} = {value}\n"),
+        };
+        match scenario::parse(&text, Path::new("probe.toml")) {
+            Ok(_) => panic!("a probe parsed:\n{text}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    for (section, keys) in &documented {
+        // `base` is read by the file loader, before the schema.
+        for key in keys.iter().filter(|k| *k != "base") {
+            let e = probe(section, key, "{}");
+            assert!(
+                !e.contains("unknown field"),
+                "docs/keys.md documents `{key}` in [{section}], which the schema does not know: {e}"
+            );
+        }
+        let e = probe(section, "zzz_not_a_key", "1");
+        let known = e.split("expected").nth(1).map(ticked).unwrap_or_default();
+        assert!(!known.is_empty(), "[{section}]: {e}");
+        for k in known {
+            let sub = if section.is_empty() {
+                k.clone()
+            } else {
+                format!("{section}.{k}")
+            };
+            assert!(
+                keys.contains(&k) || documented.contains_key(&sub),
+                "[{section}] {k} is in the schema but not in docs/keys.md"
+            );
+        }
+    }
+}
