@@ -54,6 +54,14 @@ pub enum Error {
         /// Why.
         message: String,
     },
+    /// A file could not be written (a full disk, a folder turned read-only); the
+    /// previous file, if there was one, is as it was.
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
     /// Writing or reading a recording failed.
     Recording(String),
     /// A signal stopped the run; what was saved to resume from.
@@ -86,6 +94,11 @@ impl fmt::Display for Error {
             Error::BadCheckpoint { path, message } => {
                 write!(f, "{}: unusable checkpoint: {message}", path.display())
             }
+            Error::Write { path, source } => write!(
+                f,
+                "{}: cannot write: {source}; the previous file, if any, is as it was, and the same command continues once there is room",
+                path.display()
+            ),
             Error::Recording(m) => write!(f, "recording: {m}"),
             Error::Interrupted {
                 signal,

@@ -43,6 +43,7 @@ pub mod record;
 pub mod results;
 pub mod run;
 pub mod scenario;
+pub mod store;
 pub mod sweep;
 pub mod train;
 

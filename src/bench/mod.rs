@@ -226,8 +226,10 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     let dir = std::env::temp_dir().join(format!("amr-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Error::Usage(format!("temp dir: {e}")))?;
     g.record.path = dir.join("grid.rrd");
+    // The run's tables are not figures of the benchmark: print nothing of it.
     let quiet = RunOptions {
         quiet: true,
+        silent: true,
         ..Default::default()
     };
     let (mut grid_times, mut record_share) = (Vec::new(), Vec::new());

@@ -185,11 +185,11 @@ pub fn execute(cli: Cli) -> crate::Result<()> {
 }
 
 /// The process's exit code for an error: 1 when the work itself failed (training
-/// diverged, the recording could not be written), 128 + signal when a signal stopped
-/// it, 2 for bad input.
+/// diverged, a file or the recording could not be written), 128 + signal when a
+/// signal stopped it, 2 for bad input.
 pub fn exit_code(e: &Error) -> u8 {
     match e {
-        Error::NonFinite { .. } | Error::Recording(_) => 1,
+        Error::NonFinite { .. } | Error::Recording(_) | Error::Write { .. } => 1,
         Error::Interrupted { signal, .. } => signals::exit_code(*signal),
         _ => 2,
     }

@@ -123,13 +123,17 @@ impl Recorder {
         rec.flush_blocking().map_err(Error::recording)?;
         // The footer is written when the last handle drops.
         drop(rec);
-        std::fs::rename(&self.partial, &self.destination).map_err(|e| {
-            Error::Recording(format!(
+        let moved = crate::store::check(&self.destination)
+            .and_then(|()| std::fs::rename(&self.partial, &self.destination));
+        if let Err(e) = moved {
+            // No half-written recording is left behind, under either name.
+            let _ = std::fs::remove_file(&self.partial);
+            return Err(Error::Recording(format!(
                 "cannot move {} to {}: {e}",
                 self.partial.display(),
                 self.destination.display()
-            ))
-        })?;
+            )));
+        }
         Ok(self.destination.clone())
     }
 

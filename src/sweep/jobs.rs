@@ -71,7 +71,15 @@ fn seal(shard: &Path) -> Result<()> {
     let bytes = std::fs::read(shard).map_err(io(shard))?;
     let sum = format!("{:08x}\n", checksum(&bytes));
     let path = checksum_path(shard);
-    std::fs::write(&path, sum).map_err(io(&path))
+    crate::store::write_atomically(&path, sum.as_bytes()).map_err(|e| {
+        // A shard without its checksum would pass for an old one: remove it, so the
+        // job counts as not run and runs again (it loads its checkpoint).
+        let _ = std::fs::remove_file(shard);
+        Error::Write {
+            path: path.clone(),
+            source: e,
+        }
+    })
 }
 
 /// Checks a shard against the checksum written beside it when it was finished; a

@@ -11,7 +11,7 @@
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
 use crate::scenario::Method;
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"AMRCKPT\n";
@@ -396,30 +396,20 @@ fn finished(path: &Path, r: &R) -> Result<()> {
     }
 }
 
-/// Writes `magic`, the format version and `body` to a temporary file named after this
-/// process (two runs sharing a folder never write the same temporary file), then
-/// renames it over `path`.
+/// Writes `magic`, the format version, `body` and the checksum of all three through
+/// [`crate::store::write_atomically`] (a temporary file named after this process, then
+/// a rename: a failed write leaves the previous file).
 fn write_atomically(path: &Path, magic: &[u8; 8], body: &[u8]) -> Result<()> {
-    let io = |e: std::io::Error| Error::BadCheckpoint {
-        path: path.to_owned(),
-        message: format!("cannot write: {e}"),
-    };
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".partial-{}", std::process::id()));
-    let tmp = PathBuf::from(tmp);
     let mut data = Vec::with_capacity(body.len() + 16);
     data.extend_from_slice(magic);
     data.extend_from_slice(&VERSION.to_le_bytes());
     data.extend_from_slice(body);
     let crc = checksum(&data);
     data.extend_from_slice(&crc.to_le_bytes());
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(&data).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    crate::store::write_atomically(path, &data).map_err(|source| Error::Write {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// The file's bytes (magic, version and body, without the checksum) after checking
