@@ -4,6 +4,7 @@ mod analysis;
 mod authors;
 mod common;
 mod fastmath;
+mod fuzz;
 mod gradients;
 mod grid;
 mod inputs;

@@ -161,9 +161,15 @@ fn with_base(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::
         });
     }
     let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
-    let base_text = read(&base_path)?;
+    // A base that cannot be read or parsed is an error of the file that names it.
+    let in_base = |e: Error| Error::Invalid {
+        path: path.to_owned(),
+        key: "base".into(),
+        message: e.to_string(),
+    };
+    let base_text = read(&base_path).map_err(in_base)?;
     let base_table: toml::Table =
-        toml::from_str(&base_text).map_err(|e| parse_error(&base_path, e))?;
+        toml::from_str(&base_text).map_err(|e| in_base(parse_error(&base_path, e)))?;
     let mut merged = with_base(&base_path, base_table, depth + 1)?;
     merge(&mut merged, table);
     Ok(merged)
