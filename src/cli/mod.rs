@@ -61,7 +61,7 @@ pub struct RunArgs {
     /// No progress bar and no notices: print only the results tables and errors.
     #[arg(long)]
     pub quiet: bool,
-    /// Train even where a trained policy is saved (maze; ignored by evaluation-only scenarios).
+    /// Train even where a trained policy is saved (ignored by evaluation-only scenarios).
     #[arg(long)]
     pub retrain: bool,
     /// Evaluation-only scenarios: stop instead of training the policies they miss.

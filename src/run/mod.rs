@@ -18,7 +18,7 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Worker threads (0: one per core).
     pub threads: usize,
-    /// Train even where a checkpoint exists (maze).
+    /// Train even where a checkpoint exists.
     pub retrain: bool,
     /// Evaluation-only scenarios refuse to train the policies they miss (maze).
     pub no_train: bool,
