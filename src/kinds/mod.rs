@@ -18,7 +18,9 @@ pub trait Kind: Sync {
     /// One line on what it is (the paper's example it reproduces).
     fn about(&self) -> &'static str;
     /// Whether `env` is this kind's section.
-    fn owns(&self, env: &EnvConfig) -> bool;
+    fn owns(&self, env: &EnvConfig) -> bool {
+        env.section() == self.section()
+    }
     /// Trains (or loads), evaluates, reports and records a scenario of this kind.
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary>;
 }

@@ -100,6 +100,16 @@ pub enum EnvConfig {
     Maze(MazeConfig),
 }
 
+impl EnvConfig {
+    /// The scenario file's section this came from: `grid` or `maze`.
+    pub fn section(&self) -> &'static str {
+        match self {
+            EnvConfig::Grid(_) => "grid",
+            EnvConfig::Maze(_) => "maze",
+        }
+    }
+}
+
 /// Whether a run trains or only evaluates saved policies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -17,7 +17,7 @@ use crate::policy::saliency::{effective_dimension, saliency};
 use crate::policy::{ActionHead, Architecture};
 use crate::scenario::{FirstMemory, Method, Scenario, TrainConfig};
 use rand::{Rng, SeedableRng};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// The one random generator type of every job: ChaCha12, which is `StdRng`'s generator
@@ -388,11 +388,6 @@ pub fn obtain_or_train<K: Trainable>(
             fresh: true,
         }),
     }
-}
-
-/// Where job `(method, seed)` of training key `key` keeps its checkpoint under `dir`.
-pub fn checkpoint_path(dir: &Path, key: &str, method: Method, seed: u64) -> PathBuf {
-    checkpoint::path(dir, key, method, seed)
 }
 
 /// A saved progress fits this job: same key, method and seed, an epoch inside the

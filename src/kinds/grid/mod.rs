@@ -209,10 +209,6 @@ impl super::Kind for Grid {
         "discrete navigation on a grid, the memory a softmax over states (paper 5.1)"
     }
 
-    fn owns(&self, env: &EnvConfig) -> bool {
-        matches!(env, EnvConfig::Grid(_))
-    }
-
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         run(scenario, options)
     }

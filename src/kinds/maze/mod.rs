@@ -21,7 +21,8 @@ use crate::error::{Error, Result};
 use crate::policy::Architecture;
 use crate::run::{jobs, progress, run_jobs, Job, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, PruneKeep, Scenario};
-use crate::train::job::{self, checkpoint_path, Control, Trainable};
+use crate::train::checkpoint;
+use crate::train::job::{self, Control, Trainable};
 use std::time::Instant;
 
 /// The driver's controls for a job of this run.
@@ -47,7 +48,7 @@ fn untrained<'j>(scenario: &Scenario, cfg: &MazeConfig, jobs: &'j [Job]) -> Vec<
     jobs.iter()
         .filter(|j| {
             let key = training_key(scenario, cfg, j.method);
-            !checkpoint_path(&scenario.checkpoints, &key, j.method, j.seed).exists()
+            !checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed).exists()
         })
         .collect()
 }
@@ -73,7 +74,7 @@ fn announce_training(
     workers: usize,
 ) -> Result<()> {
     let first = missing[0];
-    let path = checkpoint_path(
+    let path = checkpoint::path(
         &scenario.checkpoints,
         &training_key(scenario, cfg, first.method),
         first.method,
@@ -296,10 +297,6 @@ impl super::Kind for Maze {
 
     fn about(&self) -> &'static str {
         "a unicycle in a 2-D maze seen through an RGB-D ray fan or camera row (paper 5.2)"
-    }
-
-    fn owns(&self, env: &EnvConfig) -> bool {
-        matches!(env, EnvConfig::Maze(_))
     }
 
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
