@@ -15,3 +15,4 @@ mod moore;
 mod optim;
 mod shipped;
 mod sweeps;
+mod vision;

@@ -142,3 +142,83 @@ impl World {
         })
     }
 }
+
+/// Static solids a disc robot slides along (the vision apartment's walls and furniture).
+pub struct Solids {
+    colliders: ColliderSet,
+}
+
+/// A solid's ground shape for [`Solids::new`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solid {
+    /// Centre and half extents.
+    Box([f32; 2], [f32; 2]),
+    /// Centre and radius.
+    Disc([f32; 2], f32),
+}
+
+impl Solids {
+    /// Static colliders for `solids`.
+    pub fn new(solids: &[Solid]) -> Self {
+        let mut colliders = ColliderSet::new();
+        for s in solids {
+            let b = match *s {
+                Solid::Box(c, h) => {
+                    ColliderBuilder::cuboid(h[0], h[1]).translation(Vector::new(c[0], c[1]))
+                }
+                Solid::Disc(c, r) => ColliderBuilder::ball(r).translation(Vector::new(c[0], c[1])),
+            };
+            colliders.insert(b);
+        }
+        Solids { colliders }
+    }
+
+    /// Moves a disc of `radius` at `to` out of every solid it overlaps, along the
+    /// shortest way out (a few rounds, for corners where two solids push): the disc
+    /// slides along what it meets. Returns where it ends and whether it was pushed.
+    pub fn slide(&self, to: [f32; 2], radius: f32) -> ([f32; 2], bool) {
+        let mut p = Vector::new(to[0], to[1]);
+        let mut pushed = false;
+        for _ in 0..4 {
+            let mut moved = false;
+            for (_, c) in self.colliders.iter() {
+                let proj = c.shape().project_point(c.position(), p, false);
+                let away = p - proj.point;
+                let d = away.length();
+                let out = if proj.is_inside {
+                    // Inside: leave through the nearest boundary point.
+                    if d > 0.0 {
+                        -away / d
+                    } else {
+                        Vector::new(1.0, 0.0)
+                    }
+                } else if d < radius - 1e-5 {
+                    // (The tolerance keeps a disc left touching from counting again.)
+                    if d > 0.0 {
+                        away / d
+                    } else {
+                        Vector::new(1.0, 0.0)
+                    }
+                } else {
+                    continue;
+                };
+                p = proj.point + out * radius;
+                moved = true;
+            }
+            if !moved {
+                break;
+            }
+            pushed = true;
+        }
+        ([p.x, p.y], pushed)
+    }
+
+    /// Distance from `p` to the nearest solid (0 inside one).
+    pub fn clearance(&self, p: [f32; 2]) -> f32 {
+        let p = Vector::new(p[0], p[1]);
+        self.colliders
+            .iter()
+            .map(|(_, c)| c.shape().distance_to_point(c.position(), p, true))
+            .fold(f32::INFINITY, f32::min)
+    }
+}

@@ -8,6 +8,7 @@
 pub mod adam;
 pub mod architecture;
 pub mod bptt;
+pub mod conv;
 pub mod forward;
 pub mod heads;
 pub mod layer;

@@ -1,0 +1,492 @@
+//! Vision-based indoor navigation (paper section 5.3): a TurtleBot-sized disc robot in
+//! an apartment drives to the kitchen on a first-person RGB-D camera.
+//!
+//! The world is data ([`world::Apartment`]), collisions are parry2d's (the robot
+//! slides along walls and furniture), the camera is our column renderer
+//! ([`render`]), and progress is measured along the free space ([`geodesic`]).
+//! Rewards are the paper's; the batch reports `cost = -return`, so that the trainer's
+//! convention (lower is better) holds for every kind.
+
+pub mod geodesic;
+pub mod render;
+pub mod world;
+
+use super::physics::{Solid, Solids};
+use super::Env;
+use geodesic::DistanceField;
+use render::{encode_depth, Camera, DepthEncoding, Scene};
+use world::{Apartment, Footprint, WorldError};
+
+/// A robot pose: position in metres, yaw in radians from +x, anticlockwise.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    /// x in metres.
+    pub x: f32,
+    /// y in metres.
+    pub y: f32,
+    /// Yaw from +x, anticlockwise.
+    pub yaw: f32,
+}
+
+impl Pose {
+    /// Position as an array.
+    pub fn xy(&self) -> [f32; 2] {
+        [self.x, self.y]
+    }
+}
+
+/// What the two action dimensions command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActionModel {
+    /// Linear and angular velocity, each clipped to [-1, 1] and scaled (the paper).
+    Unicycle,
+    /// Left and right wheel speeds, clipped to [-1, 1] of the wheels' top speed (the
+    /// authors' code).
+    WheelSpeeds,
+}
+
+impl ActionModel {
+    /// Every model's name, as a scenario file writes it.
+    pub const NAMES: [&'static str; 2] = ["unicycle", "wheel-speeds"];
+
+    /// The model a scenario file names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "unicycle" => Some(ActionModel::Unicycle),
+            "wheel-speeds" => Some(ActionModel::WheelSpeeds),
+            _ => None,
+        }
+    }
+}
+
+/// How an action becomes motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// What the actions mean.
+    pub model: ActionModel,
+    /// Top linear speed in m/s (unicycle).
+    pub max_speed: f32,
+    /// Top angular speed in rad/s (unicycle).
+    pub max_turn: f32,
+    /// A wheel's top rim speed in m/s (wheel speeds: 15 rad/s x 0.035 m).
+    pub wheel_speed: f32,
+    /// Distance between the wheels in metres.
+    pub axle: f32,
+    /// How long one action is held, in seconds.
+    pub hold: f32,
+    /// Physics sub-steps per action.
+    pub substeps: usize,
+}
+
+impl Drive {
+    /// The paper's drive: 0.5 m/s, pi/2 rad/s, 0.2 s in 8 sub-steps.
+    pub fn paper() -> Self {
+        Drive {
+            model: ActionModel::Unicycle,
+            max_speed: 0.5,
+            max_turn: std::f32::consts::FRAC_PI_2,
+            wheel_speed: 15.0 * 0.035,
+            axle: 0.23,
+            hold: 0.2,
+            substeps: 8,
+        }
+    }
+
+    /// `(v, omega)` of an action.
+    pub fn velocities(&self, u: [f64; 2]) -> (f32, f32) {
+        let a = u.map(|v| (v as f32).clamp(-1.0, 1.0));
+        match self.model {
+            ActionModel::Unicycle => (self.max_speed * a[0], self.max_turn * a[1]),
+            ActionModel::WheelSpeeds => {
+                let (l, r) = (a[0] * self.wheel_speed, a[1] * self.wheel_speed);
+                (0.5 * (l + r), (r - l) / self.axle)
+            }
+        }
+    }
+}
+
+/// Where the heading term of the reward points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HeadingTarget {
+    /// The straight-line direction to the goal (the paper).
+    Goal,
+    /// A fixed yaw in radians (the authors' code, about -135 deg).
+    Fixed(f32),
+}
+
+/// The paper's reward terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reward {
+    /// Reaching the goal.
+    pub goal: f64,
+    /// Per metre of geodesic progress.
+    pub progress: f64,
+    /// Subtracted for every step with a contact.
+    pub contact: f64,
+    /// Times |heading error| in radians, subtracted every step.
+    pub heading: f64,
+    /// What the heading error is measured against.
+    pub heading_target: HeadingTarget,
+}
+
+impl Reward {
+    /// +100 at the goal, +30 x progress, -0.5 per contact step, -0.2 x |heading error|.
+    pub fn paper() -> Self {
+        Reward {
+            goal: 100.0,
+            progress: 30.0,
+            contact: 0.5,
+            heading: 0.2,
+            heading_target: HeadingTarget::Goal,
+        }
+    }
+}
+
+/// Everything the vision kind's episodes share.
+pub struct VisionWorld {
+    /// The apartment.
+    pub apartment: Apartment,
+    /// What the camera renders.
+    pub scene: Scene,
+    /// Walls and furniture as colliders.
+    pub solids: Solids,
+    /// Geodesic distance to the goal.
+    pub field: DistanceField,
+    /// The camera.
+    pub camera: Camera,
+    /// The depth channel's encoding.
+    pub depth: DepthEncoding,
+    /// Goal position.
+    pub goal: [f32; 2],
+    /// An episode succeeds within this distance of the goal.
+    pub goal_radius: f32,
+    /// Robot radius.
+    pub radius: f32,
+    /// Motion.
+    pub drive: Drive,
+    /// Reward terms.
+    pub reward: Reward,
+    /// Steps per episode at most.
+    pub horizon: usize,
+}
+
+/// The settings a [`VisionWorld`] is built from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisionSetup {
+    /// The apartment.
+    pub apartment: Apartment,
+    /// The camera.
+    pub camera: Camera,
+    /// The depth channel's encoding.
+    pub depth: DepthEncoding,
+    /// Goal position.
+    pub goal: [f32; 2],
+    /// Success radius.
+    pub goal_radius: f32,
+    /// Robot radius.
+    pub radius: f32,
+    /// Motion.
+    pub drive: Drive,
+    /// Reward terms.
+    pub reward: Reward,
+    /// Steps per episode at most.
+    pub horizon: usize,
+    /// Cell size of the geodesic field in metres.
+    pub field_cell: f32,
+}
+
+impl VisionWorld {
+    /// Checks the apartment and the goal and builds the world.
+    pub fn new(s: &VisionSetup) -> Result<Self, WorldError> {
+        s.apartment.check()?;
+        let mut solids: Vec<Solid> = s
+            .apartment
+            .walls()
+            .iter()
+            .map(|r| Solid::Box(r.center(), r.half_extents()))
+            .collect();
+        solids.extend(s.apartment.furniture.iter().map(|f| match f.footprint {
+            Footprint::Rect(r) => Solid::Box(r.center(), r.half_extents()),
+            Footprint::Disc { center, radius } => Solid::Disc(center, radius),
+        }));
+        let world = VisionWorld {
+            scene: Scene::new(&s.apartment),
+            solids: Solids::new(&solids),
+            field: DistanceField::new(&s.apartment, s.goal, s.radius, s.field_cell),
+            apartment: s.apartment.clone(),
+            camera: s.camera,
+            depth: s.depth,
+            goal: s.goal,
+            goal_radius: s.goal_radius,
+            radius: s.radius,
+            drive: s.drive,
+            reward: s.reward,
+            horizon: s.horizon,
+        };
+        world.check_point("goal", s.goal)?;
+        Ok(world)
+    }
+
+    /// Refuses a position the robot cannot stand on or from which the goal is out of reach.
+    pub fn check_point(&self, object: &str, p: [f32; 2]) -> Result<(), WorldError> {
+        let problem = if !self.apartment.in_rooms(p) {
+            Some("lies outside every room".to_owned())
+        } else if let Some(f) = self
+            .apartment
+            .furniture
+            .iter()
+            .find(|f| f.footprint.distance(p) < self.radius)
+        {
+            Some(format!(
+                "puts the robot (radius {} m) into furniture {:?}",
+                self.radius, f.name
+            ))
+        } else if self.apartment.clearance(p) < self.radius {
+            Some(format!(
+                "puts the robot (radius {} m) into a wall",
+                self.radius
+            ))
+        } else if object != "goal" && !self.field.distance(p).is_finite() {
+            Some("cannot reach the goal (no path wide enough for the robot)".to_owned())
+        } else {
+            None
+        };
+        match problem {
+            Some(problem) => Err(WorldError {
+                object: format!("{object} at ({}, {})", p[0], p[1]),
+                problem,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Width of one observation: `height x width x [r, g, b, depth]`.
+    pub fn obs_dim(&self) -> usize {
+        4 * self.camera.width * self.camera.height
+    }
+
+    /// Renders the observation `y_t` from `pose` into `out`.
+    pub fn observe(&self, pose: Pose, out: &mut [f32]) {
+        self.scene
+            .render_into(&self.camera, [pose.x, pose.y, pose.yaw], out);
+        encode_depth(out, self.depth);
+    }
+
+    /// The heading error at `pose` in radians, in [0, pi].
+    pub fn heading_error(&self, pose: Pose) -> f32 {
+        let target = match self.reward.heading_target {
+            HeadingTarget::Goal => (self.goal[1] - pose.y).atan2(self.goal[0] - pose.x),
+            HeadingTarget::Fixed(yaw) => yaw,
+        };
+        let d = (pose.yaw - target).rem_euclid(std::f32::consts::TAU);
+        d.min(std::f32::consts::TAU - d)
+    }
+
+    /// Straight-line distance from `p` to the goal.
+    pub fn goal_distance(&self, p: [f32; 2]) -> f32 {
+        (p[0] - self.goal[0]).hypot(p[1] - self.goal[1])
+    }
+
+    /// One held action from `pose`: the pose after it, the path driven and whether any
+    /// sub-step touched a wall or furniture.
+    pub fn drive(&self, pose: Pose, u: [f64; 2]) -> (Pose, f32, bool) {
+        let (v, w) = self.drive.velocities(u);
+        let dt = self.drive.hold / self.drive.substeps as f32;
+        let (mut p, mut path, mut contact) = (pose, 0.0, false);
+        for _ in 0..self.drive.substeps {
+            let to = [p.x + v * dt * p.yaw.cos(), p.y + v * dt * p.yaw.sin()];
+            let (at, pushed) = self.solids.slide(to, self.radius);
+            path += (at[0] - p.x).hypot(at[1] - p.y);
+            contact |= pushed;
+            p = Pose {
+                x: at[0],
+                y: at[1],
+                yaw: p.yaw + w * dt,
+            };
+        }
+        (p, path, contact)
+    }
+}
+
+/// What one episode did, beyond its return.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeLog {
+    /// Steps with a contact.
+    pub contact_steps: usize,
+    /// Metres driven.
+    pub path: f64,
+    /// Geodesic distance to the goal at the start.
+    pub initial_geodesic: f64,
+    /// Geodesic distance to the goal now.
+    pub geodesic: f64,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// A batch of episodes in one vision world, one start pose each.
+pub struct VisionBatch<'w> {
+    world: &'w VisionWorld,
+    starts: Vec<Pose>,
+    pose: Vec<Pose>,
+    live: Vec<bool>,
+    reached: Vec<bool>,
+    ret: Vec<f64>,
+    log: Vec<EpisodeLog>,
+    obs: Vec<f32>,
+    traces: Vec<Vec<Pose>>,
+}
+
+impl<'w> VisionBatch<'w> {
+    /// A batch in `world` from `starts` (one per episode).
+    pub fn new(world: &'w VisionWorld, starts: Vec<Pose>) -> Self {
+        let n = starts.len();
+        let mut b = VisionBatch {
+            world,
+            pose: starts.clone(),
+            starts,
+            live: vec![true; n],
+            reached: vec![false; n],
+            ret: vec![0.0; n],
+            log: vec![EpisodeLog::default(); n],
+            obs: vec![0.0; n * world.obs_dim()],
+            traces: Vec::new(),
+        };
+        (0..n).for_each(|i| b.reset(i));
+        b
+    }
+
+    /// Replaces the start poses for the next resets.
+    pub fn set_starts(&mut self, starts: Vec<Pose>) {
+        assert_eq!(starts.len(), self.starts.len(), "one start per episode");
+        self.starts = starts;
+    }
+
+    /// Records the poses of the first `count` episodes from the next reset on.
+    pub fn trace(&mut self, count: usize) {
+        self.traces = vec![Vec::new(); count.min(self.starts.len())];
+    }
+
+    /// The traced poses.
+    pub fn traces(&self) -> &[Vec<Pose>] {
+        &self.traces
+    }
+
+    /// Episode `i`'s pose.
+    pub fn pose(&self, i: usize) -> Pose {
+        self.pose[i]
+    }
+
+    /// Episode `i`'s bookkeeping.
+    pub fn log(&self, i: usize) -> EpisodeLog {
+        self.log[i]
+    }
+
+    /// Episode `i`'s return so far (higher is better).
+    pub fn episode_return(&self, i: usize) -> f64 {
+        self.ret[i]
+    }
+
+    /// The world.
+    pub fn world(&self) -> &'w VisionWorld {
+        self.world
+    }
+
+    /// Episode `i`'s current observation.
+    pub fn observation(&self, i: usize) -> &[f32] {
+        let d = self.world.obs_dim();
+        &self.obs[i * d..(i + 1) * d]
+    }
+
+    fn sense(&mut self, i: usize) {
+        let d = self.world.obs_dim();
+        self.world
+            .observe(self.pose[i], &mut self.obs[i * d..(i + 1) * d]);
+    }
+}
+
+impl Env for VisionBatch<'_> {
+    /// The two sampled action dimensions (before clipping).
+    type Action = [f64; 2];
+
+    fn obs_dim(&self) -> usize {
+        self.world.obs_dim()
+    }
+
+    fn horizon(&self) -> usize {
+        self.world.horizon
+    }
+
+    fn batch(&self) -> usize {
+        self.starts.len()
+    }
+
+    fn reset(&mut self, i: usize) {
+        self.pose[i] = self.starts[i];
+        self.live[i] = true;
+        self.reached[i] = false;
+        self.ret[i] = 0.0;
+        let g = self.world.field.distance(self.starts[i].xy());
+        self.log[i] = EpisodeLog {
+            initial_geodesic: g,
+            geodesic: g,
+            ..EpisodeLog::default()
+        };
+        self.sense(i);
+        if let Some(t) = self.traces.get_mut(i) {
+            t.clear();
+            t.push(self.starts[i]);
+        }
+    }
+
+    fn observe(&self, i: usize, out: &mut [f32]) {
+        out.copy_from_slice(self.observation(i));
+    }
+
+    fn live(&self, i: usize) -> bool {
+        self.live[i]
+    }
+
+    fn step(&mut self, i: usize, u: [f64; 2]) {
+        if !self.live[i] {
+            return;
+        }
+        let w = self.world;
+        let (pose, path, contact) = w.drive(self.pose[i], u);
+        // Pressed against a wall the centre can sit a hair inside the eroded cells;
+        // the field then has no value there and the progress is taken as zero.
+        let g = Some(w.field.distance(pose.xy()))
+            .filter(|g| g.is_finite())
+            .unwrap_or(self.log[i].geodesic);
+        let log = &mut self.log[i];
+        let r = &w.reward;
+        let mut reward = r.progress * (log.geodesic - g) - r.heading * w.heading_error(pose) as f64;
+        if contact {
+            reward -= r.contact;
+            log.contact_steps += 1;
+        }
+        log.geodesic = g;
+        log.path += path as f64;
+        log.steps += 1;
+        self.pose[i] = pose;
+        if w.goal_distance(pose.xy()) <= w.goal_radius {
+            reward += r.goal;
+            self.reached[i] = true;
+            self.live[i] = false;
+        }
+        self.ret[i] += reward;
+        if let Some(t) = self.traces.get_mut(i) {
+            t.push(pose);
+        }
+        if self.live[i] {
+            self.sense(i);
+        }
+    }
+
+    fn cost(&self, i: usize) -> f64 {
+        -self.ret[i]
+    }
+
+    fn at_goal(&self, i: usize) -> bool {
+        self.reached[i]
+    }
+}

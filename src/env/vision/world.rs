@@ -1,0 +1,477 @@
+//! The apartment as data: rooms (the free space is their union, everything else inside
+//! the outer bounds is wall), furniture as extruded prisms, and the checks that refuse
+//! a world before any work is done.
+
+/// An axis-aligned rectangle `[x0, x1] x [y0, y1]` in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rect {
+    /// `[x0, x1]`, `x0 < x1`.
+    pub x: [f32; 2],
+    /// `[y0, y1]`, `y0 < y1`.
+    pub y: [f32; 2],
+}
+
+impl Rect {
+    /// The rectangle `[x0, x1] x [y0, y1]`.
+    pub const fn new(x0: f32, x1: f32, y0: f32, y1: f32) -> Self {
+        Rect {
+            x: [x0, x1],
+            y: [y0, y1],
+        }
+    }
+
+    /// True if `p` lies inside or on the border.
+    pub fn contains(&self, p: [f32; 2]) -> bool {
+        p[0] >= self.x[0] && p[0] <= self.x[1] && p[1] >= self.y[0] && p[1] <= self.y[1]
+    }
+
+    /// True if `other` lies inside this rectangle (borders may touch).
+    pub fn covers(&self, other: &Rect) -> bool {
+        other.x[0] >= self.x[0]
+            && other.x[1] <= self.x[1]
+            && other.y[0] >= self.y[0]
+            && other.y[1] <= self.y[1]
+    }
+
+    /// True if the interiors overlap or the borders touch along a segment of positive length.
+    pub fn joins(&self, other: &Rect) -> bool {
+        let ox = self.x[1].min(other.x[1]) - self.x[0].max(other.x[0]);
+        let oy = self.y[1].min(other.y[1]) - self.y[0].max(other.y[0]);
+        (ox >= 0.0 && oy > 0.0) || (ox > 0.0 && oy >= 0.0)
+    }
+
+    /// Centre.
+    pub fn center(&self) -> [f32; 2] {
+        [0.5 * (self.x[0] + self.x[1]), 0.5 * (self.y[0] + self.y[1])]
+    }
+
+    /// Half extents.
+    pub fn half_extents(&self) -> [f32; 2] {
+        [0.5 * (self.x[1] - self.x[0]), 0.5 * (self.y[1] - self.y[0])]
+    }
+
+    /// Distance from `p` to the rectangle (0 inside).
+    pub fn distance(&self, p: [f32; 2]) -> f32 {
+        let dx = (self.x[0] - p[0]).max(p[0] - self.x[1]).max(0.0);
+        let dy = (self.y[0] - p[1]).max(p[1] - self.y[1]).max(0.0);
+        dx.hypot(dy)
+    }
+}
+
+/// The ground shape of a prism.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Footprint {
+    /// An axis-aligned box.
+    Rect(Rect),
+    /// A disc: centre and radius.
+    Disc {
+        /// Centre.
+        center: [f32; 2],
+        /// Radius.
+        radius: f32,
+    },
+}
+
+impl Footprint {
+    /// Distance from `p` to the footprint (0 inside).
+    pub fn distance(&self, p: [f32; 2]) -> f32 {
+        match *self {
+            Footprint::Rect(r) => r.distance(p),
+            Footprint::Disc { center, radius } => {
+                ((p[0] - center[0]).hypot(p[1] - center[1]) - radius).max(0.0)
+            }
+        }
+    }
+
+    /// The smallest rectangle holding the footprint.
+    pub fn bounds(&self) -> Rect {
+        match *self {
+            Footprint::Rect(r) => r,
+            Footprint::Disc { center, radius } => Rect::new(
+                center[0] - radius,
+                center[0] + radius,
+                center[1] - radius,
+                center[1] + radius,
+            ),
+        }
+    }
+}
+
+/// How a surface's colour varies over it, so a camera sees its own motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Texture {
+    /// One colour (with the per-face light term).
+    Plain,
+    /// Wood: stripes 4 cm apart along the face.
+    Wood,
+    /// Panels: a dark seam every 0.6 m along the face and a skirting board.
+    Panels,
+    /// Tiles: a 0.5 m checker with grout lines.
+    Tiles,
+}
+
+impl Texture {
+    /// Every texture's name, as a scenario file writes it.
+    pub const NAMES: [&'static str; 4] = ["plain", "wood", "panels", "tiles"];
+
+    /// The texture a scenario file names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "plain" => Some(Texture::Plain),
+            "wood" => Some(Texture::Wood),
+            "panels" => Some(Texture::Panels),
+            "tiles" => Some(Texture::Tiles),
+            _ => None,
+        }
+    }
+
+    /// Brightness factor at face coordinate `u` (metres along the face) and height `z`.
+    pub fn shade(self, u: f32, z: f32) -> f32 {
+        match self {
+            Texture::Plain => 1.0,
+            Texture::Wood => {
+                if (u / 0.04).floor().rem_euclid(2.0) == 0.0 {
+                    1.0
+                } else {
+                    0.86
+                }
+            }
+            Texture::Panels => {
+                if z < 0.1 {
+                    0.55
+                } else if u.rem_euclid(0.6) < 0.03 {
+                    0.7
+                } else {
+                    1.0
+                }
+            }
+            Texture::Tiles => Texture::tile(u, z),
+        }
+    }
+
+    /// The floor's tiles at floor point `(x, y)`: a checker of two shades, dark grout.
+    pub fn tile(x: f32, y: f32) -> f32 {
+        let (fx, fy) = (x.rem_euclid(0.5), y.rem_euclid(0.5));
+        if fx < 0.02 || fy < 0.02 {
+            0.5
+        } else if ((x / 0.5).floor() + (y / 0.5).floor()).rem_euclid(2.0) == 0.0 {
+            1.0
+        } else {
+            0.8
+        }
+    }
+}
+
+/// A room: part of the free space, with the colour of the walls that bound it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Room {
+    /// Name (errors and the recording use it).
+    pub name: String,
+    /// The free rectangle.
+    pub area: Rect,
+    /// Colour of the walls seen from inside this room, RGB in [0, 1].
+    pub wall_color: [f32; 3],
+}
+
+/// A static piece of furniture: a prism standing on the floor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Furniture {
+    /// Name.
+    pub name: String,
+    /// Ground shape (also its collision shape).
+    pub footprint: Footprint,
+    /// Height in metres.
+    pub height: f32,
+    /// RGB in [0, 1].
+    pub color: [f32; 3],
+    /// Surface pattern.
+    pub texture: Texture,
+}
+
+/// The apartment: outer bounds, rooms, furniture, and the surfaces around them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Apartment {
+    /// Everything inside these bounds that is not a room is wall.
+    pub bounds: Rect,
+    /// The free space is the union of these.
+    pub rooms: Vec<Room>,
+    /// Static obstacles inside the rooms.
+    pub furniture: Vec<Furniture>,
+    /// Wall and ceiling height in metres.
+    pub height: f32,
+    /// Floor colour (tiled).
+    pub floor_color: [f32; 3],
+    /// Ceiling colour.
+    pub ceiling_color: [f32; 3],
+}
+
+/// Why a world was refused: the object and what is wrong with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldError {
+    /// Which object (`rooms.kitchen`, `furniture.sofa`, `start`, ...).
+    pub object: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+impl std::fmt::Display for WorldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.object, self.problem)
+    }
+}
+
+fn refuse(object: impl Into<String>, problem: impl Into<String>) -> WorldError {
+    WorldError {
+        object: object.into(),
+        problem: problem.into(),
+    }
+}
+
+impl Apartment {
+    /// The proposed apartment of `VISION.md` in iGibson's frame (the authors' stored
+    /// starts apply): hallway, alcove, passage, side room, kitchen, living room.
+    pub fn proposed() -> Self {
+        let room = |name: &str, area: Rect, wall_color: [f32; 3]| Room {
+            name: name.to_owned(),
+            area,
+            wall_color,
+        };
+        let piece =
+            |name: &str, footprint: Footprint, height: f32, color: [f32; 3], texture| Furniture {
+                name: name.to_owned(),
+                footprint,
+                height,
+                color,
+                texture,
+            };
+        let chair = |name: &str, cx: f32, cy: f32| {
+            piece(
+                name,
+                Footprint::Rect(Rect::new(cx - 0.225, cx + 0.225, cy - 0.225, cy + 0.225)),
+                0.9,
+                [0.55, 0.27, 0.12],
+                Texture::Wood,
+            )
+        };
+        Apartment {
+            bounds: Rect::new(-6.0, 5.6, -4.25, 5.1),
+            rooms: vec![
+                room(
+                    "hallway",
+                    Rect::new(-0.9, 5.5, 2.55, 3.85),
+                    [0.85, 0.8, 0.62],
+                ),
+                room("alcove", Rect::new(1.0, 2.5, 3.85, 5.0), [0.55, 0.7, 0.85]),
+                room("passage", Rect::new(3.0, 4.1, 1.2, 2.55), [0.85, 0.8, 0.62]),
+                room(
+                    "side-room",
+                    Rect::new(2.1, 5.25, -4.15, 1.2),
+                    [0.6, 0.78, 0.6],
+                ),
+                room(
+                    "kitchen",
+                    Rect::new(-0.9, 2.0, -4.15, 1.55),
+                    [0.92, 0.92, 0.9],
+                ),
+                room(
+                    "living-room",
+                    Rect::new(-5.9, -0.9, -4.15, 3.85),
+                    [0.86, 0.62, 0.55],
+                ),
+            ],
+            furniture: vec![
+                piece(
+                    "kitchen-counter",
+                    Footprint::Rect(Rect::new(1.35, 2.0, -4.15, 1.55)),
+                    0.9,
+                    [0.3, 0.3, 0.35],
+                    Texture::Panels,
+                ),
+                piece(
+                    "dining-table",
+                    Footprint::Disc {
+                        center: [-3.7, 1.7],
+                        radius: 0.5,
+                    },
+                    0.75,
+                    [0.45, 0.25, 0.1],
+                    Texture::Wood,
+                ),
+                chair("chair-1", -4.25, 1.15),
+                chair("chair-2", -3.15, 1.15),
+                chair("chair-3", -4.25, 2.25),
+                chair("chair-4", -3.15, 2.25),
+                piece(
+                    "side-table",
+                    Footprint::Rect(Rect::new(-3.7, -3.3, 3.25, 3.85)),
+                    0.6,
+                    [0.75, 0.6, 0.3],
+                    Texture::Wood,
+                ),
+                piece(
+                    "armchair",
+                    Footprint::Rect(Rect::new(-2.2, -1.3, -3.75, -2.85)),
+                    0.8,
+                    [0.2, 0.35, 0.6],
+                    Texture::Plain,
+                ),
+                piece(
+                    "coffee-table",
+                    Footprint::Rect(Rect::new(-3.9, -2.9, -2.95, -1.45)),
+                    0.45,
+                    [0.6, 0.45, 0.25],
+                    Texture::Wood,
+                ),
+                piece(
+                    "sofa",
+                    Footprint::Rect(Rect::new(-5.75, -4.95, -3.3, -0.8)),
+                    0.85,
+                    [0.5, 0.15, 0.2],
+                    Texture::Plain,
+                ),
+            ],
+            height: 2.5,
+            floor_color: [0.62, 0.55, 0.45],
+            ceiling_color: [0.95, 0.95, 0.95],
+        }
+    }
+
+    /// True if `p` lies in a room.
+    pub fn in_rooms(&self, p: [f32; 2]) -> bool {
+        self.rooms.iter().any(|r| r.area.contains(p))
+    }
+
+    /// The room holding `p`, if any (the first listed wins where rooms overlap).
+    pub fn room_at(&self, p: [f32; 2]) -> Option<&Room> {
+        self.rooms.iter().find(|r| r.area.contains(p))
+    }
+
+    /// Distance from `p` to the nearest wall or furniture (0 inside either).
+    pub fn clearance(&self, p: [f32; 2]) -> f32 {
+        let walls = self
+            .walls()
+            .iter()
+            .map(|w| w.distance(p))
+            .fold(f32::INFINITY, f32::min);
+        self.furniture
+            .iter()
+            .map(|f| f.footprint.distance(p))
+            .fold(walls, f32::min)
+    }
+
+    /// The walls as boxes: the bounds minus the rooms, cut along every room edge and
+    /// merged into runs along x.
+    pub fn walls(&self) -> Vec<Rect> {
+        let mut xs: Vec<f32> = vec![self.bounds.x[0], self.bounds.x[1]];
+        let mut ys: Vec<f32> = vec![self.bounds.y[0], self.bounds.y[1]];
+        for r in &self.rooms {
+            xs.extend(r.area.x);
+            ys.extend(r.area.y);
+        }
+        let clean = |v: &mut Vec<f32>, lim: [f32; 2]| {
+            v.retain(|c| *c >= lim[0] && *c <= lim[1]);
+            v.sort_by(f32::total_cmp);
+            v.dedup();
+        };
+        clean(&mut xs, self.bounds.x);
+        clean(&mut ys, self.bounds.y);
+        let mut walls = Vec::new();
+        for yw in ys.windows(2) {
+            let mut run: Option<f32> = None;
+            for (i, xw) in xs.windows(2).enumerate() {
+                let c = [0.5 * (xw[0] + xw[1]), 0.5 * (yw[0] + yw[1])];
+                let solid = !self.in_rooms(c);
+                match (solid, run) {
+                    (true, None) => run = Some(xw[0]),
+                    (false, Some(x0)) => {
+                        walls.push(Rect::new(x0, xw[0], yw[0], yw[1]));
+                        run = None;
+                    }
+                    _ => {}
+                }
+                if i == xs.len() - 2 {
+                    if let Some(x0) = run.take() {
+                        walls.push(Rect::new(x0, xw[1], yw[0], yw[1]));
+                    }
+                }
+            }
+        }
+        walls
+    }
+
+    /// Refuses a world that cannot be driven: rooms outside the outer wall or not
+    /// joined to the others, degenerate shapes, furniture outside every room.
+    pub fn check(&self) -> Result<(), WorldError> {
+        let b = self.bounds;
+        if !(b.x[0] < b.x[1] && b.y[0] < b.y[1]) {
+            return Err(refuse("bounds", "needs x0 < x1 and y0 < y1"));
+        }
+        if !(self.height > 0.0 && self.height.is_finite()) {
+            return Err(refuse("height", "must be a positive number of metres"));
+        }
+        if self.rooms.is_empty() {
+            return Err(refuse("rooms", "an apartment needs at least one room"));
+        }
+        for r in &self.rooms {
+            let name = format!("rooms.{}", r.name);
+            if !(r.area.x[0] < r.area.x[1] && r.area.y[0] < r.area.y[1]) {
+                return Err(refuse(name, "needs x0 < x1 and y0 < y1"));
+            }
+            if !(b.x[0] < r.area.x[0]
+                && r.area.x[1] < b.x[1]
+                && b.y[0] < r.area.y[0]
+                && r.area.y[1] < b.y[1])
+            {
+                return Err(refuse(
+                    name,
+                    format!(
+                        "reaches the outer wall or beyond it (bounds x {:?}, y {:?}): the apartment would be open",
+                        b.x, b.y
+                    ),
+                ));
+            }
+        }
+        // Rooms must form one connected free space.
+        let mut joined = vec![false; self.rooms.len()];
+        joined[0] = true;
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for i in 0..self.rooms.len() {
+                if !joined[i]
+                    && (0..self.rooms.len())
+                        .any(|j| joined[j] && self.rooms[i].area.joins(&self.rooms[j].area))
+                {
+                    joined[i] = true;
+                    grew = true;
+                }
+            }
+        }
+        if let Some(i) = joined.iter().position(|j| !j) {
+            return Err(refuse(
+                format!("rooms.{}", self.rooms[i].name),
+                format!("is walled off from room {:?}", self.rooms[0].name),
+            ));
+        }
+        for f in &self.furniture {
+            let name = format!("furniture.{}", f.name);
+            let ok = match f.footprint {
+                Footprint::Rect(r) => r.x[0] < r.x[1] && r.y[0] < r.y[1],
+                Footprint::Disc { radius, .. } => radius > 0.0,
+            };
+            if !(ok && f.height > 0.0 && f.height <= self.height) {
+                return Err(refuse(
+                    name,
+                    format!(
+                        "needs a footprint of positive size and a height in (0, {}] m",
+                        self.height
+                    ),
+                ));
+            }
+            if !self.in_rooms(f.footprint.bounds().center()) {
+                return Err(refuse(name, "stands outside every room"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,462 @@
+//! A convolutional encoder in front of the cell: valid convolutions with ReLU, then one
+//! dense layer whose output is the cell's `y_t`. Images are height x width x channels
+//! (channels innermost), so a convolution is one product: every output pixel's patch
+//! laid out as a row (im2col) times the filters, and its backward pass is two more
+//! products and a scatter of the patch gradients back onto the image (col2im).
+//!
+//! Training calls it twice per epoch: once per step on the batch's frames during the
+//! rollout, and once over every recorded frame in [`Cnn::backward`], which recomputes
+//! the activations chunk by chunk instead of keeping ~45 k floats per frame.
+
+use super::architecture::Activation;
+use crate::linalg::{gemm, Mat, Real};
+use rand::Rng;
+use rand_distr::{Distribution, Uniform};
+
+/// One convolution as a scenario describes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConvSpec {
+    /// Number of filters (output channels).
+    pub filters: usize,
+    /// Kernel side in pixels.
+    pub kernel: usize,
+    /// Stride in pixels.
+    pub stride: usize,
+}
+
+/// One convolution layer placed on its input and in the parameter vector.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConvLayer {
+    /// Its description.
+    pub spec: ConvSpec,
+    /// Input `[height, width, channels]`.
+    pub input: [usize; 3],
+    /// Output `[height, width, filters]`.
+    pub output: [usize; 3],
+    /// Offset of the `filters x (kernel * kernel * channels)` weights.
+    pub weight_offset: usize,
+    /// Offset of the `filters` biases.
+    pub bias_offset: usize,
+}
+
+impl ConvLayer {
+    fn patch(&self) -> usize {
+        self.spec.kernel * self.spec.kernel * self.input[2]
+    }
+
+    fn pixels(&self) -> usize {
+        self.output[0] * self.output[1]
+    }
+
+    /// Multiply-adds of one frame's forward pass.
+    pub fn macs(&self) -> usize {
+        self.pixels() * self.patch() * self.spec.filters
+    }
+}
+
+/// The encoder: convolutions, then a dense layer to `outputs` features.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cnn {
+    /// The image `[height, width, channels]`.
+    pub image: [usize; 3],
+    /// The convolutions, in order.
+    pub convs: Vec<ConvLayer>,
+    /// Width of the dense layer's input (the last convolution's output, flattened).
+    pub flat: usize,
+    /// Number of features `y_t`.
+    pub outputs: usize,
+    /// The dense layer's nonlinearity.
+    pub activation: Activation,
+    /// Offset of the dense layer's `outputs x flat` weights.
+    pub fc_weight_offset: usize,
+    /// Offset of its biases.
+    pub fc_bias_offset: usize,
+    /// Where the encoder's parameters sit in the flat vector.
+    pub params: std::ops::Range<usize>,
+}
+
+/// Why a stack of convolutions does not fit an image.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShapeError(pub String);
+
+impl Cnn {
+    /// Lays the encoder out for `image` with its parameters from `offset` on.
+    pub fn new(
+        image: [usize; 3],
+        convs: &[ConvSpec],
+        outputs: usize,
+        activation: Activation,
+        offset: usize,
+    ) -> Result<Self, ShapeError> {
+        let mut at = offset;
+        let mut shape = image;
+        let mut layers = Vec::new();
+        for (i, &spec) in convs.iter().enumerate() {
+            if spec.kernel == 0 || spec.stride == 0 || spec.filters == 0 {
+                return Err(ShapeError(format!(
+                    "convolution {i}: filters, kernel and stride must be at least 1"
+                )));
+            }
+            if shape[0] < spec.kernel || shape[1] < spec.kernel {
+                return Err(ShapeError(format!(
+                    "convolution {i}: a {k}x{k} kernel does not fit its {h}x{w} input",
+                    k = spec.kernel,
+                    h = shape[0],
+                    w = shape[1]
+                )));
+            }
+            let out = [
+                (shape[0] - spec.kernel) / spec.stride + 1,
+                (shape[1] - spec.kernel) / spec.stride + 1,
+                spec.filters,
+            ];
+            let weight_offset = at;
+            at += spec.filters * spec.kernel * spec.kernel * shape[2];
+            let bias_offset = at;
+            at += spec.filters;
+            layers.push(ConvLayer {
+                spec,
+                input: shape,
+                output: out,
+                weight_offset,
+                bias_offset,
+            });
+            shape = out;
+        }
+        let flat = shape[0] * shape[1] * shape[2];
+        let fc_weight_offset = at;
+        at += outputs * flat;
+        let fc_bias_offset = at;
+        at += outputs;
+        Ok(Cnn {
+            image,
+            convs: layers,
+            flat,
+            outputs,
+            activation,
+            fc_weight_offset,
+            fc_bias_offset,
+            params: offset..at,
+        })
+    }
+
+    /// Width of one input frame.
+    pub fn input_dim(&self) -> usize {
+        self.image.iter().product()
+    }
+
+    /// Multiply-adds of one frame's forward pass.
+    pub fn macs(&self) -> usize {
+        self.convs.iter().map(ConvLayer::macs).sum::<usize>() + self.flat * self.outputs
+    }
+
+    /// Draws the encoder's parameters into `params[self.params]`: U(-1/sqrt(fan_in),
+    /// 1/sqrt(fan_in)) for weights and biases, as the dense layers.
+    pub fn init_params<R: Real>(&self, params: &mut [R], rng: &mut impl Rng) {
+        let mut fill = |range: std::ops::Range<usize>, fan_in: usize| {
+            let bound = 1.0 / (fan_in as f64).sqrt();
+            let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
+            params[range]
+                .iter_mut()
+                .for_each(|w| *w = R::from_f64(u.sample(rng)));
+        };
+        for c in &self.convs {
+            fill(c.weight_offset..c.bias_offset + c.spec.filters, c.patch());
+        }
+        fill(
+            self.fc_weight_offset..self.fc_bias_offset + self.outputs,
+            self.flat,
+        );
+    }
+
+    /// Scratch sized for `frames` frames at a time.
+    pub fn workspace<R: Real>(&self, frames: usize) -> CnnWork<R> {
+        CnnWork {
+            frames,
+            cols: vec![
+                R::ZERO;
+                frames
+                    * self
+                        .convs
+                        .iter()
+                        .map(|c| c.pixels() * c.patch())
+                        .max()
+                        .unwrap_or(0)
+            ],
+            acts: self
+                .convs
+                .iter()
+                .map(|c| vec![R::ZERO; frames * c.output.iter().product::<usize>()])
+                .collect(),
+            grad_a: vec![R::ZERO; frames * self.max_activation()],
+            grad_b: vec![R::ZERO; frames * self.max_activation()],
+        }
+    }
+
+    fn max_activation(&self) -> usize {
+        self.convs
+            .iter()
+            .map(|c| {
+                c.input
+                    .iter()
+                    .product::<usize>()
+                    .max(c.output.iter().product())
+            })
+            .max()
+            .unwrap_or(0)
+            .max(self.flat)
+            .max(self.outputs)
+    }
+
+    /// `features = encoder(frames)` for `n` frames (`n x input_dim` in, `n x outputs`
+    /// out), keeping every convolution's output in `work`.
+    pub fn forward<R: Real>(
+        &self,
+        params: &[R],
+        frames: &[R],
+        n: usize,
+        work: &mut CnnWork<R>,
+        features: &mut [R],
+    ) {
+        assert!(n <= work.frames, "more frames than the workspace holds");
+        assert_eq!(
+            frames.len(),
+            n * self.input_dim(),
+            "frame batch has the wrong size"
+        );
+        assert_eq!(
+            features.len(),
+            n * self.outputs,
+            "feature batch has the wrong size"
+        );
+        for (i, c) in self.convs.iter().enumerate() {
+            let (before, rest) = work.acts.split_at_mut(i);
+            let input: &[R] = if i == 0 {
+                frames
+            } else {
+                &before[i - 1][..n * c.input.iter().product::<usize>()]
+            };
+            let rows = n * c.pixels();
+            let cols = &mut work.cols[..rows * c.patch()];
+            im2col(c, input, n, cols);
+            let out = &mut rest[0][..rows * c.spec.filters];
+            let w = Mat::new(
+                &params[c.weight_offset..c.bias_offset],
+                c.spec.filters,
+                c.patch(),
+            );
+            gemm(Mat::new(cols, rows, c.patch()), w.t(), R::ZERO, out);
+            let bias = &params[c.bias_offset..c.bias_offset + c.spec.filters];
+            for row in out.chunks_exact_mut(c.spec.filters) {
+                for (o, &b) in row.iter_mut().zip(bias) {
+                    let v = *o + b;
+                    *o = if v > R::ZERO { v } else { R::ZERO };
+                }
+            }
+        }
+        let last: &[R] = match work.acts.last() {
+            Some(a) => &a[..n * self.flat],
+            None => frames,
+        };
+        let w = Mat::new(
+            &params[self.fc_weight_offset..self.fc_bias_offset],
+            self.outputs,
+            self.flat,
+        );
+        gemm(Mat::new(last, n, self.flat), w.t(), R::ZERO, features);
+        let bias = &params[self.fc_bias_offset..self.fc_bias_offset + self.outputs];
+        for row in features.chunks_exact_mut(self.outputs) {
+            row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
+            match self.activation {
+                Activation::Tanh => R::tanh_in_place(row),
+                Activation::Identity => {}
+                Activation::Elu => R::elu_in_place(row),
+                Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
+            }
+        }
+    }
+
+    /// Backpropagates `d_features` (`n x outputs`, the gradient with respect to the
+    /// features) through the encoder run by the last [`Cnn::forward`] on these `frames`
+    /// with these `features`: adds the parameter gradient into `grad[self.params]`
+    /// and, if asked, writes the gradient with respect to the frames.
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward<R: Real>(
+        &self,
+        params: &[R],
+        frames: &[R],
+        features: &[R],
+        d_features: &[R],
+        n: usize,
+        work: &mut CnnWork<R>,
+        grad: &mut [R],
+        d_frames: Option<&mut [R]>,
+    ) {
+        let CnnWork {
+            cols,
+            acts,
+            grad_a,
+            grad_b,
+            ..
+        } = work;
+        // dz of the dense layer, in grad_a.
+        let dz = &mut grad_a[..n * self.outputs];
+        dz.copy_from_slice(d_features);
+        for (d, &y) in dz.iter_mut().zip(features) {
+            *d = match self.activation {
+                Activation::Tanh => *d * (R::ONE - y * y),
+                Activation::Identity => *d,
+                Activation::Elu => {
+                    if y > R::ZERO {
+                        *d
+                    } else {
+                        *d * (y + R::ONE)
+                    }
+                }
+                Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
+            };
+        }
+        let last: &[R] = match acts.last() {
+            Some(a) => &a[..n * self.flat],
+            None => frames,
+        };
+        let dzm = Mat::new(&grad_a[..n * self.outputs], n, self.outputs);
+        let (gw, gb) = grad[self.fc_weight_offset..self.fc_bias_offset + self.outputs]
+            .split_at_mut(self.outputs * self.flat);
+        gemm(dzm.t(), Mat::new(last, n, self.flat), R::ONE, gw);
+        column_sums(&grad_a[..n * self.outputs], self.outputs, gb);
+        let want_input = d_frames.is_some();
+        if self.convs.is_empty() {
+            if let Some(df) = d_frames {
+                let w = Mat::new(
+                    &params[self.fc_weight_offset..self.fc_bias_offset],
+                    self.outputs,
+                    self.flat,
+                );
+                gemm(dzm, w, R::ZERO, df);
+            }
+            return;
+        }
+        // d(last activation) into grad_b.
+        let w = Mat::new(
+            &params[self.fc_weight_offset..self.fc_bias_offset],
+            self.outputs,
+            self.flat,
+        );
+        gemm(dzm, w, R::ZERO, &mut grad_b[..n * self.flat]);
+        let mut d_frames = d_frames;
+        for i in (0..self.convs.len()).rev() {
+            let c = &self.convs[i];
+            let out_len = n * c.output.iter().product::<usize>();
+            let in_len = n * c.input.iter().product::<usize>();
+            // The upstream gradient is in grad_b; mask it by ReLU into dz (grad_b, in place).
+            let act = &acts[i][..out_len];
+            let dz = &mut grad_b[..out_len];
+            dz.iter_mut().zip(act).for_each(|(d, &a)| {
+                if a <= R::ZERO {
+                    *d = R::ZERO;
+                }
+            });
+            let input: &[R] = if i == 0 {
+                frames
+            } else {
+                &acts[i - 1][..in_len]
+            };
+            let rows = n * c.pixels();
+            let colbuf = &mut cols[..rows * c.patch()];
+            im2col(c, input, n, colbuf);
+            let dzm = Mat::new(&grad_b[..out_len], rows, c.spec.filters);
+            let (gw, gb) = grad[c.weight_offset..c.bias_offset + c.spec.filters]
+                .split_at_mut(c.spec.filters * c.patch());
+            gemm(dzm.t(), Mat::new(colbuf, rows, c.patch()), R::ONE, gw);
+            column_sums(&grad_b[..out_len], c.spec.filters, gb);
+            if i == 0 && !want_input {
+                break;
+            }
+            // dcols = dz W, then scattered back onto the input's gradient.
+            let w = Mat::new(
+                &params[c.weight_offset..c.bias_offset],
+                c.spec.filters,
+                c.patch(),
+            );
+            gemm(dzm, w, R::ZERO, colbuf);
+            let target: &mut [R] = if i == 0 {
+                d_frames.as_deref_mut().expect("asked for")
+            } else {
+                &mut grad_a[..in_len]
+            };
+            target.iter_mut().for_each(|v| *v = R::ZERO);
+            col2im(c, colbuf, n, target);
+            if i > 0 {
+                std::mem::swap(grad_a, grad_b);
+            }
+        }
+    }
+}
+
+/// Scratch for [`Cnn::forward`] and [`Cnn::backward`] on up to `frames` frames.
+pub struct CnnWork<R> {
+    frames: usize,
+    cols: Vec<R>,
+    acts: Vec<Vec<R>>,
+    grad_a: Vec<R>,
+    grad_b: Vec<R>,
+}
+
+impl<R> CnnWork<R> {
+    /// How many frames one call may take.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+}
+
+fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
+    for row in m.chunks_exact(cols) {
+        out.iter_mut().zip(row).for_each(|(o, &v)| *o += v);
+    }
+}
+
+/// Each output pixel's `kernel x kernel x channels` patch as one row.
+fn im2col<R: Real>(c: &ConvLayer, input: &[R], n: usize, cols: &mut [R]) {
+    let [h, w, ch] = c.input;
+    let [oh, ow, _] = c.output;
+    let (k, s) = (c.spec.kernel, c.spec.stride);
+    let run = k * ch;
+    let mut rows = cols.chunks_exact_mut(c.patch());
+    for f in 0..n {
+        let img = &input[f * h * w * ch..(f + 1) * h * w * ch];
+        for oy in 0..oh {
+            for ox in 0..ow {
+                let row = rows.next().expect("sized by the caller");
+                for ky in 0..k {
+                    let at = ((oy * s + ky) * w + ox * s) * ch;
+                    row[ky * run..(ky + 1) * run].copy_from_slice(&img[at..at + run]);
+                }
+            }
+        }
+    }
+}
+
+/// Adds each patch row back onto the pixels it came from (im2col's transpose).
+fn col2im<R: Real>(c: &ConvLayer, cols: &[R], n: usize, out: &mut [R]) {
+    let [h, w, ch] = c.input;
+    let [oh, ow, _] = c.output;
+    let (k, s) = (c.spec.kernel, c.spec.stride);
+    let run = k * ch;
+    let mut rows = cols.chunks_exact(c.patch());
+    for f in 0..n {
+        let img = &mut out[f * h * w * ch..(f + 1) * h * w * ch];
+        for oy in 0..oh {
+            for ox in 0..ow {
+                let row = rows.next().expect("sized by the caller");
+                for ky in 0..k {
+                    let at = ((oy * s + ky) * w + ox * s) * ch;
+                    img[at..at + run]
+                        .iter_mut()
+                        .zip(&row[ky * run..(ky + 1) * run])
+                        .for_each(|(o, &v)| *o += v);
+                }
+            }
+        }
+    }
+}

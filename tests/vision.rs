@@ -1,0 +1,381 @@
+//! The vision kind's world: the renderer against hand-computed pixels, the geodesic
+//! field against hand-computed distances, the drive, the checks that refuse bad
+//! worlds, and the convolutional encoder's gradient.
+
+use crate::common::check_gradient;
+use amr::env::vision::geodesic::DistanceField;
+use amr::env::vision::render::{Camera, DepthEncoding, Frame, Scene};
+use amr::env::vision::world::{Apartment, Footprint, Furniture, Rect, Room, Texture};
+use amr::env::vision::{Drive, Pose, Reward, VisionSetup, VisionWorld};
+use amr::policy::conv::{Cnn, ConvSpec};
+use amr::policy::Activation;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// One room `x in [x0, x1], y in [-10, 10]` (walls 2.5 m high), with `furniture`.
+fn room(x0: f32, x1: f32, furniture: Vec<Furniture>) -> Apartment {
+    Apartment {
+        bounds: Rect::new(x0 - 1.0, x1 + 1.0, -11.0, 11.0),
+        rooms: vec![Room {
+            name: "room".into(),
+            area: Rect::new(x0, x1, -10.0, 10.0),
+            wall_color: [0.5, 0.5, 0.5],
+        }],
+        furniture,
+        height: 2.5,
+        floor_color: [0.6, 0.6, 0.6],
+        ceiling_color: [0.9, 0.9, 0.9],
+    }
+}
+
+fn render(apartment: &Apartment, size: usize, x: f32) -> Frame {
+    let camera = Camera::turtlebot(size, size);
+    let mut frame = Frame::new(size, size);
+    Scene::new(apartment).render(&camera, x, 0.0, 0.0, &mut frame);
+    frame
+}
+
+#[test]
+fn a_wall_facing_the_camera_has_one_planar_depth_and_the_floor_below_it_the_hand_computed_one() {
+    // Robot at x = 0 facing +x: the lens is at x = -0.10, 0.28 m up; the wall at x = 2.
+    let f = render(&room(-10.0, 2.0, vec![]), 64, 0.0);
+    // Row i looks along elevation tan = 1 - (i + 0.5) / 32. The wall (planar depth
+    // 2.1 m at every column) spans heights [0, 2.5]: rows with tan >= -0.28 / 2.1.
+    for col in [0, 17, 31, 32, 63] {
+        for row in 0..=35 {
+            assert!(
+                (f.depth(row, col) - 2.1).abs() < 1e-4,
+                "row {row} col {col}: {}",
+                f.depth(row, col)
+            );
+        }
+        for row in 36..64 {
+            let tan = 1.0 - (row as f32 + 0.5) / 32.0;
+            let floor = 0.28 / -tan;
+            assert!(
+                (f.depth(row, col) - floor).abs() < 1e-4,
+                "row {row} col {col}: {} vs floor {floor}",
+                f.depth(row, col)
+            );
+        }
+    }
+    // The depth encodings of those pixels: row 36 sees the floor 1.99111 m away;
+    // row 63 sees it 0.28444 m away, inside the authors' dead zone.
+    assert!((DepthEncoding::Authors.encode(f.depth(36, 5)) - 1.991111 / 5.0).abs() < 1e-5);
+    assert_eq!(DepthEncoding::Authors.encode(f.depth(63, 5)), 0.0);
+    assert!((DepthEncoding::Clipped.encode(f.depth(63, 5)) - 0.284444 / 5.0).abs() < 1e-5);
+    // The wall is lit and coloured, not black.
+    assert!(f.color(10, 10).iter().all(|&c| c > 0.2));
+}
+
+#[test]
+fn a_far_wall_shows_the_ceiling_above_it_and_encodes_beyond_five_metres() {
+    let f = render(&room(-10.0, 6.0, vec![]), 64, 0.0);
+    // Planar depth 6.1 m: the ceiling (2.22 m above the lens) shows where tan > 2.22 / 6.1.
+    for row in 0..64 {
+        let tan = 1.0 - (row as f32 + 0.5) / 32.0;
+        let want = if tan > 2.22 / 6.1 {
+            2.22 / tan
+        } else if tan >= -0.28 / 6.1 {
+            6.1
+        } else {
+            0.28 / -tan
+        };
+        assert!(
+            (f.depth(row, 20) - want).abs() < 1e-3,
+            "row {row}: {} vs {want}",
+            f.depth(row, 20)
+        );
+    }
+    assert_eq!(DepthEncoding::Authors.encode(f.depth(30, 20)), 0.0);
+    assert_eq!(DepthEncoding::Clipped.encode(f.depth(30, 20)), 1.0);
+    assert!((DepthEncoding::Authors.encode(2.5) - 0.5).abs() < 1e-7);
+    assert_eq!(DepthEncoding::Authors.encode(0.49), 0.0);
+}
+
+#[test]
+fn the_top_of_a_low_table_shows_between_its_front_face_and_the_floor_behind() {
+    // A 0.2 m high table x in [1, 1.5], below the 0.28 m lens: its front face at planar
+    // depth 1.1 spans tan in [-0.2545, -0.0727]; its top (0.08 m below the lens) shows
+    // for tan in (-0.0727, -0.05], at depth 0.08 / -tan.
+    let table = Furniture {
+        name: "table".into(),
+        footprint: Footprint::Rect(Rect::new(1.0, 1.5, -3.0, 3.0)),
+        height: 0.2,
+        color: [0.8, 0.2, 0.2],
+        texture: Texture::Plain,
+    };
+    let f = render(&room(-10.0, 4.0, vec![table]), 128, 0.0);
+    let tan = |row: usize| 1.0 - (row as f32 + 0.5) / 64.0;
+    for row in [67, 68] {
+        let want = 0.08 / -tan(row);
+        assert!(
+            (f.depth(row, 64) - want).abs() < 1e-4,
+            "row {row}: {} vs the table top at {want}",
+            f.depth(row, 64)
+        );
+        assert!(
+            f.color(row, 64)[0] > 2.0 * f.color(row, 64)[1],
+            "the top is the table's red"
+        );
+    }
+    for row in 69..=79 {
+        assert!(
+            (f.depth(row, 64) - 1.1).abs() < 1e-4,
+            "row {row}: the front face"
+        );
+    }
+    // Row 66 (tan -0.039) passes 0.2175 m high over the table's far edge and meets the
+    // wall at x = 4 (planar depth 4.1) 0.12 m above the floor.
+    assert!(
+        (f.depth(66, 64) - 4.1).abs() < 1e-4,
+        "row 66 sees the wall at x = 4"
+    );
+}
+
+#[test]
+fn geodesic_distance_is_euclidean_along_a_corridor_and_the_hand_computed_detour_around_a_block() {
+    let corridor = Apartment {
+        bounds: Rect::new(-1.0, 11.0, -1.0, 2.0),
+        rooms: vec![Room {
+            name: "corridor".into(),
+            area: Rect::new(0.0, 10.0, 0.0, 1.0),
+            wall_color: [0.5; 3],
+        }],
+        ..room(0.0, 1.0, vec![])
+    };
+    let field = DistanceField::new(&corridor, [1.0, 0.5], 0.2, 0.05);
+    for x in [1.5, 3.0, 5.55, 8.0, 9.7] {
+        let d = field.distance([x, 0.5]);
+        assert!((d - (x as f64 - 1.0)).abs() < 1e-5, "x {x}: {d}");
+    }
+    // Slightly off the axis: still straight (any-angle), not an 8-connected path.
+    let d = field.distance([9.0, 0.7]);
+    assert!((d - (8.0f64.hypot(0.2))).abs() < 1e-4, "{d}");
+
+    // A block x in [4, 6], y in [0, 4] standing on the bottom wall of a 10 x 6 room;
+    // goal (2, 1), start (8, 1), robot radius 0.2. The path wraps the block's two top
+    // corners on circles of radius 0.2: two tangents of sqrt(13 - 0.04) = 3.6, two
+    // arcs of 0.2 x (90 deg - 30.51 deg) and the 2 m across the top.
+    let block = Furniture {
+        name: "block".into(),
+        footprint: Footprint::Rect(Rect::new(4.0, 6.0, 0.0, 4.0)),
+        height: 1.0,
+        color: [0.5; 3],
+        texture: Texture::Plain,
+    };
+    let hall = Apartment {
+        bounds: Rect::new(-1.0, 11.0, -1.0, 7.0),
+        rooms: vec![Room {
+            name: "hall".into(),
+            area: Rect::new(0.0, 10.0, 0.0, 6.0),
+            wall_color: [0.5; 3],
+        }],
+        furniture: vec![block],
+        ..room(0.0, 1.0, vec![])
+    };
+    let field = DistanceField::new(&hall, [2.0, 1.0], 0.2, 0.05);
+    let tangent = (13.0f64 - 0.04).sqrt();
+    // The tangent point on the corner circle (centre (6, 4)) seen from (8, 1).
+    let touch = (-3.0f64).atan2(2.0) + (0.2 / 13.0f64.sqrt()).acos();
+    let arc = 0.2 * (std::f64::consts::FRAC_PI_2 - touch);
+    let want = 2.0 * (tangent + arc) + 2.0;
+    assert!((want - 9.6153).abs() < 1e-3, "the hand computation: {want}");
+    let d = field.distance([8.0, 1.0]);
+    // The grid's resolution (0.05 m cells) is the tolerance: the arcs become chords
+    // between cell centres that keep the radius.
+    assert!((d - want).abs() < 0.05, "around the block: {d} vs {want}");
+}
+
+fn proposed_setup() -> VisionSetup {
+    VisionSetup {
+        apartment: Apartment::proposed(),
+        camera: Camera::turtlebot(32, 32),
+        depth: DepthEncoding::Authors,
+        goal: [0.0, 0.0],
+        goal_radius: 0.3,
+        radius: 0.176,
+        drive: Drive::paper(),
+        reward: Reward::paper(),
+        horizon: 200,
+        field_cell: 0.05,
+    }
+}
+
+#[test]
+fn the_proposed_apartment_is_valid_and_its_geodesic_distances_match_the_reference_grid() {
+    let world = VisionWorld::new(&proposed_setup()).expect("the proposed apartment is valid");
+    // VISION.md's 8-connected Dijkstra (0.05 m, eroded 0.18 m) gives 3.90 ... 8.82 m;
+    // any-angle paths are a little shorter, never longer.
+    let reference = [
+        (-0.5, 3.90),
+        (0.0, 4.37),
+        (1.0, 5.37),
+        (2.0, 6.32),
+        (3.0, 7.32),
+        (4.0, 8.32),
+        (4.5, 8.82),
+    ];
+    for (x, r) in reference {
+        let d = world.field.distance([x, 3.2]);
+        assert!(
+            d <= r + 0.02 && d > r - 0.25,
+            "x {x}: {d} vs the reference {r}"
+        );
+    }
+    for x in [0.0, 1.0, 2.0, 3.0, 4.0] {
+        world
+            .check_point("start", [x, 3.2])
+            .expect("every training start is free");
+    }
+}
+
+#[test]
+fn bad_worlds_are_refused_naming_the_object() {
+    let mut s = proposed_setup();
+    s.apartment.rooms[1].area.y[1] = 6.0; // the alcove through the outer wall
+    let e = VisionWorld::new(&s).err().expect("refused");
+    assert!(
+        e.object == "rooms.alcove" && e.problem.contains("open"),
+        "{e}"
+    );
+
+    let mut s = proposed_setup();
+    s.apartment.rooms.push(Room {
+        name: "cupboard".into(),
+        area: Rect::new(-5.5, -5.0, 4.2, 4.8),
+        wall_color: [0.5; 3],
+    });
+    let e = VisionWorld::new(&s).err().expect("refused");
+    assert!(
+        e.object == "rooms.cupboard" && e.problem.contains("walled off"),
+        "{e}"
+    );
+
+    let world = VisionWorld::new(&proposed_setup()).unwrap();
+    let e = world.check_point("start", [-3.7, 1.7]).unwrap_err();
+    assert!(e.problem.contains("dining-table"), "{e}");
+    let e = world.check_point("start", [0.0, 2.0]).unwrap_err();
+    assert!(e.problem.contains("outside every room"), "{e}");
+    let e = world.check_point("start", [0.0, 2.6]).unwrap_err();
+    assert!(e.problem.contains("into a wall"), "{e}");
+
+    // A goal cut off by furniture across the only doorway.
+    let mut s = proposed_setup();
+    s.apartment.furniture.push(Furniture {
+        name: "barrier".into(),
+        footprint: Footprint::Rect(Rect::new(-0.9, -0.6, -4.15, 1.55)),
+        height: 1.0,
+        color: [0.5; 3],
+        texture: Texture::Plain,
+    });
+    let world = VisionWorld::new(&s).unwrap();
+    let e = world.check_point("start", [2.0, 3.2]).unwrap_err();
+    assert!(e.problem.contains("cannot reach the goal"), "{e}");
+}
+
+#[test]
+fn the_robot_drives_the_commanded_distance_and_slides_along_a_wall_with_contact() {
+    let world = VisionWorld::new(&proposed_setup()).unwrap();
+    let start = Pose {
+        x: 2.0,
+        y: 3.2,
+        yaw: std::f32::consts::PI,
+    };
+    let (p, path, contact) = world.drive(start, [1.0, 0.0]);
+    assert!(!contact);
+    assert!((path - 0.1).abs() < 1e-5 && (p.x - 1.9).abs() < 1e-5 && (p.y - 3.2).abs() < 1e-5);
+    let (p, _, _) = world.drive(start, [0.0, 1.0]);
+    assert!((p.yaw - (std::f32::consts::PI + 0.2 * std::f32::consts::FRAC_PI_2)).abs() < 1e-5);
+    // Drive at 30 deg into the hallway's north wall (y = 3.85, east of the alcove): the robot ends pressed
+    // against it, 0.176 m off, still moving west.
+    let mut p = Pose {
+        x: 4.8,
+        y: 3.5,
+        yaw: (150.0f32).to_radians(),
+    };
+    let mut touched = false;
+    for _ in 0..10 {
+        let (q, _, c) = world.drive(p, [1.0, 0.0]);
+        touched |= c;
+        p = q;
+    }
+    assert!(touched, "the wall was touched");
+    assert!((p.y - (3.85 - 0.176)).abs() < 1e-3, "y {}", p.y);
+    assert!(p.x < 4.8 - 0.5, "slid west: x {}", p.x);
+}
+
+#[test]
+fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
+    // Two frames of 12 x 12 x 2 through conv 3@4/2 (5 x 5), conv 4@3/1 (3 x 3), FC 5 tanh.
+    let cnn = Cnn::new(
+        [12, 12, 2],
+        &[
+            ConvSpec {
+                filters: 3,
+                kernel: 4,
+                stride: 2,
+            },
+            ConvSpec {
+                filters: 4,
+                kernel: 3,
+                stride: 1,
+            },
+        ],
+        5,
+        Activation::Tanh,
+        7, // parameters after 7 others, as behind the cell's
+    )
+    .unwrap();
+    assert_eq!(cnn.convs[1].output, [3, 3, 4]);
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut params = vec![0.0f64; cnn.params.end];
+    cnn.init_params(&mut params, &mut rng);
+    let n = 2;
+    let frames: Vec<f64> = (0..n * cnn.input_dim())
+        .map(|_| rng.random_range(0.0..1.0))
+        .collect();
+    let weights: Vec<f64> = (0..n * 5).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let loss = |p: &[f64], x: &[f64]| {
+        let mut work = cnn.workspace(n);
+        let mut y = vec![0.0; n * 5];
+        cnn.forward(p, x, n, &mut work, &mut y);
+        y.iter().zip(&weights).map(|(a, b)| a * b).sum::<f64>()
+    };
+    let mut work = cnn.workspace(n);
+    let mut y = vec![0.0; n * 5];
+    cnn.forward(&params, &frames, n, &mut work, &mut y);
+    let mut grad = vec![0.0; params.len()];
+    let mut d_frames = vec![0.0; frames.len()];
+    cnn.backward(
+        &params,
+        &frames,
+        &y,
+        &weights,
+        n,
+        &mut work,
+        &mut grad,
+        Some(&mut d_frames),
+    );
+    assert!(
+        grad[..7].iter().all(|&g| g == 0.0),
+        "nothing outside the encoder's range"
+    );
+    check_gradient(
+        "encoder parameters",
+        &params[7..],
+        &grad[7..],
+        |p| {
+            let full: Vec<f64> = params[..7].iter().chain(p).copied().collect();
+            loss(&full, &frames)
+        },
+        1e-5,
+    );
+    check_gradient(
+        "encoder input",
+        &frames,
+        &d_frames,
+        |x| loss(&params, x),
+        1e-5,
+    );
+}
