@@ -819,3 +819,71 @@ fn bptt_gives_the_gradient_with_respect_to_every_observation() {
         }
     }
 }
+
+/// A convolutional encoder in front of a tanh cell with a two-dimensional Gaussian
+/// head: the gradient through the convolutions, the features and 4 steps of the
+/// memory chain (episodes ending early, so the skipping tape is exercised) matches
+/// finite differences for every parameter, the encoder's included.
+#[test]
+fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
+    use amr::policy::conv::ConvSpec;
+    use amr::policy::GaussianPair;
+    let arch = Architecture::new(6, &[(5, Activation::Tanh)], 4, Activation::Tanh, 4)
+        .with_cnn(
+            [8, 8, 2],
+            &[
+                ConvSpec {
+                    filters: 3,
+                    kernel: 3,
+                    stride: 2,
+                },
+                ConvSpec {
+                    filters: 2,
+                    kernel: 2,
+                    stride: 1,
+                },
+            ],
+            Activation::Tanh,
+        )
+        .unwrap();
+    assert_eq!(arch.raw_obs_dim(), 128);
+    let cnn = arch.cnn().unwrap().clone();
+    assert_eq!(cnn.params.end, arch.num_params);
+    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
+    let head = GaussianPair {
+        mean_scale: 1.0,
+        min_variance: 0.01,
+    };
+    check_learner(
+        "CNN encoder + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
+        arch,
+        head,
+        &mut env,
+        vec![0.0; 4],
+        0.5,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
+}
+
+#[test]
+fn gaussian_pair_log_prob_gradient() {
+    use amr::policy::GaussianPair;
+    let head = GaussianPair {
+        mean_scale: 0.5,
+        min_variance: 0.01,
+    };
+    let z = [0.3, -0.8, -0.5, 0.2];
+    for u in [[0.1, -2.0], [1.5, 0.4]] {
+        let mut g = vec![0.0; 4];
+        head.add_grad_log_prob(&z, u, 1.0, &mut g);
+        check_gradient(
+            &format!("gaussian pair, u = {u:?}"),
+            &z,
+            &g,
+            |p| head.log_prob(p, u),
+            1e-6,
+        );
+    }
+}

@@ -7,6 +7,7 @@
 //! is dimension `i`'s incoming weights at every step, so a dead row removes the same
 //! dimension at every step.
 
+use super::conv::{Cnn, ConvSpec, ShapeError};
 use crate::linalg::Real;
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
@@ -59,10 +60,13 @@ impl Layer {
 }
 
 /// What turns the raw observation into the cell's `y_t`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Encoder {
     /// `y_t` is the observation itself (the grid's one-hot cell, the maze's rays).
     Identity,
+    /// A convolutional network (the vision kind's camera), its parameters behind the
+    /// cell's and the head's in the flat vector.
+    Cnn(Box<Cnn>),
 }
 
 /// The network's stages, named, as indices into [`Architecture::layers`]: the
@@ -70,7 +74,7 @@ pub enum Encoder {
 /// whose incoming rows the group-LASSO penalises), then the head. Everything that
 /// means "the memory layer" or "the head" (the penalty, saliency, pruning, BPTT's
 /// carry) goes through these, never through a layer's position.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Stages {
     /// The encoder in front of the cell.
     pub encoder: Encoder,
@@ -164,6 +168,38 @@ impl Architecture {
         }
     }
 
+    /// The same network behind a convolutional encoder of `image` (`[height, width,
+    /// channels]`) whose dense layer gives the cell's `obs_dim` features.
+    pub fn with_cnn(
+        mut self,
+        image: [usize; 3],
+        convs: &[ConvSpec],
+        activation: Activation,
+    ) -> Result<Self, ShapeError> {
+        if matches!(activation, Activation::Softmax { .. }) {
+            return Err(ShapeError(
+                "the encoder's features cannot be a softmax".into(),
+            ));
+        }
+        let cnn = Cnn::new(image, convs, self.obs_dim, activation, self.num_params)?;
+        self.num_params = cnn.params.end;
+        self.stages.encoder = Encoder::Cnn(Box::new(cnn));
+        Ok(self)
+    }
+
+    /// The encoder, if the network has one.
+    pub fn cnn(&self) -> Option<&Cnn> {
+        match &self.stages.encoder {
+            Encoder::Identity => None,
+            Encoder::Cnn(c) => Some(c),
+        }
+    }
+
+    /// Width of the raw observation the environment gives (the encoder's input).
+    pub fn raw_obs_dim(&self) -> usize {
+        self.cnn().map_or(self.obs_dim, |c| c.input_dim())
+    }
+
     /// Index of the memory layer (the one whose weights are `W_m`).
     pub fn memory_layer(&self) -> usize {
         self.stages.memory
@@ -213,7 +249,11 @@ impl Architecture {
 
     /// Multiply-adds of one forward step for one rollout.
     pub fn macs_per_step(&self) -> usize {
-        self.layers.iter().map(|l| l.inputs * l.outputs).sum()
+        self.layers
+            .iter()
+            .map(|l| l.inputs * l.outputs)
+            .sum::<usize>()
+            + self.cnn().map_or(0, |c| c.macs())
     }
 
     /// Draws initial parameters: weights ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), biases likewise
@@ -231,6 +271,10 @@ impl Architecture {
                     *w = R::from_f64(u.sample(rng));
                 }
             }
+        }
+        // Drawn after the cell's, so a network without an encoder draws what it always did.
+        if let Some(cnn) = self.cnn() {
+            cnn.init_params(&mut p, rng);
         }
         p
     }

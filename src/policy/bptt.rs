@@ -3,6 +3,7 @@
 //! one sum over every recorded row, in a fixed order, whatever the thread count.
 
 use super::architecture::Architecture;
+use super::conv::{Cnn, CnnWork};
 use super::layer::activation_backward;
 use super::tape::{Tape, Weights};
 use crate::linalg::rows::{
@@ -21,7 +22,14 @@ pub struct Workspace<R> {
     /// The live rows of a step, packed: head gradient, carry and every cell layer's
     /// `dz` (`batch x (head_dim + memory_dim + cell outputs)`).
     packed: Vec<R>,
+    /// With an encoder: `dL/dy_t` of every step (`horizon x batch x obs_dim`) and the
+    /// encoder's scratch for one chunk of frames.
+    encoder: Option<(Vec<R>, CnnWork<R>)>,
 }
+
+/// Frames per chunk of the encoder's backward pass: large enough for long products,
+/// small enough that a chunk's activations stay a few megabytes.
+const ENCODER_CHUNK: usize = 32;
 
 impl<R: Real> Workspace<R> {
     /// Buffers for `batch` rollouts of up to `horizon` steps.
@@ -36,6 +44,12 @@ impl<R: Real> Workspace<R> {
                 .collect(),
             carry: vec![R::ZERO; batch * arch.memory_dim],
             packed: vec![R::ZERO; batch * width],
+            encoder: arch.cnn().map(|c| {
+                (
+                    vec![R::ZERO; horizon * batch * arch.obs_dim],
+                    c.workspace(ENCODER_CHUNK),
+                )
+            }),
         }
     }
 }
@@ -152,6 +166,53 @@ pub fn backward<R: Real>(
         );
     }
     weight_gradients(arch, tape, head_grad, ws, grad);
+    if let Some(cnn) = arch.cnn() {
+        encoder_gradient(arch, cnn, tape, ws, grad);
+    }
+}
+
+/// The encoder's share of the gradient: `dL/dy_t` from the cell, then back through the
+/// encoder over every recorded frame that has one (all of them, or the running
+/// episodes' on a skipping tape), in chunks whose activations are recomputed.
+fn encoder_gradient<R: Real>(
+    arch: &Architecture,
+    cnn: &Cnn,
+    tape: &Tape<R>,
+    ws: &mut Workspace<R>,
+    grad: &mut [R],
+) {
+    let (mut dy, mut work) = ws
+        .encoder
+        .take()
+        .expect("a workspace for this architecture");
+    let (b, nobs, raw) = (tape.batch, arch.obs_dim, cnn.input_dim());
+    let rows = tape.steps * b;
+    observation_gradient(arch, tape, ws, &mut dy[..rows * nobs]);
+    assert!(
+        !tape.frames.is_empty(),
+        "the tape let its frames go; it cannot train an encoder"
+    );
+    let used: Vec<usize> = (0..rows)
+        .filter(|&k| !tape.skip_finished || tape.live[k])
+        .collect();
+    let mut frames = vec![R::ZERO; ENCODER_CHUNK * raw];
+    let mut d_feats = vec![R::ZERO; ENCODER_CHUNK * nobs];
+    let mut feats = vec![R::ZERO; ENCODER_CHUNK * nobs];
+    for chunk in used.chunks(ENCODER_CHUNK) {
+        let n = chunk.len();
+        for (j, &k) in chunk.iter().enumerate() {
+            frames[j * raw..(j + 1) * raw].copy_from_slice(&tape.frames[k * raw..(k + 1) * raw]);
+            d_feats[j * nobs..(j + 1) * nobs].copy_from_slice(&dy[k * nobs..(k + 1) * nobs]);
+        }
+        let (x, f, df) = (
+            &frames[..n * raw],
+            &mut feats[..n * nobs],
+            &d_feats[..n * nobs],
+        );
+        cnn.forward(&tape.weights.params, x, n, &mut work, f);
+        cnn.backward(&tape.weights.params, x, f, df, n, &mut work, grad, None);
+    }
+    ws.encoder = Some((dy, work));
 }
 
 /// `dL/dy_t` of the last [`backward`], for every recorded step and rollout (`steps x

@@ -3,6 +3,7 @@
 //! tape that skips finished ones), its shards on their threads.
 
 use super::architecture::Architecture;
+use super::conv::Cnn;
 use super::layer::dense_forward;
 use super::tape::{Tape, Weights};
 use crate::linalg::rows::{
@@ -11,10 +12,59 @@ use crate::linalg::rows::{
 use crate::linalg::Real;
 
 /// Runs one forward step of the policy given to [`Tape::reset`] for the whole batch
-/// (its shards in parallel) and records it on the tape. `obs` is `batch x obs_dim`;
-/// `live[n]` says whether rollout `n`'s episode is still running (once false, it stays
-/// false). Returns the head output (`batch x head_dim`).
+/// (its shards in parallel) and records it on the tape. `obs` is `batch x
+/// raw_obs_dim` (the encoder's input, or `y_t` itself); `live[n]` says whether
+/// rollout `n`'s episode is still running (once false, it stays false). Returns the
+/// head output (`batch x head_dim`).
 pub fn forward_step<'t, R: Real>(
+    arch: &Architecture,
+    tape: &'t mut Tape<R>,
+    obs: &[R],
+    live: &[bool],
+) -> &'t [R] {
+    match arch.cnn() {
+        None => cell_step(arch, tape, obs, live),
+        Some(cnn) => {
+            let y = encode(cnn, tape, obs, live);
+            cell_step(arch, tape, &y, live)
+        }
+    }
+}
+
+/// The encoder on one step's frames (the running episodes' only, on a tape that
+/// skips finished ones; theirs read zero), keeping the frames for the backward pass.
+fn encode<R: Real>(cnn: &Cnn, tape: &mut Tape<R>, obs: &[R], live: &[bool]) -> Vec<R> {
+    let (b, t, raw) = (tape.batch, tape.steps, cnn.input_dim());
+    assert_eq!(obs.len(), b * raw, "frame batch has the wrong size");
+    if !tape.frames.is_empty() {
+        tape.frames[t * b * raw..(t + 1) * b * raw].copy_from_slice(obs);
+    }
+    let rows: Vec<usize> = (0..b).filter(|&i| !tape.skip_finished || live[i]).collect();
+    let mut y = vec![R::ZERO; b * cnn.outputs];
+    if rows.is_empty() {
+        return y;
+    }
+    let work = tape.encoder.as_mut().expect("a tape for this architecture");
+    let n = rows.len();
+    let mut feats = vec![R::ZERO; n * cnn.outputs];
+    if n == b {
+        cnn.forward(&tape.weights.params, obs, n, work, &mut feats);
+        return feats;
+    }
+    let input: Vec<R> = rows
+        .iter()
+        .flat_map(|&i| obs[i * raw..(i + 1) * raw].iter().copied())
+        .collect();
+    cnn.forward(&tape.weights.params, &input, n, work, &mut feats);
+    for (k, &i) in rows.iter().enumerate() {
+        y[i * cnn.outputs..(i + 1) * cnn.outputs]
+            .copy_from_slice(&feats[k * cnn.outputs..(k + 1) * cnn.outputs]);
+    }
+    y
+}
+
+/// The cell and the head on `y_t` (`batch x obs_dim`), recorded on the tape.
+fn cell_step<'t, R: Real>(
     arch: &Architecture,
     tape: &'t mut Tape<R>,
     obs: &[R],
@@ -177,7 +227,8 @@ impl<R: Real> Tape<R> {
         let steps = self.steps;
         self.initial_memory.copy_from_slice(initial_memory);
         self.steps = 0;
-        forward_step(arch, self, &obs, &live);
+        // `obs` holds y_0 (the encoder's features, if any): only the cell runs again.
+        cell_step(arch, self, &obs, &live);
         self.steps = steps;
     }
 }

@@ -127,3 +127,59 @@ impl ActionHead for Gaussian {
         dz[1] += scale * R::from_f64(dvar * ev);
     }
 }
+
+/// Two independent Gaussians (the vision kind's linear and angular command):
+/// `z = [mean_raw_0, mean_raw_1, log_var_0, log_var_1]`, each as [`Gaussian`].
+#[derive(Clone, Copy, Debug)]
+pub struct GaussianPair {
+    /// Factor from the network output to each mean.
+    pub mean_scale: f64,
+    /// Floor added to each variance.
+    pub min_variance: f64,
+}
+
+impl GaussianPair {
+    fn one(&self) -> Gaussian {
+        Gaussian {
+            mean_scale: self.mean_scale,
+            min_variance: self.min_variance,
+        }
+    }
+}
+
+impl ActionHead for GaussianPair {
+    /// The two unclipped samples; the environment clips them.
+    type Action = [f64; 2];
+
+    fn dim(&self) -> usize {
+        4
+    }
+
+    fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> [f64; 2] {
+        let g = self.one();
+        // Dimension 0 first, then 1: the order fixes the random stream.
+        let a = g.sample(&[z[0], z[2]], rng);
+        let b = g.sample(&[z[1], z[3]], rng);
+        [a, b]
+    }
+
+    fn mode<R: Real>(&self, z: &[R]) -> [f64; 2] {
+        let g = self.one();
+        [g.mode(&[z[0], z[2]]), g.mode(&[z[1], z[3]])]
+    }
+
+    fn log_prob<R: Real>(&self, z: &[R], u: [f64; 2]) -> R {
+        let g = self.one();
+        g.log_prob(&[z[0], z[2]], u[0]) + g.log_prob(&[z[1], z[3]], u[1])
+    }
+
+    fn add_grad_log_prob<R: Real>(&self, z: &[R], u: [f64; 2], scale: R, dz: &mut [R]) {
+        let g = self.one();
+        for d in 0..2 {
+            let mut gd = [R::ZERO; 2];
+            g.add_grad_log_prob(&[z[d], z[d + 2]], u[d], scale, &mut gd);
+            dz[d] += gd[0];
+            dz[d + 2] += gd[1];
+        }
+    }
+}

@@ -20,5 +20,5 @@ pub use adam::Adam;
 pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
 pub use bptt::{backward, observation_gradient, Gradient, Workspace};
 pub use forward::forward_step;
-pub use heads::{ActionHead, Categorical, Gaussian};
+pub use heads::{ActionHead, Categorical, Gaussian, GaussianPair};
 pub use tape::Tape;

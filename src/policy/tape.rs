@@ -3,6 +3,7 @@
 //! threads compute, and which episodes were still running at each step.
 
 use super::architecture::Architecture;
+use super::conv::CnnWork;
 use super::layer::step_weights;
 use crate::linalg::{PackedB, Real};
 
@@ -37,6 +38,11 @@ pub struct Tape<R> {
     pub(super) weights: Weights<R>,
     /// Threads for shards 1.. (shard 0 runs on the caller); `None` with one shard.
     pub(super) pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// With an encoder: every step's raw frames (`steps x batch x raw_obs_dim`), for
+    /// its backward pass; empty when not kept (see [`Tape::set_keep_frames`]).
+    pub(super) frames: Vec<R>,
+    /// With an encoder: its scratch for one step's batch.
+    pub(super) encoder: Option<CnnWork<R>>,
 }
 
 /// The parameters of one episode batch, as the passes use them: a layer's weights
@@ -89,7 +95,37 @@ impl<R: Real> Tape<R> {
                 backward: arch.layers.iter().map(packs).collect(),
             },
             pool: None,
+            frames: arch.cnn().map_or(Vec::new(), |_| {
+                vec![R::ZERO; horizon * batch * arch.raw_obs_dim()]
+            }),
+            encoder: arch.cnn().map(|c| c.workspace(batch)),
         }
+    }
+
+    /// Whether the raw frames are kept for the encoder's backward pass (the default
+    /// with an encoder). An evaluation tape lets them go: at 128 x 128 a batch of 20
+    /// episodes of 200 steps would keep a gigabyte.
+    pub fn set_keep_frames(&mut self, arch: &Architecture, keep: bool) {
+        self.frames = match (arch.cnn(), keep) {
+            (Some(_), true) => vec![R::ZERO; self.horizon * self.batch * arch.raw_obs_dim()],
+            _ => Vec::new(),
+        };
+    }
+
+    /// The raw frames of step `t` (`batch x raw_obs_dim`), if kept.
+    pub fn frames(&self, arch: &Architecture, t: usize) -> Option<&[R]> {
+        let w = self.batch * arch.raw_obs_dim();
+        (!self.frames.is_empty() && t < self.steps).then(|| &self.frames[t * w..(t + 1) * w])
+    }
+
+    /// The cell's input `y_t` of every rollout at step `t` (`batch x obs_dim`): the
+    /// observation, or the encoder's features.
+    pub fn features(&self, arch: &Architecture, t: usize) -> Vec<R> {
+        let (b, nin, nobs) = (self.batch, arch.input_dim(), arch.obs_dim);
+        self.inputs[t * b * nin..(t + 1) * b * nin]
+            .chunks_exact(nin)
+            .flat_map(|row| row[..nobs].iter().copied())
+            .collect()
     }
 
     /// With `skip`, the forward step and BPTT compute only the rollouts whose episode

@@ -149,7 +149,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         let mut tape = Tape::new(&arch, batch, horizon);
         // Steps after an episode ended matter only when their log-probabilities count.
         tape.set_skip_finished(&arch, !config.logprob_after_end);
-        let mut rollouts = Rollouts::new(batch, horizon, arch.obs_dim);
+        let mut rollouts = Rollouts::new(batch, horizon, arch.raw_obs_dim());
         rollouts.policy_after_end = config.logprob_after_end;
         let dead_rows = (config.penalty == group_lasso::Penalty::ProximalAdamAveraged)
             .then(|| group_lasso::DeadRows::new(arch.memory_dim, arch.memory_inputs()));
