@@ -40,7 +40,7 @@ pub struct Search {
 /// suite's cost (the maze's `testing` suite, else its first).
 fn mean_cost(scenario: &Scenario, summary: &RunSummary, method: Method, metric: &str) -> f64 {
     let key = match &scenario.env {
-        EnvConfig::Grid(_) => metric.to_owned(),
+        EnvConfig::Grid(_) | EnvConfig::Vision(_) => metric.to_owned(),
         EnvConfig::Maze(_) => {
             let suite = scenario
                 .suites
@@ -96,6 +96,13 @@ pub fn search(
     options: &RunOptions,
     mut report: impl FnMut(&Probe),
 ) -> Result<Search> {
+    if matches!(scenario.env, EnvConfig::Vision(_)) {
+        return Err(crate::Error::Invalid {
+            path: scenario.source.clone(),
+            key: "vision".into(),
+            message: "memory-search bisects on a positive cost (lower is better); a [vision] scenario reports a return (higher is better) and is not supported".into(),
+        });
+    }
     let full = scenario.policy.memory_dim;
     let mut probes: Vec<Probe> = Vec::new();
     let mut probe = |k: usize, limit: Option<f64>| -> Result<Probe> {

@@ -5,6 +5,7 @@
 mod epoch;
 mod gemm;
 mod torch;
+mod vision;
 
 use crate::analysis::stats::median_min_max;
 use crate::env::maze::MazeSets;
@@ -31,6 +32,19 @@ pub struct BenchOptions {
     pub no_torch: bool,
     /// The Python interpreter that runs the PyTorch reference.
     pub python: std::path::PathBuf,
+    /// Which figures to measure.
+    pub part: Part,
+}
+
+/// Which part of the benchmark runs (`amr bench --part`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Part {
+    /// Everything.
+    All,
+    /// The maze epoch, the grid run, the maze's PyTorch reference.
+    Maze,
+    /// The vision encoder and epochs, the vision PyTorch reference.
+    Vision,
 }
 
 fn secs(d: Duration) -> f64 {
@@ -44,6 +58,16 @@ fn summary(v: Vec<f64>) -> (f64, f64, f64) {
 
 /// Runs the benchmark and prints its figures.
 pub fn run(options: &BenchOptions) -> Result<()> {
+    if options.part != Part::Vision {
+        maze_and_grid(options)?;
+    }
+    if options.part != Part::Maze {
+        vision::run(options)?;
+    }
+    Ok(())
+}
+
+fn maze_and_grid(options: &BenchOptions) -> Result<()> {
     let maze_path = options.scenarios.join("maze.toml");
     let s: Scenario = scenario::load(&maze_path)?;
     let EnvConfig::Maze(cfg) = &s.env else {

@@ -210,6 +210,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         scenarios: a.scenarios,
         no_torch: a.no_torch,
         python: a.python,
+        part: a.part,
     })
 }
 

@@ -150,6 +150,10 @@ pub struct BenchArgs {
     /// Python interpreter for the PyTorch reference (one with torch installed).
     #[arg(long, default_value = "python3")]
     pub python: PathBuf,
+    /// Which figures: all, maze (maze epoch, grid run, maze PyTorch reference) or
+    /// vision (encoder rate, vision epochs, vision PyTorch reference).
+    #[arg(long, value_enum, default_value = "all")]
+    pub part: crate::bench::Part,
 }
 
 /// `amr results`.

@@ -5,6 +5,7 @@
 
 pub mod grid;
 pub mod maze;
+pub mod vision;
 
 use crate::error::Result;
 use crate::run::{RunOptions, RunSummary};
@@ -26,7 +27,7 @@ pub trait Kind: Sync {
 }
 
 /// Every kind, in the order `amr list` and messages name them.
-pub static KINDS: [&dyn Kind; 2] = [&grid::Grid, &maze::Maze];
+pub static KINDS: [&dyn Kind; 3] = [&grid::Grid, &maze::Maze, &vision::Vision];
 
 /// The kind of a validated scenario.
 pub fn of(scenario: &Scenario) -> &'static dyn Kind {

@@ -26,3 +26,48 @@ pub fn kept_dimensions(saliency: &[f64], cutoff: f64) -> Vec<usize> {
 pub fn effective_dimension(saliency: &[f64], cutoff: f64) -> usize {
     kept_dimensions(saliency, cutoff).len()
 }
+
+/// Input saliency (Simonyan et al.): `d(sum_k weights_k z_k) / d(frame)` for one step
+/// of a network with an encoder, from memory `prev` (`m_{t-1}`), where `z` is the head
+/// output. The memory is held fixed: the map shows what in this frame moves this
+/// step's action, not what the frame will do to later ones. `None` without an encoder.
+pub fn frame_gradient(
+    arch: &super::Architecture,
+    params: &[f32],
+    frame: &[f32],
+    prev: &[f32],
+    weights: &[f32],
+) -> Option<Vec<f32>> {
+    let cnn = arch.cnn()?;
+    let mut tape = super::Tape::new(arch, 1, 1);
+    tape.reset(arch, params, prev);
+    super::forward_step(arch, &mut tape, frame, &[true]);
+    let mut ws = super::Workspace::new(arch, 1, 1);
+    // The parameter gradient is a by-product here; only dL/dy_0 is used.
+    let mut scratch = vec![0.0f32; arch.num_params];
+    super::backward(
+        arch,
+        &tape,
+        weights,
+        super::Gradient::FullBptt,
+        &mut ws,
+        &mut scratch,
+    );
+    let mut dy = vec![0.0f32; arch.obs_dim];
+    super::observation_gradient(arch, &tape, &ws, &mut dy);
+    let mut work = cnn.workspace(1);
+    let mut features = vec![0.0f32; cnn.outputs];
+    cnn.forward(params, frame, 1, &mut work, &mut features);
+    let mut d_frame = vec![0.0f32; frame.len()];
+    cnn.backward(
+        params,
+        frame,
+        &features,
+        &dy,
+        1,
+        &mut work,
+        &mut scratch,
+        Some(&mut d_frame),
+    );
+    Some(d_frame)
+}

@@ -41,6 +41,8 @@ pub struct Tape<R> {
     /// With an encoder: every step's raw frames (`steps x batch x raw_obs_dim`), for
     /// its backward pass; empty when not kept (see [`Tape::set_keep_frames`]).
     pub(super) frames: Vec<R>,
+    /// Whether `frames` is filled (allocated at the first reset that needs it).
+    pub(super) keep_frames: bool,
     /// With an encoder: its scratch for one step's batch.
     pub(super) encoder: Option<CnnWork<R>>,
 }
@@ -95,9 +97,8 @@ impl<R: Real> Tape<R> {
                 backward: arch.layers.iter().map(packs).collect(),
             },
             pool: None,
-            frames: arch.cnn().map_or(Vec::new(), |_| {
-                vec![R::ZERO; horizon * batch * arch.raw_obs_dim()]
-            }),
+            frames: Vec::new(),
+            keep_frames: true,
             encoder: arch.cnn().map(|c| c.workspace(batch)),
         }
     }
@@ -105,11 +106,11 @@ impl<R: Real> Tape<R> {
     /// Whether the raw frames are kept for the encoder's backward pass (the default
     /// with an encoder). An evaluation tape lets them go: at 128 x 128 a batch of 20
     /// episodes of 200 steps would keep a gigabyte.
-    pub fn set_keep_frames(&mut self, arch: &Architecture, keep: bool) {
-        self.frames = match (arch.cnn(), keep) {
-            (Some(_), true) => vec![R::ZERO; self.horizon * self.batch * arch.raw_obs_dim()],
-            _ => Vec::new(),
-        };
+    pub fn set_keep_frames(&mut self, keep: bool) {
+        self.keep_frames = keep;
+        if !keep {
+            self.frames = Vec::new();
+        }
     }
 
     /// The raw frames of step `t` (`batch x raw_obs_dim`), if kept.
@@ -174,6 +175,9 @@ impl<R: Real> Tape<R> {
             "parameter vector has the wrong size"
         );
         self.initial_memory.copy_from_slice(initial_memory);
+        if arch.cnn().is_some() && self.keep_frames && self.frames.is_empty() {
+            self.frames = vec![R::ZERO; self.horizon * self.batch * arch.raw_obs_dim()];
+        }
         let w = &mut self.weights;
         w.params.copy_from_slice(params);
         for (li, l) in arch.layers.iter().enumerate() {

@@ -227,6 +227,130 @@ pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
     Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
 }
 
+/// What the vision layout shows.
+pub struct VisionLayoutSpec<'a> {
+    /// Methods, in column order.
+    pub methods: &'a [Method],
+    /// The seed shown in the per-suite tabs.
+    pub seed: u64,
+    /// Suite names, one tab each.
+    pub suites: &'a [&'a str],
+    /// Training curves: `(metric, title)`.
+    pub curves: &'a [(&'a str, &'a str)],
+}
+
+/// The vision blueprint: overview (curves, table, saliency), sampled training paths,
+/// then one tab per suite with episode 0 of the first seed, methods side by side:
+/// what the camera saw, the depth the policy got, where it looked, the path on the
+/// map and the memory heat map.
+pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
+    let seed = spec.seed;
+    let saliency: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
+                .with_origin(paths::saliency(m, seed))
+                .into()
+        })
+        .collect();
+    let overview = Horizontal::new([
+        Grid::new(curve_views(spec.curves))
+            .with_grid_columns(2)
+            .into(),
+        Vertical::new([
+            TextDocumentView::new("Results and verdicts")
+                .with_origin(paths::SUMMARY)
+                .into(),
+            Horizontal::new(saliency).into(),
+        ])
+        .with_row_shares([2.0, 1.0])
+        .into(),
+    ])
+    .with_column_shares([1.2, 1.0])
+    .with_name("Overview")
+    .into();
+    let samples: Vec<ContainerLike> = spec
+        .methods
+        .iter()
+        .map(|&m| {
+            Spatial2DView::new(format!(
+                "{} seed {seed}: sampled training paths (scrub the epoch timeline)",
+                m.label()
+            ))
+            .with_origin("/")
+            .with_contents([
+                format!("+ /{}/**", paths::TRAINING_MAP),
+                format!("+ /{}", paths::training_samples(m, seed)),
+            ])
+            .into()
+        })
+        .collect();
+    let eyes = |suite: &str, with_bars: bool| -> Horizontal {
+        let columns: Vec<ContainerLike> = spec
+            .methods
+            .iter()
+            .map(|&m| {
+                let who = format!("{} seed {seed}, {suite}, episode 0", m.label());
+                let cam = paths::camera(suite, 0, m.key(), seed);
+                let mut rows: Vec<ContainerLike> = vec![
+                    Horizontal::new([
+                        Spatial2DView::new(format!("{who}: camera"))
+                            .with_origin(format!("/{cam}/rgb"))
+                            .into(),
+                        Spatial2DView::new("depth as the policy sees it")
+                            .with_origin(format!("/{cam}/depth"))
+                            .into(),
+                        Spatial2DView::new("where it looks (input saliency)")
+                            .with_origin(format!("/{cam}/looks"))
+                            .into(),
+                    ])
+                    .into(),
+                    Spatial2DView::new(format!("{who}: path (scrub the step timeline)"))
+                        .with_origin("/")
+                        .with_contents([
+                            format!("+ /{}/**", paths::apartment(suite)),
+                            format!("+ /{}/**", paths::vision_episode(suite, 0, m.key(), seed)),
+                        ])
+                        .into(),
+                    TensorView::new(format!("{who}: memory activation (step x dim)"))
+                        .with_origin(paths::vision_memory(suite, 0, m.key(), seed))
+                        .into(),
+                ];
+                if with_bars {
+                    rows.push(
+                        BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
+                            .with_origin(paths::saliency(m, seed))
+                            .into(),
+                    );
+                }
+                let shares: Vec<f32> = [1.3, 2.0, 1.0, 0.8][..rows.len()].to_vec();
+                Vertical::new(rows).with_row_shares(shares).into()
+            })
+            .collect();
+        Horizontal::new(columns)
+    };
+    // The tab a recording opens on shows what the robot saw, remembered and looked at.
+    let first = spec
+        .suites
+        .iter()
+        .find(|s| **s == "testing")
+        .or(spec.suites.first())
+        .copied()
+        .unwrap_or("testing");
+    let mut tabs: Vec<ContainerLike> = vec![
+        eyes(first, true)
+            .with_name(format!("Through the robot's eyes ({first})"))
+            .into(),
+        overview,
+        Horizontal::new(samples).with_name("Training paths").into(),
+    ];
+    for suite in spec.suites {
+        tabs.push(eyes(suite, false).with_name(*suite).into());
+    }
+    Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
+}
+
 /// The metrics a sweep is read by first, in this order: their paths over the cells
 /// open the recording (in the grid's results or the maze's `testing` suite).
 const HEADLINE: [&str; 8] = [

@@ -234,6 +234,70 @@ impl Recorder {
         Ok(())
     }
 
+    /// Logs one 8-bit RGB image (`height x width x 3` rows) per step on the `step`
+    /// timeline (a camera), each also at `at_epoch` if given.
+    pub fn images_per_step(
+        &self,
+        entity: &str,
+        size: [usize; 2],
+        frames: &[Vec<u8>],
+        at_epoch: Option<i64>,
+    ) -> Result<()> {
+        let rec = self.rec();
+        let resolution = [size[0] as u32, size[1] as u32];
+        for (t, f) in frames.iter().enumerate() {
+            rec.set_time_sequence(paths::STEP, t as i64);
+            if let Some(e) = at_epoch {
+                rec.set_time_sequence(paths::EPOCH, e);
+            }
+            rec.log(entity, &rerun::Image::from_rgb24(f.clone(), resolution))
+                .map_err(Error::recording)?;
+        }
+        rec.reset_time();
+        Ok(())
+    }
+
+    /// Logs one single-channel image (`height x width` values in `range`) per step on
+    /// the `step` timeline as a depth image under the Turbo colour map, quantised to
+    /// 8 bits over `range` (a quarter of the f32 bytes; the policy's own input is
+    /// f32, this is for looking at).
+    pub fn depth_per_step(
+        &self,
+        entity: &str,
+        size: [usize; 2],
+        frames: &[Vec<f32>],
+        range: [f64; 2],
+        at_epoch: Option<i64>,
+    ) -> Result<()> {
+        let rec = self.rec();
+        let resolution = [size[0] as u32, size[1] as u32];
+        for (t, f) in frames.iter().enumerate() {
+            rec.set_time_sequence(paths::STEP, t as i64);
+            if let Some(e) = at_epoch {
+                rec.set_time_sequence(paths::EPOCH, e);
+            }
+            let span = (range[1] - range[0]).max(f64::MIN_POSITIVE);
+            let bytes: Vec<u8> = f
+                .iter()
+                .map(|&v| {
+                    ((v as f64 - range[0]) / span * 255.0)
+                        .round()
+                        .clamp(0.0, 255.0) as u8
+                })
+                .collect();
+            let image = rerun::DepthImage::from_data_type_and_bytes(
+                bytes,
+                resolution,
+                rerun::datatypes::ChannelDatatype::U8,
+            )
+            .with_colormap(rerun::components::Colormap::Turbo)
+            .with_depth_range([0.0, 255.0]);
+            rec.log(entity, &image).map_err(Error::recording)?;
+        }
+        rec.reset_time();
+        Ok(())
+    }
+
     /// Logs, at given epochs of the `epoch` timeline, a set of paths in one colour.
     pub fn strips_per_epoch(
         &self,

@@ -148,6 +148,36 @@ pub fn episode_salient(suite: &str, maze: usize, policy: &str, seed: u64) -> Str
     )
 }
 
+/// The apartment seen from above, in a suite's colours: `world/testing/apartment`.
+pub fn apartment(suite: &str) -> String {
+    format!("{WORLD}/{suite}/apartment")
+}
+
+/// Root of one vision evaluation episode's top-down data: `world/testing/episode_00/amr/seed_01`.
+pub fn vision_episode(suite: &str, episode: usize, policy: &str, seed: u64) -> String {
+    format!(
+        "{WORLD}/{suite}/episode_{episode:02}/{}",
+        policy_run(policy, seed)
+    )
+}
+
+/// Root of what the robot saw in one vision episode: `camera/testing/episode_00/amr/seed_01`
+/// (children `rgb`, `depth`, `looks`).
+pub fn camera(suite: &str, episode: usize, policy: &str, seed: u64) -> String {
+    format!(
+        "camera/{suite}/episode_{episode:02}/{}",
+        policy_run(policy, seed)
+    )
+}
+
+/// Memory activations of one vision episode (steps x dims).
+pub fn vision_memory(suite: &str, episode: usize, policy: &str, seed: u64) -> String {
+    format!(
+        "memory/{suite}/episode_{episode:02}/{}/activation",
+        policy_run(policy, seed)
+    )
+}
+
 /// The arena without obstacles, under the sampled training rollouts: `training/map`.
 pub const TRAINING_MAP: &str = "training/map";
 

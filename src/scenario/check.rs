@@ -51,6 +51,21 @@ impl Defaults {
         checkpoint_every: 100,
         save_checkpoints: true,
     };
+    /// The paper's section 5.3 and its appendix.
+    const VISION: Defaults = Defaults {
+        memory_dim: 100,
+        epochs: 6000,
+        rollouts: 3,
+        learning_rate: 1e-4,
+        lambda: 0.5,
+        saliency_every: 100,
+        sample_every: 100,
+        checkpoint_every: 100,
+        save_checkpoints: true,
+    };
+    /// The paper's CNN: 32 / 64 / 64 filters, kernels 8 / 4 / 3, strides 4 / 2 / 2.
+    const CONVS: [[usize; 3]; 3] = [[32, 8, 4], [64, 4, 2], [64, 3, 2]];
+    const FEATURES: usize = 256;
     const MODE: Mode = Mode::Train;
     const SEEDS: u64 = 1;
     const FIRST_SEED: u64 = 0;
@@ -121,28 +136,38 @@ impl Checker<'_> {
         if raw.name.trim().is_empty() {
             return self.fail("name", "must not be empty");
         }
-        let (env, d) = match (raw.grid, raw.maze) {
-            (Some(g), None) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
-            (None, Some(m)) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
-            (Some(_), Some(_)) => {
-                return self.fail("maze", "give one of [grid] or [maze], not both")
-            }
-            (None, None) => {
+        let given = [raw.grid.is_some(), raw.maze.is_some(), raw.vision.is_some()];
+        if given.iter().filter(|&&g| g).count() > 1 {
+            let names: Vec<&str> = ["[grid]", "[maze]", "[vision]"]
+                .into_iter()
+                .zip(given)
+                .filter_map(|(n, g)| g.then_some(n))
+                .collect();
+            return self.fail(
+                "grid",
+                format!("give one environment section, not {}", names.join(" and ")),
+            );
+        }
+        let (env, d) = match (raw.grid, raw.maze, raw.vision) {
+            (Some(g), _, _) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
+            (_, Some(m), _) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
+            (_, _, Some(v)) => (EnvConfig::Vision(self.vision(v)?), Defaults::VISION),
+            (None, None, None) => {
                 return self.fail(
                     "grid",
-                    "an environment section is required; allowed: [grid], [maze]",
+                    "an environment section is required; allowed: [grid], [maze], [vision]",
                 )
             }
         };
         let suites = match &env {
             EnvConfig::Maze(m) => self.suites(m, raw.suites)?,
-            EnvConfig::Grid(_) if !raw.suites.is_empty() => {
+            _ if !raw.suites.is_empty() => {
                 return self.fail(
                     "suites",
-                    "evaluation suites exist only for [maze] scenarios",
+                    "[[suites]] are the maze's; a [vision] scenario lists [[vision.suites]]",
                 )
             }
-            EnvConfig::Grid(_) => Vec::new(),
+            _ => Vec::new(),
         };
         let count = raw.seeds.unwrap_or(Defaults::SEEDS) as usize;
         let seeds = Seeds {
@@ -159,6 +184,12 @@ impl Checker<'_> {
                 keep: PruneKeep::Salient,
                 cost_tolerance: Defaults::PRUNE_COST_TOLERANCE,
             },
+            (Some(_), EnvConfig::Vision(_)) => {
+                return self.fail(
+                    "prune",
+                    "is not available for [vision] scenarios yet (it exists for [maze])",
+                )
+            }
             (Some(_), EnvConfig::Grid(_)) => {
                 return self.fail(
                     "prune",
@@ -220,6 +251,33 @@ impl Checker<'_> {
             // The authors' widths: as wide as the cell input [y; m].
             (EnvConfig::Maze(m), None) => vec![m.obs_dim() + memory_dim; 2],
             (EnvConfig::Maze(_), Some(h)) => h,
+            // The paper's vision cell: m_t = tanh([y_t; m_{t-1}] K), no hidden layer.
+            (EnvConfig::Vision(_), h) => h.unwrap_or_default(),
+        };
+        let encoder = match (env, p.encoder) {
+            (EnvConfig::Vision(_), e) => {
+                let (convs, features) = e.map_or((None, None), |e| (e.convs, e.features));
+                let convs = convs.unwrap_or_else(|| Defaults::CONVS.to_vec());
+                if convs.iter().any(|c| c.contains(&0)) {
+                    return self.fail(
+                        "policy.encoder.convs",
+                        format!("each convolution is [filters, kernel, stride], all >= 1, got {convs:?}"),
+                    );
+                }
+                let features = self.at_least(
+                    "policy.encoder.features",
+                    features.unwrap_or(Defaults::FEATURES),
+                    1,
+                )?;
+                Some(super::EncoderConfig { convs, features })
+            }
+            (_, Some(_)) => {
+                return self.fail(
+                    "policy.encoder",
+                    "exists only for [vision] scenarios (the grid's and the maze's y_t is the observation itself)",
+                )
+            }
+            (_, None) => None,
         };
         if hidden.contains(&0) {
             return self.fail(
@@ -232,6 +290,7 @@ impl Checker<'_> {
             beta: self.positive("policy.beta", p.beta.unwrap_or(Defaults::BETA))?,
             hidden,
             time_varying: p.time_varying.unwrap_or(false),
+            encoder,
         })
     }
 
@@ -239,10 +298,10 @@ impl Checker<'_> {
         let gradient = t.gradient.unwrap_or(Defaults::GRADIENT);
         let update_first_memory = t.update_first_memory.unwrap_or(FirstMemory::Rollout);
         if update_first_memory == FirstMemory::Zero {
-            if matches!(env, EnvConfig::Maze(_)) {
+            if !matches!(env, EnvConfig::Grid(_)) {
                 return self.fail(
                     "train.update_first_memory",
-                    "the maze's rollouts already start from a zero memory; the key is for [grid]",
+                    "the maze's and the vision rollouts already start from a zero memory; the key is for [grid]",
                 );
             }
             if gradient != Gradient::OneStep {
@@ -300,7 +359,7 @@ impl Checker<'_> {
                     "evaluate",
                     "exists only for [maze] scenarios (the grid reads its greedy Moore machine)",
                 ),
-                (Some(e), EnvConfig::Maze(_)) => e,
+                (Some(e), _) => e,
             };
         let actions = e.actions.unwrap_or(EvalActions::Greedy);
         let samples = self.at_least("evaluate.samples", e.samples.unwrap_or(1), 1)?;

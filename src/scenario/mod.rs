@@ -5,12 +5,18 @@ mod check;
 mod files;
 mod maze;
 mod raw;
+mod vision;
 
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
 
 pub use maze::{
     CameraConfig, ContactTiming, MazeConfig, MazeSet, ObstacleConfig, PixelSample, Range,
     RobotConfig, SensorConfig, SensorModel, StartConfig, SuiteConfig, WallConfig,
+};
+
+pub use vision::{
+    world, DriveConfig, RewardConfig, SuiteStarts, VisionCamera, VisionConfig, VisionHead,
+    VisionStart, VisionSuite, AUTHORS_TESTING_DX, AUTHORS_WIDENED,
 };
 
 use crate::policy::Gradient;
@@ -98,6 +104,8 @@ pub enum EnvConfig {
     Grid(GridConfig),
     /// Continuous navigation with an RGB-D ray array.
     Maze(MazeConfig),
+    /// Indoor navigation on a first-person RGB-D camera.
+    Vision(VisionConfig),
 }
 
 impl EnvConfig {
@@ -106,6 +114,7 @@ impl EnvConfig {
         match self {
             EnvConfig::Grid(_) => "grid",
             EnvConfig::Maze(_) => "maze",
+            EnvConfig::Vision(_) => "vision",
         }
     }
 }
@@ -132,6 +141,17 @@ pub struct PolicyConfig {
     /// One memory matrix `W_m_t` per step of the horizon, penalised as one stacked
     /// matrix (paper section 4), instead of one `W_m` for every step.
     pub time_varying: bool,
+    /// The convolutional encoder in front of the cell (vision), if any.
+    pub encoder: Option<EncoderConfig>,
+}
+
+/// A convolutional encoder as `[policy.encoder]` describes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EncoderConfig {
+    /// Each convolution as `[filters, kernel, stride]`.
+    pub convs: Vec<[usize; 3]>,
+    /// Width of the features `y_t` (the dense layer after the convolutions).
+    pub features: usize,
 }
 
 /// Algorithm 1's settings, shared by both methods.

@@ -27,6 +27,8 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) grid: Option<RawGrid>,
     #[serde(default)]
+    pub(super) vision: Option<super::vision::RawVision>,
+    #[serde(default)]
     pub(super) policy: RawPolicy,
     #[serde(default)]
     pub(super) train: RawTrain,
@@ -70,6 +72,14 @@ pub(super) struct RawPolicy {
     pub(super) beta: Option<f64>,
     pub(super) hidden: Option<Vec<usize>>,
     pub(super) time_varying: Option<bool>,
+    pub(super) encoder: Option<RawEncoder>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawEncoder {
+    pub(super) convs: Option<Vec<[usize; 3]>>,
+    pub(super) features: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]

@@ -6,7 +6,7 @@
 //! measured straight and a path bends only at the corners it wraps around. A query
 //! point takes the best of its neighbourhood the same way.
 
-use super::world::Apartment;
+use crate::scenario::world::Apartment;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 

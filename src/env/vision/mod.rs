@@ -9,13 +9,16 @@
 
 pub mod geodesic;
 pub mod render;
-pub mod world;
 
 use super::physics::{Solid, Solids};
 use super::Env;
+use crate::scenario::world::DepthEncoding;
+use crate::scenario::world::{ActionModel, Apartment, Footprint, WorldError};
+use crate::scenario::{VisionConfig, VisionStart};
 use geodesic::DistanceField;
-use render::{encode_depth, Camera, DepthEncoding, Scene};
-use world::{Apartment, Footprint, WorldError};
+use rand::Rng;
+use render::{encode_depth, Camera, Scene};
+use std::collections::BTreeMap;
 
 /// A robot pose: position in metres, yaw in radians from +x, anticlockwise.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -32,30 +35,6 @@ impl Pose {
     /// Position as an array.
     pub fn xy(&self) -> [f32; 2] {
         [self.x, self.y]
-    }
-}
-
-/// What the two action dimensions command.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ActionModel {
-    /// Linear and angular velocity, each clipped to [-1, 1] and scaled (the paper).
-    Unicycle,
-    /// Left and right wheel speeds, clipped to [-1, 1] of the wheels' top speed (the
-    /// authors' code).
-    WheelSpeeds,
-}
-
-impl ActionModel {
-    /// Every model's name, as a scenario file writes it.
-    pub const NAMES: [&'static str; 2] = ["unicycle", "wheel-speeds"];
-
-    /// The model a scenario file names, if any.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "unicycle" => Some(ActionModel::Unicycle),
-            "wheel-speeds" => Some(ActionModel::WheelSpeeds),
-            _ => None,
-        }
     }
 }
 
@@ -193,6 +172,102 @@ pub struct VisionSetup {
     pub horizon: usize,
     /// Cell size of the geodesic field in metres.
     pub field_cell: f32,
+}
+
+impl VisionSetup {
+    /// The setup a scenario's vision section describes, with a suite's colour
+    /// overrides (by room, furniture, `floor` or `ceiling` name) applied.
+    pub fn of(cfg: &VisionConfig, colors: &BTreeMap<String, [f64; 3]>) -> Self {
+        let mut apartment = cfg.apartment.clone();
+        let c = |v: &[f64; 3]| v.map(|x| x as f32);
+        for r in &mut apartment.rooms {
+            if let Some(v) = colors.get(&r.name) {
+                r.wall_color = c(v);
+            }
+        }
+        for f in &mut apartment.furniture {
+            if let Some(v) = colors.get(&f.name) {
+                f.color = c(v);
+            }
+        }
+        if let Some(v) = colors.get("floor") {
+            apartment.floor_color = c(v);
+        }
+        if let Some(v) = colors.get("ceiling") {
+            apartment.ceiling_color = c(v);
+        }
+        let cam = &cfg.camera;
+        let d = &cfg.drive;
+        let r = &cfg.reward;
+        VisionSetup {
+            apartment,
+            camera: Camera {
+                width: cam.resolution[0],
+                height: cam.resolution[1],
+                fov: (cam.fov_deg as f32).to_radians(),
+                lens_height: cam.height as f32,
+                behind: cam.behind as f32,
+            },
+            depth: cam.depth,
+            goal: cfg.goal.map(|v| v as f32),
+            goal_radius: cfg.goal_radius as f32,
+            radius: cfg.robot_radius as f32,
+            drive: Drive {
+                model: d.actions,
+                max_speed: d.max_speed as f32,
+                max_turn: (d.max_turn_deg as f32).to_radians(),
+                wheel_speed: d.wheel_speed as f32,
+                axle: d.axle as f32,
+                hold: d.hold as f32,
+                substeps: d.substeps,
+            },
+            reward: Reward {
+                goal: r.goal,
+                progress: r.progress,
+                contact: r.contact,
+                heading: r.heading,
+                heading_target: match r.heading_target_deg {
+                    None => HeadingTarget::Goal,
+                    Some(deg) => HeadingTarget::Fixed((deg as f32).to_radians()),
+                },
+            },
+            horizon: cfg.horizon,
+            field_cell: cfg.field_cell as f32,
+        }
+    }
+}
+
+/// The start pose `origin + offset` (`[x, y, yaw_deg]` each).
+pub fn offset_start(origin: [f64; 3], offset: [f64; 3]) -> Pose {
+    Pose {
+        x: (origin[0] + offset[0]) as f32,
+        y: (origin[1] + offset[1]) as f32,
+        yaw: ((origin[2] + offset[2]) as f32).to_radians(),
+    }
+}
+
+/// Draws `count` training starts from the ranges of `start` (no draw where a range is
+/// a single value).
+pub fn draw_starts(start: &VisionStart, count: usize, rng: &mut impl Rng) -> Vec<Pose> {
+    let draw = |rng: &mut dyn rand::RngCore, r: [f64; 2]| {
+        if r[0] == r[1] {
+            r[0]
+        } else {
+            rng.random_range(r[0]..=r[1])
+        }
+    };
+    (0..count)
+        .map(|_| {
+            let x = draw(rng, start.x);
+            let y = draw(rng, start.y);
+            let yaw = draw(rng, start.yaw_deg);
+            Pose {
+                x: x as f32,
+                y: y as f32,
+                yaw: (yaw as f32).to_radians(),
+            }
+        })
+        .collect()
 }
 
 impl VisionWorld {

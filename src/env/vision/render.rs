@@ -7,7 +7,7 @@
 //! The casts are our own slab and disc intersections rather than parry's: a column
 //! needs both the entry and the exit of every prism, which one parry cast does not give.
 
-use super::world::{Apartment, Footprint, Rect, Texture};
+use crate::scenario::world::{Apartment, DepthEncoding, Footprint, Rect, Texture};
 
 /// Where the camera sits on the robot and what it sees.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,43 +45,6 @@ impl Camera {
     pub fn row_tan(&self, i: usize) -> f32 {
         let half = (0.5 * self.fov).tan() * self.height as f32 / self.width as f32;
         (1.0 - (i as f32 + 0.5) / self.height as f32 * 2.0) * half
-    }
-}
-
-/// How planar depth becomes the depth channel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DepthEncoding {
-    /// The authors' sensor: 0 outside [0.5, 5.0] m, else depth / 5.
-    Authors,
-    /// Depth clipped to [0, 5] m, divided by 5.
-    Clipped,
-}
-
-impl DepthEncoding {
-    /// Every encoding's name, as a scenario file writes it.
-    pub const NAMES: [&'static str; 2] = ["authors", "clipped"];
-
-    /// The encoding a scenario file names, if any.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "authors" => Some(DepthEncoding::Authors),
-            "clipped" => Some(DepthEncoding::Clipped),
-            _ => None,
-        }
-    }
-
-    /// The channel value of planar depth `z` metres.
-    pub fn encode(self, z: f32) -> f32 {
-        match self {
-            DepthEncoding::Authors => {
-                if (0.5..=5.0).contains(&z) {
-                    z / 5.0
-                } else {
-                    0.0
-                }
-            }
-            DepthEncoding::Clipped => z.clamp(0.0, 5.0) / 5.0,
-        }
     }
 }
 

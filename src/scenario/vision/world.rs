@@ -1,4 +1,4 @@
-//! The apartment as data: rooms (the free space is their union, everything else inside
+//! The vision world as data: the apartment's rooms (the free space is their union, everything else inside
 //! the outer bounds is wall), furniture as extruded prisms, and the checks that refuse
 //! a world before any work is done.
 
@@ -473,5 +473,66 @@ impl Apartment {
             }
         }
         Ok(())
+    }
+}
+
+/// How planar depth becomes the depth channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthEncoding {
+    /// The authors' sensor: 0 outside [0.5, 5.0] m, else depth / 5.
+    Authors,
+    /// Depth clipped to [0, 5] m, divided by 5.
+    Clipped,
+}
+
+impl DepthEncoding {
+    /// Every encoding's name, as a scenario file writes it.
+    pub const NAMES: [&'static str; 2] = ["authors", "clipped"];
+
+    /// The encoding a scenario file names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "authors" => Some(DepthEncoding::Authors),
+            "clipped" => Some(DepthEncoding::Clipped),
+            _ => None,
+        }
+    }
+
+    /// The channel value of planar depth `z` metres.
+    pub fn encode(self, z: f32) -> f32 {
+        match self {
+            DepthEncoding::Authors => {
+                if (0.5..=5.0).contains(&z) {
+                    z / 5.0
+                } else {
+                    0.0
+                }
+            }
+            DepthEncoding::Clipped => z.clamp(0.0, 5.0) / 5.0,
+        }
+    }
+}
+
+/// What the two action dimensions command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActionModel {
+    /// Linear and angular velocity, each clipped to [-1, 1] and scaled (the paper).
+    Unicycle,
+    /// Left and right wheel speeds, clipped to [-1, 1] of the wheels' top speed (the
+    /// authors' code).
+    WheelSpeeds,
+}
+
+impl ActionModel {
+    /// Every model's name, as a scenario file writes it.
+    pub const NAMES: [&'static str; 2] = ["unicycle", "wheel-speeds"];
+
+    /// The model a scenario file names, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "unicycle" => Some(ActionModel::Unicycle),
+            "wheel-speeds" => Some(ActionModel::WheelSpeeds),
+            _ => None,
+        }
     }
 }

@@ -1,0 +1,228 @@
+//! Writing a vision run to its recording: curves, saliency, sampled training paths
+//! over the apartment, and each recorded evaluation episode step by step through the
+//! robot's eyes (camera, depth as the policy sees it, where it looks) with its path on
+//! the map and its memory as a heat map.
+
+use super::outcome::{JobOutcome, CURVES};
+use crate::env::vision::{Pose, VisionWorld};
+use crate::error::Result;
+use crate::record::blueprint::{vision_layout, VisionLayoutSpec};
+use crate::record::style::{display, method_color};
+use crate::record::{paths, Polyline, Recorder, SeriesStyle};
+use crate::run::summary::record_results;
+use crate::run::SeedResult;
+use crate::scenario::world::{Apartment, Footprint};
+use crate::scenario::{Scenario, VisionConfig};
+
+/// Writes the whole recording and moves it to its final name.
+pub fn record(
+    scenario: &Scenario,
+    cfg: &VisionConfig,
+    world: &VisionWorld,
+    outcomes: &[JobOutcome],
+    results: &[SeedResult],
+    summary_md: &str,
+) -> Result<std::path::PathBuf> {
+    let seeds: Vec<u64> = scenario.seeds.iter().collect();
+    let suites: Vec<&str> = cfg.suites.iter().map(|s| s.name.as_str()).collect();
+    let rec = Recorder::create(
+        &scenario.record.path,
+        &scenario.name,
+        scenario.record.recording_id.as_deref(),
+        vision_layout(&VisionLayoutSpec {
+            methods: &scenario.train.methods,
+            seed: seeds[0],
+            suites: &suites,
+            curves: &CURVES,
+        }),
+    )?;
+    let last_epoch = scenario.train.epochs as i64 - 1;
+    rec.y_up(paths::WORLD)?;
+    rec.y_up("training")?;
+    draw_apartment(
+        &rec,
+        paths::TRAINING_MAP,
+        &world.apartment,
+        cfg.goal,
+        cfg.goal_radius,
+    )?;
+    for s in &cfg.suites {
+        let apartment = crate::env::vision::VisionSetup::of(cfg, &s.colors).apartment;
+        draw_apartment(
+            &rec,
+            &paths::apartment(&s.name),
+            &apartment,
+            cfg.goal,
+            cfg.goal_radius,
+        )?;
+    }
+    let size = cfg.camera.resolution;
+    for o in outcomes {
+        let (m, seed) = (o.job.method, o.job.seed);
+        let color = method_color(m);
+        let c = &o.trained.checkpoint;
+        for (name, values) in &c.curves {
+            let epochs: Vec<i64> = (0..values.len() as i64).collect();
+            rec.curve(
+                &paths::curve(name, m, seed),
+                paths::EPOCH,
+                &epochs,
+                values,
+                &SeriesStyle {
+                    name: format!("{} seed {seed}", m.label()),
+                    color,
+                    width: 1.5,
+                },
+            )?;
+        }
+        rec.static_bars(&paths::saliency(m, seed), &o.saliency, color)?;
+        rec.bars_per_epoch(
+            &paths::saliency_over_epochs(m, seed),
+            &c.saliency_epochs,
+            &c.saliency,
+            color,
+        )?;
+        let (epochs, strips): (Vec<i64>, Vec<Vec<Polyline>>) = c.samples.iter().cloned().unzip();
+        rec.strips_per_epoch(
+            &paths::training_samples(m, seed),
+            &epochs,
+            &strips,
+            color,
+            0.03,
+        )?;
+        let d = o.saliency.len();
+        // The camera streams are the bulk of a recording (about 5 MB per 64 x 64
+        // episode): the layout shows the first seed's, so only those are written.
+        let cameras = seed == seeds[0];
+        for s in &o.suites {
+            for (i, det) in s.details.iter().enumerate() {
+                let root = paths::vision_episode(&s.suite, i, m.key(), seed);
+                let pts: Vec<[f32; 2]> = det.poses.iter().map(Pose::xy).collect();
+                rec.static_lines(
+                    &format!("{root}/path"),
+                    std::slice::from_ref(&pts),
+                    color,
+                    0.04,
+                )?;
+                rec.point_per_step(
+                    &format!("{root}/robot"),
+                    &pts,
+                    color,
+                    cfg.robot_radius as f32,
+                    Some(last_epoch),
+                )?;
+                if cameras {
+                    let cam = paths::camera(&s.suite, i, m.key(), seed);
+                    rec.images_per_step(&format!("{cam}/rgb"), size, &det.rgb, Some(last_epoch))?;
+                    rec.depth_per_step(
+                        &format!("{cam}/depth"),
+                        size,
+                        &det.depth,
+                        [0.0, 1.0],
+                        Some(last_epoch),
+                    )?;
+                    let overlays: Vec<Vec<u8>> = det
+                        .rgb
+                        .iter()
+                        .zip(&det.looks)
+                        .map(|(rgb, look)| overlay(rgb, look))
+                        .collect();
+                    rec.images_per_step(
+                        &format!("{cam}/looks"),
+                        size,
+                        &overlays,
+                        Some(last_epoch),
+                    )?;
+                }
+                let steps = det.memory.len() / d.max(1);
+                rec.static_heatmap(
+                    &paths::vision_memory(&s.suite, i, m.key(), seed),
+                    steps,
+                    d,
+                    &det.memory,
+                    ["step", "memory dim"],
+                    [-1.0, 1.0],
+                )?;
+            }
+        }
+    }
+    record_results(&rec, &scenario.train.methods, results, &[])?;
+    rec.markdown(paths::SUMMARY, summary_md)?;
+    rec.finish()
+}
+
+/// The camera image, greyed, under a hot overlay of the input saliency: red-yellow
+/// where the action mean is most sensitive to the pixel.
+fn overlay(rgb: &[u8], look: &[f32]) -> Vec<u8> {
+    rgb.chunks_exact(3)
+        .zip(look)
+        .flat_map(|(p, &s)| {
+            let grey = (p[0] as f32 * 0.3 + p[1] as f32 * 0.59 + p[2] as f32 * 0.11) * 0.6;
+            // A square root spreads the map: a few pixels often carry most of the gradient.
+            let a = s.clamp(0.0, 1.0).sqrt();
+            let heat = [255.0, 255.0 * a, 40.0 * a];
+            (0..3).map(move |c| ((1.0 - a) * grey + a * heat[c]).round().clamp(0.0, 255.0) as u8)
+        })
+        .collect()
+}
+
+/// The apartment from above: walls dark, rooms' floors in their wall colour (faint),
+/// furniture in its colour, the goal.
+fn draw_apartment(
+    rec: &Recorder,
+    entity: &str,
+    a: &Apartment,
+    goal: [f64; 2],
+    goal_radius: f64,
+) -> Result<()> {
+    let walls = a.walls();
+    rec.static_boxes(
+        &format!("{entity}/walls"),
+        &walls.iter().map(|w| w.center()).collect::<Vec<_>>(),
+        &walls.iter().map(|w| w.half_extents()).collect::<Vec<_>>(),
+        &vec![[70, 70, 70]; walls.len()],
+        &vec!["wall".to_owned(); walls.len()],
+    )?;
+    let boxes: Vec<_> = a
+        .furniture
+        .iter()
+        .filter_map(|f| match f.footprint {
+            Footprint::Rect(r) => Some((r, f)),
+            Footprint::Disc { .. } => None,
+        })
+        .collect();
+    rec.static_boxes(
+        &format!("{entity}/furniture"),
+        &boxes.iter().map(|(r, _)| r.center()).collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|(r, _)| r.half_extents())
+            .collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|(_, f)| display(f.color))
+            .collect::<Vec<_>>(),
+        &boxes
+            .iter()
+            .map(|(_, f)| f.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    for f in &a.furniture {
+        if let Footprint::Disc { center, radius } = f.footprint {
+            rec.static_points(
+                &format!("{entity}/{}", f.name),
+                &[center],
+                &[display(f.color)],
+                radius,
+                &[],
+            )?;
+        }
+    }
+    rec.static_points(
+        &format!("{entity}/goal"),
+        &[[goal[0] as f32, goal[1] as f32]],
+        &[[0, 200, 0]],
+        goal_radius as f32,
+        &["goal"],
+    )
+}
