@@ -290,6 +290,7 @@ fn grid_learner(
             logprob_after_end: false,
             zero_first_memory,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
+            returns: amr::train::Returns::Trajectory,
         },
         start,
         16,

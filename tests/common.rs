@@ -156,3 +156,16 @@ pub const MAZE_RESULT_METRICS: [&str; 9] = [
     "effective_dims",
     "effective_dims_late_median",
 ];
+
+/// The per-suite results README promises for every vision method and seed.
+pub const VISION_RESULT_METRICS: [&str; 9] = [
+    "return",
+    "success",
+    "contact_episodes",
+    "contact_steps",
+    "final_geodesic",
+    "path_length",
+    "spl",
+    "effective_dims",
+    "effective_dims_late_median",
+];

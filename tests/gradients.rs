@@ -42,6 +42,7 @@ fn new_learner<R: Real, H: ActionHead>(
             logprob_after_end,
             zero_first_memory: false,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
+            returns: amr::train::Returns::Trajectory,
             learning_rate: 0.1,
             lambda,
             gradient,

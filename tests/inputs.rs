@@ -485,7 +485,15 @@ fn the_keys_reference_is_the_schema() {
     assert!(documented.len() > 10, "the table was read: {documented:?}");
     // A probe of `key` in `section`: a table header (an array of tables for the
     // documented `[[...]]` sections), then the key.
-    let arrays: BTreeSet<&str> = ["suites", "maze.walls", "maze.obstacles"].into();
+    let arrays: BTreeSet<&str> = [
+        "suites",
+        "maze.walls",
+        "maze.obstacles",
+        "vision.suites",
+        "vision.apartment.rooms",
+        "vision.apartment.furniture",
+    ]
+    .into();
     let probe = |section: &str, key: &str, value: &str| {
         let text = match section {
             "" => format!("{key} = {value}\n"),

@@ -124,6 +124,39 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 }
             }
         }
+        EnvConfig::Vision(v) => {
+            out.push(("/training/map/walls".into(), "static"));
+            for &m in &methods {
+                let run = format!("{m}/seed_00");
+                out.push((format!("/training/{run}/samples"), "epoch"));
+                out.push((format!("/memory/{run}/saliency"), "static"));
+                out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
+                for c in [
+                    "return",
+                    "success",
+                    "contact",
+                    "group_lasso",
+                    "effective_dims",
+                ] {
+                    out.push((format!("/curves/{c}/{run}"), "epoch"));
+                }
+                for suite in &v.suites {
+                    let name = &suite.name;
+                    out.push((format!("/world/{name}/apartment/walls"), "static"));
+                    out.push((format!("/world/{name}/apartment/goal"), "static"));
+                    let at = format!("{name}/episode_00/{run}");
+                    out.push((format!("/world/{at}/path"), "static"));
+                    out.push((format!("/world/{at}/robot"), "step"));
+                    for c in ["rgb", "depth", "looks"] {
+                        out.push((format!("/camera/{at}/{c}"), "step"));
+                    }
+                    out.push((format!("/memory/{at}/activation"), "static"));
+                    for metric in crate::common::VISION_RESULT_METRICS {
+                        out.push((format!("/results/{m}/{name}/{metric}"), "seed"));
+                    }
+                }
+            }
+        }
     }
     out
 }

@@ -4,11 +4,11 @@
 
 use crate::common::check_gradient;
 use amr::env::vision::geodesic::DistanceField;
-use amr::env::vision::render::{Camera, DepthEncoding, Frame, Scene};
-use amr::env::vision::world::{Apartment, Footprint, Furniture, Rect, Room, Texture};
+use amr::env::vision::render::{Camera, Frame, Scene};
 use amr::env::vision::{Drive, Pose, Reward, VisionSetup, VisionWorld};
 use amr::policy::conv::{Cnn, ConvSpec};
 use amr::policy::Activation;
+use amr::scenario::world::{Apartment, DepthEncoding, Footprint, Furniture, Rect, Room, Texture};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -378,4 +378,87 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
         |x| loss(&params, x),
         1e-5,
     );
+}
+
+/// A vision run small enough for CI (64 x 64 camera, 3 rollouts, 60-step episodes, 25
+/// epochs at the paper's lr and lambda, one suite of 3 stored starts), read back from
+/// its recording. At this budget nothing is learned yet; what AMR-PG claims here is
+/// that its penalty shrinks the memory layer: from the same initial weights (same
+/// seed), AMR-PG's `sqrt(g) ||W_m||_2,1` ends below PG's and below its own start,
+/// while every promised metric is recorded. The run is repeated on one thread and on
+/// two (the encoder runs outside the row shards, the cell inside them): the results
+/// are bit for bit the same.
+#[test]
+fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread_count() {
+    use amr::kinds::run_scenario;
+    use amr::record::{paths, reader::read_scalars};
+    use amr::run::RunOptions;
+    use amr::scenario::{EnvConfig, Seeds, SuiteStarts, VisionSuite};
+    let dir = crate::common::TempDir::new("vision-short");
+    let mut s = amr::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vision.toml"),
+    )
+    .unwrap();
+    s.seeds = Seeds { start: 0, count: 1 };
+    s.train.epochs = 25;
+    s.train.checkpoint_every = 0;
+    s.train.save_checkpoints = false;
+    s.record.saliency_every = 5;
+    let EnvConfig::Vision(v) = &mut s.env else {
+        panic!("vision.toml is a vision scenario")
+    };
+    v.camera.resolution = [64, 64];
+    v.horizon = 60;
+    v.suites = vec![VisionSuite {
+        name: "testing".into(),
+        starts: SuiteStarts::Offsets(vec![
+            [0.8835, 0.0, 0.0],
+            [-1.0089, 0.0, 0.0],
+            [0.4911, 0.0, 0.0],
+        ]),
+        colors: Default::default(),
+    }];
+    let mut runs = Vec::new();
+    for threads in [1, 2] {
+        s.record.path = dir.path().join(format!("short-{threads}.rrd"));
+        let options = RunOptions {
+            quiet: true,
+            silent: true,
+            threads,
+            ..Default::default()
+        };
+        let summary = run_scenario(&s, &options).unwrap();
+        runs.push(summary.results);
+    }
+    let bits = |r: &[amr::run::SeedResult]| -> Vec<(String, u64)> {
+        r.iter()
+            .flat_map(|x| {
+                x.metrics
+                    .iter()
+                    .map(move |(k, v)| (format!("{:?} {k}", x.method), v.to_bits()))
+            })
+            .collect()
+    };
+    assert_eq!(bits(&runs[0]), bits(&runs[1]), "one thread and two differ");
+    let path = dir.path().join("short-2.rrd");
+    let curves = read_scalars(&path, "curves/group_lasso", paths::EPOCH).unwrap();
+    let last = |m: &str| {
+        let c = &curves[&format!("/curves/group_lasso/{m}/seed_00")];
+        (c[0].1, c[c.len() - 1].1)
+    };
+    let ((pg0, pg1), (amr0, amr1)) = (last("pg"), last("amr"));
+    assert_eq!(pg0, amr0, "both start from the seed's weights");
+    assert!(
+        amr1 < pg1 && amr1 < amr0,
+        "AMR-PG {amr0} -> {amr1}, PG {pg0} -> {pg1}"
+    );
+    let results = read_scalars(&path, "results", paths::SEED).unwrap();
+    for m in ["pg", "amr"] {
+        for metric in crate::common::VISION_RESULT_METRICS {
+            assert!(
+                results.contains_key(&format!("/results/{m}/testing/{metric}")),
+                "no {m} {metric}"
+            );
+        }
+    }
 }

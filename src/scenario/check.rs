@@ -66,6 +66,8 @@ impl Defaults {
     /// The paper's CNN: 32 / 64 / 64 filters, kernels 8 / 4 / 3, strides 4 / 2 / 2.
     const CONVS: [[usize; 3]; 3] = [[32, 8, 4], [64, 4, 2], [64, 3, 2]];
     const FEATURES: usize = 256;
+    /// The authors' effective discount: 0.99 in the agent times 0.99 in the environment.
+    const DISCOUNT: f64 = 0.9801;
     const MODE: Mode = Mode::Train;
     const SEEDS: u64 = 1;
     const FIRST_SEED: u64 = 0;
@@ -328,7 +330,23 @@ impl Checker<'_> {
         if sorted.len() != methods.len() {
             return self.fail("train.methods", "names a method twice");
         }
+        let returns = t.returns.unwrap_or(super::ReturnsKind::Trajectory);
+        if t.discount.is_some() && returns != super::ReturnsKind::Discounted {
+            return self.fail(
+                "train.discount",
+                "discounts the per-step returns: it needs train.returns = \"discounted\"",
+            );
+        }
+        let discount = t.discount.unwrap_or(Defaults::DISCOUNT);
+        if !(discount > 0.0 && discount <= 1.0) {
+            return self.fail(
+                "train.discount",
+                format!("must be in (0, 1], got {discount}"),
+            );
+        }
         Ok(TrainConfig {
+            returns,
+            discount,
             epochs: self.at_least("train.epochs", t.epochs.unwrap_or(d.epochs), 1)?,
             // The baseline divides by the standard deviation over rollouts: it needs two.
             rollouts: self.at_least("train.rollouts", t.rollouts.unwrap_or(d.rollouts), 2)?,

@@ -182,6 +182,22 @@ pub struct TrainConfig {
     pub update_first_memory: FirstMemory,
     /// How the group-LASSO penalty enters the update.
     pub penalty: Penalty,
+    /// What weighs each step's log-probability: the trajectory's cost, or the
+    /// discounted cost-to-go.
+    pub returns: ReturnsKind,
+    /// gamma of `returns = "discounted"`.
+    pub discount: f64,
+}
+
+/// What weighs each step's log-probability in the update (`[train] returns`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReturnsKind {
+    /// The whole trajectory's cost, normalised over the batch (Algorithm 1).
+    Trajectory,
+    /// The discounted cost from the step on, normalised over every step of the
+    /// batch (the authors' vision code: gamma = 0.99 x 0.99).
+    Discounted,
 }
 
 /// How the penalty enters the update.

@@ -96,6 +96,8 @@ pub(super) struct RawTrain {
     pub(super) logprob_after_end: Option<bool>,
     pub(super) update_first_memory: Option<FirstMemory>,
     pub(super) penalty: Option<Penalty>,
+    pub(super) returns: Option<super::ReturnsKind>,
+    pub(super) discount: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]

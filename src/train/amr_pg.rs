@@ -40,6 +40,21 @@ pub struct LearnerConfig {
     pub zero_first_memory: bool,
     /// Subgradient in the gradient, or a proximal step after Adam's.
     pub penalty: group_lasso::Penalty,
+    /// What weighs each step's log-probability.
+    pub returns: Returns,
+}
+
+/// What weighs a step's log-probability in the surrogate loss.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Returns {
+    /// The whole trajectory's cost `C_n`, normalised over the batch (Algorithm 1).
+    Trajectory,
+    /// The discounted cost from the step on, `G_t = sum_k gamma^(k-t) c_k`,
+    /// normalised over every running step of the batch (the authors' vision code).
+    Discounted {
+        /// gamma.
+        discount: f64,
+    },
 }
 
 /// The quantity that became NaN or infinite, which stops training.
@@ -127,6 +142,8 @@ pub struct Learner<R, H: ActionHead> {
     head_grad: Vec<R>,
     /// The baseline-normalised trajectory costs `C_hat_n` of the last batch.
     advantages: Vec<f64>,
+    /// Per step (`t * batch + n`) with discounted returns: the normalised `G_t`.
+    step_advantages: Vec<f64>,
     rollouts: Rollouts<H::Action, R>,
     batch_memory: Vec<R>,
 }
@@ -161,6 +178,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             grad: vec![R::ZERO; arch.num_params],
             head_grad: vec![R::ZERO; horizon * batch * arch.head_dim()],
             advantages: vec![0.0; batch],
+            step_advantages: Vec::new(),
             rollouts,
             batch_memory,
             arch,
@@ -235,16 +253,32 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             let zeros = vec![R::ZERO; self.batch_memory.len()];
             self.tape.rerecord_first_step(&self.arch, &zeros);
         }
-        normalised_costs(&self.rollouts.costs, &mut self.advantages);
         self.grad.iter_mut().for_each(|g| *g = R::ZERO);
-        let surrogate = surrogate_head_gradient(
-            &self.arch,
-            &self.head,
-            &self.tape,
-            &self.rollouts,
-            &self.advantages,
-            &mut self.head_grad,
-        );
+        let surrogate = match self.config.returns {
+            Returns::Trajectory => {
+                normalised_costs(&self.rollouts.costs, &mut self.advantages);
+                surrogate_head_gradient(
+                    &self.arch,
+                    &self.head,
+                    &self.tape,
+                    &self.rollouts,
+                    |_, i| self.advantages[i],
+                    &mut self.head_grad,
+                )
+            }
+            Returns::Discounted { discount } => {
+                normalised_returns(&self.rollouts, discount, &mut self.step_advantages);
+                let b = self.rollouts.batch;
+                surrogate_head_gradient(
+                    &self.arch,
+                    &self.head,
+                    &self.tape,
+                    &self.rollouts,
+                    |t, i| self.step_advantages[t * b + i],
+                    &mut self.head_grad,
+                )
+            }
+        };
         let rows = self.tape.steps() * self.rollouts.batch * self.arch.head_dim();
         backward(
             &self.arch,
@@ -345,8 +379,45 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     }
 }
 
+/// The discounted costs-to-go `G_t = sum_{k >= t} gamma^(k-t) c_k` of every step whose
+/// log-probability counts, normalised over all of them (mean 0, sample std 1; all
+/// zero when they are all equal), into `out[t * batch + n]` (0 for the others).
+pub fn normalised_returns<A, R>(rollouts: &Rollouts<A, R>, discount: f64, out: &mut Vec<f64>) {
+    let (b, steps) = (rollouts.batch, rollouts.steps);
+    out.clear();
+    out.resize(steps * b, 0.0);
+    for i in 0..b {
+        let mut g = 0.0;
+        for t in (0..steps).rev() {
+            g = rollouts.step_costs[t * b + i] + discount * g;
+            out[t * b + i] = g;
+        }
+    }
+    let counted: Vec<usize> = (0..steps * b)
+        .filter(|&k| rollouts.policy_acts(k))
+        .collect();
+    let n = counted.len() as f64;
+    let mean = counted.iter().map(|&k| out[k]).sum::<f64>() / n.max(1.0);
+    let var = counted
+        .iter()
+        .map(|&k| (out[k] - mean).powi(2))
+        .sum::<f64>()
+        / (n - 1.0).max(1.0);
+    let std = var.sqrt();
+    let mut normalised = vec![0.0; steps * b];
+    for &k in &counted {
+        normalised[k] = if std > 1e-12 {
+            (out[k] - mean) / std
+        } else {
+            0.0
+        };
+    }
+    *out = normalised;
+}
+
 /// Fills the head gradient (`steps x batch x head_dim`) with `d/dz` of
-/// `mean_n sum_t live * log pi(u_t^n | z_t^n) * C_hat_n` and returns that surrogate loss.
+/// `mean_n sum_t live * log pi(u_t^n | z_t^n) * A(t, n)` and returns that surrogate
+/// loss, where `A(t, n)` is the step's advantage (`C_hat_n` for Algorithm 1).
 /// Forced actions (after the goal or a collision) were not drawn from the policy and
 /// contribute nothing, unless the policy kept sampling after the end
 /// ([`Rollouts::policy_after_end`]): then every step counts.
@@ -355,7 +426,7 @@ pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
     head: &H,
     tape: &Tape<R>,
     rollouts: &Rollouts<H::Action, R>,
-    advantages: &[f64],
+    advantage: impl Fn(usize, usize) -> f64,
     head_grad: &mut [R],
 ) -> f64 {
     let b = rollouts.batch;
@@ -368,12 +439,13 @@ pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
         g.iter_mut().for_each(|v| *v = R::ZERO);
         for i in 0..b {
             let idx = t * b + i;
-            if !rollouts.policy_acts(idx) || advantages[i] == 0.0 {
+            let a = advantage(t, i);
+            if !rollouts.policy_acts(idx) || a == 0.0 {
                 continue;
             }
             let zi = &z[i * hd..(i + 1) * hd];
             let u = rollouts.actions[idx];
-            let w = advantages[i] * inv_n;
+            let w = a * inv_n;
             loss += head.log_prob(zi, u).to_f64() * w;
             head.add_grad_log_prob(zi, u, R::from_f64(w), &mut g[i * hd..(i + 1) * hd]);
         }

@@ -36,6 +36,12 @@ pub fn learner_config(train: &TrainConfig, method: Method) -> LearnerConfig {
         logprob_after_end: train.logprob_after_end,
         zero_first_memory: train.update_first_memory == FirstMemory::Zero,
         penalty: train.penalty,
+        returns: match train.returns {
+            crate::scenario::ReturnsKind::Trajectory => super::Returns::Trajectory,
+            crate::scenario::ReturnsKind::Discounted => super::Returns::Discounted {
+                discount: train.discount,
+            },
+        },
     }
 }
 
@@ -55,6 +61,9 @@ pub trait Trainable {
     /// The training batch; any start state it draws comes from `rng`, right after the
     /// initial parameters.
     fn batch(&self, rng: &mut JobRng) -> Self::Batch;
+    /// Changes a fresh draw of the initial parameters (after the draw, so the random
+    /// stream is the same either way); nothing by default.
+    fn shape_initial_params(&self, _arch: &Architecture, _params: &mut [f32]) {}
     /// The curves one epoch adds to, `(name, title)` in checkpoint order.
     fn curves(&self) -> &'static [(&'static str, &'static str)];
     /// Before epoch `epoch` of a job of `epochs`: prepare the batch (new start states
@@ -206,7 +215,11 @@ pub fn train<K: Trainable>(
     let label = &spec.label;
     // The one generator of this job: initial weights, start states, every sampled action.
     let mut rng = JobRng::seed_from_u64(spec.stream);
-    let params = params.unwrap_or_else(|| arch.init_params::<f32>(&mut rng));
+    let params = params.unwrap_or_else(|| {
+        let mut p = arch.init_params::<f32>(&mut rng);
+        kind.shape_initial_params(&arch, &mut p);
+        p
+    });
     let mut env = kind.batch(&mut rng);
     let initial = kind.initial_memory(&arch);
     let mut learner = Learner::new(

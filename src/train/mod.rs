@@ -9,7 +9,7 @@ pub mod job;
 pub mod rollout;
 pub mod stop;
 
-pub use amr_pg::{EpochStats, Learner, LearnerConfig, NonFinite, PhaseTimes};
+pub use amr_pg::{EpochStats, Learner, LearnerConfig, NonFinite, PhaseTimes, Returns};
 pub use fit::{fit, Fitted, Observer};
 pub use rollout::{rollout, Actions, Rollouts};
 pub use stop::StopFlag;

@@ -29,6 +29,8 @@ pub struct Rollouts<A, R> {
     pub live: Vec<bool>,
     /// Trajectory cost `sum_t c_t` per episode.
     pub costs: Vec<f64>,
+    /// The cost step `t` added, `[t * batch + n]`.
+    pub step_costs: Vec<f64>,
     /// Whether each episode ended at the goal.
     pub at_goal: Vec<bool>,
     /// Whether the policy keeps drawing actions after an episode ended (the
@@ -51,6 +53,7 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             actions: vec![A::default(); batch * horizon],
             live: vec![false; batch * horizon],
             costs: vec![0.0; batch],
+            step_costs: vec![0.0; batch * horizon],
             at_goal: vec![false; batch],
             policy_after_end: false,
             simulate_time: Duration::ZERO,
@@ -133,7 +136,9 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
         }
         fwd += lap(&mut clock);
         for i in 0..n {
+            let before = env.cost(i);
             env.step(i, out.actions[t * n + i]);
+            out.step_costs[t * n + i] = env.cost(i) - before;
         }
         after_step(t + 1, env);
         sim += lap(&mut clock);

@@ -35,5 +35,13 @@ pub fn training_key(scenario: &Scenario, grid: &GridConfig, method: Method) -> S
             scenario.analysis.saliency_cutoff
         ),
     ];
-    lines.join("\n")
+    let mut key = lines.join("\n");
+    // Added after v1: a line only where it differs from the default, so older keys hold.
+    if t.returns != crate::scenario::ReturnsKind::Trajectory {
+        key += &format!(
+            "\ntrain.returns = {:?}\ntrain.discount = {:?}",
+            t.returns, t.discount
+        );
+    }
+    key
 }

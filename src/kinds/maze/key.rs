@@ -134,5 +134,8 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     if scenario.policy.time_varying {
         key += "\npolicy time_varying";
     }
+    if t.returns != crate::scenario::ReturnsKind::Trajectory {
+        key += &format!("\nreturns {:?} discount {:?}", t.returns, t.discount);
+    }
     key
 }

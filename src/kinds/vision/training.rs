@@ -100,6 +100,16 @@ impl<'a> Trainable for VisionTraining<'a> {
         head(self.cfg)
     }
 
+    fn shape_initial_params(&self, arch: &Architecture, params: &mut [f32]) {
+        let h = &self.cfg.head;
+        if let (Some(v), Some(bias)) = (h.initial_variance, arch.head().bias_offset) {
+            // The log-variance outputs (2 and 3) start at the asked variance.
+            let lv = (v - h.min_variance).max(1e-6).ln() as f32;
+            params[bias + 2] = lv;
+            params[bias + 3] = lv;
+        }
+    }
+
     fn initial_memory(&self, arch: &Architecture) -> Vec<f32> {
         vec![0.0; arch.memory_dim]
     }

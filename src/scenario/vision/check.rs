@@ -11,6 +11,10 @@ use super::*;
 use crate::error::Result;
 use crate::scenario::check::Checker;
 
+/// The yaw the authors' code starts from, as written there.
+#[allow(clippy::approx_constant)]
+const AUTHORS_YAW0_RAD: f64 = 3.14;
+
 struct Defaults;
 
 impl Defaults {
@@ -18,8 +22,9 @@ impl Defaults {
     const GOAL: [f64; 2] = [0.0, 0.0];
     const GOAL_RADIUS: f64 = 0.3;
     const ROBOT_RADIUS: f64 = 0.176;
-    /// The authors' start: x0 = 2.0, y0 = 3.2, yaw0 = 3.14 rad (not quite pi).
-    const ORIGIN: [f64; 3] = [2.0, 3.2, 3.14 * 180.0 / std::f64::consts::PI];
+    /// The authors' start: x0 = 2.0, y0 = 3.2, yaw0 = 3.14 rad (their rounding of pi,
+    /// kept: 179.9087 deg).
+    const ORIGIN: [f64; 3] = [2.0, 3.2, AUTHORS_YAW0_RAD * 180.0 / std::f64::consts::PI];
     const START_HALF_WIDTH: f64 = 2.0;
     const FIELD_CELL: f64 = 0.05;
     const RESOLUTION: [usize; 2] = [128, 128];
@@ -184,15 +189,28 @@ impl Checker<'_> {
                 None => None,
             },
         };
+        let min_variance = self.positive(
+            "vision.head.min_variance",
+            v.head.min_variance.unwrap_or(Defaults::MIN_VARIANCE),
+        )?;
+        let initial_variance = match v.head.initial_variance {
+            Some(iv) if !(iv.is_finite() && iv > min_variance) => {
+                return self.fail(
+                    "vision.head.initial_variance",
+                    format!(
+                        "must be a finite number above min_variance ({min_variance}), got {iv}"
+                    ),
+                )
+            }
+            iv => iv,
+        };
         let head = VisionHead {
+            initial_variance,
             mean_scale: self.positive(
                 "vision.head.mean_scale",
                 v.head.mean_scale.unwrap_or(Defaults::MEAN_SCALE),
             )?,
-            min_variance: self.positive(
-                "vision.head.min_variance",
-                v.head.min_variance.unwrap_or(Defaults::MIN_VARIANCE),
-            )?,
+            min_variance,
         };
         let apartment = match v.apartment {
             None => Apartment::proposed(),

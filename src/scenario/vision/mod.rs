@@ -103,6 +103,9 @@ pub struct VisionHead {
     pub mean_scale: f64,
     /// Floor added to each command's variance.
     pub min_variance: f64,
+    /// Each command's variance at the start of training (through the head's
+    /// log-variance biases), or none: as drawn.
+    pub initial_variance: Option<f64>,
 }
 
 /// The vision section, validated.

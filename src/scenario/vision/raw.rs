@@ -73,6 +73,7 @@ pub(super) struct RawReward {
 pub(super) struct RawHead {
     pub(super) mean_scale: Option<f64>,
     pub(super) min_variance: Option<f64>,
+    pub(super) initial_variance: Option<f64>,
 }
 
 #[derive(Deserialize)]
