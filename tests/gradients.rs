@@ -854,6 +854,7 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
     let head = GaussianPair {
         mean_scale: 1.0,
         min_variance: 0.01,
+        tanh_mean: true,
     };
     check_learner(
         "CNN encoder + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
@@ -871,20 +872,23 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
 #[test]
 fn gaussian_pair_log_prob_gradient() {
     use amr::policy::GaussianPair;
-    let head = GaussianPair {
-        mean_scale: 0.5,
-        min_variance: 0.01,
-    };
-    let z = [0.3, -0.8, -0.5, 0.2];
-    for u in [[0.1, -2.0], [1.5, 0.4]] {
-        let mut g = vec![0.0; 4];
-        head.add_grad_log_prob(&z, u, 1.0, &mut g);
-        check_gradient(
-            &format!("gaussian pair, u = {u:?}"),
-            &z,
-            &g,
-            |p| head.log_prob(p, u),
-            1e-6,
-        );
+    for tanh_mean in [false, true] {
+        let head = GaussianPair {
+            mean_scale: 0.5,
+            min_variance: 0.01,
+            tanh_mean,
+        };
+        let z = [0.3, -0.8, -0.5, 0.2];
+        for u in [[0.1, -2.0], [1.5, 0.4]] {
+            let mut g = vec![0.0; 4];
+            head.add_grad_log_prob(&z, u, 1.0, &mut g);
+            check_gradient(
+                &format!("gaussian pair, tanh mean {tanh_mean}, u = {u:?}"),
+                &z,
+                &g,
+                |p| head.log_prob(p, u),
+                1e-6,
+            );
+        }
     }
 }

@@ -462,3 +462,77 @@ fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread
         }
     }
 }
+
+/// Bad vision input stops before any work with the file, the key and what is allowed,
+/// and leaves no recording behind.
+#[test]
+fn bad_vision_scenarios_are_refused_naming_the_key() {
+    use amr::kinds::run_scenario;
+    use amr::run::RunOptions;
+    let dir = crate::common::TempDir::new("vision-bad");
+    let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vision.toml");
+    let out = dir.path().join("bad.rrd");
+    let write = |extra: &str| {
+        let p = dir.path().join("bad.toml");
+        let text = format!(
+            // One epoch: should a case be accepted after all, it ends fast and fails.
+            "base = {:?}\nname = \"bad\"\ndescription = \"bad\"\nseeds = 1\n[train]\nepochs = 1\nsave_checkpoints = false\ncheckpoint_every = 0\n[record]\npath = {:?}\n{extra}",
+            base.display().to_string(),
+            out.display().to_string()
+        );
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let refused = |extra: &str, key: &str, words: &[&str]| {
+        let p = write(extra);
+        let e = match amr::scenario::load(&p) {
+            Err(e) => e,
+            Ok(s) => run_scenario(
+                &s,
+                &RunOptions {
+                    quiet: true,
+                    silent: true,
+                    ..Default::default()
+                },
+            )
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {extra}")),
+        };
+        let msg = e.to_string();
+        assert!(
+            msg.contains("bad.toml") && msg.contains(key),
+            "{extra}: {msg}"
+        );
+        for w in words {
+            assert!(msg.contains(w), "{extra}: {msg} lacks {w}");
+        }
+        assert!(!out.exists(), "a recording was written");
+    };
+    refused(
+        "[vision.camera]\ndepth = \"log\"\n",
+        "vision.camera.depth",
+        &["authors", "clipped"],
+    );
+    refused(
+        "[vision.camera]\nresolution = [32, 32]\n",
+        "policy.encoder.convs",
+        &["does not fit"],
+    );
+    refused(
+        // (3.0, 3.8): 5 cm below the hallway's north wall, east of the alcove.
+        "[[vision.suites]]\nname = \"wall\"\noffsets = [[1.0, 0.6, 0.0]]\n",
+        "vision.suites[0]",
+        &["wall"],
+    );
+    refused(
+        "[[vision.suites]]\nname = \"t\"\nstarts = \"nowhere\"\n",
+        "vision.suites[0].starts",
+        &["authors-testing"],
+    );
+    refused("[prune]\nenabled = true\n", "prune", &["vision"]);
+    refused(
+        "[vision.reward]\nbonus = 1.0\n",
+        "bonus",
+        &["goal", "progress"],
+    );
+}

@@ -110,16 +110,26 @@ fn time_epochs(s: &Scenario, cfg: &VisionConfig, reps: usize) -> Result<(f64, [f
     Ok((summary(totals).0, ph, summary(live).0))
 }
 
-/// PyTorch's epoch at `size` with `threads` threads and oneDNN on or off, seconds.
+/// One PyTorch setting: threads, oneDNN on or off, `MKL_CBWR=AVX2` or MKL's default
+/// (on AMD the default dispatch was seen 10x slower on a dense product).
+type TorchSetting = (usize, bool, bool);
+
+/// PyTorch's epoch at `size` with one setting: its epoch and update seconds and the
+/// line naming the setting.
 fn torch_epoch(
     python: &Path,
     script: &Path,
     size: usize,
-    threads: usize,
-    mkldnn: bool,
+    (threads, mkldnn, avx2): TorchSetting,
     reps: usize,
 ) -> Option<(f64, f64, String)> {
-    let out = std::process::Command::new(python)
+    let mut cmd = std::process::Command::new(python);
+    if avx2 {
+        cmd.env("MKL_CBWR", "AVX2");
+    } else {
+        cmd.env_remove("MKL_CBWR");
+    }
+    let out = cmd
         .arg(script)
         .args([
             "--size",
@@ -139,11 +149,12 @@ fn torch_epoch(
             .find_map(|l| l.strip_prefix(key))
             .and_then(|v| v.trim().parse().ok())
     };
-    Some((
-        figure("epoch_seconds ")?,
-        figure("update_seconds ")?,
-        text.lines().next().unwrap_or("").to_owned(),
-    ))
+    let who = format!(
+        "{}, MKL_CBWR {}",
+        text.lines().next().unwrap_or(""),
+        if avx2 { "AVX2" } else { "unset" }
+    );
+    Some((figure("epoch_seconds ")?, figure("update_seconds ")?, who))
 }
 
 /// Runs the vision part of the benchmark and prints its figures.
@@ -179,9 +190,16 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
         // Ours and PyTorch's alternate, so that a noisy neighbour hits both alike.
         let mut ours = Vec::new();
         let mut theirs: Vec<(f64, String)> = Vec::new();
-        let settings: Vec<(usize, bool)> = [1, cores]
+        let settings: Vec<TorchSetting> = [1, cores]
             .into_iter()
-            .flat_map(|t| [(t, true), (t, false)])
+            .flat_map(|t| {
+                [
+                    (t, true, false),
+                    (t, false, false),
+                    (t, true, true),
+                    (t, false, true),
+                ]
+            })
             .collect();
         for round in 0..2 {
             let (total, ph, live) = time_epochs(&s, &cfg, options.reps.min(3))?;
@@ -199,15 +217,10 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
                 );
             }
             if has_torch {
-                for &(threads, mkldnn) in &settings {
-                    if let Some((epoch, _, who)) = torch_epoch(
-                        &options.python,
-                        script,
-                        size,
-                        threads,
-                        mkldnn,
-                        options.reps.min(3),
-                    ) {
+                for &setting in &settings {
+                    if let Some((epoch, _, who)) =
+                        torch_epoch(&options.python, script, size, setting, options.reps.min(2))
+                    {
                         theirs.push((epoch, who));
                     }
                 }
@@ -217,7 +230,7 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
         println!("  ours, median of {} interleaved rounds: {ours_med:.3} s per epoch (one thread, rendering included)", ours.len());
         if let Some((best, who)) = theirs.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
             println!(
-                "  PyTorch at its best setting ({who}; of 1 and {cores} threads, oneDNN on and off): {best:.3} s per epoch without any simulation: PyTorch takes {:.2}x our time",
+                "  PyTorch at its best setting ({who}; of 1 and {cores} threads, oneDNN on and off, MKL_CBWR unset and AVX2): {best:.3} s per epoch without any simulation: PyTorch takes {:.2}x our time",
                 best / ours_med
             );
         } else if !options.no_torch {

@@ -173,7 +173,7 @@ pub fn backward<R: Real>(
 
 /// The encoder's share of the gradient: `dL/dy_t` from the cell, then back through the
 /// encoder over every recorded frame that has one (all of them, or the running
-/// episodes' on a skipping tape), in chunks whose activations are recomputed.
+/// episodes' on a skipping tape), in chunks, from the activations the rollout kept.
 fn encoder_gradient<R: Real>(
     arch: &Architecture,
     cnn: &Cnn,
@@ -186,6 +186,7 @@ fn encoder_gradient<R: Real>(
         .take()
         .expect("a workspace for this architecture");
     let (b, nobs, raw) = (tape.batch, arch.obs_dim, cnn.input_dim());
+    let (nin, len) = (arch.input_dim(), cnn.activations_len());
     let rows = tape.steps * b;
     observation_gradient(arch, tape, ws, &mut dy[..rows * nobs]);
     assert!(
@@ -203,13 +204,11 @@ fn encoder_gradient<R: Real>(
         for (j, &k) in chunk.iter().enumerate() {
             frames[j * raw..(j + 1) * raw].copy_from_slice(&tape.frames[k * raw..(k + 1) * raw]);
             d_feats[j * nobs..(j + 1) * nobs].copy_from_slice(&dy[k * nobs..(k + 1) * nobs]);
+            // y_t is the first part of the cell input the tape kept.
+            feats[j * nobs..(j + 1) * nobs].copy_from_slice(&tape.inputs[k * nin..k * nin + nobs]);
+            cnn.load_activations(&mut work, j, &tape.activations[k * len..(k + 1) * len]);
         }
-        let (x, f, df) = (
-            &frames[..n * raw],
-            &mut feats[..n * nobs],
-            &d_feats[..n * nobs],
-        );
-        cnn.forward(&tape.weights.params, x, n, &mut work, f);
+        let (x, f, df) = (&frames[..n * raw], &feats[..n * nobs], &d_feats[..n * nobs]);
         cnn.backward(&tape.weights.params, x, f, df, n, &mut work, grad, None);
     }
     ws.encoder = Some((dy, work));

@@ -4,9 +4,10 @@
 //! laid out as a row (im2col) times the filters, and its backward pass is two more
 //! products and a scatter of the patch gradients back onto the image (col2im).
 //!
-//! Training calls it twice per epoch: once per step on the batch's frames during the
-//! rollout, and once over every recorded frame in [`Cnn::backward`], which recomputes
-//! the activations chunk by chunk instead of keeping ~45 k floats per frame.
+//! Training runs the forward pass once per step on the batch's frames during the
+//! rollout; the tape keeps each frame's convolution outputs (about 45 k floats at
+//! 128 x 128), and [`Cnn::backward`] runs over every recorded frame in chunks after the
+//! time loop.
 
 use super::architecture::Activation;
 use crate::linalg::{gemm, Mat, Real};
@@ -167,6 +168,37 @@ impl Cnn {
             self.fc_weight_offset..self.fc_bias_offset + self.outputs,
             self.flat,
         );
+    }
+
+    /// Floats of every convolution's output for one frame (what a tape keeps per frame
+    /// so that the backward pass need not run the convolutions again).
+    pub fn activations_len(&self) -> usize {
+        self.convs
+            .iter()
+            .map(|c| c.output.iter().product::<usize>())
+            .sum()
+    }
+
+    /// Copies frame `j`'s convolution outputs from the last [`Cnn::forward`] into `out`
+    /// (`activations_len` floats).
+    pub fn save_activations<R: Real>(&self, work: &CnnWork<R>, j: usize, out: &mut [R]) {
+        let mut at = 0;
+        for (c, a) in self.convs.iter().zip(&work.acts) {
+            let len = c.output.iter().product::<usize>();
+            out[at..at + len].copy_from_slice(&a[j * len..(j + 1) * len]);
+            at += len;
+        }
+    }
+
+    /// Puts saved convolution outputs back as frame `j`'s, so that [`Cnn::backward`]
+    /// can run as if [`Cnn::forward`] had just computed them.
+    pub fn load_activations<R: Real>(&self, work: &mut CnnWork<R>, j: usize, saved: &[R]) {
+        let mut at = 0;
+        for (c, a) in self.convs.iter().zip(work.acts.iter_mut()) {
+            let len = c.output.iter().product::<usize>();
+            a[j * len..(j + 1) * len].copy_from_slice(&saved[at..at + len]);
+            at += len;
+        }
     }
 
     /// Scratch sized for `frames` frames at a time.

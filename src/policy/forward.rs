@@ -49,16 +49,21 @@ fn encode<R: Real>(cnn: &Cnn, tape: &mut Tape<R>, obs: &[R], live: &[bool]) -> V
     let mut feats = vec![R::ZERO; n * cnn.outputs];
     if n == b {
         cnn.forward(&tape.weights.params, obs, n, work, &mut feats);
-        return feats;
+    } else {
+        let input: Vec<R> = rows
+            .iter()
+            .flat_map(|&i| obs[i * raw..(i + 1) * raw].iter().copied())
+            .collect();
+        cnn.forward(&tape.weights.params, &input, n, work, &mut feats);
     }
-    let input: Vec<R> = rows
-        .iter()
-        .flat_map(|&i| obs[i * raw..(i + 1) * raw].iter().copied())
-        .collect();
-    cnn.forward(&tape.weights.params, &input, n, work, &mut feats);
+    let len = cnn.activations_len();
     for (k, &i) in rows.iter().enumerate() {
         y[i * cnn.outputs..(i + 1) * cnn.outputs]
             .copy_from_slice(&feats[k * cnn.outputs..(k + 1) * cnn.outputs]);
+        if !tape.activations.is_empty() {
+            let at = (t * b + i) * len;
+            cnn.save_activations(work, k, &mut tape.activations[at..at + len]);
+        }
     }
     y
 }

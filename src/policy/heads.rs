@@ -129,21 +129,33 @@ impl ActionHead for Gaussian {
 }
 
 /// Two independent Gaussians (the vision kind's linear and angular command):
-/// `z = [mean_raw_0, mean_raw_1, log_var_0, log_var_1]`, each as [`Gaussian`].
+/// `z = [mean_raw_0, mean_raw_1, log_var_0, log_var_1]`, each mean `mean_scale *
+/// mean_raw` (or `mean_scale * tanh(mean_raw)`, bounded), each variance
+/// `exp(log_var) + min_variance`.
 #[derive(Clone, Copy, Debug)]
 pub struct GaussianPair {
     /// Factor from the network output to each mean.
     pub mean_scale: f64,
     /// Floor added to each variance.
     pub min_variance: f64,
+    /// Whether the means pass through tanh first, so that they stay within
+    /// `mean_scale` of zero (with commands clipped to `[-1, 1]`, an unbounded mean
+    /// drifts out of that range, where no sample changes anything any more).
+    pub tanh_mean: bool,
 }
 
 impl GaussianPair {
-    fn one(&self) -> Gaussian {
-        Gaussian {
-            mean_scale: self.mean_scale,
-            min_variance: self.min_variance,
-        }
+    /// Mean, variance, `d mean / d z_mean` and `d var / d z_logvar` of dimension `d`.
+    fn moments<R: Real>(&self, z: &[R], d: usize) -> (f64, f64, f64, f64) {
+        let raw = z[d].to_f64();
+        let (mean, dmean) = if self.tanh_mean {
+            let t = raw.tanh();
+            (self.mean_scale * t, self.mean_scale * (1.0 - t * t))
+        } else {
+            (self.mean_scale * raw, self.mean_scale)
+        };
+        let ev = z[d + 2].to_f64().exp();
+        (mean, ev + self.min_variance, dmean, ev)
     }
 }
 
@@ -156,30 +168,41 @@ impl ActionHead for GaussianPair {
     }
 
     fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> [f64; 2] {
-        let g = self.one();
         // Dimension 0 first, then 1: the order fixes the random stream.
-        let a = g.sample(&[z[0], z[2]], rng);
-        let b = g.sample(&[z[1], z[3]], rng);
-        [a, b]
+        let mut u = [0.0; 2];
+        for (d, v) in u.iter_mut().enumerate() {
+            let (mean, var, _, _) = self.moments(z, d);
+            let eps: f64 = StandardNormal.sample(rng);
+            *v = mean + var.sqrt() * eps;
+        }
+        u
     }
 
     fn mode<R: Real>(&self, z: &[R]) -> [f64; 2] {
-        let g = self.one();
-        [g.mode(&[z[0], z[2]]), g.mode(&[z[1], z[3]])]
+        [self.moments(z, 0).0, self.moments(z, 1).0]
     }
 
     fn log_prob<R: Real>(&self, z: &[R], u: [f64; 2]) -> R {
-        let g = self.one();
-        g.log_prob(&[z[0], z[2]], u[0]) + g.log_prob(&[z[1], z[3]], u[1])
+        let two = R::from_f64(2.0);
+        let two_pi = R::from_f64(2.0 * std::f64::consts::PI);
+        let mut lp = R::ZERO;
+        for (d, &ud) in u.iter().enumerate() {
+            let raw = z[d];
+            let m = if self.tanh_mean { raw.tanh() } else { raw };
+            let mean = R::from_f64(self.mean_scale) * m;
+            let var = z[d + 2].exp() + R::from_f64(self.min_variance);
+            let diff = R::from_f64(ud) - mean;
+            lp += -(two_pi * var).ln() / two - diff * diff / (two * var);
+        }
+        lp
     }
 
     fn add_grad_log_prob<R: Real>(&self, z: &[R], u: [f64; 2], scale: R, dz: &mut [R]) {
-        let g = self.one();
-        for d in 0..2 {
-            let mut gd = [R::ZERO; 2];
-            g.add_grad_log_prob(&[z[d], z[d + 2]], u[d], scale, &mut gd);
-            dz[d] += gd[0];
-            dz[d + 2] += gd[1];
+        for (d, &ud) in u.iter().enumerate() {
+            let (mean, var, dmean, ev) = self.moments(z, d);
+            let diff = ud - mean;
+            dz[d] += scale * R::from_f64(diff / var * dmean);
+            dz[d + 2] += scale * R::from_f64((-0.5 / var + 0.5 * diff * diff / (var * var)) * ev);
         }
     }
 }

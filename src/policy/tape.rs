@@ -43,6 +43,9 @@ pub struct Tape<R> {
     pub(super) frames: Vec<R>,
     /// Whether `frames` is filled (allocated at the first reset that needs it).
     pub(super) keep_frames: bool,
+    /// With kept frames: each frame's convolution outputs (`steps x batch x
+    /// activations_len`), so that the encoder's backward pass does not recompute them.
+    pub(super) activations: Vec<R>,
     /// With an encoder: its scratch for one step's batch.
     pub(super) encoder: Option<CnnWork<R>>,
 }
@@ -99,6 +102,7 @@ impl<R: Real> Tape<R> {
             pool: None,
             frames: Vec::new(),
             keep_frames: true,
+            activations: Vec::new(),
             encoder: arch.cnn().map(|c| c.workspace(batch)),
         }
     }
@@ -110,6 +114,7 @@ impl<R: Real> Tape<R> {
         self.keep_frames = keep;
         if !keep {
             self.frames = Vec::new();
+            self.activations = Vec::new();
         }
     }
 
@@ -175,8 +180,10 @@ impl<R: Real> Tape<R> {
             "parameter vector has the wrong size"
         );
         self.initial_memory.copy_from_slice(initial_memory);
-        if arch.cnn().is_some() && self.keep_frames && self.frames.is_empty() {
-            self.frames = vec![R::ZERO; self.horizon * self.batch * arch.raw_obs_dim()];
+        if let (Some(cnn), true, true) = (arch.cnn(), self.keep_frames, self.frames.is_empty()) {
+            let rows = self.horizon * self.batch;
+            self.frames = vec![R::ZERO; rows * arch.raw_obs_dim()];
+            self.activations = vec![R::ZERO; rows * cnn.activations_len()];
         }
         let w = &mut self.weights;
         w.params.copy_from_slice(params);

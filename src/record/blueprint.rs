@@ -348,7 +348,13 @@ pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
     for suite in spec.suites {
         tabs.push(eyes(suite, false).with_name(*suite).into());
     }
-    Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
+    // Opened, the viewer jumps to the last epoch, where the evaluation episodes are
+    // (by default it would play the epochs from the first, with no camera yet).
+    Blueprint::new(Tabs::new(tabs)).with_time_panel(
+        TimePanel::new()
+            .with_timeline(paths::EPOCH)
+            .with_play_state(rerun::blueprint::components::PlayState::Following),
+    )
 }
 
 /// The metrics a sweep is read by first, in this order: their paths over the cells

@@ -53,6 +53,7 @@ pub fn head(cfg: &VisionConfig) -> GaussianPair {
     GaussianPair {
         mean_scale: cfg.head.mean_scale,
         min_variance: cfg.head.min_variance,
+        tanh_mean: cfg.head.tanh_mean,
     }
 }
 

@@ -204,7 +204,18 @@ impl Checker<'_> {
             }
             iv => iv,
         };
+        let tanh_mean = match v.head.mean.as_deref() {
+            None | Some("tanh") => true,
+            Some("linear") => false,
+            Some(other) => {
+                return self.fail(
+                    "vision.head.mean",
+                    format!("unknown mean {other:?}; allowed: [\"tanh\", \"linear\"]"),
+                )
+            }
+        };
         let head = VisionHead {
+            tanh_mean,
             initial_variance,
             mean_scale: self.positive(
                 "vision.head.mean_scale",

@@ -103,6 +103,8 @@ pub struct VisionHead {
     pub mean_scale: f64,
     /// Floor added to each command's variance.
     pub min_variance: f64,
+    /// Whether each mean is `mean_scale * tanh(output)` (bounded) rather than linear.
+    pub tanh_mean: bool,
     /// Each command's variance at the start of training (through the head's
     /// log-variance biases), or none: as drawn.
     pub initial_variance: Option<f64>,

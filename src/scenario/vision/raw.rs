@@ -74,6 +74,7 @@ pub(super) struct RawHead {
     pub(super) mean_scale: Option<f64>,
     pub(super) min_variance: Option<f64>,
     pub(super) initial_variance: Option<f64>,
+    pub(super) mean: Option<String>,
 }
 
 #[derive(Deserialize)]
