@@ -114,21 +114,25 @@ pub fn run_jobs<T: Send>(
     work: impl Fn(&Job) -> Result<T> + Sync,
 ) -> Result<Vec<T>> {
     let threads = workers.clamp(1, jobs.len().max(1));
-    let next = AtomicUsize::new(0);
+    // Worker k starts with job k, so the first `threads` jobs run side by side however
+    // late a thread starts: a stop then reaches every one of them (each saves its
+    // progress), not only those whose thread happened to be scheduled first.
+    let next = AtomicUsize::new(threads);
     let slots: Mutex<Vec<Option<Result<T>>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= jobs.len() {
-                    break;
-                }
-                let r = work(&jobs[i]);
-                let failed = r.is_err();
-                slots.lock().expect("no worker panicked holding the lock")[i] = Some(r);
-                if failed {
-                    // Stop handing out work; the first error is reported.
-                    next.store(jobs.len(), Ordering::Relaxed);
+        for first in 0..threads {
+            let (next, slots, work) = (&next, &slots, &work);
+            s.spawn(move || {
+                let mut i = first;
+                while i < jobs.len() {
+                    let r = work(&jobs[i]);
+                    let failed = r.is_err();
+                    slots.lock().expect("no worker panicked holding the lock")[i] = Some(r);
+                    if failed {
+                        // Stop handing out work; the first error is reported.
+                        next.store(jobs.len(), Ordering::Relaxed);
+                    }
+                    i = next.fetch_add(1, Ordering::Relaxed);
                 }
             });
         }
