@@ -12,21 +12,7 @@ use crate::linalg::Real;
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 
-/// Elementwise (or row-wise, for softmax) nonlinearity after a dense layer.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Activation {
-    /// No nonlinearity.
-    Identity,
-    /// `x` for `x > 0`, `e^x - 1` otherwise.
-    Elu,
-    /// Hyperbolic tangent.
-    Tanh,
-    /// `softmax(beta * x)` over the layer's outputs (the grid's one-hot memory).
-    Softmax {
-        /// Inverse temperature; large values make the output nearly one-hot.
-        beta: f64,
-    },
-}
+pub use super::activation::Activation;
 
 /// One dense layer's shape and where its weights live in the flat parameter vector.
 #[derive(Clone, Debug, PartialEq)]

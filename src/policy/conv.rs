@@ -9,7 +9,7 @@
 //! 128 x 128), and [`Cnn::backward`] runs over every recorded frame in chunks after the
 //! time loop.
 
-use super::architecture::Activation;
+use super::activation::Activation;
 use crate::linalg::{gemm, Mat, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};

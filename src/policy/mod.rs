@@ -5,6 +5,7 @@
 //! [`Tape::reset`] -> [`forward_step`] per time step -> [`backward`]; the layer
 //! table is an [`Architecture`]; [`paper`] holds the networks of the paper's examples.
 
+pub mod activation;
 pub mod adam;
 pub mod architecture;
 pub mod bptt;

@@ -1,0 +1,17 @@
+//! The nonlinearities a layer (dense or the encoder's last) applies to its output.
+
+/// Elementwise (or row-wise, for softmax) nonlinearity after a dense layer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Activation {
+    /// No nonlinearity.
+    Identity,
+    /// `x` for `x > 0`, `e^x - 1` otherwise.
+    Elu,
+    /// Hyperbolic tangent.
+    Tanh,
+    /// `softmax(beta * x)` over the layer's outputs (the grid's one-hot memory).
+    Softmax {
+        /// Inverse temperature; large values make the output nearly one-hot.
+        beta: f64,
+    },
+}
