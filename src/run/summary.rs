@@ -161,3 +161,47 @@ pub fn record_results(
     }
     Ok(())
 }
+
+/// A job's training in the recording, as every kind with sampled rollouts draws it: its
+/// curves, its final saliency bars and their snapshots over epochs, and the sampled
+/// training paths (lines of `sample_radius`), under `method` and `seed`.
+pub fn record_training(
+    rec: &Recorder,
+    (method, seed): (Method, u64),
+    checkpoint: &crate::train::checkpoint::Checkpoint,
+    saliency: &[f64],
+    sample_radius: f32,
+) -> Result<()> {
+    let (m, c) = (method, checkpoint);
+    let color = method_color(m);
+    for (name, values) in &c.curves {
+        let epochs: Vec<i64> = (0..values.len() as i64).collect();
+        rec.curve(
+            &paths::curve(name, m, seed),
+            paths::EPOCH,
+            &epochs,
+            values,
+            &SeriesStyle {
+                name: format!("{} seed {seed}", m.label()),
+                color,
+                width: 1.5,
+            },
+        )?;
+    }
+    rec.static_bars(&paths::saliency(m, seed), saliency, color)?;
+    rec.bars_per_epoch(
+        &paths::saliency_over_epochs(m, seed),
+        &c.saliency_epochs,
+        &c.saliency,
+        color,
+    )?;
+    let (epochs, strips): (Vec<i64>, Vec<Vec<crate::record::Polyline>>) =
+        c.samples.iter().cloned().unzip();
+    rec.strips_per_epoch(
+        &paths::training_samples(m, seed),
+        &epochs,
+        &strips,
+        color,
+        sample_radius,
+    )
+}

@@ -9,8 +9,8 @@ use crate::error::Result;
 use crate::policy::Architecture;
 use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
 use crate::record::style::{display, method_color, PRUNED_COLOR, SALIENT_COLORS, TUNED_COLOR};
-use crate::record::{paths, Polyline, Recorder, Segment, SeriesStyle};
-use crate::run::summary::record_results;
+use crate::record::{paths, Recorder, Segment, SeriesStyle};
+use crate::run::summary::{record_results, record_training};
 use crate::run::SeedResult;
 use crate::scenario::{MazeConfig, Scenario};
 
@@ -88,35 +88,7 @@ pub fn record(
         let (m, seed) = (o.job.method, o.job.seed);
         let color = method_color(m);
         let c = &o.trained.checkpoint;
-        for (name, values) in &c.curves {
-            let epochs: Vec<i64> = (0..values.len() as i64).collect();
-            rec.curve(
-                &paths::curve(name, m, seed),
-                paths::EPOCH,
-                &epochs,
-                values,
-                &SeriesStyle {
-                    name: format!("{} seed {seed}", m.label()),
-                    color,
-                    width: 1.5,
-                },
-            )?;
-        }
-        rec.static_bars(&paths::saliency(m, seed), &o.saliency, color)?;
-        rec.bars_per_epoch(
-            &paths::saliency_over_epochs(m, seed),
-            &c.saliency_epochs,
-            &c.saliency,
-            color,
-        )?;
-        let (epochs, strips): (Vec<i64>, Vec<Vec<Polyline>>) = c.samples.iter().cloned().unzip();
-        rec.strips_per_epoch(
-            &paths::training_samples(m, seed),
-            &epochs,
-            &strips,
-            color,
-            0.04,
-        )?;
+        record_training(&rec, (m, seed), c, &o.saliency, 0.04)?;
         let all: Vec<usize> = (0..arch.memory_dim).collect();
         let full = Policy {
             key: m.key().to_owned(),

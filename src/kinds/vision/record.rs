@@ -8,8 +8,8 @@ use crate::env::vision::{Pose, VisionWorld};
 use crate::error::Result;
 use crate::record::blueprint::{vision_layout, VisionLayoutSpec};
 use crate::record::style::{display, method_color};
-use crate::record::{paths, Polyline, Recorder, SeriesStyle};
-use crate::run::summary::record_results;
+use crate::record::{paths, Recorder};
+use crate::run::summary::{record_results, record_training};
 use crate::run::SeedResult;
 use crate::scenario::world::{Apartment, Footprint};
 use crate::scenario::{Scenario, VisionConfig};
@@ -61,35 +61,7 @@ pub fn record(
         let (m, seed) = (o.job.method, o.job.seed);
         let color = method_color(m);
         let c = &o.trained.checkpoint;
-        for (name, values) in &c.curves {
-            let epochs: Vec<i64> = (0..values.len() as i64).collect();
-            rec.curve(
-                &paths::curve(name, m, seed),
-                paths::EPOCH,
-                &epochs,
-                values,
-                &SeriesStyle {
-                    name: format!("{} seed {seed}", m.label()),
-                    color,
-                    width: 1.5,
-                },
-            )?;
-        }
-        rec.static_bars(&paths::saliency(m, seed), &o.saliency, color)?;
-        rec.bars_per_epoch(
-            &paths::saliency_over_epochs(m, seed),
-            &c.saliency_epochs,
-            &c.saliency,
-            color,
-        )?;
-        let (epochs, strips): (Vec<i64>, Vec<Vec<Polyline>>) = c.samples.iter().cloned().unzip();
-        rec.strips_per_epoch(
-            &paths::training_samples(m, seed),
-            &epochs,
-            &strips,
-            color,
-            0.03,
-        )?;
+        record_training(&rec, (m, seed), c, &o.saliency, 0.03)?;
         let d = o.saliency.len();
         // The camera streams are the bulk of a recording (about 5 MB per 64 x 64
         // episode): the layout shows the first seed's, so only those are written.
