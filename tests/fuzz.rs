@@ -143,18 +143,18 @@ fn the_checkpoint_progress_and_results_readers_never_panic() {
     let n = cases(600);
     // A real checkpoint, in both formats: format 1 (no checksum) lets the mutations
     // reach the section parser behind the checksum.
+    // The first finished checkpoint of any folder (a folder may hold only the progress
+    // of a job still running).
     let ckpt = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("checkpoints")
         .read_dir()
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| p.is_dir())
-        .unwrap()
-        .read_dir()
-        .unwrap()
+        .filter(|p| p.is_dir())
+        .flat_map(|d| d.read_dir().into_iter().flatten())
         .filter_map(|e| e.ok().map(|e| e.path()))
         .find(|p| p.extension().is_some_and(|e| e == "ckpt"))
-        .unwrap();
+        .expect("a shipped checkpoint");
     let v2 = std::fs::read(&ckpt).unwrap();
     // Keep the cases small: the head of the file (key, method, seed, the first
     // parameters) with its lengths intact is where a parser can go wrong.

@@ -129,6 +129,58 @@ fn seed_tab(spec: &LayoutSpec, seed: u64) -> ContainerLike {
         .into()
 }
 
+/// The overview tab of a kind with suites (training curves, the summary, each method's
+/// saliency bars) and the tab of sampled training `what` (rollouts, paths) over epochs.
+fn overview_and_samples(
+    methods: &[Method],
+    seed: u64,
+    curves: &[(&str, &str)],
+    summary: &str,
+    what: &str,
+) -> (ContainerLike, ContainerLike) {
+    let saliency: Vec<ContainerLike> = methods
+        .iter()
+        .map(|&m| {
+            BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
+                .with_origin(paths::saliency(m, seed))
+                .into()
+        })
+        .collect();
+    let overview = Horizontal::new([
+        Grid::new(curve_views(curves)).with_grid_columns(2).into(),
+        Vertical::new([
+            TextDocumentView::new(summary)
+                .with_origin(paths::SUMMARY)
+                .into(),
+            Horizontal::new(saliency).into(),
+        ])
+        .with_row_shares([2.0, 1.0])
+        .into(),
+    ])
+    .with_column_shares([1.2, 1.0])
+    .with_name("Overview")
+    .into();
+    let samples: Vec<ContainerLike> = methods
+        .iter()
+        .map(|&m| {
+            Spatial2DView::new(format!(
+                "{} seed {seed}: sampled training {what} (scrub the epoch timeline)",
+                m.label()
+            ))
+            .with_origin("/")
+            .with_contents([
+                format!("+ /{}/**", paths::TRAINING_MAP),
+                format!("+ /{}", paths::training_samples(m, seed)),
+            ])
+            .into()
+        })
+        .collect();
+    let samples = Horizontal::new(samples)
+        .with_name(format!("Training {what}"))
+        .into();
+    (overview, samples)
+}
+
 /// What the maze layout shows.
 pub struct MazeLayoutSpec<'a> {
     /// Methods, in column order.
@@ -148,52 +200,14 @@ pub struct MazeLayoutSpec<'a> {
 /// epochs, then one tab per suite with maze 0 of the first seed, methods side by side.
 pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
     let seed = spec.seed;
-    let curves = curve_views(spec.curves);
-    let saliency: Vec<ContainerLike> = spec
-        .methods
-        .iter()
-        .map(|&m| {
-            BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
-                .with_origin(paths::saliency(m, seed))
-                .into()
-        })
-        .collect();
-    let overview = Horizontal::new([
-        Grid::new(curves).with_grid_columns(2).into(),
-        Vertical::new([
-            TextDocumentView::new("Table 1 and verdicts")
-                .with_origin(paths::SUMMARY)
-                .into(),
-            Horizontal::new(saliency).into(),
-        ])
-        .with_row_shares([2.0, 1.0])
-        .into(),
-    ])
-    .with_column_shares([1.2, 1.0])
-    .with_name("Overview")
-    .into();
-    let samples: Vec<ContainerLike> = spec
-        .methods
-        .iter()
-        .map(|&m| {
-            Spatial2DView::new(format!(
-                "{} seed {seed}: sampled training rollouts (scrub the epoch timeline)",
-                m.label()
-            ))
-            .with_origin("/")
-            .with_contents([
-                format!("+ /{}/**", paths::TRAINING_MAP),
-                format!("+ /{}", paths::training_samples(m, seed)),
-            ])
-            .into()
-        })
-        .collect();
-    let mut tabs: Vec<ContainerLike> = vec![
-        overview,
-        Horizontal::new(samples)
-            .with_name("Training rollouts")
-            .into(),
-    ];
+    let (overview, samples) = overview_and_samples(
+        spec.methods,
+        seed,
+        spec.curves,
+        "Table 1 and verdicts",
+        "rollouts",
+    );
+    let mut tabs: Vec<ContainerLike> = vec![overview, samples];
     for suite in spec.suites {
         let policies = spec
             .methods
@@ -245,47 +259,13 @@ pub struct VisionLayoutSpec<'a> {
 /// map and the memory heat map.
 pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
     let seed = spec.seed;
-    let saliency: Vec<ContainerLike> = spec
-        .methods
-        .iter()
-        .map(|&m| {
-            BarChartView::new(format!("{} seed {seed}: memory saliency", m.label()))
-                .with_origin(paths::saliency(m, seed))
-                .into()
-        })
-        .collect();
-    let overview = Horizontal::new([
-        Grid::new(curve_views(spec.curves))
-            .with_grid_columns(2)
-            .into(),
-        Vertical::new([
-            TextDocumentView::new("Results and verdicts")
-                .with_origin(paths::SUMMARY)
-                .into(),
-            Horizontal::new(saliency).into(),
-        ])
-        .with_row_shares([2.0, 1.0])
-        .into(),
-    ])
-    .with_column_shares([1.2, 1.0])
-    .with_name("Overview")
-    .into();
-    let samples: Vec<ContainerLike> = spec
-        .methods
-        .iter()
-        .map(|&m| {
-            Spatial2DView::new(format!(
-                "{} seed {seed}: sampled training paths (scrub the epoch timeline)",
-                m.label()
-            ))
-            .with_origin("/")
-            .with_contents([
-                format!("+ /{}/**", paths::TRAINING_MAP),
-                format!("+ /{}", paths::training_samples(m, seed)),
-            ])
-            .into()
-        })
-        .collect();
+    let (overview, samples) = overview_and_samples(
+        spec.methods,
+        seed,
+        spec.curves,
+        "Results and verdicts",
+        "paths",
+    );
     let eyes = |suite: &str, with_bars: bool| -> Horizontal {
         let columns: Vec<ContainerLike> = spec
             .methods
@@ -343,7 +323,7 @@ pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
             .with_name(format!("Through the robot's eyes ({first})"))
             .into(),
         overview,
-        Horizontal::new(samples).with_name("Training paths").into(),
+        samples,
     ];
     for suite in spec.suites {
         tabs.push(eyes(suite, false).with_name(*suite).into());

@@ -169,6 +169,23 @@ pub fn run_jobs<T: Send>(
     Ok(out)
 }
 
+/// After a kind's jobs: a stop requested while they ran ends the run here. Every job
+/// finished training first (a job stops only between epochs of its own), so the saved
+/// policies are all there and the same command loads them.
+pub fn stopped_after_training(scenario: &Scenario, options: &RunOptions) -> Result<()> {
+    match options.stop.requested() {
+        None => Ok(()),
+        Some(signal) => Err(Error::Interrupted {
+            signal,
+            saved: vec![format!(
+                "every job's trained policy, in {}",
+                scenario.checkpoints.display()
+            )],
+            resume: options.command.clone(),
+        }),
+    }
+}
+
 /// The items of `outcomes` that belong to `method`, in job order.
 pub fn of_method<T: AsRef<Job>>(outcomes: &[T], method: Method) -> Vec<&T> {
     outcomes

@@ -253,17 +253,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         })
     })?;
     bar.finish_and_clear();
-    if let Some(signal) = options.stop.requested() {
-        // Every job finished training first: the next run loads them all.
-        return Err(Error::Interrupted {
-            signal,
-            saved: vec![format!(
-                "every job's trained policy, in {}",
-                scenario.checkpoints.display()
-            )],
-            resume: options.command.clone(),
-        });
-    }
+    crate::run::stopped_after_training(scenario, options)?;
 
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &arch, &outcomes);

@@ -185,16 +185,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         })
     })?;
     bar.finish_and_clear();
-    if let Some(signal) = options.stop.requested() {
-        return Err(Error::Interrupted {
-            signal,
-            saved: vec![format!(
-                "every job's trained policy, in {}",
-                scenario.checkpoints.display()
-            )],
-            resume: options.command.clone(),
-        });
-    }
+    crate::run::stopped_after_training(scenario, options)?;
     let names: Vec<String> = cfg.suites.iter().map(|s| s.name.clone()).collect();
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &outcomes, &names);
