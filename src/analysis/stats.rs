@@ -1,4 +1,4 @@
-//! Summary statistics over seeds.
+//! Summary statistics over seeds, and of a training curve's last tenth.
 
 /// Mean and (population) standard deviation; `(NaN, NaN)` for an empty slice.
 pub fn mean_std(xs: &[f64]) -> (f64, f64) {
@@ -58,4 +58,22 @@ pub fn late_share_near_median(curve: &[f64], band: f64) -> f64 {
 pub fn late_rises(curve: &[f64]) -> f64 {
     let tail = tenth(curve);
     tail.windows(2).map(|w| (w[1] - w[0]).max(0.0)).sum()
+}
+
+/// How the effective dimension moved over the last tenth of training: the dimensions
+/// that came back (its rises) and the share of epochs within a few of its median.
+pub fn late_effective_dims_motion(c: &crate::train::checkpoint::Checkpoint) -> (f64, f64) {
+    let curve = c.curves.iter().find(|(n, _)| n == "effective_dims");
+    curve.map_or((f64::NAN, f64::NAN), |(_, v)| {
+        (late_rises(v), late_share_near_median(v, STEADY_BAND))
+    })
+}
+
+/// Median, min and max of the effective-dimension curve over the last tenth of training:
+/// under Adam the dead rows jitter around zero, so one epoch's 100x count is noisy.
+pub fn late_effective_dims(c: &crate::train::checkpoint::Checkpoint) -> (f64, f64, f64) {
+    let Some((_, v)) = c.curves.iter().find(|(n, _)| n == "effective_dims") else {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    };
+    last_tenth(v)
 }

@@ -3,7 +3,7 @@
 
 use crate::analysis::paths::PathClass;
 use crate::analysis::prune::Footprint;
-use crate::analysis::stats;
+pub use crate::analysis::stats::{late_effective_dims, late_effective_dims_motion};
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
 use crate::run::{Job, SeedResult};
@@ -272,25 +272,4 @@ impl AsRef<Job> for JobOutcome {
     fn as_ref(&self) -> &Job {
         &self.job
     }
-}
-
-/// How the effective dimension moved over the last tenth of training: the dimensions
-/// that came back (its rises) and the share of epochs within a few of its median.
-pub fn late_effective_dims_motion(c: &Checkpoint) -> (f64, f64) {
-    let curve = c.curves.iter().find(|(n, _)| n == "effective_dims");
-    curve.map_or((f64::NAN, f64::NAN), |(_, v)| {
-        (
-            stats::late_rises(v),
-            stats::late_share_near_median(v, stats::STEADY_BAND),
-        )
-    })
-}
-
-/// Median, min and max of the effective-dimension curve over the last tenth of training:
-/// under Adam the dead rows jitter around zero, so one epoch's 100x count is noisy.
-pub fn late_effective_dims(c: &Checkpoint) -> (f64, f64, f64) {
-    let Some((_, v)) = c.curves.iter().find(|(n, _)| n == "effective_dims") else {
-        return (f64::NAN, f64::NAN, f64::NAN);
-    };
-    stats::last_tenth(v)
 }

@@ -1,8 +1,8 @@
 //! What one vision job produced (its trained policy and every suite's episodes):
 //! plain data shared by the driver, the report and the recording.
 
+use crate::analysis::stats::{late_effective_dims, late_effective_dims_motion};
 use crate::env::vision::Pose;
-use crate::kinds::maze::outcome::{late_effective_dims, late_effective_dims_motion};
 use crate::run::{Job, SeedResult};
 use crate::train::job::Trained;
 

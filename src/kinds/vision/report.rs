@@ -2,8 +2,8 @@
 //! printed to stdout and written into the recording's summary as the same text.
 
 use super::outcome::JobOutcome;
+use crate::analysis::stats::late_effective_dims;
 use crate::analysis::stats::mean_std;
-use crate::kinds::maze::outcome::late_effective_dims;
 use crate::run::of_method;
 use crate::run::summary::header;
 use crate::scenario::{EvalActions, Method, Scenario};
