@@ -118,22 +118,6 @@ impl<R: Real> Tape<R> {
         }
     }
 
-    /// The raw frames of step `t` (`batch x raw_obs_dim`), if kept.
-    pub fn frames(&self, arch: &Architecture, t: usize) -> Option<&[R]> {
-        let w = self.batch * arch.raw_obs_dim();
-        (!self.frames.is_empty() && t < self.steps).then(|| &self.frames[t * w..(t + 1) * w])
-    }
-
-    /// The cell's input `y_t` of every rollout at step `t` (`batch x obs_dim`): the
-    /// observation, or the encoder's features.
-    pub fn features(&self, arch: &Architecture, t: usize) -> Vec<R> {
-        let (b, nin, nobs) = (self.batch, arch.input_dim(), arch.obs_dim);
-        self.inputs[t * b * nin..(t + 1) * b * nin]
-            .chunks_exact(nin)
-            .flat_map(|row| row[..nobs].iter().copied())
-            .collect()
-    }
-
     /// With `skip`, the forward step and BPTT compute only the rollouts whose episode
     /// is still running; the rows of finished ones read zero. Their actions are
     /// forced, so they have no log-probability in the loss, and their gradient is

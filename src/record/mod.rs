@@ -213,22 +213,32 @@ impl Recorder {
         radius: f32,
         at_epoch: Option<i64>,
     ) -> Result<()> {
+        let strips = steps.iter().map(|segs| {
+            LineStrips2D::new(segs.iter().map(|(a, b, _)| vec![*a, *b]))
+                .with_colors(
+                    segs.iter()
+                        .map(|(_, _, c)| Color::from_rgb(c[0], c[1], c[2])),
+                )
+                .with_radii([radius])
+        });
+        self.each_step(entity, strips, at_epoch)
+    }
+
+    /// Logs `items` one per step on the `step` timeline (each also at `at_epoch`, if
+    /// given), then clears the stream's time.
+    fn each_step<A: rerun::AsComponents>(
+        &self,
+        entity: &str,
+        items: impl IntoIterator<Item = A>,
+        at_epoch: Option<i64>,
+    ) -> Result<()> {
         let rec = self.rec();
-        for (t, segs) in steps.iter().enumerate() {
+        for (t, item) in items.into_iter().enumerate() {
             rec.set_time_sequence(paths::STEP, t as i64);
             if let Some(e) = at_epoch {
                 rec.set_time_sequence(paths::EPOCH, e);
             }
-            rec.log(
-                entity,
-                &LineStrips2D::new(segs.iter().map(|(a, b, _)| vec![*a, *b]))
-                    .with_colors(
-                        segs.iter()
-                            .map(|(_, _, c)| Color::from_rgb(c[0], c[1], c[2])),
-                    )
-                    .with_radii([radius]),
-            )
-            .map_err(Error::recording)?;
+            rec.log(entity, &item).map_err(Error::recording)?;
         }
         rec.reset_time();
         Ok(())
@@ -243,18 +253,11 @@ impl Recorder {
         frames: &[Vec<u8>],
         at_epoch: Option<i64>,
     ) -> Result<()> {
-        let rec = self.rec();
         let resolution = [size[0] as u32, size[1] as u32];
-        for (t, f) in frames.iter().enumerate() {
-            rec.set_time_sequence(paths::STEP, t as i64);
-            if let Some(e) = at_epoch {
-                rec.set_time_sequence(paths::EPOCH, e);
-            }
-            rec.log(entity, &rerun::Image::from_rgb24(f.clone(), resolution))
-                .map_err(Error::recording)?;
-        }
-        rec.reset_time();
-        Ok(())
+        let images = frames
+            .iter()
+            .map(|f| rerun::Image::from_rgb24(f.clone(), resolution));
+        self.each_step(entity, images, at_epoch)
     }
 
     /// Logs one single-channel image (`height x width` values in `range`) per step on
@@ -269,14 +272,9 @@ impl Recorder {
         range: [f64; 2],
         at_epoch: Option<i64>,
     ) -> Result<()> {
-        let rec = self.rec();
         let resolution = [size[0] as u32, size[1] as u32];
-        for (t, f) in frames.iter().enumerate() {
-            rec.set_time_sequence(paths::STEP, t as i64);
-            if let Some(e) = at_epoch {
-                rec.set_time_sequence(paths::EPOCH, e);
-            }
-            let span = (range[1] - range[0]).max(f64::MIN_POSITIVE);
+        let span = (range[1] - range[0]).max(f64::MIN_POSITIVE);
+        let images = frames.iter().map(|f| {
             let bytes: Vec<u8> = f
                 .iter()
                 .map(|&v| {
@@ -285,17 +283,15 @@ impl Recorder {
                         .clamp(0.0, 255.0) as u8
                 })
                 .collect();
-            let image = rerun::DepthImage::from_data_type_and_bytes(
+            rerun::DepthImage::from_data_type_and_bytes(
                 bytes,
                 resolution,
                 rerun::datatypes::ChannelDatatype::U8,
             )
             .with_colormap(rerun::components::Colormap::Turbo)
-            .with_depth_range([0.0, 255.0]);
-            rec.log(entity, &image).map_err(Error::recording)?;
-        }
-        rec.reset_time();
-        Ok(())
+            .with_depth_range([0.0, 255.0])
+        });
+        self.each_step(entity, images, at_epoch)
     }
 
     /// Logs, at given epochs of the `epoch` timeline, a set of paths in one colour.

@@ -59,6 +59,7 @@ impl DistanceField {
         let cols = ((b.x[1] - b.x[0]) as f64 / cell).ceil() as usize;
         let rows = ((b.y[1] - b.y[0]) as f64 / cell).ceil() as usize;
         let origin = [b.x[0] as f64, b.y[0] as f64];
+        let walls = apartment.walls();
         let clearance: Vec<f32> = (0..rows * cols)
             .map(|k| {
                 let p = [
@@ -66,7 +67,7 @@ impl DistanceField {
                     (origin[1] + ((k / cols) as f64 + 0.5) * cell) as f32,
                 ];
                 if apartment.in_rooms(p) {
-                    apartment.clearance(p)
+                    apartment.clearance_among(&walls, p)
                 } else {
                     0.0
                 }

@@ -25,14 +25,6 @@ impl Rect {
         p[0] >= self.x[0] && p[0] <= self.x[1] && p[1] >= self.y[0] && p[1] <= self.y[1]
     }
 
-    /// True if `other` lies inside this rectangle (borders may touch).
-    pub fn covers(&self, other: &Rect) -> bool {
-        other.x[0] >= self.x[0]
-            && other.x[1] <= self.x[1]
-            && other.y[0] >= self.y[0]
-            && other.y[1] <= self.y[1]
-    }
-
     /// True if the interiors overlap or the borders touch along a segment of positive length.
     pub fn joins(&self, other: &Rect) -> bool {
         let ox = self.x[1].min(other.x[1]) - self.x[0].max(other.x[0]);
@@ -348,8 +340,13 @@ impl Apartment {
 
     /// Distance from `p` to the nearest wall or furniture (0 inside either).
     pub fn clearance(&self, p: [f32; 2]) -> f32 {
-        let walls = self
-            .walls()
+        self.clearance_among(&self.walls(), p)
+    }
+
+    /// [`Apartment::clearance`] with the walls already cut (a caller asking at many
+    /// points cuts them once).
+    pub fn clearance_among(&self, walls: &[Rect], p: [f32; 2]) -> f32 {
+        let walls = walls
             .iter()
             .map(|w| w.distance(p))
             .fold(f32::INFINITY, f32::min);
