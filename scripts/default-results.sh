@@ -2,7 +2,7 @@
 # Writes what the default scenarios print and record, so that two builds can be
 # compared value by value: the grid and maze-quick (retrained) tables, with the
 # timing lines removed, and every per-seed `results/*` value of both recordings;
-# with --shipped also every shipped policy evaluated (maze.toml, maze-authors.toml
+# with --shipped also every shipped policy evaluated (maze.toml, authors/maze-authors.toml
 # and the evaluation-only suites, trained nothing: --no-train).
 #
 #   scripts/default-results.sh target/release/amr /tmp/after [--shipped]
@@ -19,8 +19,9 @@ strip() { grep -v -E '^(elapsed|recording):'; }
     --out "$out/maze-quick.rrd" | strip > "$out/maze-quick.txt"
 "$bin" results "$out/maze-quick.rrd" --format csv > "$out/maze-quick-results.csv"
 if [ "${3:-}" = "--shipped" ]; then
-    for s in maze maze-authors maze-swapped-colours maze-new-colours maze-widened-starts; do
-        "$bin" run "scenarios/$s.toml" --no-train --quiet --out "$out/$s.rrd" | strip > "$out/$s.txt"
+    for f in maze authors/maze-authors maze-swapped-colours maze-new-colours maze-widened-starts; do
+        s=$(basename "$f")
+        "$bin" run "scenarios/$f.toml" --no-train --quiet --out "$out/$s.rrd" | strip > "$out/$s.txt"
         "$bin" results "$out/$s.rrd" --format csv > "$out/$s-results.csv"
     done
 fi

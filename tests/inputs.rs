@@ -216,6 +216,9 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
     let (code, err) = amr(&["run", "good.toml", "--out", "r.txt"], d);
     assert_eq!(code, 2);
     assert_mentions(&err, &["--out", ".rrd"]);
+    let (code, err) = amr(&["run", "good.toml", "--csv", "r.txt"], d);
+    assert_eq!(code, 2);
+    assert_mentions(&err, &["--csv", "r.txt", ".csv"]);
     // A zero count is refused by every command that takes one, never read as 1.
     for (args, flag) in [
         (&["run", "good.toml", "--epochs", "0"][..], "--epochs"),
@@ -265,6 +268,35 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
         "recordings left behind: {leftovers:?}"
     );
     assert!(!d.join("recordings").exists());
+}
+
+/// `--csv` writes exactly what `amr results RECORDING --format csv` prints.
+#[test]
+fn run_csv_is_the_recordings_results_table() {
+    let dir = TempDir::new("inputs-csv");
+    let d = dir.path();
+    std::fs::write(d.join("good.toml"), GOOD).unwrap();
+    let (code, err) = amr(
+        &[
+            "run",
+            "good.toml",
+            "--quiet",
+            "--out",
+            "r.rrd",
+            "--csv",
+            "out/r.csv",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let written = std::fs::read_to_string(d.join("out/r.csv")).unwrap();
+    let printed = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(["results", "r.rrd", "--format", "csv"])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert_eq!(written, String::from_utf8(printed.stdout).unwrap());
+    assert!(written.lines().count() > 1, "{written}");
 }
 
 /// Command-line settings are merged into the file before it is validated, so the

@@ -725,10 +725,10 @@ fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
         .collect()
 }
 
-/// Every job of `maze.toml` and `maze-authors.toml` ships, so running them from a clone never trains.
+/// Every job of `maze.toml` and `authors/maze-authors.toml` ships, so running them from a clone never trains.
 #[test]
 fn shipped_paper_policies_load_and_match_their_scenarios() {
-    for file in ["maze.toml", "maze-authors.toml"] {
+    for file in ["maze.toml", "authors/maze-authors.toml"] {
         let shipped = shipped_seeds(file);
         let methods: Vec<Method> = shipped.iter().map(|(m, _)| *m).collect();
         assert_eq!(methods, vec![Method::Pg, Method::Amr], "methods of {file}");

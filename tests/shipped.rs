@@ -10,21 +10,103 @@ use amr::scenario::{self, EnvConfig, Scenario, Seeds};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+/// Every scenario file under `scenarios/` (top level and subfolders), as a path
+/// relative to it.
+const SHIPPED: &[&str] = &[
+    "authors/grid-authors.toml",
+    "authors/grid-one-step.toml",
+    "authors/maze-authors-quick.toml",
+    "authors/maze-authors.toml",
+    "authors/vision-authors.toml",
+    "experiments/grid-time-varying.toml",
+    "experiments/maze-proximal-averaged.toml",
+    "experiments/maze-proximal.toml",
+    "experiments/maze-quick-proximal.toml",
+    "experiments/maze-time-varying-quick.toml",
+    "grid.toml",
+    "maze-new-colours.toml",
+    "maze-quick.toml",
+    "maze-swapped-colours.toml",
+    "maze-widened-starts.toml",
+    "maze.toml",
+    "paper/maze-amr-seeds.toml",
+    "paper/maze-authors-amr-greedy.toml",
+    "paper/maze-authors-seeds.toml",
+    "paper/maze-pg-seeds.toml",
+    "sweeps/grid-lambda.toml",
+    "sweeps/maze-authors-factorial.toml",
+    "sweeps/maze-authors-sensor.toml",
+    "sweeps/maze-quick-lambda.toml",
+    "sweeps/maze-quick-proximal-averaged-lambda.toml",
+    "sweeps/maze-quick-proximal-lambda.toml",
+    "sweeps/maze-sensor.toml",
+    "sweeps/vision-seeds.toml",
+    "vision-quick.toml",
+    "vision-widened-starts.toml",
+    "vision.toml",
+];
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+/// Adding, moving or removing a shipped file is deliberate: the list is pinned here,
+/// and every file in it is run by the test below or by tests/sweeps.rs.
+#[test]
+fn the_shipped_scenario_files_are_the_pinned_list() {
+    let dir = scenarios_dir();
+    let found: Vec<String> = amr::scenario::catalogue::all_files(&dir)
+        .unwrap()
+        .iter()
+        .map(|p| {
+            p.strip_prefix(&dir)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/")
+        })
+        .collect();
+    assert_eq!(found, SHIPPED, "scenarios/ differs from the pinned list");
+    let top: Vec<&str> = SHIPPED
+        .iter()
+        .copied()
+        .filter(|f| !f.contains('/'))
+        .collect();
+    for f in top {
+        assert!(
+            !amr::sweep::is_sweep(&dir.join(f)),
+            "{f}: sweeps live in scenarios/sweeps/"
+        );
+    }
+    for f in SHIPPED.iter().filter(|f| f.starts_with("sweeps/")) {
+        assert!(
+            amr::sweep::is_sweep(&dir.join(f)),
+            "{f} has no [sweep] table"
+        );
+    }
+}
+
+/// Every file's first comment says what it is for; the research files also name what
+/// they produced or how to run them.
+#[test]
+fn every_shipped_file_starts_with_a_comment() {
+    let dir = scenarios_dir();
+    for f in SHIPPED {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(text.starts_with("# "), "{f} does not start with a comment");
+    }
+}
+
 fn shipped() -> Vec<(PathBuf, Scenario)> {
-    let mut all: Vec<(PathBuf, Scenario)> =
-        std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            // Sweeps have their own test (tests/sweeps.rs).
-            .filter(|p| !amr::sweep::is_sweep(p))
-            .map(|p| {
-                let s = scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
-                (p, s)
-            })
-            .collect();
-    all.sort_by(|a, b| a.0.cmp(&b.0));
-    all
+    amr::scenario::catalogue::all_files(&scenarios_dir())
+        .unwrap()
+        .into_iter()
+        // Sweeps have their own test (tests/sweeps.rs).
+        .filter(|p| !amr::sweep::is_sweep(p))
+        .map(|p| {
+            let s = scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+            (p, s)
+        })
+        .collect()
 }
 
 /// `(entity, timeline)` pairs the README promises for one run of the scenario (seed 0).

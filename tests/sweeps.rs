@@ -170,8 +170,7 @@ fn every_shipped_sweep_runs_each_cell_at_a_tiny_budget() {
     let dir = TempDir::new("sweep-shipped");
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let mut found = 0;
-    for e in std::fs::read_dir(&scenarios).unwrap() {
-        let p = e.unwrap().path();
+    for p in amr::scenario::catalogue::all_files(&scenarios).unwrap() {
         if !sweep::is_sweep(&p) {
             continue;
         }

@@ -31,6 +31,9 @@ pub fn run(a: RunArgs) -> Result<()> {
             .set_path("record.path", out)
             .map_err(|m| flag("--out", out, m))?;
     }
+    if let Some(csv) = &a.csv {
+        csv_flag(csv)?;
+    }
     if let Some(dir) = &a.checkpoints {
         writable_dir(dir).map_err(|m| flag("--checkpoints", dir, m))?;
         o = o
@@ -49,6 +52,43 @@ pub fn run(a: RunArgs) -> Result<()> {
         silent: false,
     };
     run_scenario(&s, &options)?;
+    if let Some(csv) = &a.csv {
+        let rows = crate::results::read(&s.record.path)?;
+        let text = crate::results::render(&rows, crate::results::Format::Csv);
+        write_text(csv, &text)?;
+        println!("per-seed results: {}", csv.display());
+    }
+    Ok(())
+}
+
+/// Checks a `--csv` path before any work: a `.csv` file that can be written.
+fn csv_flag(csv: &Path) -> Result<()> {
+    if csv.extension().and_then(|e| e.to_str()) != Some("csv") {
+        return Err(Error::Usage(format!(
+            "--csv {}: the results file must end in .csv",
+            csv.display()
+        )));
+    }
+    writable_file(csv).map_err(|m| flag("--csv", csv, m))
+}
+
+/// Writes `text` to `path` whole or not at all (a half-written CSV is never left behind).
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    crate::store::write_atomically(path, text.as_bytes()).map_err(|source| Error::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// `--csv` of a sweep: a copy of the table it wrote.
+fn copy_table(table: &Path, csv: Option<&PathBuf>) -> Result<()> {
+    let Some(csv) = csv else { return Ok(()) };
+    let text = std::fs::read_to_string(table).map_err(|source| Error::Io {
+        path: table.to_owned(),
+        source,
+    })?;
+    write_text(csv, &text)?;
+    println!("copied to: {}", csv.display());
     Ok(())
 }
 
@@ -63,6 +103,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .out
         .unwrap_or_else(|| PathBuf::from("sweeps").join(crate::sweep::file_name(&sweep.name)));
     writable_dir(&out).map_err(|m| flag("--out", &out, m))?;
+    if let Some(csv) = &a.csv {
+        csv_flag(csv)?;
+    }
     if a.collect && a.partial {
         let (csv, rrd, missing) = crate::sweep::collect_partial(&sweep, &out)?;
         let missing: Vec<String> = missing.iter().map(usize::to_string).collect();
@@ -74,7 +117,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             csv.display(),
             rrd.display()
         );
-        return Ok(());
+        return copy_table(&csv, a.csv.as_ref());
     }
     if a.collect {
         let (csv, rrd) = crate::sweep::collect(&sweep, &out)?;
@@ -83,7 +126,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             csv.display(),
             rrd.display()
         );
-        return Ok(());
+        return copy_table(&csv, a.csv.as_ref());
     }
     if a.slurm {
         return write_slurm(&sweep, &out);
@@ -107,7 +150,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         csv.display(),
         rrd.display()
     );
-    Ok(())
+    copy_table(&csv, a.csv.as_ref())
 }
 
 /// `amr memory-search`: PG's smallest memory by bisection, beside one AMR-PG run.
@@ -166,35 +209,45 @@ pub fn memory_search(a: MemorySearchArgs) -> Result<()> {
     Ok(())
 }
 
-/// `amr list`: every scenario and sweep file of a folder, a line each.
+/// `amr list`: every scenario and sweep file of a folder and its subfolders, a line
+/// each, grouped by what they are for.
 pub fn list(a: ListArgs) -> Result<()> {
     let dir = &a.dir;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|source| Error::Io {
-            path: dir.to_owned(),
-            source,
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("toml"))
-        .collect();
-    files.sort();
-    for f in files {
-        if crate::sweep::is_sweep(&f) {
-            match crate::sweep::load(&f) {
-                Ok(s) => println!(
-                    "{:<38} {} (sweep: {} cells, {} jobs)",
-                    f.display(),
-                    s.description,
-                    s.cells.len(),
-                    s.jobs().len()
-                ),
-                Err(e) => println!("{:<38} (invalid: {e})", f.display()),
-            }
-            continue;
+    let groups = scenario::catalogue::catalogue(dir).map_err(|source| Error::Io {
+        path: dir.to_owned(),
+        source,
+    })?;
+    for (i, g) in groups.iter().enumerate() {
+        if i > 0 {
+            println!();
         }
-        match scenario::load(&f) {
-            Ok(s) => println!("{:<38} {}", f.display(), s.description),
-            Err(e) => println!("{:<38} (invalid: {e})", f.display()),
+        println!("{}:", g.title);
+        let width = g
+            .files
+            .iter()
+            .map(|f| f.display().to_string().len())
+            .max()
+            .unwrap_or(0);
+        for f in &g.files {
+            let name = f.display().to_string();
+            let line = if crate::sweep::is_sweep(f) {
+                match crate::sweep::load(f) {
+                    Ok(s) => format!(
+                        "{} ({} cell{}, {} jobs)",
+                        s.description,
+                        s.cells.len(),
+                        if s.cells.len() == 1 { "" } else { "s" },
+                        s.jobs().len()
+                    ),
+                    Err(e) => format!("(invalid: {e})"),
+                }
+            } else {
+                match scenario::load(f) {
+                    Ok(s) => s.description,
+                    Err(e) => format!("(invalid: {e})"),
+                }
+            };
+            println!("  {name:<width$}  {line}");
         }
     }
     Ok(())

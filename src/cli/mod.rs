@@ -70,12 +70,16 @@ pub struct RunArgs {
     /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
     #[arg(long, value_name = "DIR")]
     pub checkpoints: Option<PathBuf>,
+    /// Also write the per-seed results as a CSV file (what `amr results FILE.rrd
+    /// --format csv` prints), e.g. results/NAME.csv.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
 }
 
 /// `amr sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// Sweep file, e.g. scenarios/grid-lambda.toml.
+    /// Sweep file, e.g. scenarios/sweeps/grid-lambda.toml.
     pub sweep: PathBuf,
     /// Print the job list (index, cell, method, seed) and stop.
     #[arg(long)]
@@ -97,6 +101,9 @@ pub struct SweepArgs {
     /// Output folder (default: sweeps/NAME).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Also copy the sweep's table to this CSV file (the whole sweep or --collect).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["plan", "job", "slurm"])]
+    pub csv: Option<PathBuf>,
     /// Threads (0: one per core), as for `amr run`.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub threads: usize,

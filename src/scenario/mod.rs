@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema (unknown keys rejected), defaults, and validation
 //! into the typed [`Scenario`] the rest of the crate sees.
 
+pub mod catalogue;
 mod check;
 mod files;
 mod maze;
