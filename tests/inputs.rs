@@ -118,6 +118,34 @@ fn prune_keys_are_checked_and_exist_only_for_the_maze() {
 }
 
 #[test]
+fn first_tab_names_a_suite_of_the_maze() {
+    let dir = TempDir::new("first-tab");
+    let maze = |tab: &str| {
+        on_maze_quick(
+            &dir,
+            &format!("name = \"t\"\n[record]\nfirst_tab = \"{tab}\"\n"),
+        )
+    };
+    assert_eq!(
+        maze("testing").unwrap().record.first_tab.as_deref(),
+        Some("testing")
+    );
+    let msg = maze("tests").unwrap_err();
+    assert_mentions(
+        &msg,
+        &[
+            "bad.toml",
+            "record.first_tab",
+            "tests",
+            "testing",
+            "widened-starts",
+        ],
+    );
+    let msg = parse_err(&GOOD.replace("[train]", "[record]\nfirst_tab = \"testing\"\n[train]"));
+    assert_mentions(&msg, &["bad.toml", "record.first_tab", "[maze]"]);
+}
+
+#[test]
 fn out_of_range_values_name_the_key_and_the_range() {
     let cases: &[(&str, &str, &[&str])] = &[
         ("epochs = 2", "epochs = 0", &["train.epochs", ">= 1"]),

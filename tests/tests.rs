@@ -10,6 +10,7 @@ mod grid;
 mod inputs;
 mod integrity;
 mod linalg;
+mod live;
 mod maze;
 mod moore;
 mod optim;

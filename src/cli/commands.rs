@@ -50,6 +50,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         stop: signals::stop_flag(),
         command: resume_command(),
         silent: false,
+        live: live_view(a.spawn, a.connect.as_deref(), &s.name),
     };
     run_scenario(&s, &options)?;
     if let Some(csv) = &a.csv {
@@ -59,6 +60,22 @@ pub fn run(a: RunArgs) -> Result<()> {
         println!("per-seed results: {}", csv.display());
     }
     Ok(())
+}
+
+/// The live view `--spawn` or `--connect` ask for (none if neither, or if the viewer
+/// cannot be reached: then said once).
+fn live_view(
+    spawn: bool,
+    connect: Option<&str>,
+    name: &str,
+) -> Option<std::sync::Arc<crate::record::live::Live>> {
+    use crate::record::live::{Live, Viewer};
+    let viewer = match (spawn, connect) {
+        (true, _) => Viewer::Spawn,
+        (false, Some(url)) => Viewer::Connect(url.to_owned()),
+        (false, None) => return None,
+    };
+    Live::start(&viewer, name).map(std::sync::Arc::new)
 }
 
 /// Checks a `--csv` path before any work: a `.csv` file that can be written.
@@ -137,6 +154,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         threads: a.threads,
         stop: signals::stop_flag(),
         command: resume_command(),
+        live: live_view(a.spawn, a.connect.as_deref(), &sweep.name),
         ..RunOptions::default()
     };
     if let Some(k) = a.job {

@@ -70,6 +70,14 @@ pub struct RunArgs {
     /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
     #[arg(long, value_name = "DIR")]
     pub checkpoints: Option<PathBuf>,
+    /// Start a Rerun viewer and stream the run to it as it trains (the .rrd file is
+    /// written as without it).
+    #[arg(long, conflicts_with = "connect")]
+    pub spawn: bool,
+    /// Stream the run to a viewer or gRPC server already running (default address:
+    /// rerun+http://127.0.0.1:9876/proxy, where a bare `rerun` listens).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::record::live::DEFAULT_URL)]
+    pub connect: Option<String>,
     /// Also write the per-seed results as a CSV file (what `amr results FILE.rrd
     /// --format csv` prints), e.g. results/NAME.csv.
     #[arg(long, value_name = "FILE")]
@@ -101,6 +109,14 @@ pub struct SweepArgs {
     /// Output folder (default: sweeps/NAME).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Start a Rerun viewer and stream the sweep's jobs to it as it trains (the .rrd file is
+    /// written as without it).
+    #[arg(long, conflicts_with_all = ["connect", "plan", "slurm", "collect"])]
+    pub spawn: bool,
+    /// Stream the sweep's jobs to a viewer or gRPC server already running (default address:
+    /// rerun+http://127.0.0.1:9876/proxy, where a bare `rerun` listens).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::record::live::DEFAULT_URL)]
+    pub connect: Option<String>,
     /// Also copy the sweep's table to this CSV file (the whole sweep or --collect).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["plan", "job", "slurm"])]
     pub csv: Option<PathBuf>,

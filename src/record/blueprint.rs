@@ -194,6 +194,8 @@ pub struct MazeLayoutSpec<'a> {
     /// Reduced policies shown after the methods in the suite tabs: `(name, label)`,
     /// e.g. `("amr-pruned", "AMR-PG pruned")`.
     pub reduced: &'a [(String, String)],
+    /// The suite whose tab comes first (the viewer opens on it), if not the overview.
+    pub first: Option<&'a str>,
 }
 
 /// The maze blueprint: overview (curves, Table 1, saliency), training rollouts over
@@ -236,7 +238,12 @@ pub fn maze_layout(spec: &MazeLayoutSpec) -> Blueprint {
                 .into()
             })
             .collect();
-        tabs.push(Horizontal::new(columns).with_name(*suite).into());
+        let tab = Horizontal::new(columns).with_name(*suite).into();
+        if spec.first == Some(*suite) {
+            tabs.insert(0, tab);
+        } else {
+            tabs.push(tab);
+        }
     }
     Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::EPOCH))
 }

@@ -3,6 +3,7 @@
 //! name only once it is complete.
 
 pub mod blueprint;
+pub mod live;
 pub mod paths;
 pub mod reader;
 pub mod style;
@@ -63,12 +64,14 @@ pub const APPLICATION_ID: &str = "amr";
 
 impl Recorder {
     /// Starts a recording that will end up at `destination` once [`Recorder::finish`]
-    /// runs; with `recording_id` it has that id, otherwise a random one.
+    /// runs; with `recording_id` it has that id, otherwise a random one. With `live`, it
+    /// is also streamed to that viewer as it is written.
     pub fn create(
         destination: &Path,
         name: &str,
         recording_id: Option<&str>,
         layout: rerun::blueprint::Blueprint,
+        live: Option<&live::Live>,
     ) -> Result<Self> {
         if let Some(dir) = destination.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)
@@ -84,11 +87,26 @@ impl Recorder {
         if let Some(id) = recording_id {
             builder = builder.recording_id(id);
         }
-        let rec = builder
-            // A user's RERUN=off must not silently turn a run into one without results.
-            .enabled(true)
-            .save(&partial)
-            .map_err(|e| Error::Recording(format!("cannot write {}: {e}", partial.display())))?;
+        // A user's RERUN=off must not silently turn a run into one without results.
+        builder = builder.enabled(true);
+        let cannot = |e: &dyn std::fmt::Display| {
+            Error::Recording(format!("cannot write {}: {e}", partial.display()))
+        };
+        let rec = match live {
+            None => builder.save(&partial).map_err(|e| cannot(&e))?,
+            Some(live) => {
+                let file = rerun::sink::FileSink::new(&partial).map_err(|e| cannot(&e))?;
+                // Chunked as `save` chunks a file (a sink pair would otherwise get a
+                // mix of the file's and the stream's batching).
+                let batching = rerun::log::ChunkBatcherConfig::DEFAULT
+                    .apply_env()
+                    .unwrap_or(rerun::log::ChunkBatcherConfig::DEFAULT);
+                builder
+                    .batcher_config(batching)
+                    .set_sinks((file, live.sink()))
+                    .map_err(|e| cannot(&e))?
+            }
+        };
         rec.set_log_time_enabled(false);
         Ok(Recorder {
             rec: Some(rec),

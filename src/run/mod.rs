@@ -28,6 +28,8 @@ pub struct RunOptions {
     pub command: String,
     /// Print nothing at the end (a run inside another command: a sweep's jobs).
     pub silent: bool,
+    /// A viewer watching the run live (`--spawn`, `--connect`), if any.
+    pub live: Option<std::sync::Arc<crate::record::live::Live>>,
 }
 
 /// Whether a recording can be written at `path`: not a directory, and its folder can

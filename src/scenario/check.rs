@@ -177,6 +177,24 @@ impl Checker<'_> {
             count: self.at_least("seeds", count, 1)? as u64,
         };
         let record = self.record(raw.record, &raw.name, &d)?;
+        if let Some(tab) = &record.first_tab {
+            let names: Vec<&str> = suites.iter().map(|s| s.name.as_str()).collect();
+            if !matches!(env, EnvConfig::Maze(_)) {
+                return self.fail(
+                    "record.first_tab",
+                    "exists only for [maze] scenarios (a suite tab to open on); a [vision] recording opens on its testing suite",
+                );
+            }
+            if !names.contains(&tab.as_str()) {
+                return self.fail(
+                    "record.first_tab",
+                    format!(
+                        "`{tab}` is not a suite of this scenario; allowed: {}",
+                        names.join(", ")
+                    ),
+                );
+            }
+        }
         let evaluate = self.evaluate(raw.evaluate, &env)?;
         let prune = match (raw.prune, &env) {
             (None, _) => PruneConfig {
@@ -469,6 +487,7 @@ impl Checker<'_> {
             sample_rollouts: r.sample_rollouts.unwrap_or(Defaults::SAMPLE_ROLLOUTS),
             episodes: r.episodes.unwrap_or(Defaults::EPISODES),
             recording_id: None,
+            first_tab: r.first_tab,
         };
         if record.path.extension().and_then(|e| e.to_str()) != Some("rrd") {
             return self.fail(

@@ -327,6 +327,8 @@ pub struct RecordConfig {
     /// The recording's id; none (a random one) unless a sweep sets it, so that its
     /// shards merge into one recording.
     pub recording_id: Option<String>,
+    /// The suite whose tab the recording opens on (maze); none: the overview.
+    pub first_tab: Option<String>,
 }
 
 impl Scenario {

@@ -129,4 +129,5 @@ pub(super) struct RawRecord {
     pub(super) sample_every: Option<usize>,
     pub(super) sample_rollouts: Option<usize>,
     pub(super) episodes: Option<usize>,
+    pub(super) first_tab: Option<String>,
 }

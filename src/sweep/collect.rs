@@ -179,8 +179,17 @@ fn summary_markdown(
 
 /// Writes `OUT/NAME.csv` and `OUT/NAME.rrd` from the shards; returns both paths.
 pub fn collect(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf)> {
+    collect_to(sweep, out, None)
+}
+
+/// As [`collect`], the recording also streamed to a viewer watching the sweep.
+pub fn collect_to(
+    sweep: &Sweep,
+    out: &Path,
+    live: Option<&crate::record::live::Live>,
+) -> Result<(PathBuf, PathBuf)> {
     let rows = read_shards(sweep, out)?;
-    write_collected(sweep, out, &rows, &[])
+    write_collected(sweep, out, &rows, &[], live)
 }
 
 /// As [`collect`] from the shards that exist (at least one), for a sweep still running;
@@ -195,7 +204,7 @@ pub fn collect_partial(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf, V
         )));
     }
     let rows = read_finished(sweep, out)?;
-    let (csv, rrd) = write_collected(sweep, out, &rows, &missing)?;
+    let (csv, rrd) = write_collected(sweep, out, &rows, &missing, None)?;
     Ok((csv, rrd, missing))
 }
 
@@ -204,6 +213,7 @@ fn write_collected(
     out: &Path,
     rows: &[(usize, ResultRow)],
     missing: &[usize],
+    live: Option<&crate::record::live::Live>,
 ) -> Result<(PathBuf, PathBuf)> {
     let csv = out.join(format!("{}.csv", file_name(&sweep.name)));
     std::fs::write(&csv, render_csv(sweep, rows)).map_err(|source| Error::Io {
@@ -214,7 +224,7 @@ fn write_collected(
     let text = std::fs::read_to_string(&sweep.source).unwrap_or_default();
     let (pairs, methods) = series(rows);
     let layout = sweep_layout(&pairs, &methods);
-    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout)?;
+    let rec = Recorder::create(&rrd, &sweep.name, Some(&recording_id(sweep)), layout, live)?;
     rec.send_name(&sweep.name)?;
     rec.markdown(
         paths::SWEEP_SETTINGS,

@@ -15,7 +15,7 @@ mod collect;
 mod jobs;
 pub mod slurm;
 
-pub use collect::{collect, collect_partial, missing_jobs, read_shards, render_csv};
+pub use collect::{collect, collect_partial, collect_to, missing_jobs, read_shards, render_csv};
 pub use jobs::{job_scenario, recording_id, run_job, shard_path};
 
 use crate::error::{Error, Result};
@@ -327,7 +327,7 @@ pub fn run(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    collect(sweep, out)
+    collect_to(sweep, out, options.live.as_deref())
 }
 
 impl Sweep {

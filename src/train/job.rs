@@ -151,6 +151,8 @@ pub struct Control<'a> {
     pub on_epoch: &'a (dyn Fn() + Sync),
     /// Notices for people (a resumed job).
     pub say: &'a (dyn Fn(String) + Sync),
+    /// A viewer watching the run: each epoch's curves and sampled paths go there.
+    pub live: Option<&'a crate::record::live::Live>,
 }
 
 /// A trained policy and its training history (fresh or from a checkpoint).
@@ -170,6 +172,7 @@ struct Log<'a, K> {
     cutoff: f64,
     checkpoint: Checkpoint,
     on_epoch: &'a (dyn Fn() + Sync),
+    live: Option<&'a crate::record::live::Live>,
 }
 
 impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
@@ -192,6 +195,9 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
         if epoch.is_multiple_of(self.saliency_every) || epoch + 1 == self.epochs {
             c.saliency_epochs.push(epoch as i64);
             c.saliency.push(sal);
+        }
+        if let Some(live) = self.live {
+            live.epoch(c.method, c.seed, epoch, c);
         }
         (self.on_epoch)();
     }
@@ -254,6 +260,7 @@ pub fn train<K: Trainable>(
             train_seconds: 0.0,
         },
         on_epoch: ctl.on_epoch,
+        live: ctl.live,
     };
     let mut next = 0;
     let mut seconds_before = 0.0;
@@ -284,6 +291,9 @@ pub fn train<K: Trainable>(
         seconds_before = p.checkpoint.train_seconds;
         (0..next).for_each(|_| (ctl.on_epoch)());
         log.checkpoint = p.checkpoint;
+        if let Some(live) = ctl.live {
+            live.history(spec.method, spec.seed, &log.checkpoint);
+        }
     }
     let every = match tc.checkpoint_every {
         0 => epochs,

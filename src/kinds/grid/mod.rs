@@ -132,6 +132,7 @@ pub fn train_one(
                 eprintln!("{line}")
             }
         },
+        live: options.live.as_deref(),
     };
     let dir = scenario.saved_checkpoints();
     let trained = job::obtain_or_train(&kind, &spec, dir, &ctl)?;
@@ -193,7 +194,16 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         &tables,
         options.quiet,
         options.silent,
-        |r| record::record(scenario, grid, &outcomes, r, &summary_md),
+        |r| {
+            record::record(
+                scenario,
+                grid,
+                &outcomes,
+                r,
+                &summary_md,
+                options.live.as_deref(),
+            )
+        },
     )
 }
 

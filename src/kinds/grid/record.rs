@@ -18,6 +18,7 @@ pub fn record(
     outcomes: &[JobOutcome],
     results: &[SeedResult],
     summary_md: &str,
+    live: Option<&crate::record::live::Live>,
 ) -> Result<std::path::PathBuf> {
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
     let rec = Recorder::create(
@@ -31,6 +32,7 @@ pub fn record(
             machines: true,
             result_bars: &[("memory_states", "memory states per seed")],
         }),
+        live,
     )?;
     record_map(&rec, grid)?;
     let n_seeds = seeds.len() as f32;

@@ -40,6 +40,7 @@ fn control<'a>(
         shards,
         on_epoch,
         say,
+        live: options.live.as_deref(),
     }
 }
 
@@ -273,7 +274,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         std::slice::from_ref(&table),
         options.quiet,
         options.silent,
-        |r| record::record(scenario, cfg, &sets, &arch, &outcomes, r, &summary_md),
+        |r| {
+            record::record(
+                scenario,
+                cfg,
+                &sets,
+                &arch,
+                &outcomes,
+                r,
+                &summary_md,
+                options.live.as_deref(),
+            )
+        },
     )
 }
 

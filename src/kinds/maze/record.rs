@@ -24,6 +24,7 @@ pub fn record(
     outcomes: &[JobOutcome],
     results: &[SeedResult],
     summary_md: &str,
+    live: Option<&crate::record::live::Live>,
 ) -> Result<std::path::PathBuf> {
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
     let suites: Vec<&str> = scenario.suites.iter().map(|s| s.name.as_str()).collect();
@@ -53,7 +54,9 @@ pub fn record(
             suites: &suites,
             curves: &CURVES,
             reduced: &reduced,
+            first: scenario.record.first_tab.as_deref(),
         }),
+        live,
     )?;
     let last_epoch = scenario.train.epochs as i64 - 1;
     rec.y_up(paths::WORLD)?;

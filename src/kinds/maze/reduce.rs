@@ -138,6 +138,7 @@ fn fine_tune(
         shards,
         on_epoch: &|| (),
         say: &|_| (),
+        live: None,
     };
     let arch = pruned.arch.clone();
     job::train(&kind, &spec, arch, Some(pruned.params.clone()), None, &ctl).map_err(|e| match e {

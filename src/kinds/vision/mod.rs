@@ -154,6 +154,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             shards,
             on_epoch: &tick,
             say: &say,
+            live: options.live.as_deref(),
         };
         let trained =
             job::obtain_or_train(&kind, &kind.spec(j), scenario.saved_checkpoints(), &ctl)?;
@@ -203,7 +204,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         std::slice::from_ref(&table),
         options.quiet,
         options.silent,
-        |r| record::record(scenario, cfg, &train_world, &outcomes, r, &summary_md),
+        |r| {
+            record::record(
+                scenario,
+                cfg,
+                &train_world,
+                &outcomes,
+                r,
+                &summary_md,
+                options.live.as_deref(),
+            )
+        },
     )
 }
 

@@ -22,6 +22,7 @@ pub fn record(
     outcomes: &[JobOutcome],
     results: &[SeedResult],
     summary_md: &str,
+    live: Option<&crate::record::live::Live>,
 ) -> Result<std::path::PathBuf> {
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
     let suites: Vec<&str> = cfg.suites.iter().map(|s| s.name.as_str()).collect();
@@ -35,6 +36,7 @@ pub fn record(
             suites: &suites,
             curves: &CURVES,
         }),
+        live,
     )?;
     let last_epoch = scenario.train.epochs as i64 - 1;
     rec.y_up(paths::WORLD)?;

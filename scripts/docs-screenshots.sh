@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Remakes the screenshots in docs/img/ from fresh recordings, with the real Rerun
+# viewer (../shared/tools/rrd-screenshot: software rendering, no display needed):
+# the grid (grid.toml), the maze with a diagonal and a wall-following policy side by
+# side (the authors' setup, seed 0: PG diagonal, AMR-PG along the wall, opened on the
+# testing tab), and vision-quick (trains it if its checkpoints are missing: minutes).
+#
+#   scripts/docs-screenshots.sh [path/to/rrd-screenshot]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+shot=${1:-../shared/tools/rrd-screenshot}
+amr=target/release/amr
+cargo build --release --quiet
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+small() { python3 -c "from PIL import Image; im = Image.open('$1'); im.resize((im.width // 2, im.height // 2), Image.LANCZOS).save('$2', optimize=True)"; }
+
+"$amr" run scenarios/grid.toml --quiet --out "$tmp/grid.rrd" > /dev/null
+"$shot" "$tmp/grid.rrd" "$tmp/grid.png" 1400x900 > /dev/null
+small "$tmp/grid.png" docs/img/grid.png
+
+# One seed keeps the file small enough for the viewer to have read it, blueprint
+# included, when the screenshot is taken.
+cat > "$tmp/maze.toml" <<TOML
+base = "$(pwd)/scenarios/authors/maze-authors.toml"
+[record]
+first_tab = "testing"
+TOML
+"$amr" run "$tmp/maze.toml" --seeds 1 --no-train --quiet --out "$tmp/maze.rrd" > /dev/null
+"$shot" "$tmp/maze.rrd" "$tmp/maze.png" 1400x900 > /dev/null
+small "$tmp/maze.png" docs/img/maze-wall-vs-diagonal.png
+
+"$amr" run scenarios/vision-quick.toml --quiet --out "$tmp/vision.rrd" > /dev/null
+"$shot" "$tmp/vision.rrd" "$tmp/vision.png" 1400x900 > /dev/null
+small "$tmp/vision.png" docs/img/vision-quick.png
+ls -l docs/img

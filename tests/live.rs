@@ -1,0 +1,157 @@
+//! Watching a run live: `amr run --connect URL` streams to a real gRPC receiver (rerun's
+//! own server, hosted here) while the jobs train, and the `.rrd` file it writes holds
+//! what a run without a viewer writes.
+
+use crate::common::TempDir;
+use amr::record::reader::entities;
+use rerun::external::re_grpc_server::{self, shutdown, ServerOptions};
+use std::net::{SocketAddr, TcpListener};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn grid() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/grid.toml")
+        .display()
+        .to_string()
+}
+
+#[test]
+fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_same_file() {
+    let dir = TempDir::new("live");
+    let d = dir.path();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let _inside = runtime.enter();
+    let port = free_port();
+    let addr = SocketAddr::from(([127, 0, 0, 1], port));
+    let (rx, _proxy) =
+        re_grpc_server::spawn_with_recv(addr, ServerOptions::default(), shutdown::never());
+    let started = Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the receiver never listened"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let watched = d.join("watched.rrd");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(["run", &grid(), "--seeds", "6", "--quiet", "--threads", "1"])
+        .args(["--out", &watched.display().to_string(), "--connect", &url])
+        .current_dir(d)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // (curve messages while training was still on, any message of the final recording)
+    let (mut live_curves, mut final_results) = (0usize, false);
+    let mut ended_at = None;
+    loop {
+        if let Ok(msg) = rx.recv_timeout(Duration::from_millis(100)) {
+            // A message's entity path is in its Arrow batch's metadata, which its
+            // Debug text shows ("rerun:entity_path": "/curves/cost/pg/seed_00").
+            let text = format!("{:?}", msg.data());
+            let running = ended_at.is_none() && !watched.exists();
+            if running && text.contains("/curves/cost/") {
+                live_curves += 1;
+            }
+            final_results |= text.contains("/results/");
+        }
+        match ended_at {
+            None => {
+                if child.try_wait().unwrap().is_some() {
+                    ended_at = Some(Instant::now());
+                }
+            }
+            // What the run flushed at its end may still be on its way.
+            Some(t) if t.elapsed() > Duration::from_secs(3) => break,
+            Some(_) => {}
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "the run did not end"
+        );
+    }
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        live_curves > 0,
+        "no curve reached the receiver before the recording was written"
+    );
+    assert!(
+        final_results,
+        "the final recording did not reach the receiver"
+    );
+
+    // The same run without a viewer writes the same recording.
+    let alone = d.join("alone.rrd");
+    let st = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(["run", &grid(), "--seeds", "6", "--quiet", "--threads", "1"])
+        .args(["--out", &alone.display().to_string()])
+        .current_dir(d)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_eq!(entities(&watched).unwrap(), entities(&alone).unwrap());
+    let rows =
+        |p: &Path| amr::results::render(&amr::results::read(p).unwrap(), amr::results::Format::Csv);
+    assert_eq!(rows(&watched), rows(&alone));
+}
+
+#[test]
+fn without_a_viewer_at_the_address_the_run_says_so_once_and_writes_its_file() {
+    let dir = TempDir::new("live-absent");
+    let d = dir.path();
+    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args([
+            "run",
+            &grid(),
+            "--seeds",
+            "1",
+            "--epochs",
+            "5",
+            "--out",
+            "r.rrd",
+        ])
+        .args(["--connect", &url])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.matches("no live view").count(), 1, "{stderr}");
+    assert!(stderr.contains("nothing listens at 127.0.0.1"), "{stderr}");
+    assert!(d.join("r.rrd").exists());
+
+    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args([
+            "run",
+            &grid(),
+            "--epochs",
+            "5",
+            "--out",
+            "r.rrd",
+            "--connect",
+            "http://x",
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("not a viewer address"), "{stderr}");
+}
