@@ -282,6 +282,11 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
     if options.no_torch {
         return Ok(());
     }
+    let reps = options.reps.min(3);
+    let mut time_ours = || -> Result<f64> {
+        let timed = time_epochs(&s, cfg, &arch, &sets, cores, true, reps)?;
+        Ok(summary(timed.totals).0)
+    };
     torch_reference(
         &options.python,
         Path::new("benches/reference/torch_update.py"),
@@ -294,5 +299,6 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
             flops: skipped_flops,
             peak_all_cores: peak_all,
         },
+        &mut time_ours,
     )
 }

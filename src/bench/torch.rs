@@ -1,7 +1,7 @@
 //! The PyTorch reference of one maze update (`benches/reference/torch_update.py`),
 //! run with the interpreter given by `--python`.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::scenario::Scenario;
 use std::path::Path;
 
@@ -17,13 +17,43 @@ pub(super) struct Ours {
     pub(super) peak_all_cores: f64,
 }
 
+/// One run of the PyTorch script with `threads` and `MKL_CBWR=AVX2` or MKL's default
+/// (on AMD the default dispatch was seen 10x slower on a dense product): its output.
+fn torch_run(
+    python: &Path,
+    script: &Path,
+    args: &[String],
+    threads: usize,
+    avx2: bool,
+) -> Option<String> {
+    let mut cmd = std::process::Command::new(python);
+    if avx2 {
+        cmd.env("MKL_CBWR", "AVX2");
+    } else {
+        cmd.env_remove("MKL_CBWR");
+    }
+    let out = cmd
+        .arg(script)
+        .args(args)
+        .args(["--threads", &threads.to_string()])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// The PyTorch reference, run at each of its settings (1 and every thread, MKL_CBWR
+/// unset and AVX2) in rounds alternating with `time_ours` (our epoch on every core), so
+/// that machine noise hits both; the fastest setting is compared.
 pub(super) fn torch_reference(
     python: &Path,
     script: &Path,
     batch: usize,
     horizon: usize,
     s: &Scenario,
-    ours: Ours,
+    mut ours: Ours,
+    time_ours: &mut dyn FnMut() -> Result<f64>,
 ) -> Result<()> {
     let has_torch = std::process::Command::new(python)
         .args(["-c", "import torch"])
@@ -43,22 +73,69 @@ pub(super) fn torch_reference(
         );
         return Ok(());
     }
-    let out = std::process::Command::new(python)
-        .arg(script)
-        .args([
-            "--batch",
-            &batch.to_string(),
-            "--horizon",
-            &horizon.to_string(),
-            "--memory",
-            &s.policy.memory_dim.to_string(),
-            "--hidden",
-            &s.policy.hidden.first().copied().unwrap_or(369).to_string(),
-        ])
-        .output()
-        .map_err(|e| Error::Usage(format!("cannot run {}: {e}", script.display())))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    print!("\nPyTorch reference ({}):\n{text}", script.display());
+    let args: Vec<String> = [
+        "--batch".to_string(),
+        batch.to_string(),
+        "--horizon".into(),
+        horizon.to_string(),
+        "--memory".into(),
+        s.policy.memory_dim.to_string(),
+        "--hidden".into(),
+        s.policy.hidden.first().copied().unwrap_or(369).to_string(),
+    ]
+    .into();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut settings = vec![(1, false), (1, true)];
+    if cores > 1 {
+        settings.extend([(cores, false), (cores, true)]);
+    }
+    let update = |text: &str| -> Option<f64> {
+        text.lines()
+            .find_map(|l| l.strip_prefix("update_seconds "))
+            .and_then(|v| v.trim().parse().ok())
+    };
+    let mut epochs = Vec::new();
+    // (update seconds, setting, output) of every PyTorch run.
+    let mut runs: Vec<(f64, String, String)> = Vec::new();
+    for _round in 0..2 {
+        epochs.push(time_ours()?);
+        for &(threads, avx2) in &settings {
+            if let Some(text) = torch_run(python, script, &args, threads, avx2) {
+                if let Some(u) = update(&text) {
+                    let who = format!(
+                        "{threads} thread(s), MKL_CBWR {}",
+                        if avx2 { "AVX2" } else { "unset" }
+                    );
+                    runs.push((u, who, text));
+                }
+            }
+        }
+    }
+    epochs.sort_by(f64::total_cmp);
+    ours.epoch = epochs[epochs.len() / 2];
+    println!(
+        "\nPyTorch reference ({}), {} rounds alternating with our epoch on {cores} thread(s) (ours: {}):",
+        script.display(),
+        epochs.len(),
+        epochs
+            .iter()
+            .map(|e| format!("{e:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    for (u, who, _) in &runs {
+        println!("  {who}: update {u:.3} s");
+    }
+    let Some((_, who, text)) = runs.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
+        println!("  (no run printed an update_seconds line)");
+        return Ok(());
+    };
+    println!("  fastest: {who}");
+    let text = text.clone();
+
+    for line in text.lines() {
+        println!("  {line}");
+    }
     let figure = |key: &str| -> Option<f64> {
         text.lines()
             .find_map(|l| l.strip_prefix(key))
@@ -91,10 +168,7 @@ pub(super) fn torch_reference(
                 ours.peak_all_cores
             );
         }
-        None => println!(
-            "  (no update_seconds line: {})",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ),
+        None => println!("  (no update_seconds line)"),
     }
     Ok(())
 }
