@@ -17,6 +17,18 @@ pub(super) struct Ours {
     pub(super) peak_all_cores: f64,
 }
 
+/// The interpreter with `MKL_CBWR=AVX2` set or removed (on AMD, MKL's default dispatch
+/// was seen 10x slower on a dense product).
+pub(super) fn python_with_mkl(python: &Path, avx2: bool) -> std::process::Command {
+    let mut cmd = std::process::Command::new(python);
+    if avx2 {
+        cmd.env("MKL_CBWR", "AVX2");
+    } else {
+        cmd.env_remove("MKL_CBWR");
+    }
+    cmd
+}
+
 /// One run of the PyTorch script with `threads` and `MKL_CBWR=AVX2` or MKL's default
 /// (on AMD the default dispatch was seen 10x slower on a dense product): its output.
 fn torch_run(
@@ -26,13 +38,7 @@ fn torch_run(
     threads: usize,
     avx2: bool,
 ) -> Option<String> {
-    let mut cmd = std::process::Command::new(python);
-    if avx2 {
-        cmd.env("MKL_CBWR", "AVX2");
-    } else {
-        cmd.env_remove("MKL_CBWR");
-    }
-    let out = cmd
+    let out = python_with_mkl(python, avx2)
         .arg(script)
         .args(args)
         .args(["--threads", &threads.to_string()])

@@ -123,13 +123,7 @@ fn torch_epoch(
     (threads, mkldnn, avx2): TorchSetting,
     reps: usize,
 ) -> Option<(f64, f64, String)> {
-    let mut cmd = std::process::Command::new(python);
-    if avx2 {
-        cmd.env("MKL_CBWR", "AVX2");
-    } else {
-        cmd.env_remove("MKL_CBWR");
-    }
-    let out = cmd
+    let out = super::torch::python_with_mkl(python, avx2)
         .arg(script)
         .args([
             "--size",
