@@ -5,7 +5,6 @@
 
 use super::{paths, style::method_color, APPLICATION_ID};
 use crate::method::Method;
-use crate::train::checkpoint::Checkpoint;
 use rerun::external::re_uri;
 use rerun::{Color, LineStrips2D, RecordingStream, Scalars, SeriesLines};
 use std::sync::Mutex;
@@ -22,6 +21,15 @@ pub enum Viewer {
 
 /// The viewer's default address (what `rerun` listens on when started bare).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// A job's training so far as the live view reads it: its named curves (a value per
+/// epoch) and its sampled training paths `(epoch, polylines)`.
+pub struct JobSoFar<'a> {
+    /// `(name, value per epoch)`.
+    pub curves: &'a [(String, Vec<f64>)],
+    /// `(epoch, polylines)`.
+    pub samples: &'a [(i64, Vec<super::Polyline>)],
+}
 
 /// A live stream to a viewer; every method is a no-op once the viewer is gone.
 pub struct Live {
@@ -95,9 +103,9 @@ impl Live {
 
     /// Sends what a job has after `epoch`: the last value of every curve, and the
     /// sampled training paths drawn since the last call.
-    pub fn epoch(&self, method: Method, seed: u64, epoch: usize, c: &Checkpoint) {
+    pub fn epoch(&self, method: Method, seed: u64, epoch: usize, c: &JobSoFar) {
         self.rec.set_time_sequence(paths::EPOCH, epoch as i64);
-        for (name, values) in &c.curves {
+        for (name, values) in c.curves {
             if let Some(&v) = values.last() {
                 let _ = self
                     .rec
@@ -108,9 +116,9 @@ impl Live {
     }
 
     /// Sends a resumed job's history at once (its curves and samples so far).
-    pub fn history(&self, method: Method, seed: u64, c: &Checkpoint) {
+    pub fn history(&self, method: Method, seed: u64, c: &JobSoFar) {
         let color = method_color(method);
-        for (name, values) in &c.curves {
+        for (name, values) in c.curves {
             let entity = paths::curve(name, method, seed);
             let _ = self.rec.log_static(
                 entity.as_str(),
@@ -127,7 +135,7 @@ impl Live {
         self.new_samples(method, seed, c);
     }
 
-    fn new_samples(&self, method: Method, seed: u64, c: &Checkpoint) {
+    fn new_samples(&self, method: Method, seed: u64, c: &JobSoFar) {
         let mut sent = self.samples_sent.lock().unwrap_or_else(|e| e.into_inner());
         let at = match sent.iter().position(|(k, _)| *k == (method, seed)) {
             Some(i) => i,

@@ -197,9 +197,17 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
             c.saliency.push(sal);
         }
         if let Some(live) = self.live {
-            live.epoch(c.method, c.seed, epoch, c);
+            live.epoch(c.method, c.seed, epoch, &so_far(c));
         }
         (self.on_epoch)();
+    }
+}
+
+/// What the live view shows of a job's checkpoint.
+fn so_far(c: &Checkpoint) -> crate::record::live::JobSoFar<'_> {
+    crate::record::live::JobSoFar {
+        curves: &c.curves,
+        samples: &c.samples,
     }
 }
 
@@ -292,7 +300,7 @@ pub fn train<K: Trainable>(
         (0..next).for_each(|_| (ctl.on_epoch)());
         log.checkpoint = p.checkpoint;
         if let Some(live) = ctl.live {
-            live.history(spec.method, spec.seed, &log.checkpoint);
+            live.history(spec.method, spec.seed, &so_far(&log.checkpoint));
         }
     }
     let every = match tc.checkpoint_every {
