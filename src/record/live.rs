@@ -156,11 +156,6 @@ impl Live {
         }
         sent[at].1 = c.samples.len();
     }
-
-    /// Sends what is buffered, waiting at most a few seconds.
-    pub fn flush(&self) {
-        let _ = self.rec.flush_with_timeout(Duration::from_secs(5));
-    }
 }
 
 /// Whether something listens at the address's host and port, trying `tries` times.
