@@ -18,7 +18,8 @@ fn values<R: Real>(rng: &mut StdRng, len: usize) -> Vec<R> {
 /// `C = A B` through [`PackedB`] equals `gemm` bit for bit for `B` given row-major,
 /// transposed and as a column range, `A` contiguous and as a column range, over
 /// shapes around the kernel's tile (8 x 32) and k-block (256) edges, including
-/// empty ones; on a CPU with AVX-512F the `f32` products run in the packed kernel.
+/// empty ones; on a CPU with AVX-512F or AVX2 + FMA the `f32` products run in the
+/// packed kernel.
 fn packed_matches<R: Real>(name: &str) {
     let mut rng = StdRng::seed_from_u64(5);
     let mut kernel_products = 0;
@@ -60,7 +61,7 @@ fn packed_matches<R: Real>(name: &str) {
     }
     eprintln!("{name}: {kernel_products} products in the packed kernel");
     #[cfg(target_arch = "x86_64")]
-    if R::as_f32(&[R::ZERO]).is_some() && std::arch::is_x86_feature_detected!("avx512f") {
+    if R::as_f32(&[R::ZERO]).is_some() && amr::linalg::packed::kernel_available() {
         assert!(kernel_products > 0, "the packed kernel was never used");
     }
 }

@@ -95,10 +95,10 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
     );
     let first = &arch.layers[0];
     let (k, n) = (first.inputs, first.outputs);
-    let kernel = if crate::linalg::packed::kernel_available() {
-        "our AVX-512 kernel"
-    } else {
-        "no AVX-512: the GEMM on a plain copy"
+    let kernel = match crate::linalg::packed::kernel() {
+        Some(crate::linalg::packed::Kernel::Avx512) => "our AVX-512 kernel",
+        Some(crate::linalg::packed::Kernel::Avx2) => "our AVX2 + FMA kernel",
+        None => "no AVX-512 or AVX2: the GEMM on a plain copy",
     };
     // The live blocks shrink as episodes end, and the packed operand pays off there.
     println!(

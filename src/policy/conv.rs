@@ -10,7 +10,7 @@
 //! time loop.
 
 use super::activation::Activation;
-use crate::linalg::{gemm, Mat, Real};
+use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 
@@ -222,7 +222,31 @@ impl Cnn {
                 .collect(),
             grad_a: vec![R::ZERO; frames * self.max_activation()],
             grad_b: vec![R::ZERO; frames * self.max_activation()],
+            packed: Vec::new(),
         }
+    }
+
+    /// Packs the weights of `params` into `work` once for the forward passes that
+    /// follow (a rollout runs the encoder on a few frames per step, and packing the
+    /// dense layer's weights cost more than its product); those passes must be given
+    /// the same `params`. The products are the same bit for bit either way.
+    pub fn pack_weights<R: Real>(&self, params: &[R], work: &mut CnnWork<R>) {
+        let layers = self.convs.len() + 1;
+        work.packed.resize_with(layers, PackedB::default);
+        for (c, packed) in self.convs.iter().zip(&mut work.packed) {
+            let w = Mat::new(
+                &params[c.weight_offset..c.bias_offset],
+                c.spec.filters,
+                c.patch(),
+            );
+            packed.pack(w.t());
+        }
+        let fc = Mat::new(
+            &params[self.fc_weight_offset..self.fc_bias_offset],
+            self.outputs,
+            self.flat,
+        );
+        work.packed[layers - 1].pack(fc.t());
     }
 
     fn max_activation(&self) -> usize {
@@ -272,12 +296,18 @@ impl Cnn {
             let cols = &mut work.cols[..rows * c.patch()];
             im2col(c, input, n, cols);
             let out = &mut rest[0][..rows * c.spec.filters];
-            let w = Mat::new(
-                &params[c.weight_offset..c.bias_offset],
-                c.spec.filters,
-                c.patch(),
-            );
-            gemm(Mat::new(cols, rows, c.patch()), w.t(), R::ZERO, out);
+            let a = Mat::new(&*cols, rows, c.patch());
+            match work.packed.get(i) {
+                Some(w) => gemm_packed(a, w, out),
+                None => {
+                    let w = Mat::new(
+                        &params[c.weight_offset..c.bias_offset],
+                        c.spec.filters,
+                        c.patch(),
+                    );
+                    gemm(a, w.t(), R::ZERO, out);
+                }
+            }
             let bias = &params[c.bias_offset..c.bias_offset + c.spec.filters];
             for row in out.chunks_exact_mut(c.spec.filters) {
                 for (o, &b) in row.iter_mut().zip(bias) {
@@ -290,12 +320,18 @@ impl Cnn {
             Some(a) => &a[..n * self.flat],
             None => frames,
         };
-        let w = Mat::new(
-            &params[self.fc_weight_offset..self.fc_bias_offset],
-            self.outputs,
-            self.flat,
-        );
-        gemm(Mat::new(last, n, self.flat), w.t(), R::ZERO, features);
+        let a = Mat::new(last, n, self.flat);
+        match work.packed.get(self.convs.len()) {
+            Some(w) => gemm_packed(a, w, features),
+            None => {
+                let w = Mat::new(
+                    &params[self.fc_weight_offset..self.fc_bias_offset],
+                    self.outputs,
+                    self.flat,
+                );
+                gemm(a, w.t(), R::ZERO, features);
+            }
+        }
         let bias = &params[self.fc_bias_offset..self.fc_bias_offset + self.outputs];
         for row in features.chunks_exact_mut(self.outputs) {
             row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
@@ -433,6 +469,9 @@ pub struct CnnWork<R> {
     acts: Vec<Vec<R>>,
     grad_a: Vec<R>,
     grad_b: Vec<R>,
+    /// Weights packed by [`Cnn::pack_weights`] (convolutions, then the dense layer);
+    /// empty: every product packs its own.
+    packed: Vec<PackedB<R>>,
 }
 
 impl<R> CnnWork<R> {

@@ -183,6 +183,9 @@ impl<R: Real> Tape<R> {
                 w.backward[li][s].pack(step_weights(l, params, s).columns(inputs.clone()));
             }
         }
+        if let (Some(cnn), Some(work)) = (arch.cnn(), self.encoder.as_mut()) {
+            cnn.pack_weights(params, work);
+        }
         self.steps = 0;
     }
 
