@@ -179,6 +179,92 @@ fn the_far_plane_cuts_planar_depth_so_edge_columns_reach_4_metres() {
 }
 
 #[test]
+fn each_camera_part_swaps_for_the_ray_fans_own_and_all_together_give_the_fan() {
+    use amr::scenario::{CameraDepth, ColumnAngles};
+    let palette = [[0.5f32; 3], [0.0, 1.0, 0.0]];
+    let pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
+    let observe = |cfg: &MazeConfig, z: f32| {
+        let mut obs = vec![0.0f32; 68];
+        CameraRow::new(&cfg.sensor).observe(&wall_ahead(z), &palette, pose, &mut obs);
+        obs
+    };
+    let fan = RaySensor::new(17, 90.0, 0.3, 3.0);
+    // Angles: evenly spaced, exactly the fan's rays.
+    let mut even = maze(PixelSample::Corner);
+    even.sensor.camera.angles = ColumnAngles::Even;
+    assert_eq!(CameraRow::new(&even.sensor).offsets, fan.offsets);
+    // Depth: the distance along the ray over 3 m, cut at 3 m along the ray. At planar
+    // 2.9 m (no ground: pixel centres) the middle column reads 2.9 / 3; the edge
+    // column's ray would need 3.98 m, so it sees nothing: depth 1, the clear colour.
+    let mut ray = maze(PixelSample::Centre);
+    ray.sensor.camera.depth = CameraDepth::Ray;
+    let obs = observe(&ray, 2.9);
+    close(obs[51 + 8], 2.9 / 3.0, 1e-5, "middle column, ray depth");
+    assert_eq!(obs[51], 1.0, "edge column beyond 3 m along its ray");
+    assert_eq!(&obs[..3], &[1.0, 1.0, 1.0], "edge column: clear colour");
+    // Ground: with corner sampling row 8 sees the ground from 2.5 m on; without it
+    // the wall at 2.7 m shows through with its own colour and depth.
+    let mut bare = maze(PixelSample::Corner);
+    close(
+        observe(&bare, 2.7)[3 * 8],
+        242.0 / 255.0,
+        1e-6,
+        "ground colour",
+    );
+    bare.sensor.camera.ground = false;
+    let obs = observe(&bare, 2.7);
+    close(
+        obs[51 + 8],
+        depth_buffer(2.7, 0.3, 3.0) as f64,
+        1e-4,
+        "wall past the ground",
+    );
+    assert!(
+        obs[3 * 8] < 0.5,
+        "the grey wall, not the white ground: {}",
+        obs[3 * 8]
+    );
+    // The clear colour: never seen while the ground is drawn (every column ends on
+    // it before the far plane), black beyond the far plane without the ground.
+    let mut clear = maze(PixelSample::Corner);
+    clear.sensor.camera.clear_color = [0.0; 3];
+    for z in [0.8, 2.7, 3.5] {
+        assert_eq!(observe(&clear, z), observe(&maze(PixelSample::Corner), z));
+    }
+    clear.sensor.camera.ground = false;
+    let obs = observe(&clear, 3.5);
+    assert!(obs[..51].iter().all(|&c| c == 0.0) && obs[51..].iter().all(|&d| d == 1.0));
+    // Every part swapped (flat shading too): the ray fan, up to the 8-bit colours.
+    let mut all = maze(PixelSample::Corner);
+    let c = &mut all.sensor.camera;
+    c.angles = ColumnAngles::Even;
+    c.depth = CameraDepth::Ray;
+    c.shading = [1.0, 0.0, 0.0];
+    c.ground = false;
+    c.clear_color = [0.0; 3];
+    for (z, theta) in [(0.8, 0.0), (1.7, 0.3), (2.5, -0.6), (2.9, 0.1), (3.5, 0.0)] {
+        let pose = Pose { theta, ..pose };
+        let mut cam = vec![0.0f32; 68];
+        let mut rays = vec![0.0f32; 68];
+        CameraRow::new(&all.sensor).observe(&wall_ahead(z), &palette, pose, &mut cam);
+        fan.observe(&wall_ahead(z), &palette, pose, &mut rays);
+        for k in 0..68 {
+            let tol = if k < 51 { 1.0 / 255.0 } else { 1e-6 };
+            close(
+                cam[k],
+                rays[k] as f64,
+                tol,
+                &format!("z {z} theta {theta} entry {k}"),
+            );
+        }
+    }
+}
+
+#[test]
 fn upper_only_turn_clip_is_executed_and_fed_back_unbounded_below() {
     let drive = DiffDrive {
         speed: 2.0,

@@ -16,11 +16,15 @@
 //!   is read from an absent texture, 0, so the specular factor is always 1), `l` the
 //!   default light direction (-50, 30, 100) normalised;
 //! - the row looks slightly down, so beyond some planar depth it sees the ground.
+//!
+//! Each of these can be swapped for the ray fan's own (`[maze.sensor.camera]`
+//! `angles`, `depth`, `shading`, `ground`, `clear_color`), so that which part of the
+//! camera changes what a policy learns can be asked one part at a time.
 
 use super::physics::World;
 use super::rays::RayReading;
 use super::robot::Pose;
-use crate::scenario::{CameraConfig, PixelSample, SensorConfig};
+use crate::scenario::{CameraConfig, CameraDepth, ColumnAngles, PixelSample, SensorConfig};
 
 /// One camera row: a column per ray, with the renderer's depth and shading.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,6 +41,8 @@ pub struct CameraRow {
     light: [f32; 3],
     shading: [f32; 3],
     ground: [f32; 3],
+    depth: CameraDepth,
+    clear: [f32; 3],
 }
 
 /// Normalised device coordinate of pixel `k` of `n` along one image axis.
@@ -60,9 +66,12 @@ impl CameraRow {
     pub fn new(sensor: &SensorConfig) -> Self {
         let c: &CameraConfig = &sensor.camera;
         let tan_half = (sensor.fov_deg.to_radians() / 2.0).tan();
-        let offsets: Vec<f32> = (0..sensor.rays)
-            .map(|k| -(pixel_ndc(k, sensor.rays, c.pixel_sample) * tan_half).atan() as f32)
-            .collect();
+        let offsets: Vec<f32> = match c.angles {
+            ColumnAngles::Pinhole => (0..sensor.rays)
+                .map(|k| -(pixel_ndc(k, sensor.rays, c.pixel_sample) * tan_half).atan() as f32)
+                .collect(),
+            ColumnAngles::Even => super::rays::even_offsets(sensor.rays, sensor.fov_deg),
+        };
         // Rows count from the top of the returned image, the rasteriser's from the bottom.
         let ndc_y = match c.pixel_sample {
             PixelSample::Corner => {
@@ -72,7 +81,7 @@ impl CameraRow {
         };
         let drop = -ndc_y * tan_half;
         let far = sensor.max_range as f32;
-        let ground_depth = (drop > 0.0)
+        let ground_depth = (c.ground && drop > 0.0)
             .then(|| (c.height / drop) as f32)
             .filter(|&z| z <= far);
         let norm = c.light.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -93,6 +102,8 @@ impl CameraRow {
             light,
             shading,
             ground,
+            depth: c.depth,
+            clear: c.clear_color.map(|v| v as f32),
         }
     }
 
@@ -111,22 +122,32 @@ impl CameraRow {
     ) -> ([f32; 3], f32, f32, bool) {
         let (off, cos) = (self.offsets[k], self.cos[k]);
         let dir = pose.facing(off);
-        let last = self.ground_depth.unwrap_or(self.far);
-        match world.cast_ray_front(pose.xy(), dir, self.near / cos, last / cos) {
+        // Where the ray ends along its length: the ground, else the far plane (planar
+        // for the depth buffer, along the ray for the fan's depth).
+        let far = match self.depth {
+            CameraDepth::Buffer => self.far / cos,
+            CameraDepth::Ray => self.far,
+        };
+        // The ground's planar depth and its distance along the ray, when before the end.
+        let ground = self
+            .ground_depth
+            .map(|z| (z, z / cos))
+            .filter(|&(_, d)| d <= far);
+        // Planar depth `z` and distance `d` of one point of the ray, as the channel holds it.
+        let encode = |z: f32, d: f32| match self.depth {
+            CameraDepth::Buffer => depth_buffer(z, self.near, self.far),
+            CameraDepth::Ray => d.clamp(self.near, self.far) / self.far,
+        };
+        let end = ground.map_or(far, |(_, d)| d);
+        match world.cast_ray_front(pose.xy(), dir, self.near / cos, end) {
             Some(h) => {
-                let z = h.distance * cos;
                 let n = [h.normal[0], h.normal[1], 0.0];
                 let c = shade(palette[h.surface], n, self.light, self.shading);
-                (c, depth_buffer(z, self.near, self.far), h.distance, true)
+                (c, encode(h.distance * cos, h.distance), h.distance, true)
             }
-            None => match self.ground_depth {
-                Some(z) => (
-                    self.ground,
-                    depth_buffer(z, self.near, self.far),
-                    z / cos,
-                    true,
-                ),
-                None => ([1.0; 3], 1.0, self.far / cos, false),
+            None => match ground {
+                Some((z, d)) => (self.ground, encode(z, d), d, true),
+                None => (self.clear, 1.0, far, false),
             },
         }
     }

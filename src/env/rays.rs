@@ -26,19 +26,23 @@ pub struct RaySensor {
     pub max_range: f32,
 }
 
+/// `rays` angles evenly spaced over `fov_deg` degrees, leftmost (positive) first.
+pub fn even_offsets(rays: usize, fov_deg: f64) -> Vec<f32> {
+    let fov = (fov_deg as f32).to_radians();
+    if rays == 1 {
+        vec![0.0]
+    } else {
+        (0..rays)
+            .map(|k| fov / 2.0 - fov * k as f32 / (rays - 1) as f32)
+            .collect()
+    }
+}
+
 impl RaySensor {
     /// `rays` rays evenly spaced in angle over `fov_deg` degrees, first ray leftmost.
     pub fn new(rays: usize, fov_deg: f64, min_range: f64, max_range: f64) -> Self {
-        let fov = (fov_deg as f32).to_radians();
-        let offsets = if rays == 1 {
-            vec![0.0]
-        } else {
-            (0..rays)
-                .map(|k| fov / 2.0 - fov * k as f32 / (rays - 1) as f32)
-                .collect()
-        };
         RaySensor {
-            offsets,
+            offsets: even_offsets(rays, fov_deg),
             min_range: min_range as f32,
             max_range: max_range as f32,
         }

@@ -11,8 +11,9 @@ mod vision;
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
 
 pub use maze::{
-    CameraConfig, ContactTiming, MazeConfig, MazeSet, ObstacleConfig, PixelSample, Range,
-    RobotConfig, SensorConfig, SensorModel, StartConfig, SuiteConfig, WallConfig,
+    CameraConfig, CameraDepth, ColumnAngles, ContactTiming, MazeConfig, MazeSet, ObstacleConfig,
+    PixelSample, Range, RobotConfig, SensorConfig, SensorModel, StartConfig, SuiteConfig,
+    WallConfig,
 };
 
 pub use vision::{

@@ -7,8 +7,8 @@
 //! existed keeps its key, and a run with the new setting trains anew.
 
 use crate::scenario::{
-    ContactTiming, MazeConfig, Method, ObstacleConfig, Scenario, SensorModel, StartConfig,
-    WallConfig,
+    CameraConfig, CameraDepth, ColumnAngles, ContactTiming, MazeConfig, Method, ObstacleConfig,
+    Scenario, SensorModel, StartConfig, WallConfig,
 };
 use crate::train::group_lasso::Penalty;
 use crate::train::job::learner_config;
@@ -63,6 +63,49 @@ mod v2 {
         pub min_range: f64,
         pub max_range: f64,
     }
+
+    /// The camera as it was when `model = "camera"` was added.
+    #[allow(dead_code)]
+    #[derive(Debug)]
+    pub(super) struct CameraConfig {
+        pub height: f64,
+        pub image_rows: usize,
+        pub row: usize,
+        pub pixel_sample: crate::scenario::PixelSample,
+        pub light: [f64; 3],
+        pub shading: [f64; 3],
+        pub ground_color: [f64; 3],
+    }
+}
+
+/// The camera's line of the key: its first settings frozen, each one added since
+/// printed only when it differs from its default (today's camera).
+fn camera_line(c: &CameraConfig) -> String {
+    let mut line = format!(
+        "\nsensor camera {:?}",
+        v2::CameraConfig {
+            height: c.height,
+            image_rows: c.image_rows,
+            row: c.row,
+            pixel_sample: c.pixel_sample,
+            light: c.light,
+            shading: c.shading,
+            ground_color: c.ground_color,
+        }
+    );
+    if c.angles != ColumnAngles::Pinhole {
+        line += &format!("\ncamera angles {:?}", c.angles);
+    }
+    if c.depth != CameraDepth::Buffer {
+        line += &format!("\ncamera depth {:?}", c.depth);
+    }
+    if !c.ground {
+        line += "\ncamera without ground";
+    }
+    if c.clear_color != [1.0; 3] {
+        line += &format!("\ncamera clear_color {:?}", c.clear_color);
+    }
+    line
 }
 
 fn frozen(cfg: &MazeConfig) -> v2::MazeConfig<'_> {
@@ -120,7 +163,7 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
         key += &format!("\ncommand_limits {:?}", cfg.robot.command_limits);
     }
     if cfg.sensor.model == SensorModel::Camera {
-        key += &format!("\nsensor camera {:?}", cfg.sensor.camera);
+        key += &camera_line(&cfg.sensor.camera);
     }
     if cfg.contact_timing != ContactTiming::Ours {
         key += &format!("\ncontact_timing {:?}", cfg.contact_timing);

@@ -38,6 +38,10 @@ impl Defaults {
     const CAMERA_HEIGHT: f64 = 0.5;
     const PIXEL_SAMPLE: PixelSample = PixelSample::Corner;
     const GROUND_COLOR: Color = [1.0, 1.0, 1.0];
+    const COLUMN_ANGLES: ColumnAngles = ColumnAngles::Pinhole;
+    const CAMERA_DEPTH: CameraDepth = CameraDepth::Buffer;
+    const GROUND: bool = true;
+    const CLEAR_COLOR: Color = [1.0, 1.0, 1.0];
 }
 
 impl Checker<'_> {
@@ -325,6 +329,13 @@ impl Checker<'_> {
             ground_color: self.color(
                 "maze.sensor.camera.ground_color",
                 c.ground_color.unwrap_or(Defaults::GROUND_COLOR),
+            )?,
+            angles: c.angles.unwrap_or(Defaults::COLUMN_ANGLES),
+            depth: c.depth.unwrap_or(Defaults::CAMERA_DEPTH),
+            ground: c.ground.unwrap_or(Defaults::GROUND),
+            clear_color: self.color(
+                "maze.sensor.camera.clear_color",
+                c.clear_color.unwrap_or(Defaults::CLEAR_COLOR),
             )?,
         })
     }

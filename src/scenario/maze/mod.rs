@@ -107,6 +107,26 @@ pub enum PixelSample {
     Centre,
 }
 
+/// How a camera row's columns spread over the field of view.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColumnAngles {
+    /// A pinhole image's columns: `atan(ndc tan(fov / 2))`, denser towards the edges.
+    Pinhole,
+    /// Evenly spaced in angle, edge to edge, as the ray fan's rays.
+    Even,
+}
+
+/// What a camera row's depth channel holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CameraDepth {
+    /// The renderer's depth-buffer value of the planar depth, cut at the far plane.
+    Buffer,
+    /// The ray fan's: distance along the ray, cut at `max_range`, `min(max(d, min), max) / max`.
+    Ray,
+}
+
 /// The camera of `model = "camera"`: a `columns x image_rows` image with a square
 /// field of view `fov_deg`, near plane `min_range`, far plane `max_range`.
 #[derive(Clone, Debug, PartialEq)]
@@ -125,6 +145,14 @@ pub struct CameraConfig {
     pub shading: [f64; 3],
     /// Colour of the ground plane.
     pub ground_color: Color,
+    /// How the columns spread over the field of view.
+    pub angles: ColumnAngles,
+    /// What the depth channel holds.
+    pub depth: CameraDepth,
+    /// Whether the ground plane is drawn (else the row sees past where it would be).
+    pub ground: bool,
+    /// Colour where nothing is drawn (depth 1 there either way).
+    pub clear_color: Color,
 }
 
 /// The RGB-D ray array.

@@ -1,7 +1,9 @@
 //! The maze section as written: every key optional where a default exists, unknown
 //! keys rejected by serde.
 
-use super::{Color, ContactTiming, MazeSet, PixelSample, Range, SensorModel};
+use super::{
+    CameraDepth, Color, ColumnAngles, ContactTiming, MazeSet, PixelSample, Range, SensorModel,
+};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -66,6 +68,10 @@ pub(in crate::scenario) struct RawCamera {
     pub(super) light: Option<[f64; 3]>,
     pub(super) shading: Option<[f64; 3]>,
     pub(super) ground_color: Option<Color>,
+    pub(super) angles: Option<ColumnAngles>,
+    pub(super) depth: Option<CameraDepth>,
+    pub(super) ground: Option<bool>,
+    pub(super) clear_color: Option<Color>,
 }
 
 #[derive(Deserialize)]
