@@ -30,21 +30,8 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
     let dir = TempDir::new("live");
     let d = dir.path();
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let _inside = runtime.enter();
-    let port = free_port();
-    let addr = SocketAddr::from(([127, 0, 0, 1], port));
-    let (rx, _proxy) =
-        re_grpc_server::spawn_with_recv(addr, ServerOptions::default(), shutdown::never());
+    let (mut next, url) = receiver(&runtime);
     let started = Instant::now();
-    while std::net::TcpStream::connect(addr).is_err() {
-        assert!(
-            started.elapsed() < Duration::from_secs(20),
-            "the receiver never listened"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let watched = d.join("watched.rrd");
     let mut child = Command::new(env!("CARGO_BIN_EXE_amr"))
         .args(["run", &grid(), "--seeds", "6", "--quiet", "--threads", "1"])
@@ -58,10 +45,9 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
     let (mut live_curves, mut final_results) = (0usize, false);
     let mut ended_at = None;
     loop {
-        if let Ok(msg) = rx.recv_timeout(Duration::from_millis(100)) {
+        if let Some(text) = next(Duration::from_millis(100)) {
             // A message's entity path is in its Arrow batch's metadata, which its
             // Debug text shows ("rerun:entity_path": "/curves/cost/pg/seed_00").
-            let text = format!("{:?}", msg.data());
             let running = ended_at.is_none() && !watched.exists();
             if running && text.contains("/curves/cost/") {
                 live_curves += 1;
@@ -154,4 +140,147 @@ fn without_a_viewer_at_the_address_the_run_says_so_once_and_writes_its_file() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("not a viewer address"), "{stderr}");
+}
+
+/// A receiver hosted in the test on a free port: a function that waits up to a given
+/// time for its next message and gives the message's Debug text (which shows its
+/// entity paths), and the receiver's address.
+fn receiver(runtime: &tokio::runtime::Runtime) -> (impl FnMut(Duration) -> Option<String>, String) {
+    let _inside = runtime.enter();
+    let port = free_port();
+    let addr = SocketAddr::from(([127, 0, 0, 1], port));
+    let (rx, proxy) =
+        re_grpc_server::spawn_with_recv(addr, ServerOptions::default(), shutdown::never());
+    let started = Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the receiver never listened"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let next = move |wait: Duration| {
+        let _serving = &proxy;
+        rx.recv_timeout(wait)
+            .ok()
+            .map(|msg| format!("{:?}", msg.data()))
+    };
+    (next, format!("rerun+http://127.0.0.1:{port}/proxy"))
+}
+
+#[test]
+fn a_collected_sweep_streams_its_recording_to_the_viewer_and_writes_the_same_file() {
+    let dir = TempDir::new("live-collect");
+    let d = dir.path();
+    let sweep = d.join("s.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "base = {:?}\nname = \"s\"\ndescription = \"d\"\n[train]\nepochs = 10\n[sweep]\nseeds = 2\ncells = [{{}}, {{ \"train.lambda\" = 0.5 }}]\n",
+            grid()
+        ),
+    )
+    .unwrap();
+    let sweep = sweep.display().to_string();
+    let amr = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+            .arg("sweep")
+            .arg(&sweep)
+            .args(args)
+            .current_dir(d)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        stderr
+    };
+    amr(&["--quiet", "--threads", "1", "--out", "alone"]);
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let (mut next, url) = receiver(&runtime);
+    std::fs::create_dir_all(d.join("watched")).unwrap();
+    for entry in std::fs::read_dir(d.join("alone")).unwrap() {
+        let p = entry.unwrap().path();
+        let to = d.join("watched").join(p.file_name().unwrap());
+        if p.is_dir() {
+            std::fs::create_dir_all(&to).unwrap();
+            for f in std::fs::read_dir(&p).unwrap() {
+                let f = f.unwrap().path();
+                std::fs::copy(&f, to.join(f.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+    let stderr = amr(&["--collect", "--out", "watched", "--connect", &url]);
+    assert!(!stderr.contains("no live view"), "{stderr}");
+    let started = Instant::now();
+    let mut by_cell = false;
+    while !by_cell && started.elapsed() < Duration::from_secs(20) {
+        if let Some(text) = next(Duration::from_millis(100)) {
+            by_cell |= text.contains("/sweep/by_cell/");
+        }
+    }
+    assert!(
+        by_cell,
+        "the collected recording did not reach the receiver"
+    );
+    let collected = |out: &str| d.join(out).join("s.rrd");
+    assert_eq!(
+        entities(&collected("watched")).unwrap(),
+        entities(&collected("alone")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("watched/s.csv")).unwrap(),
+        std::fs::read_to_string(d.join("alone/s.csv")).unwrap()
+    );
+}
+
+/// `--spawn` starts the `rerun` executable on the PATH with the viewer's port; a
+/// stand-in that never listens leaves the run to say so once and write its file.
+#[cfg(unix)]
+#[test]
+fn spawn_starts_the_viewer_on_the_path_and_carries_on_without_one() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TempDir::new("live-spawn");
+    let d = dir.path();
+    let bin = d.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let fake = bin.join("rerun");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/sh\necho \"$@\" >> {:?}\n",
+            d.join("calls").display().to_string()
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args([
+            "run",
+            &grid(),
+            "--seeds",
+            "1",
+            "--epochs",
+            "5",
+            "--out",
+            "r.rrd",
+        ])
+        .arg("--spawn")
+        .env("PATH", path)
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.matches("no live view").count(), 1, "{stderr}");
+    let calls = std::fs::read_to_string(d.join("calls")).unwrap_or_default();
+    assert!(
+        calls.contains("--port=9876"),
+        "the viewer was not started: {calls:?}"
+    );
+    assert!(d.join("r.rrd").exists());
 }

@@ -36,6 +36,7 @@ const SHIPPED: &[&str] = &[
     "sweeps/grid-lambda.toml",
     "sweeps/maze-authors-factorial.toml",
     "sweeps/maze-authors-sensor.toml",
+    "sweeps/maze-camera-parts.toml",
     "sweeps/maze-quick-lambda.toml",
     "sweeps/maze-quick-proximal-averaged-lambda.toml",
     "sweeps/maze-quick-proximal-lambda.toml",

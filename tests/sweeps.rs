@@ -116,6 +116,85 @@ fn bad_axes_name_the_file_the_key_and_the_cell() {
 }
 
 #[test]
+fn listed_cells_change_one_thing_each_and_columns_show_what_each_inherits() {
+    let dir = TempDir::new("sweep-cells");
+    grid_base(dir.path());
+    let f = write(
+        dir.path(),
+        "one.toml",
+        "base = \"grid.toml\"\nname = \"one\"\ndescription = \"d\"\n[train]\nlambda = 0.1\n[sweep]\nseeds = 2\nreference = \"base\"\ncells = [{}, { \"train.lambda\" = 0.5 }, { \"train.gradient\" = \"one-step\", \"train.penalty\" = \"proximal\" }]\n",
+    );
+    let s = sweep::load(&f).unwrap();
+    let names: Vec<&str> = s.cells.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["base", "lambda=0.5", "gradient=one-step,penalty=proximal"]
+    );
+    assert_eq!(s.reference, Some(0));
+    let keys: Vec<&str> = s.axes.iter().map(|a| a.key.as_str()).collect();
+    assert_eq!(keys, ["train.lambda", "train.gradient", "train.penalty"]);
+    let settings = |i: usize| -> Vec<(&str, &str)> {
+        s.cells[i]
+            .settings
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect()
+    };
+    // What a cell does not set comes from the base file, else the scenario's default.
+    assert_eq!(
+        settings(0),
+        [
+            ("train.lambda", "0.1"),
+            ("train.gradient", "full-bptt"),
+            ("train.penalty", "default")
+        ]
+    );
+    assert_eq!(
+        settings(2),
+        [
+            ("train.lambda", "0.1"),
+            ("train.gradient", "one-step"),
+            ("train.penalty", "proximal")
+        ]
+    );
+    assert_eq!(s.cells[0].scenario.train.lambda, 0.1);
+    assert_eq!(s.cells[1].scenario.train.lambda, 0.5);
+    assert_eq!(
+        s.cells[2].scenario.train.gradient,
+        amr::policy::Gradient::OneStep
+    );
+    assert_eq!(
+        s.cells[0].scenario.train.gradient,
+        amr::policy::Gradient::FullBptt
+    );
+    assert_eq!(s.jobs().len(), 3 * 2 * 2);
+    let bad = |sweep: &str| {
+        let f = write(
+            dir.path(),
+            "bad.toml",
+            &format!("base = \"grid.toml\"\nname = \"s\"\ndescription = \"d\"\n[sweep]\n{sweep}\n"),
+        );
+        sweep::load(&f).unwrap_err().to_string()
+    };
+    let e = bad("cells = []");
+    assert!(
+        e.contains("bad.toml") && e.contains("sweep.cells") && e.contains("no cells"),
+        "{e}"
+    );
+    let e = bad("cells = [{}, 3]");
+    assert!(e.contains("sweep.cells[1]") && e.contains("table"), "{e}");
+    let e = bad("cells = [{}, {}]");
+    assert!(e.contains("two cells are both base"), "{e}");
+    let e = bad("cells = [{ \"train.lambda\" = -1.0 }]");
+    assert!(
+        e.contains("train.lambda") && e.contains("lambda=-1.0"),
+        "{e}"
+    );
+    let e = bad("axes = { \"train.lambda\" = [0.1] }\ncells = [{}]");
+    assert!(e.contains("not both"), "{e}");
+}
+
+#[test]
 fn a_sweeps_table_equals_running_each_cell_alone() {
     let dir = TempDir::new("sweep-run");
     grid_base(dir.path());

@@ -195,6 +195,15 @@ pub fn collect_to(
 /// As [`collect`] from the shards that exist (at least one), for a sweep still running;
 /// also returns the jobs left out, which the recording's summary names.
 pub fn collect_partial(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf, Vec<usize>)> {
+    collect_partial_to(sweep, out, None)
+}
+
+/// As [`collect_partial`], the recording also streamed to a viewer.
+pub fn collect_partial_to(
+    sweep: &Sweep,
+    out: &Path,
+    live: Option<&crate::record::live::Live>,
+) -> Result<(PathBuf, PathBuf, Vec<usize>)> {
     let missing = missing_jobs(sweep, out);
     if missing.len() == sweep.jobs().len() {
         return Err(Error::Usage(format!(
@@ -204,7 +213,7 @@ pub fn collect_partial(sweep: &Sweep, out: &Path) -> Result<(PathBuf, PathBuf, V
         )));
     }
     let rows = read_finished(sweep, out)?;
-    let (csv, rrd) = write_collected(sweep, out, &rows, &missing, None)?;
+    let (csv, rrd) = write_collected(sweep, out, &rows, &missing, live)?;
     Ok((csv, rrd, missing))
 }
 

@@ -1,7 +1,7 @@
 //! Sweeps: a scenario plus axes. The cartesian product of the axes' values gives the
-//! cells; each cell is a scenario validated like any other, and every
-//! (cell, method, seed) is one deterministic job whose results do not depend on how
-//! the sweep is run.
+//! cells (or `cells` lists them, for one-change-at-a-time ablations); each cell is a
+//! scenario validated like any other, and every (cell, method, seed) is one
+//! deterministic job whose results do not depend on how the sweep is run.
 //!
 //! ```toml
 //! base = "maze-quick.toml"
@@ -9,13 +9,16 @@
 //! [sweep]
 //! seeds = 5
 //! axes = { "train.gradient" = ["full-bptt", "one-step"], "train.lambda" = [0.0, 0.5] }
+//! # or: cells = [{}, { "train.gradient" = "one-step" }, { "train.lambda" = 0.5 }]
 //! ```
 
 mod collect;
 mod jobs;
 pub mod slurm;
 
-pub use collect::{collect, collect_partial, collect_to, missing_jobs, read_shards, render_csv};
+pub use collect::{
+    collect, collect_partial, collect_partial_to, collect_to, missing_jobs, read_shards, render_csv,
+};
 pub use jobs::{job_scenario, recording_id, run_job, shard_path};
 
 use crate::error::{Error, Result};
@@ -64,7 +67,8 @@ pub struct Sweep {
     pub description: String,
     /// The file it came from.
     pub source: PathBuf,
-    /// The axes, sorted by key (the order TOML tables keep).
+    /// The axes, sorted by key (the order TOML tables keep); for listed cells, every
+    /// key a cell sets, in order of first appearance.
     pub axes: Vec<Axis>,
     /// The cells, the first axis varying slowest.
     pub cells: Vec<Cell>,
@@ -147,6 +151,56 @@ fn invalid(path: &Path, key: &str, message: impl Into<String>) -> Error {
     }
 }
 
+/// The name of a listed cell that sets nothing: the base scenario itself.
+pub const BASE_CELL: &str = "base";
+
+/// `[sweep] cells`: each a table of dotted keys and their values (`{}`: the base).
+fn list_cells(path: &Path, list: Vec<toml::Value>) -> Result<Vec<Vec<(String, toml::Value)>>> {
+    if list.is_empty() {
+        return Err(invalid(path, "sweep.cells", "has no cells"));
+    }
+    list.into_iter()
+        .enumerate()
+        .map(|(i, c)| match c {
+            toml::Value::Table(t) => Ok(t.into_iter().collect()),
+            other => Err(invalid(
+                path,
+                &format!("sweep.cells[{i}]"),
+                format!("must be a table of dotted keys, e.g. {{ \"train.lambda\" = 0.5 }}, got {other}"),
+            )),
+        })
+        .collect()
+}
+
+/// The columns of listed cells: every key any cell sets, in order of first
+/// appearance, with the values it takes.
+fn columns(cells: &[Vec<(String, toml::Value)>]) -> Vec<Axis> {
+    let mut axes: Vec<Axis> = Vec::new();
+    for (k, v) in cells.iter().flatten() {
+        match axes.iter_mut().find(|a| a.key == *k) {
+            Some(a) if !a.values.contains(v) => a.values.push(v.clone()),
+            Some(_) => {}
+            None => axes.push(Axis {
+                key: k.clone(),
+                values: vec![v.clone()],
+            }),
+        }
+    }
+    axes
+}
+
+/// What a cell that does not set `key` has there: the base file's value, or the
+/// scenario's default.
+fn inherited(table: &toml::Table, key: &str) -> String {
+    let mut at = Some(table);
+    let mut value = None;
+    for part in key.split('.') {
+        value = at.and_then(|t| t.get(part));
+        at = value.and_then(toml::Value::as_table);
+    }
+    value.map_or_else(|| "default".to_owned(), value_text)
+}
+
 /// Reads a sweep file: the scenario it starts from (`base`, plus anything else the
 /// file sets), `[sweep] seeds` and `[sweep] axes`; every cell is validated before any
 /// work, and a bad axis names the file and the axis.
@@ -171,6 +225,7 @@ pub fn load(path: &Path) -> Result<Sweep> {
         .to_owned();
     let mut seeds = None;
     let mut axes = Vec::new();
+    let mut listed = None;
     let mut reference = None;
     for (k, v) in sweep {
         match (k.as_str(), v) {
@@ -216,30 +271,92 @@ pub fn load(path: &Path) -> Result<Sweep> {
                     "must be a table: { \"train.lambda\" = [0.0, 0.5], ... }",
                 ))
             }
+            ("cells", toml::Value::Array(list)) => listed = Some(list_cells(path, list)?),
+            ("cells", _) => {
+                return Err(invalid(
+                    path,
+                    "sweep.cells",
+                    "must be a list of tables: [{}, { \"train.lambda\" = 0.5 }, ...]",
+                ))
+            }
             (other, _) => {
                 return Err(invalid(
                     path,
                     &format!("sweep.{other}"),
-                    "unknown key; allowed: seeds, axes, reference",
+                    "unknown key; allowed: seeds, axes, cells, reference",
                 ))
             }
         }
     }
-    if axes.is_empty() {
-        return Err(invalid(path, "sweep.axes", "needs at least one axis"));
-    }
-    let sizes: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
-    let mut cells = Vec::new();
-    for pick in product(&sizes) {
-        let mut t = table.clone();
-        let mut settings = Vec::new();
-        for (axis, &i) in axes.iter().zip(&pick) {
-            let key = format!("sweep.axes.\"{}\"", axis.key);
-            scenario::set_key(&mut t, &axis.key, axis.values[i].clone())
-                .map_err(|m| invalid(path, &key, m))?;
-            settings.push((axis.key.clone(), value_text(&axis.values[i])));
+    let listed_form = listed.is_some();
+    // Each cell as the dotted keys it sets (in order), the keys of the CSV's columns.
+    let picks: Vec<Vec<(String, toml::Value)>> = match listed {
+        Some(_) if !axes.is_empty() => {
+            return Err(invalid(
+                path,
+                "sweep.cells",
+                "give either `axes` (every combination) or `cells` (a list), not both",
+            ))
         }
-        let cell = cell_name(&settings);
+        Some(list) => {
+            axes = columns(&list);
+            list
+        }
+        None if axes.is_empty() => {
+            return Err(invalid(
+                path,
+                "sweep.axes",
+                "needs at least one axis (or a list of `cells`)",
+            ))
+        }
+        None => {
+            let sizes: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
+            product(&sizes)
+                .into_iter()
+                .map(|pick| {
+                    axes.iter()
+                        .zip(&pick)
+                        .map(|(a, &i)| (a.key.clone(), a.values[i].clone()))
+                        .collect()
+                })
+                .collect()
+        }
+    };
+    let mut cells: Vec<Cell> = Vec::new();
+    for pick in picks {
+        let mut t = table.clone();
+        let mut set = Vec::new();
+        for (k, v) in &pick {
+            let key = match listed_form {
+                true => format!("sweep.cells (\"{k}\")"),
+                false => format!("sweep.axes.\"{k}\""),
+            };
+            scenario::set_key(&mut t, k, v.clone()).map_err(|m| invalid(path, &key, m))?;
+            set.push((k.clone(), value_text(v)));
+        }
+        let cell = if set.is_empty() {
+            BASE_CELL.to_owned()
+        } else {
+            cell_name(&set)
+        };
+        if cells.iter().any(|c| c.name == cell) {
+            return Err(invalid(
+                path,
+                "sweep.cells",
+                format!("two cells are both {cell}"),
+            ));
+        }
+        // Every column of the CSV: what the cell sets, else what it inherits.
+        let settings = axes
+            .iter()
+            .map(|a| {
+                let text = pick
+                    .iter()
+                    .find(|(k, _)| *k == a.key)
+                    .map_or_else(|| inherited(&table, &a.key), |(_, v)| value_text(v));
+                (a.key.clone(), text)
+            })
+            .collect();
         let mut s = scenario::from_table(t, path).map_err(|e| match e {
             Error::Invalid { key, message, .. } => {
                 invalid(path, &key, format!("{message} (in cell {cell})"))
