@@ -3,7 +3,8 @@
 # compared value by value: the grid and maze-quick (retrained) tables, with the
 # timing lines removed, and every per-seed `results/*` value of both recordings;
 # with --shipped also every shipped policy evaluated (maze.toml, authors/maze-authors.toml
-# and the evaluation-only suites, trained nothing: --no-train).
+# and the evaluation-only suites, trained nothing: --no-train; the vision policies that
+# ship so far from the widened starts: --partial).
 #
 #   scripts/default-results.sh target/release/amr /tmp/after [--shipped]
 #   diff -r /tmp/before /tmp/after && echo identical
@@ -24,6 +25,9 @@ if [ "${3:-}" = "--shipped" ]; then
         "$bin" run "scenarios/$f.toml" --no-train --quiet --out "$out/$s.rrd" | strip > "$out/$s.txt"
         "$bin" results "$out/$s.rrd" --format csv > "$out/$s-results.csv"
     done
+    "$bin" run scenarios/vision-widened-starts.toml --partial --quiet \
+        --out "$out/vision-widened-starts.rrd" | strip > "$out/vision-widened-starts.txt"
+    "$bin" results "$out/vision-widened-starts.rrd" --format csv > "$out/vision-widened-starts-results.csv"
 fi
 rm -f "$out"/*.rrd
 rm -rf "$out/checkpoints"

@@ -536,3 +536,79 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
         &["goal", "progress"],
     );
 }
+
+/// An evaluation-only vision scenario with a policy missing: `--no-train` refuses and
+/// names it, `--partial` evaluates the trained policies alone (and refuses when none
+/// is trained), neither trains anything.
+#[test]
+fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
+    use amr::error::Error;
+    use amr::kinds::run_scenario;
+    use amr::run::RunOptions;
+    use amr::scenario::{EnvConfig, Method, Mode, Seeds, SuiteStarts, VisionSuite};
+    let dir = crate::common::TempDir::new("vision-partial");
+    let mut s = amr::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vision.toml"),
+    )
+    .unwrap();
+    s.seeds = Seeds { start: 0, count: 1 };
+    s.train.epochs = 2;
+    s.train.checkpoint_every = 0;
+    s.train.methods = vec![Method::Pg];
+    s.checkpoints = dir.path().join("checkpoints");
+    s.record.path = dir.path().join("train.rrd");
+    let EnvConfig::Vision(v) = &mut s.env else {
+        panic!("vision.toml is a vision scenario")
+    };
+    v.camera.resolution = [64, 64];
+    v.horizon = 20;
+    v.suites = vec![VisionSuite {
+        name: "testing".into(),
+        starts: SuiteStarts::Offsets(vec![[0.8835, 0.0, 0.0]]),
+        colors: Default::default(),
+    }];
+    let options = |no_train: bool, partial: bool| RunOptions {
+        quiet: true,
+        silent: true,
+        threads: 1,
+        no_train,
+        partial,
+        ..Default::default()
+    };
+    let mut eval = s.clone();
+    eval.mode = Mode::Evaluate;
+    eval.base = Some("vision-train.toml".into());
+    eval.seeds = Seeds { start: 0, count: 2 };
+    eval.train.methods = vec![Method::Pg, Method::Amr];
+    eval.record.path = dir.path().join("eval.rrd");
+    let e = run_scenario(&eval, &options(false, true)).unwrap_err();
+    assert!(
+        matches!(e, Error::MissingCheckpoint { .. }) && e.to_string().contains("--partial"),
+        "{e}"
+    );
+    run_scenario(&s, &options(false, false)).unwrap();
+    let e = run_scenario(&eval, &options(true, false)).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, Error::MissingCheckpoint { .. }), "{msg}");
+    for w in [
+        "--no-train",
+        "vision-train.toml",
+        "missing: PG seed 1, AMR-PG seed 0, AMR-PG seed 1",
+    ] {
+        assert!(msg.contains(w), "{msg} lacks {w}");
+    }
+    assert!(!eval.record.path.exists());
+    let summary = run_scenario(&eval, &options(false, true)).unwrap();
+    let evaluated: Vec<(Method, u64)> =
+        summary.results.iter().map(|r| (r.method, r.seed)).collect();
+    assert_eq!(evaluated, vec![(Method::Pg, 0)]);
+    let saved = std::fs::read_dir(&s.checkpoints)
+        .unwrap()
+        .flat_map(|d| std::fs::read_dir(d.unwrap().path()).unwrap())
+        .filter(|f| {
+            let p = f.as_ref().unwrap().path();
+            p.extension().is_some_and(|e| e == "ckpt")
+        })
+        .count();
+    assert_eq!(saved, 1, "only PG seed 0 is trained");
+}

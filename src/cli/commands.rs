@@ -41,12 +41,19 @@ pub fn run(a: RunArgs) -> Result<()> {
             .map_err(|m| flag("--checkpoints", dir, m))?;
     }
     let s = scenario::load_with(&a.scenario, &o)?;
+    if a.partial && s.mode != scenario::Mode::Evaluate {
+        return Err(Error::Usage(format!(
+            "--partial: {} trains its policies (mode = \"train\"); --partial applies to evaluation-only scenarios (mode = \"evaluate\"), e.g. scenarios/vision-widened-starts.toml",
+            a.scenario.display()
+        )));
+    }
     signals::install_handlers();
     let options = RunOptions {
         quiet: a.quiet,
         threads: a.threads,
         retrain: a.retrain,
         no_train: a.no_train,
+        partial: a.partial,
         stop: signals::stop_flag(),
         command: resume_command(),
         silent: false,
@@ -123,8 +130,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if let Some(csv) = &a.csv {
         csv_flag(csv)?;
     }
+    // The collected recording goes to a viewer too when one is asked for.
+    let live = || live_view(a.spawn, a.connect.as_deref(), &sweep.name);
     if a.collect && a.partial {
-        let (csv, rrd, missing) = crate::sweep::collect_partial(&sweep, &out)?;
+        let live = live();
+        let (csv, rrd, missing) = crate::sweep::collect_partial_to(&sweep, &out, live.as_deref())?;
         let missing: Vec<String> = missing.iter().map(usize::to_string).collect();
         println!(
             "partial sweep table ({} of {} jobs; missing: {}): {}\nrecording: {}",
@@ -137,7 +147,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         return copy_table(&csv, a.csv.as_ref());
     }
     if a.collect {
-        let (csv, rrd) = crate::sweep::collect(&sweep, &out)?;
+        let live = live();
+        let (csv, rrd) = crate::sweep::collect_to(&sweep, &out, live.as_deref())?;
         println!(
             "sweep table: {}\nrecording: {}",
             csv.display(),
@@ -154,7 +165,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         threads: a.threads,
         stop: signals::stop_flag(),
         command: resume_command(),
-        live: live_view(a.spawn, a.connect.as_deref(), &sweep.name),
+        live: live(),
         ..RunOptions::default()
     };
     if let Some(k) = a.job {

@@ -67,6 +67,10 @@ pub struct RunArgs {
     /// Evaluation-only scenarios: stop instead of training the policies they miss.
     #[arg(long)]
     pub no_train: bool,
+    /// Evaluation-only scenarios: evaluate the policies already trained and name the
+    /// ones still missing, instead of training them (results of a study in progress).
+    #[arg(long, conflicts_with = "no_train")]
+    pub partial: bool,
     /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
     #[arg(long, value_name = "DIR")]
     pub checkpoints: Option<PathBuf>,
@@ -109,12 +113,13 @@ pub struct SweepArgs {
     /// Output folder (default: sweeps/NAME).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Start a Rerun viewer and stream the sweep's jobs to it as it trains (the .rrd file is
-    /// written as without it).
-    #[arg(long, conflicts_with_all = ["connect", "plan", "slurm", "collect"])]
+    /// Start a Rerun viewer and stream the sweep's jobs to it as it trains, or with
+    /// --collect the collected recording (the .rrd file is written as without it).
+    #[arg(long, conflicts_with_all = ["connect", "plan", "slurm"])]
     pub spawn: bool,
-    /// Stream the sweep's jobs to a viewer or gRPC server already running (default address:
-    /// rerun+http://127.0.0.1:9876/proxy, where a bare `rerun` listens).
+    /// Stream the sweep's jobs (or with --collect the collected recording) to a viewer or
+    /// gRPC server already running (default address: rerun+http://127.0.0.1:9876/proxy,
+    /// where a bare `rerun` listens).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::record::live::DEFAULT_URL)]
     pub connect: Option<String>,
     /// Also copy the sweep's table to this CSV file (the whole sweep or --collect).

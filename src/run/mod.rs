@@ -2,6 +2,7 @@
 //! over worker threads, then reported and recorded.
 
 pub mod summary;
+pub mod untrained;
 
 pub use summary::{RunSummary, SeedResult};
 
@@ -20,8 +21,10 @@ pub struct RunOptions {
     pub threads: usize,
     /// Train even where a checkpoint exists.
     pub retrain: bool,
-    /// Evaluation-only scenarios refuse to train the policies they miss (maze).
+    /// Evaluation-only scenarios refuse to train the policies they miss.
     pub no_train: bool,
+    /// Evaluation-only scenarios evaluate the policies already trained alone.
+    pub partial: bool,
     /// Asks the jobs to stop after their current epoch (and save their progress).
     pub stop: crate::train::StopFlag,
     /// The command that ran, for the message that says how to resume.

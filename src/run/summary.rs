@@ -137,6 +137,10 @@ pub fn record_results(
 ) -> Result<()> {
     for &m in methods {
         let rows: Vec<&SeedResult> = results.iter().filter(|r| r.method == m).collect();
+        // A method without rows: an evaluation of the trained policies alone (`--partial`).
+        if rows.is_empty() {
+            continue;
+        }
         let seeds: Vec<i64> = rows.iter().map(|r| r.seed as i64).collect();
         let color = method_color(m);
         for (metric, _) in &rows[0].metrics {

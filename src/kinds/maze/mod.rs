@@ -17,9 +17,9 @@ use crate::analysis::prune::Footprint;
 use crate::analysis::{effective_dimension, kept_dimensions, saliency};
 use crate::env::maze::MazeSets;
 use crate::env::physics::World;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::policy::Architecture;
-use crate::run::{jobs, progress, run_jobs, Job, RunOptions, RunSummary};
+use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, PruneKeep, Scenario};
 use crate::train::checkpoint;
 use crate::train::job::{self, Control, Trainable};
@@ -42,74 +42,6 @@ fn control<'a>(
         say,
         live: options.live.as_deref(),
     }
-}
-
-/// The jobs whose trained policy has no checkpoint yet.
-fn untrained<'j>(scenario: &Scenario, cfg: &MazeConfig, jobs: &'j [Job]) -> Vec<&'j Job> {
-    jobs.iter()
-        .filter(|j| {
-            let key = training_key(scenario, cfg, j.method);
-            !checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed).exists()
-        })
-        .collect()
-}
-
-/// The scenario that trains what an evaluation-only one evaluates, for messages.
-fn trainer(scenario: &Scenario) -> String {
-    scenario.base.as_ref().map_or_else(
-        || "the scenario that trains these policies".to_owned(),
-        |b| b.display().to_string(),
-    )
-}
-
-/// An evaluation-only scenario whose policies are not all trained: refuse under
-/// `--no-train`, else say what will be trained and about how long it takes (one
-/// epoch of a throwaway learner timed on this machine), then let the run train them
-/// exactly as the base scenario would.
-fn announce_training(
-    scenario: &Scenario,
-    cfg: &MazeConfig,
-    worlds: &[World],
-    missing: &[&Job],
-    options: &RunOptions,
-    workers: usize,
-) -> Result<()> {
-    let first = missing[0];
-    let path = checkpoint::path(
-        &scenario.checkpoints,
-        &training_key(scenario, cfg, first.method),
-        first.method,
-        first.seed,
-    );
-    let names: Vec<String> = missing.iter().map(|j| j.label()).collect();
-    if options.no_train {
-        return Err(Error::MissingCheckpoint {
-            path,
-            hint: format!(
-                "{} only evaluates trained policies and --no-train forbids training them; train them first with `amr run {}` (same seeds); missing: {}",
-                scenario.source.display(),
-                trainer(scenario),
-                names.join(", ")
-            ),
-        });
-    }
-    if options.quiet {
-        return Ok(());
-    }
-    let per_epoch = epoch_seconds(scenario, cfg, worlds)?;
-    let epochs = scenario.train.epochs;
-    let rounds = missing.len().div_ceil(workers.max(1));
-    eprintln!(
-        "{}: no trained policy for {} ({} of them, {epochs} epochs each); training them as `amr run {}` would, into {}: about {:.0} min ({per_epoch:.2} s per epoch measured now, {} job(s) at a time; later epochs run longer episodes). Use --no-train to refuse instead.",
-        scenario.source.display(),
-        names.join(", "),
-        missing.len(),
-        trainer(scenario),
-        scenario.checkpoints.display(),
-        rounds as f64 * epochs as f64 * per_epoch / 60.0,
-        workers.max(1),
-    );
-    Ok(())
 }
 
 /// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
@@ -147,19 +79,19 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     };
     let sets = MazeSets::new(cfg);
     let arch = architecture(scenario, cfg);
-    let jobs = jobs(scenario);
-    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
-    let missing = untrained(scenario, cfg, &jobs);
-    if scenario.mode == Mode::Evaluate && !missing.is_empty() {
-        announce_training(
-            scenario,
-            cfg,
-            &sets.train_worlds,
-            &missing,
-            options,
-            workers,
-        )?;
+    let mut jobs = jobs(scenario);
+    if scenario.mode == Mode::Evaluate {
+        let path_of = |j: &Job| {
+            let key = training_key(scenario, cfg, j.method);
+            checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
+        };
+        jobs = untrained::settle(scenario, jobs, path_of, options, || {
+            epoch_seconds(scenario, cfg, &sets.train_worlds)
+        })?;
     }
+    let narrowed = untrained::narrowed(scenario, &jobs);
+    let scenario = narrowed.as_ref().unwrap_or(scenario);
+    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);

@@ -72,7 +72,7 @@ pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
 /// numbers beside.
 pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
-    let seeds = scenario.seeds.count;
+    let seeds = crate::run::untrained::seed_count(outcomes);
     let policy = match scenario.evaluate.actions {
         EvalActions::Greedy => "greedy policy".to_owned(),
         EvalActions::Sampled => format!(

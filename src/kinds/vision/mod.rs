@@ -17,8 +17,8 @@ use crate::analysis::{effective_dimension, saliency};
 use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::policy::conv::Cnn;
-use crate::run::{jobs, progress, run_jobs, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
+use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
+use crate::scenario::{EnvConfig, Method, Mode, Scenario, VisionConfig};
 use crate::train::checkpoint;
 use crate::train::job::{self, Control};
 use std::time::Instant;
@@ -96,6 +96,41 @@ pub fn preflight(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -
     Ok(())
 }
 
+/// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
+fn epoch_seconds(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -> Result<f64> {
+    let mut probe = scenario.clone();
+    probe.train.epochs = 1;
+    let kind = VisionTraining {
+        scenario: &probe,
+        cfg,
+        world,
+    };
+    let job = Job {
+        method: Method::Amr,
+        seed: scenario.seeds.start,
+    };
+    let options = RunOptions::default();
+    let ctl = Control {
+        retrain: true,
+        stop: &options.stop,
+        resume: &options.command,
+        shards: 1,
+        on_epoch: &|| (),
+        say: &|_| (),
+        live: None,
+    };
+    let started = Instant::now();
+    job::train(
+        &kind,
+        &kind.spec(&job),
+        job::Trainable::architecture(&kind),
+        None,
+        None,
+        &ctl,
+    )?;
+    Ok(started.elapsed().as_secs_f64())
+}
+
 /// Trains (or loads), evaluates, reports and records the vision scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
@@ -114,24 +149,19 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         })
         .collect::<Result<_>>()?;
     let arch = architecture(scenario, cfg);
-    let jobs = jobs(scenario);
-    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
-    if scenario.mode == Mode::Evaluate && options.no_train {
-        for j in &jobs {
+    let mut jobs = jobs(scenario);
+    if scenario.mode == Mode::Evaluate {
+        let path_of = |j: &Job| {
             let key = training_key(scenario, cfg, j.method);
-            let path = checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed);
-            if !path.exists() {
-                return Err(Error::MissingCheckpoint {
-                    path,
-                    hint: format!(
-                        "{} only evaluates trained policies and --no-train forbids training them; train {} first with the scenario it is based on",
-                        scenario.source.display(),
-                        j.label()
-                    ),
-                });
-            }
-        }
+            checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
+        };
+        jobs = untrained::settle(scenario, jobs, path_of, options, || {
+            epoch_seconds(scenario, cfg, &train_world)
+        })?;
     }
+    let narrowed = untrained::narrowed(scenario, &jobs);
+    let scenario = narrowed.as_ref().unwrap_or(scenario);
+    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
     let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);

@@ -36,7 +36,7 @@ pub fn table(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String]) ->
     let _ = writeln!(
         t,
         "Vision navigation (mean ± std over all episodes of {} seed(s); {policy}; return = -cost, higher is better)",
-        scenario.seeds.count
+        crate::run::untrained::seed_count(outcomes)
     );
     let _ = writeln!(
         t,
