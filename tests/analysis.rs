@@ -463,3 +463,33 @@ fn the_last_tenth_of_a_curve_gives_its_range_and_its_rises() {
     // Within 3 of the median 11: 8, 9, 9, 12, 12, 11, 11, 13 and 10, not 7.
     assert_eq!(late_share_near_median(&curve, 3.0), 0.9);
 }
+
+/// The blind phase on curves built by hand: the penalty falls below 1 % of its start at
+/// epoch 3; the success is 1 before, 0 for epochs 3-42, then 1 again, so its 20-epoch
+/// mean is below 1 % on epochs 22-42, back to 0.2 at epoch 46 (4 of 20 ones), and
+/// ends at 1.
+#[test]
+fn the_blind_phase_of_hand_built_curves() {
+    use amr::analysis::blind::{blind_phase, trailing_mean};
+    let penalty: Vec<f64> = (0..80)
+        .map(|e| if e < 3 { 100.0 - e as f64 } else { 0.5 })
+        .collect();
+    let success: Vec<f64> = (0..80)
+        .map(|e| if (3..43).contains(&e) { 0.0 } else { 1.0 })
+        .collect();
+    let mean = trailing_mean(&success);
+    assert_eq!(mean[0], 1.0);
+    assert_eq!(mean[21], 1.0 / 20.0);
+    let b = blind_phase(&penalty, &success).unwrap();
+    assert_eq!(b.wiped_at, 3);
+    assert_eq!(b.lowest, 0.0);
+    assert_eq!(b.blind_span, Some((22, 42)));
+    assert_eq!(b.blind_epochs, 21);
+    assert_eq!(b.back_at, Some(46));
+    assert_eq!(b.last, 1.0);
+    assert!(b
+        .to_string()
+        .contains("(epochs 22-42), back to 0.2 at epoch 46, final 1.00"));
+    // A penalty that never falls that far: no blind phase to speak of.
+    assert_eq!(blind_phase(&vec![1.0; 80], &success), None);
+}

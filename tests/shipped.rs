@@ -291,3 +291,56 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
         }
     }
 }
+
+/// `amr inspect` on shipped policies prints what the write-up quotes from them: the
+/// blind phase of the authors'-setup AMR-PG seed 0 (penalty wiped at epoch 443-449,
+/// sampled success below 1 % until epoch 1222) against `maze.toml`'s seed 0 (never
+/// below 1 %), and the turn commands of the authors' PG seed 1 (274 of 1600 greedy
+/// steps below -20, down to -46).
+#[test]
+fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let inspect = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+            .arg("inspect")
+            .args(args)
+            .current_dir(root)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let text = inspect(&[
+        "checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt",
+        "checkpoints/b42b41dba07a565f/amr-seed0.ckpt",
+        "checkpoints/3142b9f4e6ae4a6e/pg-seed0.ckpt",
+    ]);
+    let paragraphs: Vec<&str> = text.split("checkpoints/").skip(1).collect();
+    assert_eq!(paragraphs.len(), 3, "{text}");
+    let wiped = |p: &str| -> usize {
+        let at = p.find("penalty below 1 % at epoch ").expect(p) + 27;
+        p[at..].split(';').next().unwrap().parse().unwrap()
+    };
+    assert!((443..=449).contains(&wiped(paragraphs[0])), "{text}");
+    assert!(
+        paragraphs[0].contains("AMR-PG seed 0") && paragraphs[0].contains("-1222)"),
+        "{text}"
+    );
+    assert!((443..=449).contains(&wiped(paragraphs[1])), "{text}");
+    assert!(paragraphs[1].contains("below 1 % on 0 epochs"), "{text}");
+    assert!(paragraphs[2].contains("no penalty (PG)"), "{text}");
+    assert!(paragraphs[0].contains("3000 epochs trained"), "{text}");
+
+    let text = inspect(&[
+        "checkpoints/84e49b0cfce558fe/pg-seed1.ckpt",
+        "--commands",
+        "scenarios/authors/maze-authors.toml",
+        "--greedy",
+    ]);
+    assert!(
+        text.contains("1600 steps: 274 with a command below -20, lowest -46"),
+        "{text}"
+    );
+    assert_eq!(text.matches("episode ").count(), 20, "{text}");
+}

@@ -539,7 +539,7 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
 
 /// An evaluation-only vision scenario with a policy missing: `--no-train` refuses and
 /// names it, `--partial` evaluates the trained policies alone (and refuses when none
-/// is trained), neither trains anything.
+/// is trained), also for a scenario that trains; neither trains anything.
 #[test]
 fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
     use amr::error::Error;
@@ -599,6 +599,14 @@ fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
     }
     assert!(!eval.record.path.exists());
     let summary = run_scenario(&eval, &options(false, true)).unwrap();
+    let evaluated: Vec<(Method, u64)> =
+        summary.results.iter().map(|r| (r.method, r.seed)).collect();
+    assert_eq!(evaluated, vec![(Method::Pg, 0)]);
+    // A scenario that trains its policies: --partial evaluates the trained ones alone.
+    let mut study = eval.clone();
+    study.mode = Mode::Train;
+    study.record.path = dir.path().join("study.rrd");
+    let summary = run_scenario(&study, &options(false, true)).unwrap();
     let evaluated: Vec<(Method, u64)> =
         summary.results.iter().map(|r| (r.method, r.seed)).collect();
     assert_eq!(evaluated, vec![(Method::Pg, 0)]);

@@ -2,11 +2,13 @@
 //! scenario (checked here, so that a message names the flag), loads and validates
 //! the scenario with them, and hands it to the library.
 
-use super::{signals, BenchArgs, ListArgs, MemorySearchArgs, ResultsArgs, RunArgs, SweepArgs};
+use super::{
+    signals, BenchArgs, InspectArgs, ListArgs, MemorySearchArgs, ResultsArgs, RunArgs, SweepArgs,
+};
 use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
 use crate::run::{writable_dir, writable_file, RunOptions};
-use crate::scenario::{self, Overrides, Seeds};
+use crate::scenario::{self, Method, Overrides, Seeds};
 use std::path::{Path, PathBuf};
 
 /// `amr run`: one scenario, trained (or loaded), evaluated, reported and recorded.
@@ -41,11 +43,16 @@ pub fn run(a: RunArgs) -> Result<()> {
             .map_err(|m| flag("--checkpoints", dir, m))?;
     }
     let s = scenario::load_with(&a.scenario, &o)?;
-    if a.partial && s.mode != scenario::Mode::Evaluate {
+    if a.partial && !s.train.save_checkpoints {
         return Err(Error::Usage(format!(
-            "--partial: {} trains its policies (mode = \"train\"); --partial applies to evaluation-only scenarios (mode = \"evaluate\"), e.g. scenarios/vision-widened-starts.toml",
+            "--partial evaluates the saved policies, and {} saves none (train.save_checkpoints = false): run it without --partial",
             a.scenario.display()
         )));
+    }
+    if a.partial && a.retrain {
+        return Err(Error::Usage(
+            "--partial evaluates the policies already trained and --retrain trains them anew: give one of them".into(),
+        ));
     }
     signals::install_handlers();
     let options = RunOptions {
@@ -394,4 +401,53 @@ fn resume_command() -> String {
         .filter(|a| a != "--retrain")
         .collect();
     format!("amr {}", args.join(" "))
+}
+
+/// `amr inspect`: a paragraph per checkpoint.
+pub fn inspect(a: InspectArgs) -> Result<()> {
+    use crate::analysis::blind::blind_phase;
+    use crate::train::checkpoint::Checkpoint;
+    let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
+    for path in &a.checkpoints {
+        let c = Checkpoint::load(path)?;
+        let curve = |name: &str| {
+            c.curves
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, v)| v.as_slice())
+        };
+        let epochs = c.curves.first().map_or(0, |(_, v)| v.len());
+        let kind = c.key.lines().next().unwrap_or_default();
+        println!(
+            "{}: {} seed {} ({kind}), gradient {}, {epochs} epochs trained in {:.0} s",
+            path.display(),
+            c.method.label(),
+            c.seed,
+            c.gradient,
+            c.train_seconds
+        );
+        if let Some((sal, epoch)) = c.saliency.last().zip(c.saliency_epochs.last()) {
+            println!(
+                "  memory: {} of {} dimensions kept by the 100x rule at epoch {epoch}",
+                crate::analysis::effective_dimension(sal, 100.0),
+                sal.len()
+            );
+        }
+        let blind = match (curve("group_lasso"), curve("success")) {
+            _ if c.method == Method::Pg => "no penalty (PG), no blind phase".to_owned(),
+            (Some(g), Some(s)) => blind_phase(g, s).map_or_else(
+                || "the penalty term never falls below 1 % of its start".to_owned(),
+                |b| b.to_string(),
+            ),
+            _ => "no group_lasso or success curve".to_owned(),
+        };
+        println!("  blind phase: {blind}");
+        if let Some(s) = &scenario {
+            print!(
+                "{}",
+                crate::kinds::maze::commands::report(s, &c.params, c.seed, a.greedy)?
+            );
+        }
+    }
+    Ok(())
 }

@@ -38,6 +38,9 @@ pub enum Command {
     Bench(BenchArgs),
     /// Print the per-seed results stored in a recording (read back with rerun's reader).
     Results(ResultsArgs),
+    /// What trained policies' checkpoints hold: method, seed, training time, memory
+    /// kept, the blind phase of AMR-PG's curves, and (maze) the turn commands.
+    Inspect(InspectArgs),
 }
 
 /// `amr run`.
@@ -67,8 +70,8 @@ pub struct RunArgs {
     /// Evaluation-only scenarios: stop instead of training the policies they miss.
     #[arg(long)]
     pub no_train: bool,
-    /// Evaluation-only scenarios: evaluate the policies already trained and name the
-    /// ones still missing, instead of training them (results of a study in progress).
+    /// Evaluate the policies already trained and name the ones still missing, training
+    /// none (the results of a study in progress).
     #[arg(long, conflicts_with = "no_train")]
     pub partial: bool,
     /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
@@ -204,6 +207,22 @@ pub struct ResultsArgs {
     pub means: bool,
 }
 
+/// `amr inspect`.
+#[derive(Args, Debug)]
+pub struct InspectArgs {
+    /// Checkpoint files (`.ckpt`, e.g. checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt).
+    #[arg(required = true)]
+    pub checkpoints: Vec<PathBuf>,
+    /// Also drive each policy through this maze scenario's test mazes and print its
+    /// turn commands per episode (how often they leave the symmetric clip).
+    #[arg(long, value_name = "SCENARIO")]
+    pub commands: Option<PathBuf>,
+    /// With --commands: the mean command once per maze, whatever the scenario's
+    /// evaluation says.
+    #[arg(long, requires = "commands")]
+    pub greedy: bool,
+}
+
 /// Runs a parsed command line.
 pub fn execute(cli: Cli) -> crate::Result<()> {
     match cli.command {
@@ -213,6 +232,7 @@ pub fn execute(cli: Cli) -> crate::Result<()> {
         Command::List(a) => commands::list(a),
         Command::Bench(a) => commands::bench(a),
         Command::Results(a) => commands::results(a),
+        Command::Inspect(a) => commands::inspect(a),
     }
 }
 

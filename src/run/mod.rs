@@ -23,7 +23,7 @@ pub struct RunOptions {
     pub retrain: bool,
     /// Evaluation-only scenarios refuse to train the policies they miss.
     pub no_train: bool,
-    /// Evaluation-only scenarios evaluate the policies already trained alone.
+    /// Evaluate the policies already trained alone, train none.
     pub partial: bool,
     /// Asks the jobs to stop after their current epoch (and save their progress).
     pub stop: crate::train::StopFlag,

@@ -36,7 +36,8 @@ pub fn trainer(scenario: &Scenario) -> String {
 }
 
 /// The jobs an evaluation-only run evaluates: all of them (training the missing ones,
-/// announced), or under `--partial` the trained ones alone, naming the others.
+/// announced), or under `--partial` (any scenario that saves its policies) the trained
+/// ones alone, naming the others.
 pub fn settle(
     scenario: &Scenario,
     jobs: Vec<Job>,
@@ -60,7 +61,10 @@ pub fn settle(
             hint: format!(
                 "--partial evaluates the trained policies of {} and none is trained yet; train them with `amr run {}`",
                 scenario.source.display(),
-                trainer(scenario)
+                match scenario.mode {
+                    crate::scenario::Mode::Evaluate => trainer(scenario),
+                    crate::scenario::Mode::Train => scenario.source.display().to_string(),
+                }
             ),
         });
     }

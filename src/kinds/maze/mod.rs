@@ -1,6 +1,7 @@
 //! The maze scenario (paper section 5.2): train PG and AMR-PG (or load them from
 //! checkpoints), evaluate every suite, classify the paths, print Table 1, record.
 
+pub mod commands;
 pub mod evaluate;
 mod key;
 pub mod outcome;
@@ -80,7 +81,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let sets = MazeSets::new(cfg);
     let arch = architecture(scenario, cfg);
     let mut jobs = jobs(scenario);
-    if scenario.mode == Mode::Evaluate {
+    if scenario.mode == Mode::Evaluate || options.partial {
         let path_of = |j: &Job| {
             let key = training_key(scenario, cfg, j.method);
             checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)

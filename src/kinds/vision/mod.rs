@@ -150,7 +150,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         .collect::<Result<_>>()?;
     let arch = architecture(scenario, cfg);
     let mut jobs = jobs(scenario);
-    if scenario.mode == Mode::Evaluate {
+    if scenario.mode == Mode::Evaluate || options.partial {
         let path_of = |j: &Job| {
             let key = training_key(scenario, cfg, j.method);
             checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)

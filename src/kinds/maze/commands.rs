@@ -1,0 +1,81 @@
+//! A trained maze policy's turn commands on the test mazes: how often a command leaves
+//! the symmetric clip (which tells whether the authors' upper-only clip can matter),
+//! and where each episode ends.
+
+use super::evaluate::evaluate;
+use crate::env::maze::MazeSets;
+use crate::error::{Error, Result};
+use crate::scenario::{EnvConfig, EvalActions, Scenario};
+use std::fmt::Write;
+
+/// The report for the policy `params` (of seed `seed`) on `scenario`'s `testing`
+/// suite, one line per episode and a summary line; `greedy` evaluates the mean command
+/// once per maze whatever the scenario says.
+pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> Result<String> {
+    let mut s = scenario.clone();
+    if greedy {
+        s.evaluate.actions = EvalActions::Greedy;
+        s.evaluate.samples = 1;
+    }
+    let EnvConfig::Maze(cfg) = s.env.clone() else {
+        return Err(Error::Usage(format!(
+            "{}: the turn commands are a maze report; this is a {} scenario",
+            s.source.display(),
+            s.env.section()
+        )));
+    };
+    let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {
+        return Err(Error::Usage(format!(
+            "{} has no `testing` suite",
+            s.source.display()
+        )));
+    };
+    let arch = super::architecture(&s, &cfg);
+    if params.len() != arch.num_params {
+        return Err(Error::Usage(format!(
+            "the checkpoint holds {} parameters and {}'s network {}: it was trained on another network",
+            params.len(),
+            s.source.display(),
+            arch.num_params
+        )));
+    }
+    let sets = MazeSets::new(&cfg);
+    let run = evaluate(
+        &s,
+        &cfg,
+        suite,
+        sets.get(suite.mazes),
+        &arch,
+        params,
+        0,
+        seed,
+    );
+    let limit = cfg.robot.command_limit;
+    let mut out = String::new();
+    for (i, e) in run.episodes.iter().enumerate() {
+        let end = e.path.last().copied().unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "episode {i:2}: cost {:.2}, success {}, contact {}, ends at ({:.2}, {:.2}), lowest command {:.1}",
+            e.cost,
+            e.success,
+            e.collided,
+            end[0],
+            end[1],
+            e.commands.iter().copied().fold(f64::INFINITY, f64::min)
+        );
+    }
+    let all: Vec<f64> = run
+        .episodes
+        .iter()
+        .flat_map(|e| e.commands.iter().copied())
+        .collect();
+    let below = all.iter().filter(|&&u| u < -limit).count();
+    let lowest = all.iter().copied().fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        out,
+        "{} steps: {below} with a command below -{limit}, lowest {lowest:.1}",
+        all.len()
+    );
+    Ok(out)
+}
