@@ -493,3 +493,11 @@ fn the_blind_phase_of_hand_built_curves() {
     // A penalty that never falls that far: no blind phase to speak of.
     assert_eq!(blind_phase(&vec![1.0; 80], &success), None);
 }
+
+#[test]
+fn column_saliency_sums_each_input_columns_magnitudes_over_the_rows() {
+    use amr::policy::saliency::column_saliency;
+    // Two rows of [a b c | memory]: only the first two columns are asked for.
+    let w = [1.0f32, -2.0, 0.5, 9.0, -3.0, 0.25, -1.0, 9.0];
+    assert_eq!(column_saliency(&w, 4, 2), vec![4.0, 2.25]);
+}

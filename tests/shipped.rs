@@ -296,7 +296,8 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
 /// blind phase of the authors'-setup AMR-PG seed 0 (penalty wiped at epoch 443-449,
 /// sampled success below 1 % until epoch 1222) against `maze.toml`'s seed 0 (never
 /// below 1 %), and the turn commands of the authors' PG seed 1 (274 of 1600 greedy
-/// steps below -20, down to -46).
+/// steps below -20, down to -46), and the first layer's weight on the leftmost ray's
+/// colour in a diagonal and a wall-route policy.
 #[test]
 fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -343,4 +344,27 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         "{text}"
     );
     assert_eq!(text.matches("episode ").count(), 20, "{text}");
+
+    // The first layer's reading of the leftmost ray's colour: strong in a diagonal
+    // policy of maze.toml (seed 0), near its initial size in the wall-route one (seed 1).
+    let ray0 = |ckpt: &str| -> f64 {
+        let text = inspect(&[ckpt, "--inputs", "scenarios/maze.toml"]);
+        let line = text.lines().find(|l| l.contains("ray  0:")).expect(&text);
+        line.split("colour")
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (diagonal, wall) = (
+        ray0("checkpoints/b42b41dba07a565f/amr-seed0.ckpt"),
+        ray0("checkpoints/b42b41dba07a565f/amr-seed1.ckpt"),
+    );
+    assert!(
+        diagonal > 50.0 && wall < 35.0,
+        "diagonal {diagonal}, wall {wall}"
+    );
 }

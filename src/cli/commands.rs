@@ -408,6 +408,7 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
     use crate::analysis::blind::blind_phase;
     use crate::train::checkpoint::Checkpoint;
     let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
+    let inputs = a.inputs.as_deref().map(scenario::load).transpose()?;
     for path in &a.checkpoints {
         let c = Checkpoint::load(path)?;
         let curve = |name: &str| {
@@ -446,6 +447,12 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
             print!(
                 "{}",
                 crate::kinds::maze::commands::report(s, &c.params, c.seed, a.greedy)?
+            );
+        }
+        if let Some(s) = &inputs {
+            print!(
+                "{}",
+                crate::kinds::maze::commands::input_report(s, &c.params)?
             );
         }
     }

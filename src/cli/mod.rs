@@ -221,6 +221,10 @@ pub struct InspectArgs {
     /// evaluation says.
     #[arg(long, requires = "commands")]
     pub greedy: bool,
+    /// Also print how strongly each policy's first layer reads each ray's colour and
+    /// depth (`sum |W|` over its columns), on this maze scenario's network.
+    #[arg(long, value_name = "SCENARIO")]
+    pub inputs: Option<PathBuf>,
 }
 
 /// Runs a parsed command line.

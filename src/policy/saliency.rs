@@ -10,6 +10,19 @@ pub fn saliency<R: Real>(w_m: &[R], cols: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Saliency of each of the first `inputs` input columns of a `rows x cols` weight
+/// matrix: `sum_i |W(i, c)|`, how strongly the layer reads input `c` (the first
+/// layer's observation columns, say).
+pub fn column_saliency<R: Real>(w: &[R], cols: usize, inputs: usize) -> Vec<f64> {
+    let mut out = vec![0.0f64; inputs];
+    for row in w.chunks_exact(cols) {
+        for (o, v) in out.iter_mut().zip(&row[..inputs]) {
+            *o += v.abs().to_f64();
+        }
+    }
+    out
+}
+
 /// Which dimensions survive the cut-off rule: those whose saliency is *not* at least
 /// `cutoff` times smaller than the largest one (`s_i > max / cutoff`).
 pub fn kept_dimensions(saliency: &[f64], cutoff: f64) -> Vec<usize> {

@@ -1,6 +1,7 @@
-//! A trained maze policy's turn commands on the test mazes: how often a command leaves
-//! the symmetric clip (which tells whether the authors' upper-only clip can matter),
-//! and where each episode ends.
+//! What a trained maze policy does and reads: its turn commands on the test mazes (how
+//! often a command leaves the symmetric clip, which tells whether the authors'
+//! upper-only clip can matter, and where each episode ends), and how strongly its first
+//! layer reads each ray's colour and depth.
 
 use super::evaluate::evaluate;
 use crate::env::maze::MazeSets;
@@ -76,6 +77,52 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
         out,
         "{} steps: {below} with a command below -{limit}, lowest {lowest:.1}",
         all.len()
+    );
+    Ok(out)
+}
+
+/// The first layer's saliency of each observation column (`sum |W_0(i, c)|`), per ray
+/// from the leftmost: the sum over its red, green and blue columns, its depth column;
+/// then the previous command's. One line per ray and a line with the totals.
+pub fn input_report(scenario: &Scenario, params: &[f32]) -> Result<String> {
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        return Err(Error::Usage(format!(
+            "{}: the input saliency per ray is a maze report; this is a {} scenario",
+            scenario.source.display(),
+            scenario.env.section()
+        )));
+    };
+    let arch = super::architecture(scenario, cfg);
+    if params.len() != arch.num_params {
+        return Err(Error::Usage(format!(
+            "the checkpoint holds {} parameters and {}'s network {}: it was trained on another network",
+            params.len(),
+            scenario.source.display(),
+            arch.num_params
+        )));
+    }
+    let first = &arch.layers[0];
+    let w = &params[first.weight_offset..first.weight_offset + first.weight_len()];
+    let sal = crate::policy::saliency::column_saliency(w, first.inputs * first.steps, arch.obs_dim);
+    let n = cfg.sensor.rays;
+    let colour = |k: usize| sal[3 * k] + sal[3 * k + 1] + sal[3 * k + 2];
+    let depth = |k: usize| sal[3 * n + k];
+    let mut out = String::from("  input saliency of the first layer (sum |W|), ray by ray from the left: colour (r+g+b), depth\n");
+    for k in 0..n {
+        let _ = writeln!(
+            out,
+            "    ray {k:2}: colour {:7.2}  depth {:6.2}",
+            colour(k),
+            depth(k)
+        );
+    }
+    let (c, d): (f64, f64) = (0..n)
+        .map(|k| (colour(k), depth(k)))
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let _ = writeln!(
+        out,
+        "    total: colour {c:.1}, depth {d:.1}, previous command {:.2}",
+        sal[4 * n..].iter().sum::<f64>()
     );
     Ok(out)
 }
