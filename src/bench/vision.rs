@@ -75,14 +75,15 @@ fn time_epochs(s: &Scenario, cfg: &VisionConfig, reps: usize) -> Result<(f64, [f
         .map_err(|e| Error::Usage(e.to_string()))?;
     let arch = architecture(s, cfg);
     let mut rng = JobRng::seed_from_u64(0);
-    let params = arch.init_params(&mut rng);
+    // f32, as training runs (an untyped zero memory below would make it f64).
+    let params: Vec<f32> = arch.init_params(&mut rng);
     let batch = s.train.rollouts;
     let mut learner = Learner::new(
         arch.clone(),
         params,
         head(cfg),
         learner_config(&s.train, crate::scenario::Method::Amr),
-        vec![0.0; arch.memory_dim],
+        vec![0.0f32; arch.memory_dim],
         batch,
         cfg.horizon,
     );
