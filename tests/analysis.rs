@@ -501,3 +501,62 @@ fn column_saliency_sums_each_input_columns_magnitudes_over_the_rows() {
     let w = [1.0f32, -2.0, 0.5, 9.0, -3.0, 0.25, -1.0, 9.0];
     assert_eq!(column_saliency(&w, 4, 2), vec![4.0, 2.25]);
 }
+
+/// A network with a CNN in front (the vision kind's): pruning keeps the encoder whole
+/// and the pruned network's head outputs equal the full one's on random frames.
+#[test]
+fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
+    use amr::analysis::prune::{prune, Footprint};
+    use amr::policy::conv::ConvSpec;
+    use amr::policy::{forward_step, Activation, Architecture, Tape};
+    use rand::{Rng, SeedableRng};
+    let arch = Architecture::with_memory_steps(8, &[], 6, Activation::Tanh, 2, 1)
+        .with_cnn(
+            [12, 12, 4],
+            &[ConvSpec {
+                filters: 4,
+                kernel: 4,
+                stride: 2,
+            }],
+            Activation::Tanh,
+        )
+        .unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    let mut params = arch.init_params::<f32>(&mut rng);
+    let cols = arch.memory_inputs();
+    let wm = arch.memory_weights();
+    for d in [0usize, 3] {
+        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
+    }
+    let p = prune(&arch, &params, &[1, 2, 4, 5]);
+    assert_eq!(p.arch.memory_dim, 4);
+    let (old, new) = (arch.cnn().unwrap(), p.arch.cnn().unwrap());
+    assert_eq!(old.params.len(), new.params.len());
+    assert_eq!(&p.params[new.params.clone()], &params[old.params.clone()]);
+    // Lost: 2 rows of W_m (8 + 6 inputs), the 2 memory columns of the 4 rows kept,
+    // 2 head columns (2 rows).
+    let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
+    assert_eq!(before.params - after.params, 2 * (8 + 6) + 4 * 2 + 2 * 2);
+    let (batch, horizon) = (2, 4);
+    let frames: Vec<Vec<f32>> = (0..horizon)
+        .map(|_| {
+            (0..batch * arch.raw_obs_dim())
+                .map(|_| rng.random_range(0.0..1.0))
+                .collect()
+        })
+        .collect();
+    let run = |a: &Architecture, w: &[f32]| {
+        let mut tape = Tape::new(a, batch, horizon);
+        tape.reset(a, w, &vec![0.0; batch * a.memory_dim]);
+        (0..horizon)
+            .flat_map(|t| forward_step(a, &mut tape, &frames[t], &[true; 2]).to_vec())
+            .collect::<Vec<f32>>()
+    };
+    let (full, small) = (run(&arch, &params), run(&p.arch, &p.params));
+    let worst = full
+        .iter()
+        .zip(&small)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "largest head difference {worst}");
+}

@@ -2,7 +2,8 @@
 //! removed. `W_m` keeps the rows of the kept dimensions; every layer that reads
 //! `m_{t-1}` (the first cell layer) or `m_t` (the head) keeps the matching columns.
 //! With tanh memory a dimension whose row of `W_m` is zero outputs exactly 0 at every
-//! step, so removing it leaves the policy unchanged up to summation order.
+//! step, so removing it leaves the policy unchanged up to summation order. An encoder
+//! in front of the cell (the vision kind's CNN) is kept whole.
 
 use crate::policy::{Activation, Architecture};
 
@@ -45,7 +46,7 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         .iter()
         .map(|l| (l.outputs, l.activation))
         .collect();
-    let small = Architecture::with_memory_steps(
+    let mut small = Architecture::with_memory_steps(
         arch.obs_dim,
         &hidden,
         kept.len(),
@@ -53,7 +54,18 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         arch.head_dim(),
         arch.memory_steps(),
     );
+    // An encoder in front is untouched: the same layers, behind the smaller cell's
+    // parameters, its weights copied as they are.
+    if let Some(cnn) = arch.cnn() {
+        let specs: Vec<_> = cnn.convs.iter().map(|c| c.spec).collect();
+        small = small
+            .with_cnn(cnn.image, &specs, cnn.activation)
+            .expect("the encoder fitted this image before");
+    }
     let mut out = vec![0.0f32; small.num_params];
+    if let (Some(old), Some(new)) = (arch.cnn(), small.cnn()) {
+        out[new.params.clone()].copy_from_slice(&params[old.params.clone()]);
+    }
     let head = arch.head_layer();
     for (li, (old, new)) in arch.layers.iter().zip(&small.layers).enumerate() {
         let rows: Vec<usize> = if li == mem {
