@@ -155,9 +155,34 @@ fn pruning_a_time_varying_memory_removes_a_dimension_from_every_step() {
     pruning_zero_rows(amr::policy::paper::maze_network_over(6, &[9, 9], 8, 4), 4);
 }
 
+/// Every step's head outputs of the network `a` with parameters `w` on the batch of
+/// observations (or frames) `inputs[t]`, from a zero memory.
+fn head_outputs(
+    a: &amr::policy::Architecture,
+    w: &[f32],
+    inputs: &[Vec<f32>],
+    batch: usize,
+) -> Vec<f32> {
+    use amr::policy::{forward_step, Tape};
+    let mut tape = Tape::new(a, batch, inputs.len());
+    tape.reset(a, w, &vec![0.0; batch * a.memory_dim]);
+    let live = vec![true; batch];
+    inputs
+        .iter()
+        .flat_map(|x| forward_step(a, &mut tape, x, &live).to_vec())
+        .collect()
+}
+
+fn largest_difference(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f32, f32::max)
+}
+
 fn pruning_zero_rows(arch: amr::policy::Architecture, steps: usize) {
     use amr::analysis::prune::{prune, Footprint};
-    use amr::policy::{forward_step, Tape};
+
     use rand::{Rng, SeedableRng};
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let mut params = arch.init_params::<f32>(&mut rng);
@@ -185,19 +210,9 @@ fn pruning_zero_rows(arch: amr::policy::Architecture, steps: usize) {
                 .collect()
         })
         .collect();
-    let run = |a: &amr::policy::Architecture, w: &[f32]| {
-        let mut tape = Tape::new(a, batch, horizon);
-        tape.reset(a, w, &vec![0.0; batch * a.memory_dim]);
-        (0..horizon)
-            .flat_map(|t| forward_step(a, &mut tape, &obs[t], &[true; 4]).to_vec())
-            .collect::<Vec<f32>>()
-    };
+    let run = |a: &amr::policy::Architecture, w: &[f32]| head_outputs(a, w, &obs, batch);
     let (full, small) = (run(&arch, &params), run(&p.arch, &p.params));
-    let worst = full
-        .iter()
-        .zip(&small)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let worst = largest_difference(&full, &small);
     assert!(worst < 1e-5, "largest head difference {worst}");
     // Cutting a live dimension does change the outputs.
     let cut_live = prune(&arch, &params, &[0, 2, 3, 5]);
@@ -508,7 +523,7 @@ fn column_saliency_sums_each_input_columns_magnitudes_over_the_rows() {
 fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
     use amr::analysis::prune::{prune, Footprint};
     use amr::policy::conv::ConvSpec;
-    use amr::policy::{forward_step, Activation, Architecture, Tape};
+    use amr::policy::{Activation, Architecture};
     use rand::{Rng, SeedableRng};
     let arch = Architecture::with_memory_steps(8, &[], 6, Activation::Tanh, 2, 1)
         .with_cnn(
@@ -545,18 +560,10 @@ fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
                 .collect()
         })
         .collect();
-    let run = |a: &Architecture, w: &[f32]| {
-        let mut tape = Tape::new(a, batch, horizon);
-        tape.reset(a, w, &vec![0.0; batch * a.memory_dim]);
-        (0..horizon)
-            .flat_map(|t| forward_step(a, &mut tape, &frames[t], &[true; 2]).to_vec())
-            .collect::<Vec<f32>>()
-    };
-    let (full, small) = (run(&arch, &params), run(&p.arch, &p.params));
-    let worst = full
-        .iter()
-        .zip(&small)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let (full, small) = (
+        head_outputs(&arch, &params, &frames, batch),
+        head_outputs(&p.arch, &p.params, &frames, batch),
+    );
+    let worst = largest_difference(&full, &small);
     assert!(worst < 1e-5, "largest head difference {worst}");
 }

@@ -97,22 +97,28 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
     assert_eq!(rows(&watched), rows(&alone));
 }
 
+/// `amr run` on one grid seed for 5 epochs, writing `r.rrd`.
+fn short_grid_run() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_amr"));
+    c.args([
+        "run",
+        &grid(),
+        "--seeds",
+        "1",
+        "--epochs",
+        "5",
+        "--out",
+        "r.rrd",
+    ]);
+    c
+}
+
 #[test]
 fn without_a_viewer_at_the_address_the_run_says_so_once_and_writes_its_file() {
     let dir = TempDir::new("live-absent");
     let d = dir.path();
     let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
-    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
-        .args([
-            "run",
-            &grid(),
-            "--seeds",
-            "1",
-            "--epochs",
-            "5",
-            "--out",
-            "r.rrd",
-        ])
+    let out = short_grid_run()
         .args(["--connect", &url])
         .current_dir(d)
         .output()
@@ -258,17 +264,7 @@ fn spawn_starts_the_viewer_on_the_path_and_carries_on_without_one() {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
-        .args([
-            "run",
-            &grid(),
-            "--seeds",
-            "1",
-            "--epochs",
-            "5",
-            "--out",
-            "r.rrd",
-        ])
+    let out = short_grid_run()
         .arg("--spawn")
         .env("PATH", path)
         .current_dir(d)

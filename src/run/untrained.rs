@@ -27,6 +27,15 @@ pub fn untrained<'j>(jobs: &'j [Job], path_of: impl Fn(&Job) -> PathBuf) -> Vec<
         .collect()
 }
 
+/// The job whose first epoch the announcement times: AMR-PG (the slower method, its
+/// penalty step included) on the scenario's first seed.
+pub fn probe_job(scenario: &Scenario) -> Job {
+    Job {
+        method: crate::scenario::Method::Amr,
+        seed: scenario.seeds.start,
+    }
+}
+
 /// The scenario that trains what an evaluation-only one evaluates, for messages.
 pub fn trainer(scenario: &Scenario) -> String {
     scenario.base.as_ref().map_or_else(

@@ -211,6 +211,26 @@ fn so_far(c: &Checkpoint) -> crate::record::live::JobSoFar<'_> {
     }
 }
 
+/// Seconds of one training epoch of `spec`'s job from fresh parameters on one thread,
+/// nothing saved: what the announcement of training still to come quotes.
+pub fn seconds_per_epoch<K: Trainable>(kind: &K, spec: &JobSpec) -> Result<f64> {
+    let mut spec = spec.clone();
+    spec.epochs = 1;
+    let stop = StopFlag::default();
+    let ctl = Control {
+        retrain: true,
+        stop: &stop,
+        resume: "",
+        shards: 1,
+        on_epoch: &|| (),
+        say: &|_| (),
+        live: None,
+    };
+    let started = Instant::now();
+    train(kind, &spec, kind.architecture(), None, None, &ctl)?;
+    Ok(started.elapsed().as_secs_f64())
+}
+
 /// Trains one job: from `params` (a fresh draw from the job's generator if `None`) on
 /// `arch`, resuming from the progress file if one is given and exists, saving it every
 /// `train.checkpoint_every` epochs and when a stop is requested (then failing with

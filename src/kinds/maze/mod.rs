@@ -17,13 +17,12 @@ pub use training::{architecture, MazeTraining};
 use crate::analysis::prune::Footprint;
 use crate::analysis::{effective_dimension, kept_dimensions, saliency};
 use crate::env::maze::MazeSets;
-use crate::env::physics::World;
 use crate::error::Result;
 use crate::policy::Architecture;
 use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, MazeConfig, Method, Mode, PruneKeep, Scenario};
+use crate::scenario::{EnvConfig, Mode, PruneKeep, Scenario};
 use crate::train::checkpoint;
-use crate::train::job::{self, Control, Trainable};
+use crate::train::job::{self, Control};
 use std::time::Instant;
 
 /// The driver's controls for a job of this run.
@@ -45,33 +44,6 @@ fn control<'a>(
     }
 }
 
-/// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
-fn epoch_seconds(scenario: &Scenario, cfg: &MazeConfig, worlds: &[World]) -> Result<f64> {
-    let mut probe = scenario.clone();
-    probe.train.epochs = 1;
-    let kind = MazeTraining {
-        scenario: &probe,
-        cfg,
-        worlds,
-    };
-    let job = Job {
-        method: Method::Amr,
-        seed: scenario.seeds.start,
-    };
-    let options = RunOptions::default();
-    let started = Instant::now();
-    let ctl = control(&options, true, 1, &|| (), &|_| ());
-    job::train(
-        &kind,
-        &kind.spec(&job),
-        kind.architecture(),
-        None,
-        None,
-        &ctl,
-    )?;
-    Ok(started.elapsed().as_secs_f64())
-}
-
 /// Trains (or loads), evaluates, reports and records the maze scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
@@ -87,7 +59,12 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
         };
         jobs = untrained::settle(scenario, jobs, path_of, options, || {
-            epoch_seconds(scenario, cfg, &sets.train_worlds)
+            let kind = MazeTraining {
+                scenario,
+                cfg,
+                worlds: &sets.train_worlds,
+            };
+            job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
         })?;
     }
     let narrowed = untrained::narrowed(scenario, &jobs);

@@ -18,7 +18,7 @@ use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::policy::conv::Cnn;
 use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Method, Mode, Scenario, VisionConfig};
+use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
 use crate::train::checkpoint;
 use crate::train::job::{self, Control};
 use std::time::Instant;
@@ -96,41 +96,6 @@ pub fn preflight(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -
     Ok(())
 }
 
-/// Seconds of one training epoch of a fresh learner (AMR-PG, one thread) on this machine.
-fn epoch_seconds(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -> Result<f64> {
-    let mut probe = scenario.clone();
-    probe.train.epochs = 1;
-    let kind = VisionTraining {
-        scenario: &probe,
-        cfg,
-        world,
-    };
-    let job = Job {
-        method: Method::Amr,
-        seed: scenario.seeds.start,
-    };
-    let options = RunOptions::default();
-    let ctl = Control {
-        retrain: true,
-        stop: &options.stop,
-        resume: &options.command,
-        shards: 1,
-        on_epoch: &|| (),
-        say: &|_| (),
-        live: None,
-    };
-    let started = Instant::now();
-    job::train(
-        &kind,
-        &kind.spec(&job),
-        job::Trainable::architecture(&kind),
-        None,
-        None,
-        &ctl,
-    )?;
-    Ok(started.elapsed().as_secs_f64())
-}
-
 /// Trains (or loads), evaluates, reports and records the vision scenario.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
@@ -156,7 +121,12 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
         };
         jobs = untrained::settle(scenario, jobs, path_of, options, || {
-            epoch_seconds(scenario, cfg, &train_world)
+            let kind = VisionTraining {
+                scenario,
+                cfg,
+                world: &train_world,
+            };
+            job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
         })?;
     }
     let narrowed = untrained::narrowed(scenario, &jobs);
