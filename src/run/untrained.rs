@@ -1,7 +1,8 @@
-//! An evaluation-only scenario whose policies are not all trained yet: the run refuses
-//! (`--no-train`), evaluates the ones that are (`--partial`), or says what it is about
-//! to train and for about how long, for every kind alike, so that nobody waits hours
-//! for what they took for a seconds-long evaluation.
+//! A run whose policies are not all trained yet: an evaluation-only scenario refuses
+//! (`--no-train`) or says what it is about to train and for about how long, and any
+//! scenario that saves its policies can evaluate the trained ones alone (`--partial`),
+//! for every kind alike, so that nobody waits hours for what they took for a
+//! seconds-long evaluation.
 
 use super::{Job, RunOptions};
 use crate::error::{Error, Result};
