@@ -367,4 +367,26 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         diagonal > 50.0 && wall < 35.0,
         "diagonal {diagonal}, wall {wall}"
     );
+
+    // Another kind's scenario, or a maze network of another shape, is refused by name.
+    for (scenario, words) in [
+        (
+            "scenarios/grid.toml",
+            "is a maze report; this is a grid scenario",
+        ),
+        (
+            "scenarios/experiments/maze-time-varying-quick.toml",
+            "trained on another network",
+        ),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+            .args(["inspect", "checkpoints/b42b41dba07a565f/amr-seed0.ckpt"])
+            .args(["--inputs", scenario])
+            .current_dir(root)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{scenario}: {stderr}");
+        assert!(stderr.contains(words), "{scenario}: {stderr}");
+    }
 }

@@ -9,6 +9,32 @@ use crate::error::{Error, Result};
 use crate::scenario::{EnvConfig, EvalActions, Scenario};
 use std::fmt::Write;
 
+/// The maze section and network of `scenario`, refusing another kind of scenario or a
+/// policy `params` of another network; `report` names the report in the message.
+fn network(
+    scenario: &Scenario,
+    params: &[f32],
+    report: &str,
+) -> Result<(crate::scenario::MazeConfig, crate::policy::Architecture)> {
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        return Err(Error::Usage(format!(
+            "{}: {report} is a maze report; this is a {} scenario",
+            scenario.source.display(),
+            scenario.env.section()
+        )));
+    };
+    let arch = super::architecture(scenario, cfg);
+    if params.len() != arch.num_params {
+        return Err(Error::Usage(format!(
+            "the checkpoint holds {} parameters and {}'s network {}: it was trained on another network",
+            params.len(),
+            scenario.source.display(),
+            arch.num_params
+        )));
+    }
+    Ok((cfg.clone(), arch))
+}
+
 /// The report for the policy `params` (of seed `seed`) on `scenario`'s `testing`
 /// suite, one line per episode and a summary line; `greedy` evaluates the mean command
 /// once per maze whatever the scenario says.
@@ -18,28 +44,13 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
         s.evaluate.actions = EvalActions::Greedy;
         s.evaluate.samples = 1;
     }
-    let EnvConfig::Maze(cfg) = s.env.clone() else {
-        return Err(Error::Usage(format!(
-            "{}: the turn commands are a maze report; this is a {} scenario",
-            s.source.display(),
-            s.env.section()
-        )));
-    };
+    let (cfg, arch) = network(&s, params, "the turn commands")?;
     let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {
         return Err(Error::Usage(format!(
             "{} has no `testing` suite",
             s.source.display()
         )));
     };
-    let arch = super::architecture(&s, &cfg);
-    if params.len() != arch.num_params {
-        return Err(Error::Usage(format!(
-            "the checkpoint holds {} parameters and {}'s network {}: it was trained on another network",
-            params.len(),
-            s.source.display(),
-            arch.num_params
-        )));
-    }
     let sets = MazeSets::new(&cfg);
     let run = evaluate(
         &s,
@@ -85,22 +96,7 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
 /// from the leftmost: the sum over its red, green and blue columns, its depth column;
 /// then the previous command's. One line per ray and a line with the totals.
 pub fn input_report(scenario: &Scenario, params: &[f32]) -> Result<String> {
-    let EnvConfig::Maze(cfg) = &scenario.env else {
-        return Err(Error::Usage(format!(
-            "{}: the input saliency per ray is a maze report; this is a {} scenario",
-            scenario.source.display(),
-            scenario.env.section()
-        )));
-    };
-    let arch = super::architecture(scenario, cfg);
-    if params.len() != arch.num_params {
-        return Err(Error::Usage(format!(
-            "the checkpoint holds {} parameters and {}'s network {}: it was trained on another network",
-            params.len(),
-            scenario.source.display(),
-            arch.num_params
-        )));
-    }
+    let (cfg, arch) = network(scenario, params, "the input saliency per ray")?;
     let first = &arch.layers[0];
     let w = &params[first.weight_offset..first.weight_offset + first.weight_len()];
     let sal = crate::policy::saliency::column_saliency(w, first.inputs * first.steps, arch.obs_dim);
