@@ -10,6 +10,7 @@
 //! time loop.
 
 use super::activation::Activation;
+use super::patches::{col2im, column_sums, im2col};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
@@ -41,7 +42,7 @@ pub struct ConvLayer {
 }
 
 impl ConvLayer {
-    fn patch(&self) -> usize {
+    pub(super) fn patch(&self) -> usize {
         self.spec.kernel * self.spec.kernel * self.input[2]
     }
 
@@ -478,56 +479,5 @@ impl<R> CnnWork<R> {
     /// How many frames one call may take.
     pub fn frames(&self) -> usize {
         self.frames
-    }
-}
-
-fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
-    for row in m.chunks_exact(cols) {
-        out.iter_mut().zip(row).for_each(|(o, &v)| *o += v);
-    }
-}
-
-/// Each output pixel's `kernel x kernel x channels` patch as one row.
-fn im2col<R: Real>(c: &ConvLayer, input: &[R], n: usize, cols: &mut [R]) {
-    let [h, w, ch] = c.input;
-    let [oh, ow, _] = c.output;
-    let (k, s) = (c.spec.kernel, c.spec.stride);
-    let run = k * ch;
-    let mut rows = cols.chunks_exact_mut(c.patch());
-    for f in 0..n {
-        let img = &input[f * h * w * ch..(f + 1) * h * w * ch];
-        for oy in 0..oh {
-            for ox in 0..ow {
-                let row = rows.next().expect("sized by the caller");
-                for ky in 0..k {
-                    let at = ((oy * s + ky) * w + ox * s) * ch;
-                    row[ky * run..(ky + 1) * run].copy_from_slice(&img[at..at + run]);
-                }
-            }
-        }
-    }
-}
-
-/// Adds each patch row back onto the pixels it came from (im2col's transpose).
-fn col2im<R: Real>(c: &ConvLayer, cols: &[R], n: usize, out: &mut [R]) {
-    let [h, w, ch] = c.input;
-    let [oh, ow, _] = c.output;
-    let (k, s) = (c.spec.kernel, c.spec.stride);
-    let run = k * ch;
-    let mut rows = cols.chunks_exact(c.patch());
-    for f in 0..n {
-        let img = &mut out[f * h * w * ch..(f + 1) * h * w * ch];
-        for oy in 0..oh {
-            for ox in 0..ow {
-                let row = rows.next().expect("sized by the caller");
-                for ky in 0..k {
-                    let at = ((oy * s + ky) * w + ox * s) * ch;
-                    img[at..at + run]
-                        .iter_mut()
-                        .zip(&row[ky * run..(ky + 1) * run])
-                        .for_each(|(o, &v)| *o += v);
-                }
-            }
-        }
     }
 }

@@ -14,6 +14,7 @@ pub mod forward;
 pub mod heads;
 pub mod layer;
 pub mod paper;
+mod patches;
 pub mod saliency;
 pub mod tape;
 
