@@ -45,17 +45,24 @@ pub fn trainer(scenario: &Scenario) -> String {
     )
 }
 
-/// The jobs an evaluation-only run evaluates: all of them (training the missing ones,
-/// announced), or under `--partial` (any scenario that saves its policies) the trained
-/// ones alone, naming the others.
+/// The jobs a run goes on with: a training run's all of them; an evaluation-only
+/// run's all of them too (the missing ones announced, then trained), or under
+/// `--partial` (any scenario that saves its policies) the trained ones alone, naming
+/// the others. `key_of` is the kind's training key of a method, which names the
+/// checkpoints looked for.
 pub fn settle(
     scenario: &Scenario,
     jobs: Vec<Job>,
-    path_of: impl Fn(&Job) -> PathBuf,
+    key_of: impl Fn(crate::scenario::Method) -> String,
     options: &RunOptions,
     epoch_seconds: impl FnOnce() -> Result<f64>,
 ) -> Result<Vec<Job>> {
-    let missing = untrained(&jobs, path_of);
+    if scenario.mode != crate::scenario::Mode::Evaluate && !options.partial {
+        return Ok(jobs);
+    }
+    let missing = untrained(&jobs, |j| {
+        crate::train::checkpoint::path(&scenario.checkpoints, &key_of(j.method), j.method, j.seed)
+    });
     if missing.is_empty() {
         return Ok(jobs);
     }

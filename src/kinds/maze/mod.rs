@@ -19,9 +19,8 @@ use crate::analysis::{effective_dimension, kept_dimensions, saliency};
 use crate::env::maze::MazeSets;
 use crate::error::Result;
 use crate::policy::Architecture;
-use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
+use crate::run::{jobs, progress, run_jobs, untrained, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Mode, PruneKeep, Scenario};
-use crate::train::checkpoint;
 use crate::train::job::{self, Control};
 use std::time::Instant;
 
@@ -52,21 +51,15 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     };
     let sets = MazeSets::new(cfg);
     let arch = architecture(scenario, cfg);
-    let mut jobs = jobs(scenario);
-    if scenario.mode == Mode::Evaluate || options.partial {
-        let path_of = |j: &Job| {
-            let key = training_key(scenario, cfg, j.method);
-            checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
+    let key_of = |m| training_key(scenario, cfg, m);
+    let jobs = untrained::settle(scenario, jobs(scenario), key_of, options, || {
+        let kind = MazeTraining {
+            scenario,
+            cfg,
+            worlds: &sets.train_worlds,
         };
-        jobs = untrained::settle(scenario, jobs, path_of, options, || {
-            let kind = MazeTraining {
-                scenario,
-                cfg,
-                worlds: &sets.train_worlds,
-            };
-            job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
-        })?;
-    }
+        job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
+    })?;
     let narrowed = untrained::narrowed(scenario, &jobs);
     let scenario = narrowed.as_ref().unwrap_or(scenario);
     let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());

@@ -17,9 +17,8 @@ use crate::analysis::{effective_dimension, saliency};
 use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::policy::conv::Cnn;
-use crate::run::{jobs, progress, run_jobs, untrained, Job, RunOptions, RunSummary};
+use crate::run::{jobs, progress, run_jobs, untrained, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
-use crate::train::checkpoint;
 use crate::train::job::{self, Control};
 use std::time::Instant;
 
@@ -114,21 +113,15 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         })
         .collect::<Result<_>>()?;
     let arch = architecture(scenario, cfg);
-    let mut jobs = jobs(scenario);
-    if scenario.mode == Mode::Evaluate || options.partial {
-        let path_of = |j: &Job| {
-            let key = training_key(scenario, cfg, j.method);
-            checkpoint::path(&scenario.checkpoints, &key, j.method, j.seed)
+    let key_of = |m| training_key(scenario, cfg, m);
+    let jobs = untrained::settle(scenario, jobs(scenario), key_of, options, || {
+        let kind = VisionTraining {
+            scenario,
+            cfg,
+            world: &train_world,
         };
-        jobs = untrained::settle(scenario, jobs, path_of, options, || {
-            let kind = VisionTraining {
-                scenario,
-                cfg,
-                world: &train_world,
-            };
-            job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
-        })?;
-    }
+        job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
+    })?;
     let narrowed = untrained::narrowed(scenario, &jobs);
     let scenario = narrowed.as_ref().unwrap_or(scenario);
     let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
