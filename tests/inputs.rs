@@ -101,7 +101,7 @@ fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
 }
 
 #[test]
-fn prune_keys_are_checked_and_exist_only_for_the_maze() {
+fn prune_keys_are_checked_and_exist_only_where_a_dead_dimension_outputs_zero() {
     let dir = TempDir::new("prune-keys");
     let maze = |extra: &str| on_maze_quick(&dir, &format!("name = \"t\"\n[prune]\n{extra}"));
     let ok = maze("").unwrap();
@@ -114,7 +114,10 @@ fn prune_keys_are_checked_and_exist_only_for_the_maze() {
     let msg = maze("keep = \"largest\"\n").unwrap_err();
     assert_mentions(&msg, &["bad.toml", "largest", "salient", "nonzero"]);
     let msg = parse_err(&format!("{GOOD}[prune]\n"));
-    assert_mentions(&msg, &["bad.toml", "prune", "[maze]"]);
+    assert_mentions(
+        &msg,
+        &["bad.toml", "prune", "[maze] and [vision]", "softmax"],
+    );
 }
 
 #[test]

@@ -33,6 +33,7 @@ const SHIPPED: &[&str] = &[
     "paper/maze-authors-amr-greedy.toml",
     "paper/maze-authors-seeds.toml",
     "paper/maze-pg-seeds.toml",
+    "paper/vision-amr-pruned.toml",
     "sweeps/grid-lambda.toml",
     "sweeps/maze-authors-factorial.toml",
     "sweeps/maze-authors-sensor.toml",
@@ -209,6 +210,30 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
         }
         EnvConfig::Vision(v) => {
             out.push(("/training/map/walls".into(), "static"));
+            let p = &s.prune;
+            for m in p
+                .methods
+                .iter()
+                .filter(|m| p.enabled && s.train.methods.contains(m))
+            {
+                for suite in &v.suites {
+                    let at = format!("{}/episode_00/{}-pruned/seed_00", suite.name, m.key());
+                    out.push((format!("/world/{at}/path"), "static"));
+                    out.push((format!("/world/{at}/robot"), "step"));
+                    out.push((format!("/memory/{at}/activation"), "static"));
+                    for metric in [
+                        "pruned_return",
+                        "pruned_memory_dim",
+                        "pruned_params",
+                        "pruned_max_command_diff",
+                    ] {
+                        out.push((
+                            format!("/results/{}/{}/{metric}", m.key(), suite.name),
+                            "seed",
+                        ));
+                    }
+                }
+            }
             for &m in &methods {
                 let run = format!("{m}/seed_00");
                 out.push((format!("/training/{run}/samples"), "epoch"));

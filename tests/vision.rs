@@ -388,22 +388,15 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
 /// while every promised metric is recorded. The run is repeated on one thread and on
 /// two (the encoder runs outside the row shards, the cell inside them): the results
 /// are bit for bit the same.
-#[test]
-fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread_count() {
-    use amr::kinds::run_scenario;
-    use amr::record::{paths, reader::read_scalars};
-    use amr::run::RunOptions;
+/// vision.toml cut to seconds: one seed, 64 x 64, 60 steps, three testing starts.
+fn short_vision() -> amr::scenario::Scenario {
     use amr::scenario::{EnvConfig, Seeds, SuiteStarts, VisionSuite};
-    let dir = crate::common::TempDir::new("vision-short");
     let mut s = amr::scenario::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vision.toml"),
     )
     .unwrap();
     s.seeds = Seeds { start: 0, count: 1 };
-    s.train.epochs = 25;
     s.train.checkpoint_every = 0;
-    s.train.save_checkpoints = false;
-    s.record.saliency_every = 5;
     let EnvConfig::Vision(v) = &mut s.env else {
         panic!("vision.toml is a vision scenario")
     };
@@ -418,6 +411,101 @@ fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread
         ]),
         colors: Default::default(),
     }];
+    s
+}
+
+/// `[prune]` on a vision scenario: with the proximal penalty some rows of `W_m` are
+/// exactly zero after 20 epochs; the network without them (the CNN kept whole) drives
+/// as the full one from every start, is smaller, is fine-tuned, saved beside the
+/// trained policy, drawn on the map over the full one's path, and loaded again by a
+/// second run with the same results.
+#[test]
+fn a_pruned_vision_policy_drives_as_the_full_one_and_is_saved_recorded_and_reloaded() {
+    use amr::kinds::run_scenario;
+    use amr::record::reader::entities;
+    use amr::run::RunOptions;
+    use amr::scenario::Method;
+    use amr::train::group_lasso::Penalty;
+    let dir = crate::common::TempDir::new("vision-prune");
+    let mut s = short_vision();
+    s.checkpoints = dir.path().join("checkpoints");
+    s.record.path = dir.path().join("first.rrd");
+    s.train.methods = vec![Method::Amr];
+    s.train.epochs = 20;
+    s.train.lambda = 15.0;
+    s.train.penalty = Penalty::Proximal;
+    s.prune.enabled = true;
+    s.prune.fine_tune_epochs = 2;
+    let options = RunOptions {
+        quiet: true,
+        silent: true,
+        ..Default::default()
+    };
+    let first = run_scenario(&s, &options).unwrap().results;
+    let m = |k: &str| {
+        first[0]
+            .metrics
+            .iter()
+            .find(|(n, _)| n == &format!("testing/{k}"))
+            .unwrap()
+            .1
+    };
+    let d = m("pruned_memory_dim");
+    assert!(d < 100.0 && d > 1.0, "{d} of 100 dimensions kept");
+    assert_eq!(d, m("effective_dims"));
+    assert!(m("pruned_params") < 179_780.0, "{}", m("pruned_params"));
+    assert!(
+        m("pruned_max_command_diff") < 1e-4,
+        "{}",
+        m("pruned_max_command_diff")
+    );
+    assert!(
+        m("pruned_max_return_diff") < 1e-3,
+        "{}",
+        m("pruned_max_return_diff")
+    );
+    assert!((m("pruned_return") - m("return")).abs() < 1e-3);
+    assert_eq!(m("pruned_return_change"), m("pruned_return") - m("return"));
+    for k in ["tuned_return", "tuned_success", "tuned_contact_episodes"] {
+        assert!(m(k).is_finite(), "{k}");
+    }
+    let got = entities(&s.record.path).unwrap();
+    for e in [
+        "/world/testing/episode_00/amr-pruned/seed_00/path",
+        "/world/testing/episode_00/amr-pruned/seed_00/robot",
+        "/memory/testing/episode_00/amr-pruned/seed_00/activation",
+    ] {
+        assert!(got.contains_key(e), "missing {e}");
+    }
+    let pruned = s
+        .checkpoints
+        .read_dir()
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path()
+        .join("pruned");
+    let saved: Vec<_> = std::fs::read_dir(pruned).unwrap().collect();
+    assert_eq!(saved.len(), 1, "one reduced policy saved");
+    s.record.path = dir.path().join("second.rrd");
+    let again = run_scenario(&s, &options).unwrap().results;
+    assert_eq!(
+        first[0].metrics, again[0].metrics,
+        "the saved reduction reloads"
+    );
+}
+
+#[test]
+fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread_count() {
+    use amr::kinds::run_scenario;
+    use amr::record::{paths, reader::read_scalars};
+    use amr::run::RunOptions;
+    let dir = crate::common::TempDir::new("vision-short");
+    let mut s = short_vision();
+    s.train.epochs = 25;
+    s.train.save_checkpoints = false;
+    s.record.saliency_every = 5;
     let mut runs = Vec::new();
     for threads in [1, 2] {
         s.record.path = dir.path().join(format!("short-{threads}.rrd"));

@@ -258,6 +258,8 @@ pub struct VisionLayoutSpec<'a> {
     pub suites: &'a [&'a str],
     /// Training curves: `(metric, title)`.
     pub curves: &'a [(&'a str, &'a str)],
+    /// Methods whose pruned policy's path is drawn over the full one's on the map.
+    pub pruned: &'a [Method],
 }
 
 /// The vision blueprint: overview (curves, table, saliency), sampled training paths,
@@ -295,10 +297,17 @@ pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
                     .into(),
                     Spatial2DView::new(format!("{who}: path (scrub the step timeline)"))
                         .with_origin("/")
-                        .with_contents([
-                            format!("+ /{}/**", paths::apartment(suite)),
-                            format!("+ /{}/**", paths::vision_episode(suite, 0, m.key(), seed)),
-                        ])
+                        .with_contents(
+                            [
+                                format!("+ /{}/**", paths::apartment(suite)),
+                                format!("+ /{}/**", paths::vision_episode(suite, 0, m.key(), seed)),
+                            ]
+                            .into_iter()
+                            .chain(spec.pruned.contains(&m).then(|| {
+                                let key = paths::pruned(m);
+                                format!("+ /{}/**", paths::vision_episode(suite, 0, &key, seed))
+                            })),
+                        )
                         .into(),
                     TensorView::new(format!("{who}: memory activation (step x dim)"))
                         .with_origin(paths::vision_memory(suite, 0, m.key(), seed))

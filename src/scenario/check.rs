@@ -204,19 +204,13 @@ impl Checker<'_> {
                 keep: PruneKeep::Salient,
                 cost_tolerance: Defaults::PRUNE_COST_TOLERANCE,
             },
-            (Some(_), EnvConfig::Vision(_)) => {
-                return self.fail(
-                    "prune",
-                    "is not available for [vision] scenarios yet (it exists for [maze])",
-                )
-            }
             (Some(_), EnvConfig::Grid(_)) => {
                 return self.fail(
                     "prune",
-                    "exists only for [maze] scenarios: the grid's softmax memory gives a dead dimension a nonzero share, so removing it changes the policy",
+                    "exists only for [maze] and [vision] scenarios: the grid's softmax memory gives a dead dimension a nonzero share, so removing it changes the policy",
                 )
             }
-            (Some(p), EnvConfig::Maze(_)) => PruneConfig {
+            (Some(p), EnvConfig::Maze(_) | EnvConfig::Vision(_)) => PruneConfig {
                 enabled: p.enabled.unwrap_or(true),
                 methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
                 fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),

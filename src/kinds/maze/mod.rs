@@ -6,7 +6,6 @@ pub mod evaluate;
 mod key;
 pub mod outcome;
 pub mod record;
-pub mod reduce;
 pub mod report;
 pub mod training;
 
@@ -14,13 +13,12 @@ pub use key::training_key;
 pub use outcome::{JobOutcome, PrunedOutcome, TunedOutcome, CURVES};
 pub use training::{architecture, MazeTraining};
 
-use crate::analysis::prune::Footprint;
-use crate::analysis::{effective_dimension, kept_dimensions, saliency};
+use crate::analysis::{effective_dimension, saliency};
 use crate::env::maze::MazeSets;
 use crate::error::Result;
 use crate::policy::Architecture;
-use crate::run::{jobs, progress, run_jobs, untrained, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Mode, PruneKeep, Scenario};
+use crate::run::{jobs, progress, reduce, run_jobs, untrained, RunOptions, RunSummary};
+use crate::scenario::{EnvConfig, Mode, Scenario};
 use crate::train::job::{self, Control};
 use std::time::Instant;
 
@@ -102,48 +100,19 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                 .collect()
         };
         let suites = evaluate_all(&arch, &trained.checkpoint.params);
-        let p = &scenario.prune;
-        let pruned = if p.enabled && p.methods.contains(&job.method) {
-            let mut kept = match p.keep {
-                PruneKeep::Salient => kept_dimensions(&sal, scenario.analysis.saliency_cutoff),
-                PruneKeep::Nonzero => (0..sal.len()).filter(|&i| sal[i] > 0.0).collect(),
-            };
-            if kept.is_empty() {
-                // Every row of W_m is zero: keep one (it outputs 0, so nothing changes);
-                // the layers need a width.
-                kept.push(0);
-            }
-            let r = reduce::reduce(
+        let pruned = if reduce::wanted(scenario, job) {
+            Some(reduce::reduce_and_evaluate(
                 scenario,
-                cfg,
-                &sets.train_worlds,
-                job,
+                &kind,
+                kind.spec(job),
+                &arch,
                 &trained.checkpoint,
-                &kept,
+                &sal,
+                &suites,
                 shards,
                 options,
-            )?;
-            let small = &r.pruned;
-            let small_saliency = |params: &[f32]| {
-                saliency(
-                    &params[small.arch.memory_weights()],
-                    small.arch.memory_inputs(),
-                )
-            };
-            let tuned = r.tuned.map(|c| TunedOutcome {
-                saliency: small_saliency(&c.params),
-                suites: evaluate_all(&small.arch, &c.params),
-                checkpoint: c,
-            });
-            Some(PrunedOutcome::new(
-                kept,
-                small_saliency(&small.params),
-                (Footprint::of(&arch), Footprint::of(&small.arch)),
-                &suites,
-                evaluate_all(&small.arch, &small.params),
-                r.path,
-                tuned,
-            ))
+                evaluate_all,
+            )?)
         } else {
             None
         };

@@ -2,12 +2,10 @@
 //! data shared by the driver, the report and the recording.
 
 use crate::analysis::paths::PathClass;
-use crate::analysis::prune::Footprint;
 pub use crate::analysis::stats::{late_effective_dims, late_effective_dims_motion};
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
-use crate::run::{Job, SeedResult};
-use crate::train::checkpoint::Checkpoint;
+use crate::run::{reduce, Job, SeedResult};
 use crate::train::job::Trained;
 
 /// Training curves of a maze run: `(metric, title)`, in checkpoint order.
@@ -47,74 +45,23 @@ pub struct Episode {
 }
 
 /// The AMR-PG policy with its cut memory dimensions removed, evaluated again.
-#[derive(Clone, Debug)]
-pub struct PrunedOutcome {
-    /// The original indices of the kept dimensions (D' of them).
-    pub kept: Vec<usize>,
-    /// Saliency of the kept dimensions in the pruned network.
-    pub saliency: Vec<f64>,
-    /// Memory floats and parameters before and after.
-    pub footprint: (Footprint, Footprint),
-    /// Per suite, in scenario order: the pruned policy's evaluation, the largest
-    /// command difference from the unpruned policy over every step of every episode,
-    /// and the largest trajectory-cost difference.
-    pub suites: Vec<(SuiteRun, f64, f64)>,
-    /// Where the reduced network is saved (the fine-tuned one, if fine-tuned).
-    pub path: std::path::PathBuf,
-    /// The pruned network after fine-tuning without the penalty, if asked for.
-    pub tuned: Option<TunedOutcome>,
-}
+pub type PrunedOutcome = reduce::PrunedOutcome<SuiteRun>;
 
 /// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
-#[derive(Clone, Debug)]
-pub struct TunedOutcome {
-    /// Its parameters and fine-tuning curves.
-    pub checkpoint: Checkpoint,
-    /// Saliency of the kept dimensions after fine-tuning.
-    pub saliency: Vec<f64>,
-    /// One evaluation per suite, in scenario order.
-    pub suites: Vec<SuiteRun>,
-}
+pub type TunedOutcome = reduce::TunedOutcome<SuiteRun>;
 
-impl PrunedOutcome {
-    /// Memory dimensions kept (D').
-    pub fn memory_dim(&self) -> usize {
-        self.kept.len()
-    }
-
-    /// Compares the pruned policy's suites with the unpruned ones (same order).
-    pub fn new(
-        kept: Vec<usize>,
-        saliency: Vec<f64>,
-        footprint: (Footprint, Footprint),
-        full: &[SuiteRun],
-        pruned: Vec<SuiteRun>,
-        path: std::path::PathBuf,
-        tuned: Option<TunedOutcome>,
-    ) -> Self {
-        let suites = full
-            .iter()
-            .zip(pruned)
-            .map(|(f, p)| {
-                let mut command: f64 = 0.0;
-                let mut cost: f64 = 0.0;
-                for (a, b) in f.episodes.iter().zip(&p.episodes) {
-                    cost = cost.max((a.cost - b.cost).abs());
-                    for (x, y) in a.commands.iter().zip(&b.commands) {
-                        command = command.max((x - y).abs());
-                    }
-                }
-                (p, command, cost)
-            })
-            .collect();
-        PrunedOutcome {
-            kept,
-            saliency,
-            footprint,
-            suites,
-            path,
-            tuned,
+impl reduce::Compare for SuiteRun {
+    /// The largest steering difference and the largest trajectory-cost difference.
+    fn differences(&self, other: &Self) -> (f64, f64) {
+        let mut command: f64 = 0.0;
+        let mut cost: f64 = 0.0;
+        for (a, b) in self.episodes.iter().zip(&other.episodes) {
+            cost = cost.max((a.cost - b.cost).abs());
+            for (x, y) in a.commands.iter().zip(&b.commands) {
+                command = command.max((x - y).abs());
+            }
         }
+        (command, cost)
     }
 }
 

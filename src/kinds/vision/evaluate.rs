@@ -85,6 +85,7 @@ pub fn evaluate(
                 final_geodesic: log.geodesic,
                 initial_geodesic: log.initial_geodesic,
                 path_length: log.path,
+                commands: (0..out.steps).map(|t| out.actions[t * n + i]).collect(),
             }
         })
         .collect();

@@ -17,7 +17,8 @@ use crate::analysis::{effective_dimension, saliency};
 use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::policy::conv::Cnn;
-use crate::run::{jobs, progress, run_jobs, untrained, RunOptions, RunSummary};
+use crate::policy::Architecture;
+use crate::run::{jobs, progress, reduce, run_jobs, untrained, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
 use crate::train::job::{self, Control};
 use std::time::Instant;
@@ -153,29 +154,48 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
             job::obtain_or_train(&kind, &kind.spec(j), scenario.saved_checkpoints(), &ctl)?;
         let params = &trained.checkpoint.params;
         let sal = saliency(&params[arch.memory_weights()], arch.memory_inputs());
-        let suites = cfg
-            .suites
-            .iter()
-            .zip(&suite_worlds)
-            .map(|(s, w)| {
-                evaluate::evaluate(
-                    scenario,
-                    cfg,
-                    s,
-                    w.as_ref().unwrap_or(&train_world),
-                    &arch,
-                    params,
-                    scenario.record.episodes,
-                    j.seed,
-                )
-            })
-            .collect();
+        let evaluate_all = |arch: &Architecture, params: &[f32]| -> Vec<_> {
+            cfg.suites
+                .iter()
+                .zip(&suite_worlds)
+                .map(|(s, w)| {
+                    evaluate::evaluate(
+                        scenario,
+                        cfg,
+                        s,
+                        w.as_ref().unwrap_or(&train_world),
+                        arch,
+                        params,
+                        scenario.record.episodes,
+                        j.seed,
+                    )
+                })
+                .collect()
+        };
+        let suites = evaluate_all(&arch, params);
+        let pruned = if reduce::wanted(scenario, j) {
+            Some(reduce::reduce_and_evaluate(
+                scenario,
+                &kind,
+                kind.spec(j),
+                &arch,
+                &trained.checkpoint,
+                &sal,
+                &suites,
+                shards,
+                options,
+                evaluate_all,
+            )?)
+        } else {
+            None
+        };
         Ok(JobOutcome {
             job: *j,
             effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
             saliency: sal,
             trained,
             suites,
+            pruned,
         })
     })?;
     bar.finish_and_clear();
@@ -183,7 +203,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let names: Vec<String> = cfg.suites.iter().map(|s| s.name.clone()).collect();
     let results = outcomes.iter().map(JobOutcome::seed_result).collect();
     let verdicts = report::verdicts(scenario, &outcomes, &names);
-    let table = report::table(scenario, &outcomes, &names);
+    let mut table = report::table(scenario, &outcomes, &names);
+    table += &report::pruned_table(scenario, &outcomes);
     let summary_md = report::markdown(scenario, &table, &verdicts, started.elapsed());
     let train_seconds = outcomes
         .iter()

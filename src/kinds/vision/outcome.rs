@@ -3,7 +3,7 @@
 
 use crate::analysis::stats::{late_effective_dims, late_effective_dims_motion};
 use crate::env::vision::Pose;
-use crate::run::{Job, SeedResult};
+use crate::run::{reduce, Job, SeedResult};
 use crate::train::job::Trained;
 
 /// Training curves of a vision run: `(metric, title)`, in checkpoint order.
@@ -35,6 +35,8 @@ pub struct Episode {
     pub initial_geodesic: f64,
     /// Metres driven.
     pub path_length: f64,
+    /// The command `(v, omega)` of every step, in [-1, 1]^2 before scaling.
+    pub commands: Vec<[f64; 2]>,
 }
 
 impl Episode {
@@ -83,6 +85,24 @@ impl SuiteRun {
     }
 }
 
+impl reduce::Compare for SuiteRun {
+    /// The largest difference of either command and the largest return difference.
+    fn differences(&self, other: &Self) -> (f64, f64) {
+        let mut command: f64 = 0.0;
+        let mut ret: f64 = 0.0;
+        for (a, b) in self.episodes.iter().zip(&other.episodes) {
+            ret = ret.max((a.ret - b.ret).abs());
+            for (x, y) in a.commands.iter().zip(&b.commands) {
+                command = command.max((x[0] - y[0]).abs()).max((x[1] - y[1]).abs());
+            }
+        }
+        (command, ret)
+    }
+}
+
+/// The AMR-PG policy with its cut memory dimensions removed, evaluated again.
+pub type PrunedOutcome = reduce::PrunedOutcome<SuiteRun>;
+
 /// One job's whole outcome.
 #[derive(Clone, Debug)]
 pub struct JobOutcome {
@@ -96,6 +116,8 @@ pub struct JobOutcome {
     pub effective_dims: usize,
     /// One evaluation per suite, in scenario order.
     pub suites: Vec<SuiteRun>,
+    /// The hard-reduced policy (AMR-PG with `[prune] enabled`).
+    pub pruned: Option<PrunedOutcome>,
 }
 
 impl AsRef<Job> for JobOutcome {
@@ -130,6 +152,36 @@ impl JobOutcome {
             put("effective_dims_late_max", max);
             put("effective_dims_late_rises", rises);
             put("effective_dims_late_steady", steady);
+        }
+        if let Some(p) = &o.pruned {
+            for ((run, command, ret), full) in p.suites.iter().zip(&o.suites) {
+                let n = run.episodes.len() as f64;
+                let mut put = |m: &str, v: f64| metrics.push((format!("{}/{m}", run.suite), v));
+                put("pruned_memory_dim", p.memory_dim() as f64);
+                put("pruned_params", p.footprint.1.params as f64);
+                put("pruned_return", run.mean(|e| e.ret));
+                put("pruned_success", run.mean(|e| e.success as u8 as f64));
+                put(
+                    "pruned_contact_episodes",
+                    run.mean(|e| (e.contact_steps > 0) as u8 as f64) * n,
+                );
+                put("pruned_max_command_diff", *command);
+                put("pruned_max_return_diff", *ret);
+                put(
+                    "pruned_return_change",
+                    run.mean(|e| e.ret) - full.mean(|e| e.ret),
+                );
+            }
+            for run in p.tuned.iter().flat_map(|t| &t.suites) {
+                let n = run.episodes.len() as f64;
+                let mut put = |m: &str, v: f64| metrics.push((format!("{}/{m}", run.suite), v));
+                put("tuned_return", run.mean(|e| e.ret));
+                put("tuned_success", run.mean(|e| e.success as u8 as f64));
+                put(
+                    "tuned_contact_episodes",
+                    run.mean(|e| (e.contact_steps > 0) as u8 as f64) * n,
+                );
+            }
         }
         SeedResult {
             method: o.job.method,

@@ -7,7 +7,7 @@ use super::outcome::{JobOutcome, CURVES};
 use crate::env::vision::{Pose, VisionWorld};
 use crate::error::Result;
 use crate::record::blueprint::{vision_layout, VisionLayoutSpec};
-use crate::record::style::{display, method_color};
+use crate::record::style::{display, method_color, PRUNED_COLOR};
 use crate::record::{paths, Recorder};
 use crate::run::summary::{record_results, record_training};
 use crate::run::SeedResult;
@@ -26,6 +26,12 @@ pub fn record(
 ) -> Result<std::path::PathBuf> {
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
     let suites: Vec<&str> = cfg.suites.iter().map(|s| s.name.as_str()).collect();
+    // The first seed's reduced policies drive over the full ones' paths on the maps.
+    let pruned: Vec<_> = outcomes
+        .iter()
+        .filter(|o| o.job.seed == seeds[0] && o.pruned.is_some())
+        .map(|o| o.job.method)
+        .collect();
     let rec = Recorder::create(
         &scenario.record.path,
         &scenario.name,
@@ -35,6 +41,7 @@ pub fn record(
             seed: seeds[0],
             suites: &suites,
             curves: &CURVES,
+            pruned: &pruned,
         }),
         live,
     )?;
@@ -108,21 +115,58 @@ pub fn record(
                         Some(last_epoch),
                     )?;
                 }
-                let steps = det.memory.len() / d.max(1);
-                rec.static_heatmap(
-                    &paths::vision_memory(&s.suite, i, m.key(), seed),
-                    steps,
-                    d,
-                    &det.memory,
-                    ["step", "memory dim"],
-                    [-1.0, 1.0],
+                record_memory(&rec, &s.suite, i, m.key(), seed, d, &det.memory)?;
+            }
+        }
+        // The pruned policy: its path on the map (over the full one's, which it follows
+        // when the cut dimensions were dead) and its smaller memory; its camera frames
+        // would repeat the full policy's.
+        let Some(p) = &o.pruned else { continue };
+        let key = paths::pruned(m);
+        for (s, _, _) in &p.suites {
+            for (i, det) in s.details.iter().enumerate() {
+                let root = paths::vision_episode(&s.suite, i, &key, seed);
+                let pts: Vec<[f32; 2]> = det.poses.iter().map(Pose::xy).collect();
+                rec.static_lines(
+                    &format!("{root}/path"),
+                    std::slice::from_ref(&pts),
+                    PRUNED_COLOR,
+                    0.02,
                 )?;
+                rec.point_per_step(
+                    &format!("{root}/robot"),
+                    &pts,
+                    PRUNED_COLOR,
+                    0.5 * cfg.robot_radius as f32,
+                    Some(last_epoch),
+                )?;
+                record_memory(&rec, &s.suite, i, &key, seed, p.memory_dim(), &det.memory)?;
             }
         }
     }
     record_results(&rec, &scenario.train.methods, results, &[])?;
     rec.markdown(paths::SUMMARY, summary_md)?;
     rec.finish()
+}
+
+/// An episode's memory activations as a heat map (step x dimension).
+fn record_memory(
+    rec: &Recorder,
+    suite: &str,
+    episode: usize,
+    policy: &str,
+    seed: u64,
+    dims: usize,
+    memory: &[f32],
+) -> Result<()> {
+    rec.static_heatmap(
+        &paths::vision_memory(suite, episode, policy, seed),
+        memory.len() / dims.max(1),
+        dims,
+        memory,
+        ["step", "memory dim"],
+        [-1.0, 1.0],
+    )
 }
 
 /// The camera image, greyed, under a hot overlay of the input saliency: red-yellow

@@ -176,3 +176,71 @@ pub fn markdown(
     );
     md
 }
+
+/// The hard reductions, when `[prune]` is on: per pruned job the memory and parameter
+/// footprint before and after, and per suite the return, success and contacts of both
+/// networks (the return within `[prune] cost_tolerance` of the full one's or not: the
+/// return is the negative cost), with the largest command and return differences.
+/// Empty when nothing was pruned.
+pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
+    let tolerance = scenario.prune.cost_tolerance;
+    let within = format!("within {}%", 100.0 * tolerance);
+    let mut t = String::new();
+    for o in outcomes {
+        let Some(p) = &o.pruned else { continue };
+        let tuned = p.tuned.as_ref();
+        if t.is_empty() {
+            let _ = writeln!(
+                t,
+                "\nHard reduction: the cut memory dimensions removed, every suite evaluated again{}\n{:<7} {:>4}  {:<16} {:>10} {:>12} {:>14} {:>9} {:>9} {:>10} {:>10}{}",
+                if tuned.is_some() { ", then after fine-tuning the smaller network" } else { "" },
+                "method", "seed", "suite", "memory", "return full", "return pruned", within, "contacts", "max |du|", "max |dR|",
+                if tuned.is_some() { format!(" {:>13} {:>9}", "return tuned", "contacts") } else { String::new() }
+            );
+        }
+        let (a, b) = p.footprint;
+        let _ = writeln!(
+            t,
+            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}{}; saved as {}",
+            o.job.method.label(),
+            o.job.seed,
+            a.memory_floats,
+            b.memory_floats,
+            a.params,
+            b.params,
+            tuned.map_or(String::new(), |c| format!(
+                ", fine-tuned {} epochs in {:.1} s",
+                c.checkpoint.curves.first().map_or(0, |(_, v)| v.len()),
+                c.checkpoint.train_seconds
+            )),
+            p.path.display()
+        );
+        let contacts = |r: &super::outcome::SuiteRun| {
+            let touched = r.episodes.iter().filter(|e| e.contact_steps > 0).count();
+            format!("{touched} of {}", r.episodes.len())
+        };
+        for (i, ((run, command, ret), full)) in p.suites.iter().zip(&o.suites).enumerate() {
+            let (before, after) = (full.mean(|e| e.ret), run.mean(|e| e.ret));
+            let same = (after - before).abs() <= tolerance * before.abs();
+            let tuned = tuned.map_or(String::new(), |c| {
+                let s = &c.suites[i];
+                format!(" {:>13.1} {:>9}", s.mean(|e| e.ret), contacts(s))
+            });
+            let _ = writeln!(
+                t,
+                "{:<7} {:>4}  {:<16} {:>10} {:>12.1} {:>14.1} {:>9} {:>9} {:>10.2e} {:>10.2e}{tuned}",
+                o.job.method.label(),
+                o.job.seed,
+                run.suite,
+                format!("{} -> {}", a.memory_floats, b.memory_floats),
+                before,
+                after,
+                if same { "yes" } else { "no" },
+                contacts(run),
+                command,
+                ret
+            );
+        }
+    }
+    t
+}

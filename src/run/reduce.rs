@@ -1,0 +1,279 @@
+//! Hard memory reduction of a trained policy, for any kind: the cut dimensions
+//! removed, the smaller network optionally fine-tuned without the penalty, saved as a
+//! checkpoint of its own beside the trained one (so a second run loads it), and the
+//! smaller network's evaluation compared with the full one's suite by suite.
+
+use crate::analysis::kept_dimensions;
+use crate::analysis::prune::{prune, Footprint, Pruned};
+use crate::error::{Error, Result};
+use crate::policy::Architecture;
+use crate::run::{Job, RunOptions};
+use crate::scenario::{Method, PruneKeep, Scenario};
+use crate::train::checkpoint::{self, stable_hash, Checkpoint};
+use crate::train::job::{self, learner_config, Control, JobSpec, Trainable};
+use std::path::{Path, PathBuf};
+
+/// Mixed into the job's seed for the fine-tuning stream, so that its rollouts are
+/// not a replay of the first training epochs' draws.
+const FINE_TUNE_STREAM: u64 = 0x7072_756e_6564_0001;
+
+/// Whether `[prune]` asks for `job`'s policy to be reduced.
+pub fn wanted(scenario: &Scenario, job: &Job) -> bool {
+    scenario.prune.enabled && scenario.prune.methods.contains(&job.method)
+}
+
+/// The memory dimensions a reduction keeps, by `[prune] keep`, from the final
+/// saliency of the trained policy; never none (every row of `W_m` zero: dimension 0
+/// stays, it outputs 0 and the layers need a width).
+pub fn kept(scenario: &Scenario, saliency: &[f64]) -> Vec<usize> {
+    let mut kept = match scenario.prune.keep {
+        PruneKeep::Salient => kept_dimensions(saliency, scenario.analysis.saliency_cutoff),
+        PruneKeep::Nonzero => (0..saliency.len()).filter(|&i| saliency[i] > 0.0).collect(),
+    };
+    if kept.is_empty() {
+        kept.push(0);
+    }
+    kept
+}
+
+/// A trained policy with its cut memory dimensions removed.
+pub struct Reduced {
+    /// The pruned network, parameters exactly as the trained policy had them.
+    pub pruned: Pruned,
+    /// The pruned network after `[prune] fine_tune_epochs` epochs of PG (no penalty),
+    /// with its fine-tuning curves; `None` without fine-tuning.
+    pub tuned: Option<Checkpoint>,
+    /// Where the reduced network was saved (the tuned one if there is one).
+    pub path: PathBuf,
+}
+
+/// The key of a reduction: the trained policy's key, the kept dimensions and the
+/// fine-tuning budget (its hyper-parameters are the training ones).
+fn reduction_key(training_key: &str, kept: &[usize], fine_tune_epochs: usize) -> String {
+    format!("{training_key}\nreduced to dimensions {kept:?}\nfine_tune_epochs {fine_tune_epochs}")
+}
+
+/// `{checkpoints}/{hash of the training key}/pruned/{method}-seed{seed}-{hash}.ckpt`,
+/// the last hash naming the reduction (kept dimensions, fine-tuning).
+pub fn path(dir: &Path, trained: &Checkpoint, reduction: &str) -> PathBuf {
+    let trained_path = checkpoint::path(dir, &trained.key, trained.method, trained.seed);
+    let folder = trained_path.parent().unwrap_or(dir).join("pruned");
+    folder.join(format!(
+        "{}-seed{}-{:016x}.ckpt",
+        trained.method.key(),
+        trained.seed,
+        stable_hash(reduction)
+    ))
+}
+
+/// Removes every dimension not in `kept` from the trained policy of `spec`'s job (the
+/// kind's network `arch`), fine-tunes the smaller network if the scenario asks for
+/// it, and saves it (or loads it, when a previous run saved the same reduction).
+#[allow(clippy::too_many_arguments)]
+pub fn reduce<K: Trainable>(
+    scenario: &Scenario,
+    kind: &K,
+    spec: JobSpec,
+    arch: &Architecture,
+    trained: &Checkpoint,
+    kept: &[usize],
+    shards: usize,
+    options: &RunOptions,
+) -> Result<Reduced> {
+    let pruned = prune(arch, &trained.params, kept);
+    let epochs = scenario.prune.fine_tune_epochs;
+    let key = reduction_key(&trained.key, kept, epochs);
+    let path = path(&scenario.checkpoints, trained, &key);
+    if path.exists() && !options.retrain {
+        let c = Checkpoint::load(&path)?;
+        if c.key != key || c.params.len() != pruned.arch.num_params {
+            return Err(Error::BadCheckpoint {
+                path,
+                message: "it holds another reduction (hash collision?); delete it, or run again with --retrain".into(),
+            });
+        }
+        let tuned = (epochs > 0).then_some(c);
+        return Ok(Reduced {
+            pruned,
+            tuned,
+            path,
+        });
+    }
+    let saved = if epochs > 0 {
+        fine_tune(scenario, kind, spec, &pruned, &key, shards, options)?
+    } else {
+        Checkpoint {
+            key: key.clone(),
+            params: pruned.params.clone(),
+            curves: Vec::new(),
+            saliency_epochs: Vec::new(),
+            saliency: Vec::new(),
+            samples: Vec::new(),
+            train_seconds: 0.0,
+            ..trained.clone()
+        }
+    };
+    saved.save(&path)?;
+    Ok(Reduced {
+        pruned,
+        tuned: (epochs > 0).then_some(saved),
+        path,
+    })
+}
+
+/// Trains the pruned network with plain PG (lambda 0) for `[prune] fine_tune_epochs`
+/// epochs at the training settings (rollouts, step size, gradient), from fresh Adam
+/// moments. Not resumable mid-way: a stop loses the fine-tuning, not the training.
+fn fine_tune<K: Trainable>(
+    scenario: &Scenario,
+    kind: &K,
+    spec: JobSpec,
+    pruned: &Pruned,
+    key: &str,
+    shards: usize,
+    options: &RunOptions,
+) -> Result<Checkpoint> {
+    let epochs = scenario.prune.fine_tune_epochs;
+    let label = format!("{} (pruned, fine-tuning)", spec.label);
+    let spec = JobSpec {
+        key: key.to_owned(),
+        label: label.clone(),
+        stream: spec.seed ^ FINE_TUNE_STREAM,
+        epochs,
+        learner: learner_config(&scenario.train, Method::Pg),
+        ..spec
+    };
+    let ctl = Control {
+        retrain: true,
+        stop: &options.stop,
+        resume: &options.command,
+        shards,
+        on_epoch: &|| (),
+        say: &|_| (),
+        live: None,
+    };
+    let arch = pruned.arch.clone();
+    job::train(kind, &spec, arch, Some(pruned.params.clone()), None, &ctl).map_err(|e| match e {
+        Error::Interrupted { signal, resume, .. } => Error::Interrupted {
+            signal,
+            saved: vec![format!(
+                "{label}: stopped before epoch {epochs}, the fine-tuning is not saved (the trained policy is)"
+            )],
+            resume,
+        },
+        e => e,
+    })
+}
+
+/// A reduced policy's evaluation beside the full one's: what every kind reports.
+#[derive(Clone, Debug)]
+pub struct PrunedOutcome<S> {
+    /// The original indices of the kept dimensions (D' of them).
+    pub kept: Vec<usize>,
+    /// Saliency of the kept dimensions in the pruned network.
+    pub saliency: Vec<f64>,
+    /// Memory floats and parameters before and after.
+    pub footprint: (Footprint, Footprint),
+    /// Per suite, in scenario order: the pruned policy's evaluation, the largest
+    /// command difference from the full policy over every step of every episode,
+    /// and the largest difference of an episode's score (cost or return).
+    pub suites: Vec<(S, f64, f64)>,
+    /// Where the reduced network is saved (the fine-tuned one, if fine-tuned).
+    pub path: PathBuf,
+    /// The pruned network after fine-tuning without the penalty, if asked for.
+    pub tuned: Option<TunedOutcome<S>>,
+}
+
+/// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
+#[derive(Clone, Debug)]
+pub struct TunedOutcome<S> {
+    /// Its parameters and fine-tuning curves.
+    pub checkpoint: Checkpoint,
+    /// Saliency of the kept dimensions after fine-tuning.
+    pub saliency: Vec<f64>,
+    /// One evaluation per suite, in scenario order.
+    pub suites: Vec<S>,
+}
+
+/// How a kind compares two evaluations of the same suite.
+pub trait Compare {
+    /// The largest command difference over every step of every episode, and the
+    /// largest difference of an episode's score, between `self` and `other`.
+    fn differences(&self, other: &Self) -> (f64, f64);
+}
+
+impl<S: Compare> PrunedOutcome<S> {
+    /// Memory dimensions kept (D').
+    pub fn memory_dim(&self) -> usize {
+        self.kept.len()
+    }
+
+    /// Compares the pruned policy's suites with the unpruned ones (same order).
+    pub fn new(
+        kept: Vec<usize>,
+        saliency: Vec<f64>,
+        footprint: (Footprint, Footprint),
+        full: &[S],
+        pruned: Vec<S>,
+        path: PathBuf,
+        tuned: Option<TunedOutcome<S>>,
+    ) -> Self {
+        let suites = full
+            .iter()
+            .zip(pruned)
+            .map(|(f, p)| {
+                let (command, score) = f.differences(&p);
+                (p, command, score)
+            })
+            .collect();
+        PrunedOutcome {
+            kept,
+            saliency,
+            footprint,
+            suites,
+            path,
+            tuned,
+        }
+    }
+}
+
+/// Reduces `job`'s trained policy and evaluates the smaller network (and its
+/// fine-tuned version) on every suite with `evaluate_all`, beside the full policy's
+/// `full` evaluation.
+#[allow(clippy::too_many_arguments)]
+pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
+    scenario: &Scenario,
+    kind: &K,
+    spec: JobSpec,
+    arch: &Architecture,
+    trained: &Checkpoint,
+    saliency: &[f64],
+    full: &[S],
+    shards: usize,
+    options: &RunOptions,
+    evaluate_all: impl Fn(&Architecture, &[f32]) -> Vec<S>,
+) -> Result<PrunedOutcome<S>> {
+    let kept = kept(scenario, saliency);
+    let r = reduce(scenario, kind, spec, arch, trained, &kept, shards, options)?;
+    let small = &r.pruned;
+    let small_saliency = |params: &[f32]| {
+        crate::analysis::saliency(
+            &params[small.arch.memory_weights()],
+            small.arch.memory_inputs(),
+        )
+    };
+    let tuned = r.tuned.map(|c| TunedOutcome {
+        saliency: small_saliency(&c.params),
+        suites: evaluate_all(&small.arch, &c.params),
+        checkpoint: c,
+    });
+    Ok(PrunedOutcome::new(
+        kept,
+        small_saliency(&small.params),
+        (Footprint::of(arch), Footprint::of(&small.arch)),
+        full,
+        evaluate_all(&small.arch, &small.params),
+        r.path,
+        tuned,
+    ))
+}
