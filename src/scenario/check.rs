@@ -2,11 +2,10 @@
 //! every default filled from [`Defaults`] and every value checked, with a message that
 //! names the file, the key and what is allowed.
 
-use super::raw::{RawAnalysis, RawEvaluate, RawGrid, RawPolicy, RawRecord, RawScenario, RawTrain};
+use super::raw::{RawAnalysis, RawEvaluate, RawPolicy, RawRecord, RawScenario, RawTrain};
 use super::{
-    AnalysisConfig, Border, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, GridConfig,
-    Method, Mode, PathRuleKind, PolicyConfig, PruneConfig, PruneKeep, RecordConfig, Scenario,
-    Seeds, TrainConfig,
+    AnalysisConfig, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, Method, Mode,
+    PathRuleKind, PolicyConfig, PruneConfig, PruneKeep, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Gradient;
@@ -84,12 +83,6 @@ impl Defaults {
     const STRATEGY_WITHIN: f64 = 0.5;
     const SAMPLE_ROLLOUTS: usize = 8;
     const EPISODES: usize = 3;
-    const GRID_ROWS: i32 = 5;
-    const GRID_COLS: i32 = 5;
-    const GRID_START: [i32; 2] = [5, 1];
-    const GRID_GOAL: [i32; 2] = [1, 5];
-    const GRID_HORIZON: usize = 8;
-    const BORDER: Border = Border::Open;
     /// The memory search's default tolerance: one notion of "as good" for a smaller memory.
     const PRUNE_COST_TOLERANCE: f64 = 0.05;
 }
@@ -490,57 +483,5 @@ impl Checker<'_> {
             );
         }
         Ok(record)
-    }
-
-    fn grid(&self, g: RawGrid) -> Result<GridConfig> {
-        let rows = g.rows.unwrap_or(Defaults::GRID_ROWS);
-        let cols = g.cols.unwrap_or(Defaults::GRID_COLS);
-        if rows < 1 || cols < 1 {
-            return self.fail(
-                "grid.rows",
-                format!("rows and cols must be >= 1, got {rows} x {cols}"),
-            );
-        }
-        let inside = |c: [i32; 2]| (1..=rows).contains(&c[0]) && (1..=cols).contains(&c[1]);
-        let cell = |key: &str, c: [i32; 2]| -> Result<[i32; 2]> {
-            if inside(c) {
-                Ok(c)
-            } else {
-                self.fail(
-                    key,
-                    format!(
-                        "cell [{}, {}] is outside the grid: rows 1..={rows}, cols 1..={cols}",
-                        c[0], c[1]
-                    ),
-                )
-            }
-        };
-        let start = cell("grid.start", g.start.unwrap_or(Defaults::GRID_START))?;
-        let goal = cell("grid.goal", g.goal.unwrap_or(Defaults::GRID_GOAL))?;
-        if start == goal {
-            return self.fail("grid.goal", "must differ from grid.start");
-        }
-        for &o in &g.obstacles {
-            cell("grid.obstacles", o)?;
-            if o == start || o == goal {
-                return self.fail(
-                    "grid.obstacles",
-                    format!("[{}, {}] blocks the start or the goal", o[0], o[1]),
-                );
-            }
-        }
-        Ok(GridConfig {
-            rows,
-            cols,
-            start,
-            goal,
-            horizon: self.at_least(
-                "grid.horizon",
-                g.horizon.unwrap_or(Defaults::GRID_HORIZON),
-                1,
-            )?,
-            obstacles: g.obstacles,
-            border: g.border.unwrap_or(Defaults::BORDER),
-        })
     }
 }

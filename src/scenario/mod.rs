@@ -4,6 +4,7 @@
 pub mod catalogue;
 mod check;
 mod files;
+mod grid;
 mod maze;
 mod raw;
 mod vision;

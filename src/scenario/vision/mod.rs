@@ -2,6 +2,7 @@
 //! camera, the drive, the reward, the training starts and the evaluation suites.
 
 mod check;
+mod proposed;
 mod raw;
 pub mod world;
 
