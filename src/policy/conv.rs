@@ -10,7 +10,7 @@
 //! time loop.
 
 use super::activation::Activation;
-use super::patches::{col2im, column_sums, im2col};
+use super::patches::{col2im, column_sums, im2col, Geometry};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
@@ -42,6 +42,15 @@ pub struct ConvLayer {
 }
 
 impl ConvLayer {
+    fn geometry(&self) -> Geometry {
+        Geometry {
+            input: self.input,
+            output: self.output,
+            kernel: self.spec.kernel,
+            stride: self.spec.stride,
+        }
+    }
+
     pub(super) fn patch(&self) -> usize {
         self.spec.kernel * self.spec.kernel * self.input[2]
     }
@@ -295,7 +304,7 @@ impl Cnn {
             };
             let rows = n * c.pixels();
             let cols = &mut work.cols[..rows * c.patch()];
-            im2col(c, input, n, cols);
+            im2col(c.geometry(), input, n, cols);
             let out = &mut rest[0][..rows * c.spec.filters];
             let a = Mat::new(&*cols, rows, c.patch());
             match work.packed.get(i) {
@@ -433,7 +442,7 @@ impl Cnn {
             };
             let rows = n * c.pixels();
             let colbuf = &mut cols[..rows * c.patch()];
-            im2col(c, input, n, colbuf);
+            im2col(c.geometry(), input, n, colbuf);
             let dzm = Mat::new(&grad_b[..out_len], rows, c.spec.filters);
             let (gw, gb) = grad[c.weight_offset..c.bias_offset + c.spec.filters]
                 .split_at_mut(c.spec.filters * c.patch());
@@ -455,7 +464,7 @@ impl Cnn {
                 &mut grad_a[..in_len]
             };
             target.iter_mut().for_each(|v| *v = R::ZERO);
-            col2im(c, colbuf, n, target);
+            col2im(c.geometry(), colbuf, n, target);
             if i > 0 {
                 std::mem::swap(grad_a, grad_b);
             }

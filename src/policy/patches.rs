@@ -2,8 +2,24 @@
 //! (im2col), its transpose (col2im) scattering patch gradients back onto the image,
 //! and the column sums that give a bias gradient.
 
-use super::conv::ConvLayer;
 use crate::linalg::Real;
+
+/// Where the patches lie: image `[height, width, channels]`, output
+/// `[height, width, filters]`, square kernel and stride.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Geometry {
+    pub(super) input: [usize; 3],
+    pub(super) output: [usize; 3],
+    pub(super) kernel: usize,
+    pub(super) stride: usize,
+}
+
+impl Geometry {
+    /// Floats per patch row.
+    fn patch(&self) -> usize {
+        self.kernel * self.kernel * self.input[2]
+    }
+}
 
 /// Adds every row of the row-major `m` (`cols` wide) into `out`: a bias gradient.
 pub(super) fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
@@ -13,10 +29,10 @@ pub(super) fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
 }
 
 /// Each output pixel's `kernel x kernel x channels` patch as one row.
-pub(super) fn im2col<R: Real>(c: &ConvLayer, input: &[R], n: usize, cols: &mut [R]) {
+pub(super) fn im2col<R: Real>(c: Geometry, input: &[R], n: usize, cols: &mut [R]) {
     let [h, w, ch] = c.input;
     let [oh, ow, _] = c.output;
-    let (k, s) = (c.spec.kernel, c.spec.stride);
+    let (k, s) = (c.kernel, c.stride);
     let run = k * ch;
     let mut rows = cols.chunks_exact_mut(c.patch());
     for f in 0..n {
@@ -34,10 +50,10 @@ pub(super) fn im2col<R: Real>(c: &ConvLayer, input: &[R], n: usize, cols: &mut [
 }
 
 /// Adds each patch row back onto the pixels it came from (im2col's transpose).
-pub(super) fn col2im<R: Real>(c: &ConvLayer, cols: &[R], n: usize, out: &mut [R]) {
+pub(super) fn col2im<R: Real>(c: Geometry, cols: &[R], n: usize, out: &mut [R]) {
     let [h, w, ch] = c.input;
     let [oh, ow, _] = c.output;
-    let (k, s) = (c.spec.kernel, c.spec.stride);
+    let (k, s) = (c.kernel, c.stride);
     let run = k * ch;
     let mut rows = cols.chunks_exact(c.patch());
     for f in 0..n {
