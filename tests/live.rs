@@ -10,6 +10,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// What the live training recording's name ends with, as the messages show it.
+const TRAINING_STORE: &str = "(training, live)";
+
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -42,7 +45,7 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
         .spawn()
         .unwrap();
     // (curve messages while training was still on, any message of the final recording)
-    let (mut live_curves, mut final_results) = (0usize, false);
+    let (mut live_curves, mut final_results, mut training_store) = (0usize, false, false);
     let mut ended_at = None;
     loop {
         if let Some(text) = next(Duration::from_millis(100)) {
@@ -53,6 +56,7 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
                 live_curves += 1;
             }
             final_results |= text.contains("/results/");
+            training_store |= text.contains(TRAINING_STORE);
         }
         match ended_at {
             None => {
@@ -80,6 +84,7 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
         final_results,
         "the final recording did not reach the receiver"
     );
+    assert!(training_store, "no message named the training recording");
 
     // The same run without a viewer writes the same recording.
     let alone = d.join("alone.rrd");
@@ -218,12 +223,22 @@ fn a_collected_sweep_streams_its_recording_to_the_viewer_and_writes_the_same_fil
     let stderr = amr(&["--collect", "--out", "watched", "--connect", &url]);
     assert!(!stderr.contains("no live view"), "{stderr}");
     let started = Instant::now();
-    let mut by_cell = false;
-    while !by_cell && started.elapsed() < Duration::from_secs(20) {
-        if let Some(text) = next(Duration::from_millis(100)) {
-            by_cell |= text.contains("/sweep/by_cell/");
+    let (mut by_cell, mut training_store) = (false, false);
+    while started.elapsed() < Duration::from_secs(20) {
+        match next(Duration::from_millis(100)) {
+            Some(text) => {
+                by_cell |= text.contains("/sweep/by_cell/");
+                training_store |= text.contains(TRAINING_STORE);
+            }
+            // Quiet after the collected recording: everything sent has arrived.
+            None if by_cell => break,
+            None => {}
         }
     }
+    assert!(
+        !training_store,
+        "a collection trains nothing, yet opened a training recording"
+    );
     assert!(
         by_cell,
         "the collected recording did not reach the receiver"

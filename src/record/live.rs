@@ -7,7 +7,7 @@ use super::{paths, style::method_color, APPLICATION_ID};
 use crate::method::Method;
 use rerun::external::re_uri;
 use rerun::{Color, LineStrips2D, RecordingStream, Scalars, SeriesLines};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 use std::time::Duration;
 
 /// Where the live view goes.
@@ -33,7 +33,11 @@ pub struct JobSoFar<'a> {
 
 /// A live stream to a viewer; every method is a no-op once the viewer is gone.
 pub struct Live {
-    rec: RecordingStream,
+    /// The "(training, live)" recording, opened at the first epoch sent: a command
+    /// that trains nothing (a sweep's collection, an evaluation) leaves no empty
+    /// recording in the viewer.
+    rec: OnceLock<Option<RecordingStream>>,
+    name: String,
     uri: re_uri::ProxyUri,
     /// The sampled training paths already sent, per `(method, seed)`, so each goes once.
     samples_sent: Mutex<Vec<((Method, u64), usize)>>,
@@ -83,17 +87,34 @@ impl Live {
         // spawned viewer may take a moment to listen).
         let tries = if *viewer == Viewer::Spawn { 50 } else { 1 };
         reachable(&uri, tries)?;
-        let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_name(format!("{name} (training, live)"))
-            .enabled(true)
-            .set_sinks((rerun::sink::GrpcSink::new(uri.clone()),))
-            .map_err(|e| format!("cannot stream to {url}: {e}"))?;
-        rec.set_log_time_enabled(false);
         Ok(Live {
-            rec,
+            rec: OnceLock::new(),
+            name: name.to_owned(),
             uri,
             samples_sent: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The training recording, opened on first use (`None` if it cannot be: said once).
+    fn rec(&self) -> Option<&RecordingStream> {
+        self.rec
+            .get_or_init(|| {
+                let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+                    .recording_name(format!("{} (training, live)", self.name))
+                    .enabled(true)
+                    .set_sinks((rerun::sink::GrpcSink::new(self.uri.clone()),));
+                match rec {
+                    Ok(rec) => {
+                        rec.set_log_time_enabled(false);
+                        Some(rec)
+                    }
+                    Err(e) => {
+                        eprintln!("notice: no live training view ({e}); the recording is still written to its file");
+                        None
+                    }
+                }
+            })
+            .as_ref()
     }
 
     /// A sink to the same viewer, for the final recording to be written to as well.
@@ -104,23 +125,23 @@ impl Live {
     /// Sends what a job has after `epoch`: the last value of every curve, and the
     /// sampled training paths drawn since the last call.
     pub fn epoch(&self, method: Method, seed: u64, epoch: usize, c: &JobSoFar) {
-        self.rec.set_time_sequence(paths::EPOCH, epoch as i64);
+        let Some(rec) = self.rec() else { return };
+        rec.set_time_sequence(paths::EPOCH, epoch as i64);
         for (name, values) in c.curves {
             if let Some(&v) = values.last() {
-                let _ = self
-                    .rec
-                    .log(paths::curve(name, method, seed), &Scalars::single(v));
+                let _ = rec.log(paths::curve(name, method, seed), &Scalars::single(v));
             }
         }
-        self.new_samples(method, seed, c);
+        self.new_samples(rec, method, seed, c);
     }
 
     /// Sends a resumed job's history at once (its curves and samples so far).
     pub fn history(&self, method: Method, seed: u64, c: &JobSoFar) {
+        let Some(rec) = self.rec() else { return };
         let color = method_color(method);
         for (name, values) in c.curves {
             let entity = paths::curve(name, method, seed);
-            let _ = self.rec.log_static(
+            let _ = rec.log_static(
                 entity.as_str(),
                 &SeriesLines::new()
                     .with_names([format!("{} seed {seed}", method.label())])
@@ -128,14 +149,14 @@ impl Live {
                     .with_widths([1.5]),
             );
             for (epoch, &v) in values.iter().enumerate() {
-                self.rec.set_time_sequence(paths::EPOCH, epoch as i64);
-                let _ = self.rec.log(entity.as_str(), &Scalars::single(v));
+                rec.set_time_sequence(paths::EPOCH, epoch as i64);
+                let _ = rec.log(entity.as_str(), &Scalars::single(v));
             }
         }
-        self.new_samples(method, seed, c);
+        self.new_samples(rec, method, seed, c);
     }
 
-    fn new_samples(&self, method: Method, seed: u64, c: &JobSoFar) {
+    fn new_samples(&self, rec: &RecordingStream, method: Method, seed: u64, c: &JobSoFar) {
         let mut sent = self.samples_sent.lock().unwrap_or_else(|e| e.into_inner());
         let at = match sent.iter().position(|(k, _)| *k == (method, seed)) {
             Some(i) => i,
@@ -146,8 +167,8 @@ impl Live {
         };
         let color = method_color(method);
         for (epoch, strips) in &c.samples[sent[at].1..] {
-            self.rec.set_time_sequence(paths::EPOCH, *epoch);
-            let _ = self.rec.log(
+            rec.set_time_sequence(paths::EPOCH, *epoch);
+            let _ = rec.log(
                 paths::training_samples(method, seed),
                 &LineStrips2D::new(strips.iter().cloned())
                     .with_colors([Color::from_rgb(color[0], color[1], color[2])])
