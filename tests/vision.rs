@@ -617,7 +617,11 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
         "vision.suites[0].starts",
         &["authors-testing"],
     );
-    refused("[prune]\nenabled = true\n", "prune", &["vision"]);
+    refused(
+        "[prune]\ncost_tolerance = -1.0\n",
+        "prune.cost_tolerance",
+        &[">= 0"],
+    );
     refused(
         "[vision.reward]\nbonus = 1.0\n",
         "bonus",
