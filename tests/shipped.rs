@@ -371,26 +371,42 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
     assert_eq!(text.matches("episode ").count(), 20, "{text}");
 
     // The first layer's reading of the leftmost ray's colour: strong in a diagonal
-    // policy of maze.toml (seed 0), near its initial size in the wall-route one (seed 1).
-    let ray0 = |ckpt: &str| -> f64 {
+    // policy of maze.toml (seed 0), near its initial size in the wall-route one (seed
+    // 1). And what moves the turn command in the states they visit: the diagonal
+    // policy's gradient is almost all colour, the wall-route one's reads depth too.
+    let inputs = |ckpt: &str| -> (f64, f64) {
         let text = inspect(&[ckpt, "--inputs", "scenarios/maze.toml"]);
-        let line = text.lines().find(|l| l.contains("ray  0:")).expect(&text);
-        line.split("colour")
+        let ray0 = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("ray  0 "))
+            .expect(&text);
+        let weights: f64 = ray0.split_whitespace().nth(2).unwrap().parse().unwrap();
+        let shares = text
+            .lines()
+            .find(|l| l.contains("gradient shares"))
+            .expect(&text);
+        let depth: f64 = shares
+            .split("depth ")
             .nth(1)
             .unwrap()
-            .split_whitespace()
+            .split(" %")
             .next()
             .unwrap()
             .parse()
-            .unwrap()
+            .unwrap();
+        (weights, depth)
     };
     let (diagonal, wall) = (
-        ray0("checkpoints/b42b41dba07a565f/amr-seed0.ckpt"),
-        ray0("checkpoints/b42b41dba07a565f/amr-seed1.ckpt"),
+        inputs("checkpoints/b42b41dba07a565f/amr-seed0.ckpt"),
+        inputs("checkpoints/b42b41dba07a565f/amr-seed1.ckpt"),
     );
     assert!(
-        diagonal > 50.0 && wall < 35.0,
-        "diagonal {diagonal}, wall {wall}"
+        diagonal.0 > 50.0 && wall.0 < 35.0,
+        "diagonal {diagonal:?}, wall {wall:?}"
+    );
+    assert!(
+        diagonal.1 < 8.0 && wall.1 > 10.0,
+        "depth shares: diagonal {diagonal:?}, wall {wall:?}"
     );
 
     // Another kind's scenario, or a maze network of another shape, is refused by name.

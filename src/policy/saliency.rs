@@ -40,21 +40,21 @@ pub fn effective_dimension(saliency: &[f64], cutoff: f64) -> usize {
     kept_dimensions(saliency, cutoff).len()
 }
 
-/// Input saliency (Simonyan et al.): `d(sum_k weights_k z_k) / d(frame)` for one step
-/// of a network with an encoder, from memory `prev` (`m_{t-1}`), where `z` is the head
-/// output. The memory is held fixed: the map shows what in this frame moves this
-/// step's action, not what the frame will do to later ones. `None` without an encoder.
-pub fn frame_gradient(
+/// Input saliency (Simonyan et al.) of one step before any encoder:
+/// `d(sum_k weights_k z_k) / d(y)` for observation `y` (the encoder's features when
+/// there is one) from memory `prev` (`m_{t-1}`), where `z` is the head output. The
+/// memory is held fixed: it says what in this observation moves this step's action,
+/// not what the observation will do to later ones.
+pub fn step_input_gradient(
     arch: &super::Architecture,
     params: &[f32],
-    frame: &[f32],
+    obs: &[f32],
     prev: &[f32],
     weights: &[f32],
-) -> Option<Vec<f32>> {
-    let cnn = arch.cnn()?;
+) -> Vec<f32> {
     let mut tape = super::Tape::new(arch, 1, 1);
     tape.reset(arch, params, prev);
-    super::forward_step(arch, &mut tape, frame, &[true]);
+    super::forward_step(arch, &mut tape, obs, &[true]);
     let mut ws = super::Workspace::new(arch, 1, 1);
     // The parameter gradient is a by-product here; only dL/dy_0 is used.
     let mut scratch = vec![0.0f32; arch.num_params];
@@ -68,6 +68,21 @@ pub fn frame_gradient(
     );
     let mut dy = vec![0.0f32; arch.obs_dim];
     super::observation_gradient(arch, &tape, &ws, &mut dy);
+    dy
+}
+
+/// [`step_input_gradient`] carried through the encoder to the raw frame (the
+/// pixels); `None` without an encoder.
+pub fn frame_gradient(
+    arch: &super::Architecture,
+    params: &[f32],
+    frame: &[f32],
+    prev: &[f32],
+    weights: &[f32],
+) -> Option<Vec<f32>> {
+    let cnn = arch.cnn()?;
+    let dy = step_input_gradient(arch, params, frame, prev, weights);
+    let mut scratch = vec![0.0f32; arch.num_params];
     let mut work = cnn.workspace(1);
     let mut features = vec![0.0f32; cnn.outputs];
     cnn.forward(params, frame, 1, &mut work, &mut features);

@@ -94,31 +94,122 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
 
 /// The first layer's saliency of each observation column (`sum |W_0(i, c)|`), per ray
 /// from the leftmost: the sum over its red, green and blue columns, its depth column;
-/// then the previous command's. One line per ray and a line with the totals.
+/// then the previous command's. Beside it, what moves the action in the states the
+/// policy visits: the gradient saliency `|d mean_u / d y(c)|` averaged over every
+/// step of its greedy episodes on the `testing` suite (colour columns summed the same
+/// way). One line per ray and a line with the totals.
 pub fn input_report(scenario: &Scenario, params: &[f32]) -> Result<String> {
     let (cfg, arch) = network(scenario, params, "the input saliency per ray")?;
     let first = &arch.layers[0];
     let w = &params[first.weight_offset..first.weight_offset + first.weight_len()];
     let sal = crate::policy::saliency::column_saliency(w, first.inputs * first.steps, arch.obs_dim);
+    let (grad, steps) = visited_gradient(scenario, &cfg, &arch, params)?;
     let n = cfg.sensor.rays;
-    let colour = |k: usize| sal[3 * k] + sal[3 * k + 1] + sal[3 * k + 2];
-    let depth = |k: usize| sal[3 * n + k];
-    let mut out = String::from("  input saliency of the first layer (sum |W|), ray by ray from the left: colour (r+g+b), depth\n");
+    let colour = |v: &[f64], k: usize| v[3 * k] + v[3 * k + 1] + v[3 * k + 2];
+    let depth = |v: &[f64], k: usize| v[3 * n + k];
+    let mut out = format!(
+        "  input saliency, ray by ray from the left: the first layer's weights (sum |W|) and the gradient |d mean_u / d y| over the {steps} steps of the greedy testing episodes; colour = r+g+b\n    {:>6}  {:>14} {:>12}  {:>14} {:>12}\n",
+        "ray", "colour sum|W|", "depth sum|W|", "colour |du/dy|", "depth |du/dy|"
+    );
     for k in 0..n {
         let _ = writeln!(
             out,
-            "    ray {k:2}: colour {:7.2}  depth {:6.2}",
-            colour(k),
-            depth(k)
+            "    ray {k:2}  {:14.2} {:12.2}  {:14.3} {:12.3}",
+            colour(&sal, k),
+            depth(&sal, k),
+            colour(&grad, k),
+            depth(&grad, k)
         );
     }
-    let (c, d): (f64, f64) = (0..n)
-        .map(|k| (colour(k), depth(k)))
-        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let total = |v: &[f64]| -> (f64, f64) {
+        (0..n)
+            .map(|k| (colour(v, k), depth(v, k)))
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+    };
+    let ((c, d), (gc, gd)) = (total(&sal), total(&grad));
     let _ = writeln!(
         out,
-        "    total: colour {c:.1}, depth {d:.1}, previous command {:.2}",
-        sal[4 * n..].iter().sum::<f64>()
+        "    total: weights colour {c:.1}, depth {d:.1}, previous command {:.2}; gradient colour {gc:.3}, depth {gd:.3}, previous command {:.3}",
+        sal[4 * n..].iter().sum::<f64>(),
+        grad[4 * n..].iter().sum::<f64>()
+    );
+    // Shares, not sizes, compare across policies and sensors: the camera's shaded
+    // colours are darker than the fan's, so its colour gradients are larger per unit.
+    let share = |part: f64, whole: f64| 100.0 * part / whole.max(f64::MIN_POSITIVE);
+    let _ = writeln!(
+        out,
+        "    gradient shares: depth {:.1} % of colour + depth; the leftmost ray {:.1} % of the colour",
+        share(gd, gc + gd),
+        share(colour(&grad, 0), gc)
     );
     Ok(out)
+}
+
+/// `|d mean_u / d y(c)|` per observation column, averaged over the steps of the
+/// greedy episodes on the `testing` suite (each from the memory the episode had), and
+/// how many steps that was.
+fn visited_gradient(
+    scenario: &Scenario,
+    cfg: &crate::scenario::MazeConfig,
+    arch: &crate::policy::Architecture,
+    params: &[f32],
+) -> Result<(Vec<f64>, usize)> {
+    use crate::env::Env;
+    use crate::train::{rollout, Actions, Rollouts};
+    let Some(suite) = scenario.suites.iter().find(|x| x.name == "testing") else {
+        return Err(Error::Usage(format!(
+            "{} has no `testing` suite",
+            scenario.source.display()
+        )));
+    };
+    let sets = MazeSets::new(cfg);
+    let (_, worlds) = sets.get(suite.mazes);
+    let n = worlds.len();
+    let mut env = crate::env::maze::MazeBatch::new(
+        cfg,
+        worlds,
+        crate::env::maze::palette(cfg, Some(suite)),
+        super::evaluate::suite_starts(cfg, suite, n),
+    );
+    let mut tape = crate::policy::Tape::new(arch, n, cfg.horizon);
+    let mut out = Rollouts::new(n, cfg.horizon, env.obs_dim());
+    // What each episode saw at each step it was still running: (step, episode, y_t).
+    let mut seen: Vec<(usize, usize, Vec<f32>)> = Vec::new();
+    let horizon = cfg.horizon;
+    rollout(
+        &mut env,
+        &crate::policy::paper::maze_head(cfg.robot.mean_scale),
+        arch,
+        params,
+        &mut tape,
+        &vec![0.0; n * arch.memory_dim],
+        Actions::<rand::rngs::StdRng, f64>::Greedy,
+        &mut out,
+        |t, e| {
+            if t < horizon {
+                for i in (0..n).filter(|&i| e.live(i)) {
+                    let mut y = vec![0.0f32; e.obs_dim()];
+                    e.observe(i, &mut y);
+                    seen.push((t, i, y));
+                }
+            }
+        },
+    );
+    let mut mean_u = vec![0.0f32; arch.head_dim()];
+    // z_0 is the raw mean: the command's mean is mean_scale times it.
+    mean_u[0] = cfg.robot.mean_scale as f32;
+    let mut sum = vec![0.0f64; arch.obs_dim];
+    for (t, i, y) in &seen {
+        let prev = if *t == 0 {
+            vec![0.0; arch.memory_dim]
+        } else {
+            tape.memory_row(arch, t - 1, *i).to_vec()
+        };
+        let g = crate::policy::saliency::step_input_gradient(arch, params, y, &prev, &mean_u);
+        for (s, v) in sum.iter_mut().zip(&g) {
+            *s += v.abs() as f64;
+        }
+    }
+    let steps = seen.len().max(1);
+    Ok((sum.iter().map(|s| s / steps as f64).collect(), seen.len()))
 }

@@ -19,7 +19,7 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 
 /// Start poses of a suite: the same for every method and seed.
-fn suite_starts(cfg: &MazeConfig, suite: &SuiteConfig, count: usize) -> Vec<Pose> {
+pub(super) fn suite_starts(cfg: &MazeConfig, suite: &SuiteConfig, count: usize) -> Vec<Pose> {
     let start = suite.start.as_ref().unwrap_or(&cfg.start);
     let mut rng = StdRng::seed_from_u64(checkpoint::stable_hash(&suite.name) ^ cfg.maze_seed);
     draw_starts(start, count, &mut rng)
