@@ -671,6 +671,28 @@ fn sigint_and_sigterm_stop_the_binary_with_saved_progress_and_130_or_143() {
         assert!(!dir.path().join("s.rrd").exists());
         assert!(!dir.path().join(".s.rrd.partial").exists());
     }
+    // `amr inspect` reads a progress file as the checkpoint it holds so far.
+    let progress = progress_files(&dir.path().join("ck"));
+    assert!(!progress.is_empty(), "a stopped run leaves its progress");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+        .arg("inspect")
+        .arg(&progress[0])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let epoch = amr::train::checkpoint::Progress::load(&progress[0])
+        .unwrap()
+        .epoch;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains(&format!("{epoch} epochs trained"))
+            && text.contains(&format!("unfinished: the run resumes at epoch {epoch}")),
+        "{text}"
+    );
 }
 
 /// A shipped maze scenario, its maze, its checkpoint folder and its network.

@@ -406,11 +406,17 @@ fn resume_command() -> String {
 /// `amr inspect`: a paragraph per checkpoint.
 pub fn inspect(a: InspectArgs) -> Result<()> {
     use crate::analysis::blind::blind_phase;
-    use crate::train::checkpoint::Checkpoint;
+    use crate::train::checkpoint::{Checkpoint, Progress};
     let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
     let inputs = a.inputs.as_deref().map(scenario::load).transpose()?;
     for path in &a.checkpoints {
-        let c = Checkpoint::load(path)?;
+        // A run's progress file holds the checkpoint it has made so far.
+        let (c, resumes_at) = if path.extension().is_some_and(|e| e == "progress") {
+            let p = Progress::load(path)?;
+            (p.checkpoint, Some(p.epoch))
+        } else {
+            (Checkpoint::load(path)?, None)
+        };
         let curve = |name: &str| {
             c.curves
                 .iter()
@@ -427,6 +433,9 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
             c.gradient,
             c.train_seconds
         );
+        if let Some(epoch) = resumes_at {
+            println!("  unfinished: the run resumes at epoch {epoch}");
+        }
         if let Some((sal, epoch)) = c.saliency.last().zip(c.saliency_epochs.last()) {
             println!(
                 "  memory: {} of {} dimensions kept by the 100x rule at epoch {epoch}",

@@ -210,7 +210,8 @@ pub struct ResultsArgs {
 /// `amr inspect`.
 #[derive(Args, Debug)]
 pub struct InspectArgs {
-    /// Checkpoint files (`.ckpt`, e.g. checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt).
+    /// Checkpoint files (`.ckpt`, e.g. checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt), or
+    /// an unfinished run's `.progress` (what it has trained so far).
     #[arg(required = true)]
     pub checkpoints: Vec<PathBuf>,
     /// Also drive each policy through this maze scenario's test mazes and print its
