@@ -855,11 +855,30 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
         mean_scale: 1.0,
         min_variance: 0.01,
         tanh_mean: true,
+        squashed: None,
     };
     check_learner(
         "CNN encoder + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
-        arch,
+        arch.clone(),
         head,
+        &mut env,
+        vec![0.0; 4],
+        0.5,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
+    // The authors' tanh-squashed head, with a narrow log-std clip so that outputs can
+    // fall outside it.
+    let squashed = GaussianPair {
+        squashed: Some([-0.05, 0.05]),
+        ..head
+    };
+    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
+    check_learner(
+        "CNN encoder + tanh cell + squashed Gaussian pair, BPTT over 4 steps, lambda 0.5",
+        arch,
+        squashed,
         &mut env,
         vec![0.0; 4],
         0.5,
@@ -877,6 +896,7 @@ fn gaussian_pair_log_prob_gradient() {
             mean_scale: 0.5,
             min_variance: 0.01,
             tanh_mean,
+            squashed: None,
         };
         let z = [0.3, -0.8, -0.5, 0.2];
         for u in [[0.1, -2.0], [1.5, 0.4]] {
@@ -891,4 +911,51 @@ fn gaussian_pair_log_prob_gradient() {
             );
         }
     }
+}
+
+/// The authors' tanh-squashed Gaussian: its log-probability gradient matches finite
+/// differences inside the log-std clip and is zero outside it; its density is that of
+/// the command `tanh(u)` (it integrates to one over (-1, 1)) and stays finite where
+/// `tanh(u)` rounds to 1.
+#[test]
+fn squashed_gaussian_pair_log_prob_gradient_and_density() {
+    use amr::policy::GaussianPair;
+    let head = GaussianPair {
+        mean_scale: 7.0,
+        min_variance: 3.0,
+        tanh_mean: true,
+        squashed: Some([-2.0, 0.5]),
+    };
+    // Log-stds inside the clip: finite differences agree.
+    let z = [0.3, -0.8, -0.5, 0.2];
+    for u in [[0.1, -2.0], [1.5, 0.4]] {
+        let mut g = vec![0.0; 4];
+        head.add_grad_log_prob(&z, u, 1.0, &mut g);
+        check_gradient(
+            &format!("squashed gaussian pair, u = {u:?}"),
+            &z,
+            &g,
+            |p| head.log_prob(p, u),
+            1e-6,
+        );
+    }
+    // Outside the clip the log-std passes no gradient.
+    let mut g = vec![0.0; 4];
+    head.add_grad_log_prob(&[0.3, -0.8, -3.0, 0.9], [0.1, -2.0], 1.0, &mut g);
+    assert_eq!((g[2], g[3]), (0.0, 0.0), "{g:?}");
+    assert!(g[0] != 0.0 && g[1] != 0.0, "{g:?}");
+    // The density of the commands a = tanh(u) over (-1, 1)^2, by the midpoint rule in
+    // each dimension (the two factor: the mass is S0 S1 / p(c) for any point c). Means
+    // 0.35 and -1.05 (mean_scale 7): a density the rule resolves near +-1.
+    let z = [0.05f64, -0.15, -0.3, 0.1];
+    let n = 40_000;
+    let h = 2.0 / n as f64;
+    let at = |k: usize| (-1.0 + (k as f64 + 0.5) * h).atanh();
+    let c = [0.2, -0.3];
+    let p = |u: [f64; 2]| head.log_prob(&z, u).exp();
+    let s0: f64 = (0..n).map(|k| p([at(k), c[1]]) * h).sum();
+    let s1: f64 = (0..n).map(|k| p([c[0], at(k)]) * h).sum();
+    let mass = s0 * s1 / p(c);
+    assert!((mass - 1.0).abs() < 1e-3, "mass {mass}");
+    assert!(head.log_prob(&z, [40.0, -40.0]).is_finite());
 }

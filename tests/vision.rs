@@ -305,6 +305,25 @@ fn the_robot_drives_the_commanded_distance_and_slides_along_a_wall_with_contact(
     assert!(p.x < 4.8 - 0.5, "slid west: x {}", p.x);
 }
 
+/// The squashed head's samples become commands through tanh, not the clip: a large
+/// sample drives at (just under) top speed, a small one at tanh of it.
+#[test]
+fn a_squashing_drive_turns_samples_into_commands_through_tanh() {
+    let clip = Drive::paper();
+    let squash = Drive {
+        squash: true,
+        ..clip
+    };
+    let (v, w) = squash.velocities([30.0, -0.5]);
+    assert!((v - 0.5).abs() < 1e-6, "v {v}");
+    let want = std::f32::consts::FRAC_PI_2 * (-0.5f32).tanh();
+    assert!((w - want).abs() < 1e-6, "omega {w} vs {want}");
+    assert_eq!(
+        clip.velocities([30.0, -0.5]),
+        (0.5, -0.25 * std::f32::consts::PI)
+    );
+}
+
 #[test]
 fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
     // Two frames of 12 x 12 x 2 through conv 3@4/2 (5 x 5), conv 4@3/1 (3 x 3), FC 5 tanh.
@@ -621,6 +640,31 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
         "[prune]\ncost_tolerance = -1.0\n",
         "prune.cost_tolerance",
         &[">= 0"],
+    );
+    refused(
+        "[vision.head]\ndistribution = \"beta\"\n",
+        "vision.head.distribution",
+        &["squashed", "gaussian"],
+    );
+    refused(
+        "[vision.head]\ndistribution = \"squashed\"\nmean = \"tanh\"\n",
+        "vision.head.mean",
+        &["distribution = \"gaussian\""],
+    );
+    refused(
+        "[vision.head]\ndistribution = \"squashed\"\nmin_variance = 0.5\n",
+        "vision.head.min_variance",
+        &["distribution = \"gaussian\""],
+    );
+    refused(
+        "[vision.head]\ndistribution = \"squashed\"\nlog_std_range = [2.0, -20.0]\n",
+        "vision.head.log_std_range",
+        &["the lower first"],
+    );
+    refused(
+        "[vision.head]\nlog_std_range = [-20.0, 2.0]\n",
+        "vision.head.log_std_range",
+        &["distribution = \"squashed\""],
     );
     refused(
         "[vision.reward]\nbonus = 1.0\n",

@@ -131,7 +131,10 @@ impl ActionHead for Gaussian {
 /// Two independent Gaussians (the vision kind's linear and angular command):
 /// `z = [mean_raw_0, mean_raw_1, log_var_0, log_var_1]`, each mean `mean_scale *
 /// mean_raw` (or `mean_scale * tanh(mean_raw)`, bounded), each variance
-/// `exp(log_var) + min_variance`.
+/// `exp(log_var) + min_variance`. Or, with `squashed`, the authors' tanh-squashed
+/// Gaussian: `z = [mean_raw_0, mean_raw_1, log_std_0, log_std_1]`, each mean
+/// `mean_scale * mean_raw`, each log-std clipped to the range; the action is the sample
+/// before the squash, which the environment applies.
 #[derive(Clone, Copy, Debug)]
 pub struct GaussianPair {
     /// Factor from the network output to each mean.
@@ -142,12 +145,32 @@ pub struct GaussianPair {
     /// `mean_scale` of zero (with commands clipped to `[-1, 1]`, an unbounded mean
     /// drifts out of that range, where no sample changes anything any more).
     pub tanh_mean: bool,
+    /// The log-std range of the tanh-squashed Gaussian (which then ignores
+    /// `min_variance` and `tanh_mean`); none: the plain Gaussian.
+    pub squashed: Option<[f64; 2]>,
+}
+
+/// `ln(1 - tanh(u)^2)`, exact for large `|u|` where `tanh` rounds to 1.
+fn log_squash_slope(u: f64) -> f64 {
+    let a = u.abs();
+    2.0 * (std::f64::consts::LN_2 - a - (-2.0 * a).exp().ln_1p())
 }
 
 impl GaussianPair {
-    /// Mean, variance, `d mean / d z_mean` and `d var / d z_logvar` of dimension `d`.
+    /// Mean, variance, `d mean / d z_mean` and `d var / d z_spread` of dimension `d`.
     fn moments<R: Real>(&self, z: &[R], d: usize) -> (f64, f64, f64, f64) {
         let raw = z[d].to_f64();
+        if let Some([low, high]) = self.squashed {
+            let s = z[d + 2].to_f64();
+            let var = (2.0 * s.clamp(low, high)).exp();
+            // The clip passes no gradient outside its range.
+            let dvar = if (low..=high).contains(&s) {
+                2.0 * var
+            } else {
+                0.0
+            };
+            return (self.mean_scale * raw, var, self.mean_scale, dvar);
+        }
         let (mean, dmean) = if self.tanh_mean {
             let t = raw.tanh();
             (self.mean_scale * t, self.mean_scale * (1.0 - t * t))
@@ -160,7 +183,7 @@ impl GaussianPair {
 }
 
 impl ActionHead for GaussianPair {
-    /// The two unclipped samples; the environment clips them.
+    /// The two samples before the environment clips (or, squashed, squashes) them.
     type Action = [f64; 2];
 
     fn dim(&self) -> usize {
@@ -182,15 +205,33 @@ impl ActionHead for GaussianPair {
         [self.moments(z, 0).0, self.moments(z, 1).0]
     }
 
+    /// With `squashed`, the density of the squashed command `tanh(u)`: the Gaussian's
+    /// minus `ln(1 - tanh(u)^2)`, a term that does not depend on `z`.
     fn log_prob<R: Real>(&self, z: &[R], u: [f64; 2]) -> R {
         let two = R::from_f64(2.0);
         let two_pi = R::from_f64(2.0 * std::f64::consts::PI);
         let mut lp = R::ZERO;
         for (d, &ud) in u.iter().enumerate() {
             let raw = z[d];
-            let m = if self.tanh_mean { raw.tanh() } else { raw };
-            let mean = R::from_f64(self.mean_scale) * m;
-            let var = z[d + 2].exp() + R::from_f64(self.min_variance);
+            let (mean, var) = match self.squashed {
+                Some([low, high]) => {
+                    let s = z[d + 2].to_f64();
+                    let clipped = if (low..=high).contains(&s) {
+                        z[d + 2]
+                    } else {
+                        R::from_f64(s.clamp(low, high))
+                    };
+                    lp -= R::from_f64(log_squash_slope(ud));
+                    (R::from_f64(self.mean_scale) * raw, (two * clipped).exp())
+                }
+                None => {
+                    let m = if self.tanh_mean { raw.tanh() } else { raw };
+                    (
+                        R::from_f64(self.mean_scale) * m,
+                        z[d + 2].exp() + R::from_f64(self.min_variance),
+                    )
+                }
+            };
             let diff = R::from_f64(ud) - mean;
             lp += -(two_pi * var).ln() / two - diff * diff / (two * var);
         }
@@ -199,10 +240,10 @@ impl ActionHead for GaussianPair {
 
     fn add_grad_log_prob<R: Real>(&self, z: &[R], u: [f64; 2], scale: R, dz: &mut [R]) {
         for (d, &ud) in u.iter().enumerate() {
-            let (mean, var, dmean, ev) = self.moments(z, d);
+            let (mean, var, dmean, dvar) = self.moments(z, d);
             let diff = ud - mean;
             dz[d] += scale * R::from_f64(diff / var * dmean);
-            dz[d + 2] += scale * R::from_f64((-0.5 / var + 0.5 * diff * diff / (var * var)) * ev);
+            dz[d + 2] += scale * R::from_f64((-0.5 / var + 0.5 * diff * diff / (var * var)) * dvar);
         }
     }
 }

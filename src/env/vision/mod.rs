@@ -57,6 +57,9 @@ pub struct Drive {
     pub hold: f32,
     /// Physics sub-steps per action.
     pub substeps: usize,
+    /// Whether an action becomes its command through tanh (the squashed head's
+    /// samples) rather than a clip to [-1, 1].
+    pub squash: bool,
 }
 
 impl Drive {
@@ -70,12 +73,17 @@ impl Drive {
             axle: 0.23,
             hold: 0.2,
             substeps: 8,
+            squash: false,
         }
     }
 
     /// `(v, omega)` of an action.
     pub fn velocities(&self, u: [f64; 2]) -> (f32, f32) {
-        let a = u.map(|v| (v as f32).clamp(-1.0, 1.0));
+        let a = if self.squash {
+            u.map(|v| v.tanh() as f32)
+        } else {
+            u.map(|v| (v as f32).clamp(-1.0, 1.0))
+        };
         match self.model {
             ActionModel::Unicycle => (self.max_speed * a[0], self.max_turn * a[1]),
             ActionModel::WheelSpeeds => {
@@ -222,6 +230,7 @@ impl VisionSetup {
                 axle: d.axle as f32,
                 hold: d.hold as f32,
                 substeps: d.substeps,
+                squash: cfg.head.squashed.is_some(),
             },
             reward: Reward {
                 goal: r.goal,

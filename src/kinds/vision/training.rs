@@ -54,6 +54,7 @@ pub fn head(cfg: &VisionConfig) -> GaussianPair {
         mean_scale: cfg.head.mean_scale,
         min_variance: cfg.head.min_variance,
         tanh_mean: cfg.head.tanh_mean,
+        squashed: cfg.head.squashed,
     }
 }
 
@@ -104,8 +105,12 @@ impl<'a> Trainable for VisionTraining<'a> {
     fn shape_initial_params(&self, arch: &Architecture, params: &mut [f32]) {
         let h = &self.cfg.head;
         if let (Some(v), Some(bias)) = (h.initial_variance, arch.head().bias_offset) {
-            // The log-variance outputs (2 and 3) start at the asked variance.
-            let lv = (v - h.min_variance).max(1e-6).ln() as f32;
+            // The spread outputs (2 and 3) start at the asked variance: log-variances,
+            // or the squashed head's log-std.
+            let lv = match h.squashed {
+                Some(_) => 0.5 * v.ln(),
+                None => (v - h.min_variance).max(1e-6).ln(),
+            } as f32;
             params[bias + 2] = lv;
             params[bias + 3] = lv;
         }

@@ -40,6 +40,8 @@ impl Defaults {
     const SUBSTEPS: usize = 8;
     const MEAN_SCALE: f64 = 1.0;
     const MIN_VARIANCE: f64 = 0.01;
+    /// The authors' clip of the squashed head's log-std.
+    const LOG_STD_RANGE: [f64; 2] = [-20.0, 2.0];
     const SUITE_EPISODES: usize = 20;
     const SUITE_SEED: u64 = 1;
 }
@@ -189,22 +191,77 @@ impl Checker<'_> {
                 None => None,
             },
         };
-        let min_variance = self.positive(
-            "vision.head.min_variance",
-            v.head.min_variance.unwrap_or(Defaults::MIN_VARIANCE),
-        )?;
-        let initial_variance = match v.head.initial_variance {
-            Some(iv) if !(iv.is_finite() && iv > min_variance) => {
+        let h = &v.head;
+        let squashed = match h.distribution.as_deref() {
+            None | Some("gaussian") => {
+                if h.log_std_range.is_some() {
+                    return self.fail(
+                        "vision.head.log_std_range",
+                        "applies only to distribution = \"squashed\"",
+                    );
+                }
+                None
+            }
+            Some("squashed") => {
+                // The squashed head's spread is a clipped log-std and its mean is not
+                // bounded before the squash: a setting that would change either means
+                // nothing here. (A base file's default value is let through.)
+                let unused = [
+                    ("vision.head.mean", h.mean.is_some()),
+                    (
+                        "vision.head.min_variance",
+                        h.min_variance.is_some_and(|v| v != Defaults::MIN_VARIANCE),
+                    ),
+                ];
+                if let Some((key, _)) = unused.iter().find(|(_, set)| *set) {
+                    return self.fail(
+                        key,
+                        "applies only to distribution = \"gaussian\" (the squashed head's mean is mean_scale x output, its spread a log-std clipped to log_std_range)",
+                    );
+                }
+                let [low, high] = h.log_std_range.unwrap_or(Defaults::LOG_STD_RANGE);
+                if !(low.is_finite() && high.is_finite() && low < high) {
+                    return self.fail(
+                        "vision.head.log_std_range",
+                        format!("must be two finite numbers, the lower first, got [{low}, {high}]"),
+                    );
+                }
+                Some([low, high])
+            }
+            Some(other) => {
                 return self.fail(
-                    "vision.head.initial_variance",
+                    "vision.head.distribution",
                     format!(
-                        "must be a finite number above min_variance ({min_variance}), got {iv}"
+                        "unknown distribution {other:?}; allowed: [\"gaussian\", \"squashed\"]"
                     ),
                 )
             }
-            iv => iv,
         };
-        let tanh_mean = match v.head.mean.as_deref() {
+        let min_variance = self.positive(
+            "vision.head.min_variance",
+            h.min_variance.unwrap_or(Defaults::MIN_VARIANCE),
+        )?;
+        // The squashed head's variance has no floor.
+        let floor = if squashed.is_some() {
+            0.0
+        } else {
+            min_variance
+        };
+        let initial_variance =
+            match h.initial_variance {
+                Some(iv) if !(iv.is_finite() && iv > floor) => return self.fail(
+                    "vision.head.initial_variance",
+                    if squashed.is_some() {
+                        format!("must be a finite number above 0, got {iv}")
+                    } else {
+                        format!(
+                            "must be a finite number above min_variance ({min_variance}), got {iv}"
+                        )
+                    },
+                ),
+                iv => iv,
+            };
+        let tanh_mean = match h.mean.as_deref() {
             None | Some("tanh") => true,
             Some("linear") => false,
             Some(other) => {
@@ -219,9 +276,10 @@ impl Checker<'_> {
             initial_variance,
             mean_scale: self.positive(
                 "vision.head.mean_scale",
-                v.head.mean_scale.unwrap_or(Defaults::MEAN_SCALE),
+                h.mean_scale.unwrap_or(Defaults::MEAN_SCALE),
             )?,
             min_variance,
+            squashed,
         };
         let apartment = match v.apartment {
             None => Apartment::proposed(),

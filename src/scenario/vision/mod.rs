@@ -98,7 +98,7 @@ pub struct VisionCamera {
 }
 
 /// The action head.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct VisionHead {
     /// Factor from the network output to each command's mean.
     pub mean_scale: f64,
@@ -109,6 +109,25 @@ pub struct VisionHead {
     /// Each command's variance at the start of training (through the head's
     /// log-variance biases), or none: as drawn.
     pub initial_variance: Option<f64>,
+    /// The authors' tanh-squashed Gaussian with its log-std clipped to this range
+    /// (`min_variance` and `tanh_mean` then unused), or none: the paper's Gaussian.
+    pub squashed: Option<[f64; 2]>,
+}
+
+// By hand, because the training key prints this: a field added later shows only where
+// it differs from its default, so every key made before it stays the same.
+impl std::fmt::Debug for VisionHead {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("VisionHead");
+        d.field("mean_scale", &self.mean_scale)
+            .field("min_variance", &self.min_variance)
+            .field("tanh_mean", &self.tanh_mean)
+            .field("initial_variance", &self.initial_variance);
+        if let Some(range) = &self.squashed {
+            d.field("squashed", range);
+        }
+        d.finish()
+    }
 }
 
 /// The vision section, validated.

@@ -75,6 +75,8 @@ pub(super) struct RawHead {
     pub(super) min_variance: Option<f64>,
     pub(super) initial_variance: Option<f64>,
     pub(super) mean: Option<String>,
+    pub(super) distribution: Option<String>,
+    pub(super) log_std_range: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
