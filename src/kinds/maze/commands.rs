@@ -108,17 +108,23 @@ pub fn input_report(scenario: &Scenario, params: &[f32]) -> Result<String> {
     let colour = |v: &[f64], k: usize| v[3 * k] + v[3 * k + 1] + v[3 * k + 2];
     let depth = |v: &[f64], k: usize| v[3 * n + k];
     let mut out = format!(
-        "  input saliency, ray by ray from the left: the first layer's weights (sum |W|) and the gradient |d mean_u / d y| over the {steps} steps of the greedy testing episodes; colour = r+g+b\n    {:>6}  {:>14} {:>12}  {:>14} {:>12}\n",
+        "  input saliency, ray by ray from the left: the first layer's weights (sum |W|) and the gradient |d mean_u / d y| over the {steps} steps of the greedy testing episodes; colour = r+g+b; the bar: the ray's gradient, '#' colour and '=' depth, scaled to the largest ray\n    {:>6}  {:>14} {:>12}  {:>14} {:>12}\n",
         "ray", "colour sum|W|", "depth sum|W|", "colour |du/dy|", "depth |du/dy|"
     );
+    let largest = (0..n)
+        .map(|k| colour(&grad, k) + depth(&grad, k))
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let cells = |v: f64| (30.0 * v / largest).round() as usize;
     for k in 0..n {
         let _ = writeln!(
             out,
-            "    ray {k:2}  {:14.2} {:12.2}  {:14.3} {:12.3}",
+            "    ray {k:2}  {:14.2} {:12.2}  {:14.3} {:12.3}  {}{}",
             colour(&sal, k),
             depth(&sal, k),
             colour(&grad, k),
-            depth(&grad, k)
+            depth(&grad, k),
+            "#".repeat(cells(colour(&grad, k))),
+            "=".repeat(cells(depth(&grad, k)))
         );
     }
     let total = |v: &[f64]| -> (f64, f64) {

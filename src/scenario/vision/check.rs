@@ -247,9 +247,9 @@ impl Checker<'_> {
         } else {
             min_variance
         };
-        let initial_variance =
-            match h.initial_variance {
-                Some(iv) if !(iv.is_finite() && iv > floor) => return self.fail(
+        let initial_variance = match h.initial_variance {
+            Some(iv) if !(iv.is_finite() && iv > floor) => {
+                return self.fail(
                     "vision.head.initial_variance",
                     if squashed.is_some() {
                         format!("must be a finite number above 0, got {iv}")
@@ -258,9 +258,10 @@ impl Checker<'_> {
                             "must be a finite number above min_variance ({min_variance}), got {iv}"
                         )
                     },
-                ),
-                iv => iv,
-            };
+                )
+            }
+            iv => iv,
+        };
         let tanh_mean = match h.mean.as_deref() {
             None | Some("tanh") => true,
             Some("linear") => false,
