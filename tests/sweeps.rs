@@ -311,9 +311,33 @@ fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_i
                 || !l.starts_with(&s.cells[last.cell].name)
         })
         .collect();
-    let partial_rows = std::fs::read_to_string(partial).unwrap();
+    let partial_rows = std::fs::read_to_string(&partial).unwrap();
     assert_eq!(partial_rows.lines().collect::<Vec<_>>(), expected);
     assert!(expected.len() < local_rows.lines().count());
+    // The missing job run on another machine: its partial table merged with this one's
+    // (either way round) is the local table.
+    let elsewhere = dir.path().join("elsewhere");
+    sweep::run_job(&s, n - 1, &elsewhere, &options).unwrap();
+    let (other, _, _) = sweep::collect_partial(&s, &elsewhere).unwrap();
+    let other_rows = std::fs::read_to_string(&other).unwrap();
+    assert_eq!(
+        sweep::merge_tables(&s, &partial_rows, &other_rows).unwrap(),
+        local_rows
+    );
+    assert_eq!(
+        sweep::merge_tables(&s, &other_rows, &partial_rows).unwrap(),
+        local_rows
+    );
+    // A table with other columns, or a row of no job of this sweep, is refused.
+    let e = sweep::merge_tables(&s, "cell,x\n", &other_rows).unwrap_err();
+    assert!(e.contains("columns differ"), "{e}");
+    let stray = format!(
+        "{}nowhere{}",
+        &other_rows[..other_rows.find('\n').unwrap() + 1],
+        &other_rows[other_rows.find('\n').unwrap() + 1..]
+    );
+    let e = sweep::merge_tables(&s, &stray, &partial_rows).unwrap_err();
+    assert!(e.contains("no job of this sweep"), "{e}");
     sweep::run_job(&s, n - 1, &shards, &options).unwrap();
     let (collected, _) = sweep::collect(&s, &shards).unwrap();
     assert_eq!(

@@ -111,15 +111,33 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
     })
 }
 
-/// `--csv` of a sweep: a copy of the table it wrote.
-fn copy_table(table: &Path, csv: Option<&PathBuf>) -> Result<()> {
+/// `--csv` of a sweep: a copy of the table it wrote, or with `merge` (`--merge`) that
+/// table merged into the file's rows of the other jobs.
+fn copy_table(
+    table: &Path,
+    csv: Option<&PathBuf>,
+    merge: Option<&crate::sweep::Sweep>,
+) -> Result<()> {
     let Some(csv) = csv else { return Ok(()) };
-    let text = std::fs::read_to_string(table).map_err(|source| Error::Io {
-        path: table.to_owned(),
-        source,
-    })?;
-    write_text(csv, &text)?;
-    println!("copied to: {}", csv.display());
+    let read = |path: &Path| {
+        std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })
+    };
+    let text = read(table)?;
+    match merge.filter(|_| csv.exists()) {
+        Some(sweep) => {
+            let merged = crate::sweep::merge_tables(sweep, &read(csv)?, &text)
+                .map_err(|why| Error::Usage(format!("--merge {}: {why}", csv.display())))?;
+            write_text(csv, &merged)?;
+            println!("merged into: {}", csv.display());
+        }
+        None => {
+            write_text(csv, &text)?;
+            println!("copied to: {}", csv.display());
+        }
+    }
     Ok(())
 }
 
@@ -151,7 +169,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             csv.display(),
             rrd.display()
         );
-        return copy_table(&csv, a.csv.as_ref());
+        return copy_table(&csv, a.csv.as_ref(), a.merge.then_some(&sweep));
     }
     if a.collect {
         let live = live();
@@ -161,7 +179,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             csv.display(),
             rrd.display()
         );
-        return copy_table(&csv, a.csv.as_ref());
+        return copy_table(&csv, a.csv.as_ref(), a.merge.then_some(&sweep));
     }
     if a.slurm {
         return write_slurm(&sweep, &out);
@@ -186,7 +204,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         csv.display(),
         rrd.display()
     );
-    copy_table(&csv, a.csv.as_ref())
+    copy_table(&csv, a.csv.as_ref(), None)
 }
 
 /// `amr memory-search`: PG's smallest memory by bisection, beside one AMR-PG run.

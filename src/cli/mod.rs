@@ -128,6 +128,10 @@ pub struct SweepArgs {
     /// Also copy the sweep's table to this CSV file (the whole sweep or --collect).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["plan", "job", "slurm"])]
     pub csv: Option<PathBuf>,
+    /// With --collect --csv FILE: keep FILE's rows of the jobs not collected here (jobs
+    /// that ran on other machines); the collected jobs' rows replace theirs.
+    #[arg(long, requires_all = ["collect", "csv"])]
+    pub merge: bool,
     /// Threads (0: one per core), as for `amr run`.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub threads: usize,

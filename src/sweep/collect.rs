@@ -83,6 +83,61 @@ pub fn render_csv(sweep: &Sweep, rows: &[(usize, ResultRow)]) -> String {
     out
 }
 
+/// A sweep table that holds `collected` (this machine's jobs) and, of `kept` (a table
+/// of the same sweep written earlier, e.g. on other machines), the rows of every job
+/// `collected` does not hold; rows in the plan's job order. `Err` says why the two
+/// cannot be merged: other columns, or a row of no job of this sweep.
+pub fn merge_tables(
+    sweep: &Sweep,
+    kept: &str,
+    collected: &str,
+) -> std::result::Result<String, String> {
+    let (Some(head), Some(kept_head)) = (collected.lines().next(), kept.lines().next()) else {
+        return Err("a table without a header line".into());
+    };
+    if head != kept_head {
+        return Err(format!(
+            "its columns differ from the collected table's (it has {}, the sweep {}): was it written by another version of the sweep?",
+            csv::split(kept_head).len(),
+            csv::split(head).len()
+        ));
+    }
+    let jobs = sweep.jobs();
+    // A row's job: its cell (column 0), method and seed (after the axis columns).
+    let at = 1 + sweep.axes.len();
+    let job_of = |line: &str| -> std::result::Result<usize, String> {
+        let f = csv::split(line);
+        let (cell, method, seed) = (&f[0], f.get(at), f.get(at + 1));
+        jobs.iter()
+            .find(|j| {
+                sweep.cells[j.cell].name == *cell
+                    && method.is_some_and(|m| m == j.method.key())
+                    && seed.is_some_and(|s| *s == j.seed.to_string())
+            })
+            .map(|j| j.index)
+            .ok_or_else(|| format!("its row {line:?} is no job of this sweep"))
+    };
+    let mut rows: Vec<(usize, &str)> = Vec::new();
+    for line in collected.lines().skip(1) {
+        rows.push((job_of(line)?, line));
+    }
+    let here: std::collections::BTreeSet<usize> = rows.iter().map(|(j, _)| *j).collect();
+    for line in kept.lines().skip(1) {
+        let job = job_of(line)?;
+        if !here.contains(&job) {
+            rows.push((job, line));
+        }
+    }
+    // Stable: a job's rows keep their suite order.
+    rows.sort_by_key(|(j, _)| *j);
+    let mut out = format!("{head}\n");
+    for (_, line) in rows {
+        out += line;
+        out.push('\n');
+    }
+    Ok(out)
+}
+
 /// `(suite, metric)` pairs in first-seen order, and the methods present.
 fn series(rows: &[(usize, ResultRow)]) -> (Vec<(String, String)>, Vec<Method>) {
     let mut pairs: Vec<(String, String)> = Vec::new();

@@ -17,7 +17,8 @@ mod jobs;
 pub mod slurm;
 
 pub use collect::{
-    collect, collect_partial, collect_partial_to, collect_to, missing_jobs, read_shards, render_csv,
+    collect, collect_partial, collect_partial_to, collect_to, merge_tables, missing_jobs,
+    read_shards, render_csv,
 };
 pub use jobs::{job_scenario, recording_id, run_job, shard_path};
 
