@@ -567,3 +567,58 @@ fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
     let worst = largest_difference(&full, &small);
     assert!(worst < 1e-5, "largest head difference {worst}");
 }
+
+/// A readout between the memory and the head (the authors' vision network: dense 128
+/// ReLU): pruning removes the dead dimensions' columns of the readout's first layer,
+/// keeps the readout and the head whole, and the pruned network's head outputs equal
+/// the full one's.
+#[test]
+fn pruning_a_network_with_a_readout_cuts_the_readouts_columns_and_keeps_the_actions() {
+    use amr::analysis::prune::{prune, Footprint};
+    use amr::policy::conv::ConvSpec;
+    use amr::policy::{Activation, Architecture};
+    use rand::{Rng, SeedableRng};
+    let arch = Architecture::with_memory_steps(8, &[], 6, Activation::Tanh, 4, 1)
+        .with_readout(&[(5, Activation::Relu)])
+        .with_cnn(
+            [12, 12, 4],
+            &[ConvSpec {
+                filters: 4,
+                kernel: 4,
+                stride: 2,
+            }],
+            Activation::Tanh,
+        )
+        .unwrap();
+    assert_eq!(arch.stages.readout, 1..2);
+    assert_eq!((arch.memory_layer(), arch.head_layer()), (0, 2));
+    assert_eq!(arch.layers[1].inputs, 6);
+    assert_eq!(arch.head().inputs, 5);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+    let mut params = arch.init_params::<f32>(&mut rng);
+    let cols = arch.memory_inputs();
+    let wm = arch.memory_weights();
+    for d in [1usize, 4] {
+        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
+    }
+    let p = prune(&arch, &params, &[0, 2, 3, 5]);
+    assert_eq!(p.arch.stages.readout, 1..2);
+    // Lost: 2 rows of W_m (8 + 6 inputs), the 2 memory columns of the 4 rows kept,
+    // 2 columns of the readout's 5 rows; the head (5 inputs) is whole.
+    let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
+    assert_eq!(before.params - after.params, 2 * (8 + 6) + 4 * 2 + 5 * 2);
+    let (batch, horizon) = (2, 4);
+    let frames: Vec<Vec<f32>> = (0..horizon)
+        .map(|_| {
+            (0..batch * arch.raw_obs_dim())
+                .map(|_| rng.random_range(0.0..1.0))
+                .collect()
+        })
+        .collect();
+    let (full, small) = (
+        head_outputs(&arch, &params, &frames, batch),
+        head_outputs(&p.arch, &p.params, &frames, batch),
+    );
+    let worst = largest_difference(&full, &small);
+    assert!(worst < 1e-5, "largest head difference {worst}");
+}

@@ -888,6 +888,59 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
     );
 }
 
+/// A readout between the memory and the head (dense ReLU, then tanh), without and
+/// with an encoder in front: BPTT through it matches finite differences for every
+/// parameter.
+#[test]
+fn a_readout_between_the_memory_and_the_head_bptt_over_several_steps() {
+    use amr::policy::conv::ConvSpec;
+    use amr::policy::GaussianPair;
+    let head = GaussianPair {
+        mean_scale: 1.0,
+        min_variance: 0.01,
+        tanh_mean: true,
+        squashed: None,
+    };
+    let dense = Architecture::new(6, &[(5, Activation::Tanh)], 4, Activation::Tanh, 4)
+        .with_readout(&[(5, Activation::Relu), (3, Activation::Tanh)]);
+    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 6, 3);
+    check_learner(
+        "dense cell + ReLU/tanh readout + Gaussian pair, BPTT over 4 steps, lambda 0.5",
+        dense,
+        head,
+        &mut env,
+        vec![0.0; 4],
+        0.5,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
+    let cnn = Architecture::new(6, &[], 4, Activation::Tanh, 4)
+        .with_readout(&[(5, Activation::Relu)])
+        .with_cnn(
+            [8, 8, 2],
+            &[ConvSpec {
+                filters: 3,
+                kernel: 3,
+                stride: 2,
+            }],
+            Activation::Relu,
+        )
+        .unwrap();
+    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
+    check_learner(
+        "CNN (ReLU features) + tanh memory + ReLU readout + Gaussian pair, BPTT over 4 steps",
+        cnn,
+        head,
+        &mut env,
+        vec![0.0; 4],
+        0.5,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
+}
+
 #[test]
 fn gaussian_pair_log_prob_gradient() {
     use amr::policy::GaussianPair;

@@ -100,6 +100,17 @@ fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
     assert_mentions(&msg, &["bad.toml", "analysis.route_obstacle", "[maze]"]);
 }
 
+/// The readout between the memory and the head is the vision network's (the authors'
+/// dense 128 ReLU); on the maze and the grid it is refused by name.
+#[test]
+fn a_readout_exists_only_for_vision() {
+    let dir = TempDir::new("readout-keys");
+    let msg = on_maze_quick(&dir, "[policy]\nreadout = [8]\n").unwrap_err();
+    assert_mentions(&msg, &["bad.toml", "policy.readout", "[vision]"]);
+    let msg = parse_err(&format!("{GOOD}[policy]\nreadout = [8]\n"));
+    assert_mentions(&msg, &["bad.toml", "policy.readout", "[vision]"]);
+}
+
 #[test]
 fn prune_keys_are_checked_and_exist_only_where_a_dead_dimension_outputs_zero() {
     let dir = TempDir::new("prune-keys");

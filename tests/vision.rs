@@ -642,6 +642,11 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
         &[">= 0"],
     );
     refused(
+        "[policy]\nreadout = [128, 0]\n",
+        "policy.readout",
+        &[">= 1"],
+    );
+    refused(
         "[vision.head]\ndistribution = \"beta\"\n",
         "vision.head.distribution",
         &["squashed", "gaussian"],

@@ -54,6 +54,13 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         arch.head_dim(),
         arch.memory_steps(),
     );
+    let readout: Vec<(usize, Activation)> = arch.layers[arch.stages.readout.clone()]
+        .iter()
+        .map(|l| (l.outputs, l.activation))
+        .collect();
+    if !readout.is_empty() {
+        small = small.with_readout(&readout);
+    }
     // An encoder in front is untouched: the same layers, behind the smaller cell's
     // parameters, its weights copied as they are.
     if let Some(cnn) = arch.cnn() {
@@ -66,7 +73,8 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
     if let (Some(old), Some(new)) = (arch.cnn(), small.cnn()) {
         out[new.params.clone()].copy_from_slice(&params[old.params.clone()]);
     }
-    let head = arch.head_layer();
+    // The layer that reads the memory: the head, or the readout's first.
+    let reader = mem + 1;
     for (li, (old, new)) in arch.layers.iter().zip(&small.layers).enumerate() {
         let rows: Vec<usize> = if li == mem {
             kept.to_vec()
@@ -78,7 +86,7 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
             (0..arch.obs_dim)
                 .chain(kept.iter().map(|&k| arch.obs_dim + k))
                 .collect()
-        } else if li == head {
+        } else if li == reader {
             kept.to_vec()
         } else {
             (0..old.inputs).collect()

@@ -9,6 +9,8 @@ pub enum Activation {
     Elu,
     /// Hyperbolic tangent.
     Tanh,
+    /// `max(x, 0)`.
+    Relu,
     /// `softmax(beta * x)` over the layer's outputs (the grid's one-hot memory).
     Softmax {
         /// Inverse temperature; large values make the output nearly one-hot.

@@ -1,5 +1,5 @@
 //! What a network looks like, independent of its parameter values: the layer table of
-//! `[y_t; m_{t-1}] -> hidden... -> W_m (no bias) = m_t -> head`, where every weight
+//! `[y_t; m_{t-1}] -> hidden... -> W_m (no bias) = m_t -> readout... -> head`, where every weight
 //! lives in one flat parameter vector, and the initial draw of those parameters.
 //!
 //! A time-varying memory (paper section 4) has one `W_m_t` per step, stored side by
@@ -68,6 +68,9 @@ pub struct Stages {
     pub cell: std::ops::Range<usize>,
     /// The memory layer `W_m` (no bias): its output is `m_t`.
     pub memory: usize,
+    /// Dense layers between the memory and the head (the authors' vision network has
+    /// one, 128 ReLU); empty: the head reads the memory.
+    pub readout: std::ops::Range<usize>,
     /// The head layer: its output parameterises the action distribution.
     pub head: usize,
 }
@@ -147,11 +150,54 @@ impl Architecture {
                 encoder: Encoder::Identity,
                 cell: 0..head,
                 memory: head - 1,
+                readout: head..head,
                 head,
             },
             layers,
             num_params: offset,
         }
+    }
+
+    /// The same network with dense layers of these widths and activations between
+    /// the memory and the head; their parameters follow the memory layer's, the
+    /// head's follow theirs. Before [`Architecture::with_cnn`].
+    pub fn with_readout(mut self, widths: &[(usize, Activation)]) -> Self {
+        assert!(
+            self.cnn().is_none(),
+            "the readout goes in before the encoder"
+        );
+        let head = self.layers.pop().expect("a network has a head");
+        let mut offset = head.weight_offset;
+        let mut inputs = self.memory_dim;
+        for &(outputs, activation) in widths {
+            let weight_offset = offset;
+            offset += inputs * outputs;
+            self.layers.push(Layer {
+                inputs,
+                outputs,
+                activation,
+                weight_offset,
+                bias_offset: Some(offset),
+                steps: 1,
+            });
+            offset += outputs;
+            inputs = outputs;
+        }
+        let weight_offset = offset;
+        offset += inputs * head.outputs;
+        self.layers.push(Layer {
+            inputs,
+            weight_offset,
+            bias_offset: Some(offset),
+            ..head
+        });
+        offset += head.outputs;
+        let memory = self.stages.memory;
+        self.stages.cell = 0..memory + 1;
+        self.stages.readout = memory + 1..self.layers.len() - 1;
+        self.stages.head = self.layers.len() - 1;
+        self.num_params = offset;
+        self
     }
 
     /// The same network behind a convolutional encoder of `image` (`[height, width,
@@ -199,6 +245,11 @@ impl Architecture {
     /// The cell's layers (hidden layers, then the memory layer).
     pub fn cell(&self) -> &[Layer] {
         &self.layers[self.stages.cell.clone()]
+    }
+
+    /// Every layer before the head: the cell, then the readout.
+    pub fn trunk(&self) -> &[Layer] {
+        &self.layers[..self.stages.head]
     }
 
     /// The head layer.

@@ -14,13 +14,14 @@ use crate::linalg::{gemm, gemm_packed, Mat, Real};
 
 /// Scratch buffers for the backward pass, allocated once and reused every epoch.
 pub struct Workspace<R> {
-    /// `dL/d(pre-activation)` of every cell layer at every step (`horizon x batch x
-    /// outputs`), kept so that each weight gradient is one GEMM after the time loop.
+    /// `dL/d(pre-activation)` of every layer before the head at every step (`horizon x
+    /// batch x outputs`), kept so that each weight gradient is one GEMM after the time
+    /// loop.
     dz: Vec<Vec<R>>,
     /// `dL/dm_t` arriving from step `t + 1` through the next cell input (`batch x memory_dim`).
     carry: Vec<R>,
-    /// The live rows of a step, packed: head gradient, carry and every cell layer's
-    /// `dz` (`batch x (head_dim + memory_dim + cell outputs)`).
+    /// The live rows of a step, packed: head gradient, carry and every trunk layer's
+    /// `dz` (`batch x (head_dim + memory_dim + trunk outputs)`).
     packed: Vec<R>,
     /// With an encoder: `dL/dy_t` of every step (`horizon x batch x obs_dim`) and the
     /// encoder's scratch for one chunk of frames.
@@ -34,11 +35,11 @@ const ENCODER_CHUNK: usize = 32;
 impl<R: Real> Workspace<R> {
     /// Buffers for `batch` rollouts of up to `horizon` steps.
     pub fn new(arch: &Architecture, batch: usize, horizon: usize) -> Self {
-        let cell = arch.cell();
+        let trunk = arch.trunk();
         let width =
-            arch.head_dim() + arch.memory_dim + cell.iter().map(|l| l.outputs).sum::<usize>();
+            arch.head_dim() + arch.memory_dim + trunk.iter().map(|l| l.outputs).sum::<usize>();
         Workspace {
-            dz: cell
+            dz: trunk
                 .iter()
                 .map(|l| vec![R::ZERO; horizon * batch * l.outputs])
                 .collect(),
@@ -261,14 +262,14 @@ fn backward_chain<'o, R: Real>(
     gradient: Gradient,
 ) {
     let n = carry.len() / arch.memory_dim;
-    // The head sits on the memory, the cell's last layer.
-    let (hl, ml) = (arch.head_layer(), arch.memory_layer());
+    // The head sits on the trunk's last layer: the memory, or the readout's last.
+    let hl = arch.head_layer();
     gemm_packed(
         Mat::new(head_grad, n, arch.head().outputs),
         w.backward_at(arch, hl, t),
-        dz[ml],
+        dz[hl - 1],
     );
-    for li in arch.stages.cell.clone().rev() {
+    for li in (0..hl).rev() {
         let layer = &arch.layers[li];
         let (lower, upper) = dz.split_at_mut(li);
         let d = &mut *upper[0];
@@ -308,10 +309,10 @@ fn backward_live_rows<'o, R: Real>(
 ) {
     let n = live_rows(live).count();
     let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
-    let cell = arch.cell();
+    let trunk = arch.trunk();
     let (hg_p, rest) = pack.split_at_mut(n * hd);
     let (carry_p, rest) = rest.split_at_mut(n * nmem);
-    let mut dz_p = split_consecutive(rest, n, cell.iter().map(|l| l.outputs));
+    let mut dz_p = split_consecutive(rest, n, trunk.iter().map(|l| l.outputs));
     if n > 0 {
         pack_rows(head_grad, live, hd, hg_p);
         pack_rows(carry, live, nmem, carry_p);
@@ -327,7 +328,7 @@ fn backward_live_rows<'o, R: Real>(
             gradient,
         );
     }
-    for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(cell) {
+    for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(trunk) {
         unpack_rows(d_p, live, l.outputs, d);
     }
     if gradient == Gradient::FullBptt {

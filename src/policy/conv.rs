@@ -349,6 +349,7 @@ impl Cnn {
                 Activation::Tanh => R::tanh_in_place(row),
                 Activation::Identity => {}
                 Activation::Elu => R::elu_in_place(row),
+                Activation::Relu => super::layer::relu_in_place(row),
                 Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
             }
         }
@@ -389,6 +390,13 @@ impl Cnn {
                         *d
                     } else {
                         *d * (y + R::ONE)
+                    }
+                }
+                Activation::Relu => {
+                    if y > R::ZERO {
+                        *d
+                    } else {
+                        R::ZERO
                     }
                 }
                 Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),

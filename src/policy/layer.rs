@@ -38,9 +38,17 @@ pub(super) fn dense_forward<R: Real>(
             Activation::Identity => {}
             Activation::Tanh => R::tanh_in_place(row),
             Activation::Elu => R::elu_in_place(row),
+            Activation::Relu => relu_in_place(row),
             Activation::Softmax { beta } => softmax_in_place(row, R::from_f64(beta)),
         }
     }
+}
+
+/// `row <- max(row, 0)`.
+pub fn relu_in_place<R: Real>(row: &mut [R]) {
+    row.iter_mut()
+        .filter(|v| **v < R::ZERO)
+        .for_each(|v| *v = R::ZERO);
 }
 
 /// `row <- softmax(beta * row)`, shifted by the maximum so that large `beta` cannot overflow.
@@ -76,6 +84,12 @@ pub(super) fn activation_backward<R: Real>(
         Activation::Elu => grad.iter_mut().zip(out).for_each(|(g, &a)| {
             if a <= R::ZERO {
                 *g *= a + R::ONE;
+            }
+        }),
+        // The output is zero exactly where the input was not positive.
+        Activation::Relu => grad.iter_mut().zip(out).for_each(|(g, &a)| {
+            if a <= R::ZERO {
+                *g = R::ZERO;
             }
         }),
         Activation::Softmax { beta } => {

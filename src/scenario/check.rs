@@ -292,12 +292,29 @@ impl Checker<'_> {
                 format!("layer widths must be >= 1, got {hidden:?}"),
             );
         }
+        let readout = match (env, p.readout) {
+            (EnvConfig::Vision(_), r) => r.unwrap_or_default(),
+            (_, Some(_)) => {
+                return self.fail(
+                    "policy.readout",
+                    "exists only for [vision] scenarios (the grid's and the maze's head reads the memory, as in the paper)",
+                )
+            }
+            (_, None) => Vec::new(),
+        };
+        if readout.contains(&0) {
+            return self.fail(
+                "policy.readout",
+                format!("layer widths must be >= 1, got {readout:?}"),
+            );
+        }
         Ok(PolicyConfig {
             memory_dim,
             beta: self.positive("policy.beta", p.beta.unwrap_or(Defaults::BETA))?,
             hidden,
             time_varying: p.time_varying.unwrap_or(false),
             encoder,
+            readout,
         })
     }
 

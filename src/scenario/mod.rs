@@ -133,7 +133,7 @@ pub enum Mode {
 }
 
 /// Network shape.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct PolicyConfig {
     /// Memory width D (rows of `W_m`).
     pub memory_dim: usize,
@@ -146,6 +146,26 @@ pub struct PolicyConfig {
     pub time_varying: bool,
     /// The convolutional encoder in front of the cell (vision), if any.
     pub encoder: Option<EncoderConfig>,
+    /// Widths of dense ReLU layers between the memory and the head (vision; the
+    /// authors' network has one of 128); empty: the head reads the memory.
+    pub readout: Vec<usize>,
+}
+
+// By hand, because the vision training key prints this: a field added later shows
+// only where it differs from its default, so every key made before it stays the same.
+impl std::fmt::Debug for PolicyConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("PolicyConfig");
+        d.field("memory_dim", &self.memory_dim)
+            .field("beta", &self.beta)
+            .field("hidden", &self.hidden)
+            .field("time_varying", &self.time_varying)
+            .field("encoder", &self.encoder);
+        if !self.readout.is_empty() {
+            d.field("readout", &self.readout);
+        }
+        d.finish()
+    }
 }
 
 /// A convolutional encoder as `[policy.encoder]` describes it.

@@ -73,6 +73,7 @@ pub(super) struct RawPolicy {
     pub(super) hidden: Option<Vec<usize>>,
     pub(super) time_varying: Option<bool>,
     pub(super) encoder: Option<RawEncoder>,
+    pub(super) readout: Option<Vec<usize>>,
 }
 
 #[derive(Deserialize)]

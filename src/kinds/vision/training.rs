@@ -36,16 +36,21 @@ pub fn architecture(scenario: &Scenario, cfg: &VisionConfig) -> Architecture {
         })
         .collect();
     let [w, h] = cfg.camera.resolution;
-    Architecture::with_memory_steps(
+    let mut arch = Architecture::with_memory_steps(
         enc.features,
         &hidden,
         p.memory_dim,
         Activation::Tanh,
         4,
         steps,
-    )
-    .with_cnn([h, w, 4], &convs, Activation::Tanh)
-    .expect("the preflight checked that the convolutions fit the image")
+    );
+    if !p.readout.is_empty() {
+        let readout: Vec<(usize, Activation)> =
+            p.readout.iter().map(|&r| (r, Activation::Relu)).collect();
+        arch = arch.with_readout(&readout);
+    }
+    arch.with_cnn([h, w, 4], &convs, Activation::Tanh)
+        .expect("the preflight checked that the convolutions fit the image")
 }
 
 /// The action head of a vision scenario.
