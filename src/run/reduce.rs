@@ -184,6 +184,29 @@ pub struct PrunedOutcome<S> {
     pub tuned: Option<TunedOutcome<S>>,
 }
 
+impl<S> PrunedOutcome<S> {
+    /// The table line of one pruned job: memory floats and parameters before and after,
+    /// the fine-tuning done, and where the smaller network is saved.
+    pub fn footprint_line(&self, job: &crate::run::Job) -> String {
+        let (a, b) = self.footprint;
+        format!(
+            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}{}; saved as {}",
+            job.method.label(),
+            job.seed,
+            a.memory_floats,
+            b.memory_floats,
+            a.params,
+            b.params,
+            self.tuned.as_ref().map_or(String::new(), |c| format!(
+                ", fine-tuned {} epochs in {:.1} s",
+                c.checkpoint.curves.first().map_or(0, |(_, v)| v.len()),
+                c.checkpoint.train_seconds
+            )),
+            self.path.display()
+        )
+    }
+}
+
 /// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
 #[derive(Clone, Debug)]
 pub struct TunedOutcome<S> {

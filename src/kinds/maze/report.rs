@@ -237,23 +237,8 @@ pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
                 if tuned.is_some() { format!(" {:>15} {:>13}", "cost tuned", "success tuned") } else { String::new() }
             );
         }
+        let _ = writeln!(t, "{}", p.footprint_line(&o.job));
         let (a, b) = p.footprint;
-        let _ = writeln!(
-            t,
-            "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}{}; saved as {}",
-            o.job.method.label(),
-            o.job.seed,
-            a.memory_floats,
-            b.memory_floats,
-            a.params,
-            b.params,
-            tuned.map_or(String::new(), |c| format!(
-                ", fine-tuned {} epochs in {:.1} s",
-                c.checkpoint.curves.first().map_or(0, |(_, v)| v.len()),
-                c.checkpoint.train_seconds
-            )),
-            p.path.display()
-        );
         let mut worst: (f64, &str) = (0.0, "");
         for (i, ((run, command, cost), full)) in p.suites.iter().zip(&o.suites).enumerate() {
             let (before, after_pruning) = (full.mean(|e| e.cost), run.mean(|e| e.cost));
