@@ -517,6 +517,39 @@ fn column_saliency_sums_each_input_columns_magnitudes_over_the_rows() {
     assert_eq!(column_saliency(&w, 4, 2), vec![4.0, 2.25]);
 }
 
+/// Sets the incoming weights of these memory dimensions (their rows of `W_m`) to zero.
+fn zero_memory_rows(arch: &amr::policy::Architecture, params: &mut [f32], dims: &[usize]) {
+    let (cols, wm) = (arch.memory_inputs(), arch.memory_weights());
+    for &d in dims {
+        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
+    }
+}
+
+/// The pruned network's head outputs equal the full one's over 4 steps of 2 random
+/// frame sequences.
+fn acts_alike(
+    arch: &amr::policy::Architecture,
+    params: &[f32],
+    p: &amr::analysis::prune::Pruned,
+    rng: &mut rand::rngs::StdRng,
+) {
+    use rand::Rng;
+    let (batch, horizon) = (2, 4);
+    let frames: Vec<Vec<f32>> = (0..horizon)
+        .map(|_| {
+            (0..batch * arch.raw_obs_dim())
+                .map(|_| rng.random_range(0.0..1.0))
+                .collect()
+        })
+        .collect();
+    let (full, small) = (
+        head_outputs(arch, params, &frames, batch),
+        head_outputs(&p.arch, &p.params, &frames, batch),
+    );
+    let worst = largest_difference(&full, &small);
+    assert!(worst < 1e-5, "largest head difference {worst}");
+}
+
 /// A network with a CNN in front (the vision kind's): pruning keeps the encoder whole
 /// and the pruned network's head outputs equal the full one's on random frames.
 #[test]
@@ -524,7 +557,7 @@ fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
     use amr::analysis::prune::{prune, Footprint};
     use amr::policy::conv::ConvSpec;
     use amr::policy::{Activation, Architecture};
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let arch = Architecture::with_memory_steps(8, &[], 6, Activation::Tanh, 2, 1)
         .with_cnn(
             [12, 12, 4],
@@ -538,11 +571,7 @@ fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
         .unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let mut params = arch.init_params::<f32>(&mut rng);
-    let cols = arch.memory_inputs();
-    let wm = arch.memory_weights();
-    for d in [0usize, 3] {
-        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
-    }
+    zero_memory_rows(&arch, &mut params, &[0, 3]);
     let p = prune(&arch, &params, &[1, 2, 4, 5]);
     assert_eq!(p.arch.memory_dim, 4);
     let (old, new) = (arch.cnn().unwrap(), p.arch.cnn().unwrap());
@@ -552,20 +581,7 @@ fn pruning_a_network_with_an_encoder_keeps_the_encoder_and_the_actions() {
     // 2 head columns (2 rows).
     let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
     assert_eq!(before.params - after.params, 2 * (8 + 6) + 4 * 2 + 2 * 2);
-    let (batch, horizon) = (2, 4);
-    let frames: Vec<Vec<f32>> = (0..horizon)
-        .map(|_| {
-            (0..batch * arch.raw_obs_dim())
-                .map(|_| rng.random_range(0.0..1.0))
-                .collect()
-        })
-        .collect();
-    let (full, small) = (
-        head_outputs(&arch, &params, &frames, batch),
-        head_outputs(&p.arch, &p.params, &frames, batch),
-    );
-    let worst = largest_difference(&full, &small);
-    assert!(worst < 1e-5, "largest head difference {worst}");
+    acts_alike(&arch, &params, &p, &mut rng);
 }
 
 /// A readout between the memory and the head (the authors' vision network: dense 128
@@ -577,7 +593,7 @@ fn pruning_a_network_with_a_readout_cuts_the_readouts_columns_and_keeps_the_acti
     use amr::analysis::prune::{prune, Footprint};
     use amr::policy::conv::ConvSpec;
     use amr::policy::{Activation, Architecture};
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let arch = Architecture::with_memory_steps(8, &[], 6, Activation::Tanh, 4, 1)
         .with_readout(&[(5, Activation::Relu)])
         .with_cnn(
@@ -596,29 +612,12 @@ fn pruning_a_network_with_a_readout_cuts_the_readouts_columns_and_keeps_the_acti
     assert_eq!(arch.head().inputs, 5);
     let mut rng = rand::rngs::StdRng::seed_from_u64(4);
     let mut params = arch.init_params::<f32>(&mut rng);
-    let cols = arch.memory_inputs();
-    let wm = arch.memory_weights();
-    for d in [1usize, 4] {
-        params[wm.start + d * cols..wm.start + (d + 1) * cols].fill(0.0);
-    }
+    zero_memory_rows(&arch, &mut params, &[1, 4]);
     let p = prune(&arch, &params, &[0, 2, 3, 5]);
     assert_eq!(p.arch.stages.readout, 1..2);
     // Lost: 2 rows of W_m (8 + 6 inputs), the 2 memory columns of the 4 rows kept,
     // 2 columns of the readout's 5 rows; the head (5 inputs) is whole.
     let (before, after) = (Footprint::of(&arch), Footprint::of(&p.arch));
     assert_eq!(before.params - after.params, 2 * (8 + 6) + 4 * 2 + 5 * 2);
-    let (batch, horizon) = (2, 4);
-    let frames: Vec<Vec<f32>> = (0..horizon)
-        .map(|_| {
-            (0..batch * arch.raw_obs_dim())
-                .map(|_| rng.random_range(0.0..1.0))
-                .collect()
-        })
-        .collect();
-    let (full, small) = (
-        head_outputs(&arch, &params, &frames, batch),
-        head_outputs(&p.arch, &p.params, &frames, batch),
-    );
-    let worst = largest_difference(&full, &small);
-    assert!(worst < 1e-5, "largest head difference {worst}");
+    acts_alike(&arch, &params, &p, &mut rng);
 }
