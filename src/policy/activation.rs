@@ -17,3 +17,10 @@ pub enum Activation {
         beta: f64,
     },
 }
+
+/// `row <- max(row, 0)`.
+pub fn relu_in_place<R: crate::linalg::Real>(row: &mut [R]) {
+    row.iter_mut()
+        .filter(|v| **v < R::ZERO)
+        .for_each(|v| *v = R::ZERO);
+}

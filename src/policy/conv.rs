@@ -349,7 +349,7 @@ impl Cnn {
                 Activation::Tanh => R::tanh_in_place(row),
                 Activation::Identity => {}
                 Activation::Elu => R::elu_in_place(row),
-                Activation::Relu => super::layer::relu_in_place(row),
+                Activation::Relu => super::activation::relu_in_place(row),
                 Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
             }
         }

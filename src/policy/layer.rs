@@ -38,17 +38,10 @@ pub(super) fn dense_forward<R: Real>(
             Activation::Identity => {}
             Activation::Tanh => R::tanh_in_place(row),
             Activation::Elu => R::elu_in_place(row),
-            Activation::Relu => relu_in_place(row),
+            Activation::Relu => super::activation::relu_in_place(row),
             Activation::Softmax { beta } => softmax_in_place(row, R::from_f64(beta)),
         }
     }
-}
-
-/// `row <- max(row, 0)`.
-pub fn relu_in_place<R: Real>(row: &mut [R]) {
-    row.iter_mut()
-        .filter(|v| **v < R::ZERO)
-        .for_each(|v| *v = R::ZERO);
 }
 
 /// `row <- softmax(beta * row)`, shifted by the maximum so that large `beta` cannot overflow.

@@ -286,12 +286,6 @@ impl Checker<'_> {
             }
             (_, None) => None,
         };
-        if hidden.contains(&0) {
-            return self.fail(
-                "policy.hidden",
-                format!("layer widths must be >= 1, got {hidden:?}"),
-            );
-        }
         let readout = match (env, p.readout) {
             (EnvConfig::Vision(_), r) => r.unwrap_or_default(),
             (_, Some(_)) => {
@@ -302,11 +296,10 @@ impl Checker<'_> {
             }
             (_, None) => Vec::new(),
         };
-        if readout.contains(&0) {
-            return self.fail(
-                "policy.readout",
-                format!("layer widths must be >= 1, got {readout:?}"),
-            );
+        for (key, widths) in [("policy.hidden", &hidden), ("policy.readout", &readout)] {
+            if widths.contains(&0) {
+                return self.fail(key, format!("layer widths must be >= 1, got {widths:?}"));
+            }
         }
         Ok(PolicyConfig {
             memory_dim,
