@@ -17,9 +17,9 @@ use std::path::{Path, PathBuf};
 /// not a replay of the first training epochs' draws.
 const FINE_TUNE_STREAM: u64 = 0x7072_756e_6564_0001;
 
-/// Whether `[prune]` asks for `job`'s policy to be reduced.
-pub fn wanted(scenario: &Scenario, job: &Job) -> bool {
-    scenario.prune.enabled && scenario.prune.methods.contains(&job.method)
+/// Whether `[prune]` asks for `method`'s policies to be reduced.
+fn wanted(scenario: &Scenario, method: crate::scenario::Method) -> bool {
+    scenario.prune.enabled && scenario.prune.methods.contains(&method)
 }
 
 /// The memory dimensions a reduction keeps, by `[prune] keep`, from the final
@@ -187,7 +187,7 @@ pub struct PrunedOutcome<S> {
 impl<S> PrunedOutcome<S> {
     /// The table line of one pruned job: memory floats and parameters before and after,
     /// the fine-tuning done, and where the smaller network is saved.
-    pub fn footprint_line(&self, job: &crate::run::Job) -> String {
+    pub fn footprint_line(&self, job: &Job) -> String {
         let (a, b) = self.footprint;
         format!(
             "{:<7} {:>4}  memory floats {} -> {}, parameters {} -> {}{}; saved as {}",
@@ -260,9 +260,9 @@ impl<S: Compare> PrunedOutcome<S> {
     }
 }
 
-/// Reduces `job`'s trained policy and evaluates the smaller network (and its
-/// fine-tuned version) on every suite with `evaluate_all`, beside the full policy's
-/// `full` evaluation.
+/// Where `[prune]` asks for it (none otherwise), reduces the job's trained policy and
+/// evaluates the smaller network (and its fine-tuned version) on every suite with
+/// `evaluate_all`, beside the full policy's `full` evaluation.
 #[allow(clippy::too_many_arguments)]
 pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
     scenario: &Scenario,
@@ -275,7 +275,10 @@ pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
     shards: usize,
     options: &RunOptions,
     evaluate_all: impl Fn(&Architecture, &[f32]) -> Vec<S>,
-) -> Result<PrunedOutcome<S>> {
+) -> Result<Option<PrunedOutcome<S>>> {
+    if !wanted(scenario, spec.method) {
+        return Ok(None);
+    }
     let kept = kept(scenario, saliency);
     let r = reduce(scenario, kind, spec, arch, trained, &kept, shards, options)?;
     let small = &r.pruned;
@@ -290,7 +293,7 @@ pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
         suites: evaluate_all(&small.arch, &c.params),
         checkpoint: c,
     });
-    Ok(PrunedOutcome::new(
+    Ok(Some(PrunedOutcome::new(
         kept,
         small_saliency(&small.params),
         (Footprint::of(arch), Footprint::of(&small.arch)),
@@ -298,5 +301,5 @@ pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
         evaluate_all(&small.arch, &small.params),
         r.path,
         tuned,
-    ))
+    )))
 }

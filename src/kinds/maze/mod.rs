@@ -100,22 +100,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                 .collect()
         };
         let suites = evaluate_all(&arch, &trained.checkpoint.params);
-        let pruned = if reduce::wanted(scenario, job) {
-            Some(reduce::reduce_and_evaluate(
-                scenario,
-                &kind,
-                kind.spec(job),
-                &arch,
-                &trained.checkpoint,
-                &sal,
-                &suites,
-                shards,
-                options,
-                evaluate_all,
-            )?)
-        } else {
-            None
-        };
+        let pruned = reduce::reduce_and_evaluate(
+            scenario,
+            &kind,
+            kind.spec(job),
+            &arch,
+            &trained.checkpoint,
+            &sal,
+            &suites,
+            shards,
+            options,
+            evaluate_all,
+        )?;
         Ok(JobOutcome {
             job: *job,
             effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),

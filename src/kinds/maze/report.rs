@@ -217,10 +217,9 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
 }
 
 /// The hard reduction, when `[prune]` is on: per pruned job, the memory and parameter
-/// footprint before and after, and per suite the cost and success of both networks
-/// with the largest command and cost differences. Empty when nothing was pruned.
-/// The hard reductions: footprint, every suite's cost before and after (within
-/// `[prune] cost_tolerance` or not), the largest action and cost differences.
+/// footprint before and after, and per suite the cost of both networks (within
+/// `[prune] cost_tolerance` or not) with the largest command and cost differences.
+/// Empty when nothing was pruned.
 pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
     let tolerance = scenario.prune.cost_tolerance;
     let within = format!("within {}%", 100.0 * tolerance);

@@ -173,22 +173,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                 .collect()
         };
         let suites = evaluate_all(&arch, params);
-        let pruned = if reduce::wanted(scenario, j) {
-            Some(reduce::reduce_and_evaluate(
-                scenario,
-                &kind,
-                kind.spec(j),
-                &arch,
-                &trained.checkpoint,
-                &sal,
-                &suites,
-                shards,
-                options,
-                evaluate_all,
-            )?)
-        } else {
-            None
-        };
+        let pruned = reduce::reduce_and_evaluate(
+            scenario,
+            &kind,
+            kind.spec(j),
+            &arch,
+            &trained.checkpoint,
+            &sal,
+            &suites,
+            shards,
+            options,
+            evaluate_all,
+        )?;
         Ok(JobOutcome {
             job: *j,
             effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
