@@ -951,18 +951,24 @@ fn gaussian_pair_log_prob_gradient() {
             tanh_mean,
             squashed: None,
         };
-        let z = [0.3, -0.8, -0.5, 0.2];
-        for u in [[0.1, -2.0], [1.5, 0.4]] {
-            let mut g = vec![0.0; 4];
-            head.add_grad_log_prob(&z, u, 1.0, &mut g);
-            check_gradient(
-                &format!("gaussian pair, tanh mean {tanh_mean}, u = {u:?}"),
-                &z,
-                &g,
-                |p| head.log_prob(p, u),
-                1e-6,
-            );
-        }
+        pair_gradient_matches(&head, &format!("gaussian pair, tanh mean {tanh_mean}"));
+    }
+}
+
+/// `head`'s log-probability gradient at a fixed output against finite differences,
+/// for two actions.
+fn pair_gradient_matches(head: &amr::policy::GaussianPair, name: &str) {
+    let z = [0.3, -0.8, -0.5, 0.2];
+    for u in [[0.1, -2.0], [1.5, 0.4]] {
+        let mut g = vec![0.0; 4];
+        head.add_grad_log_prob(&z, u, 1.0, &mut g);
+        check_gradient(
+            &format!("{name}, u = {u:?}"),
+            &z,
+            &g,
+            |p| head.log_prob(p, u),
+            1e-6,
+        );
     }
 }
 
@@ -980,18 +986,7 @@ fn squashed_gaussian_pair_log_prob_gradient_and_density() {
         squashed: Some([-2.0, 0.5]),
     };
     // Log-stds inside the clip: finite differences agree.
-    let z = [0.3, -0.8, -0.5, 0.2];
-    for u in [[0.1, -2.0], [1.5, 0.4]] {
-        let mut g = vec![0.0; 4];
-        head.add_grad_log_prob(&z, u, 1.0, &mut g);
-        check_gradient(
-            &format!("squashed gaussian pair, u = {u:?}"),
-            &z,
-            &g,
-            |p| head.log_prob(p, u),
-            1e-6,
-        );
-    }
+    pair_gradient_matches(&head, "squashed gaussian pair");
     // Outside the clip the log-std passes no gradient.
     let mut g = vec![0.0; 4];
     head.add_grad_log_prob(&[0.3, -0.8, -3.0, 0.9], [0.1, -2.0], 1.0, &mut g);
