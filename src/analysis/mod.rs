@@ -1,8 +1,9 @@
 //! Analysis of trained policies: memory saliency and effective dimension, Moore
-//! machines from greedy rollouts, path classes, the blind phase of a run's curves,
-//! summary statistics. Plain data in, plain data out.
+//! machines from greedy rollouts, path classes, the blind phase of a run's curves and
+//! their summary table, summary statistics. Plain data in, plain data out.
 
 pub mod blind;
+pub mod curves;
 pub mod greedy;
 pub mod moore;
 pub mod paths;

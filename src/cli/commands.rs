@@ -427,6 +427,9 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
     use crate::train::checkpoint::{Checkpoint, Progress};
     let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
     let inputs = a.inputs.as_deref().map(scenario::load).transpose()?;
+    if a.curves == Some(0) {
+        return Err(Error::Usage("--curves must be at least 1".into()));
+    }
     for path in &a.checkpoints {
         // A run's progress file holds the checkpoint it has made so far.
         let (c, resumes_at) = if path.extension().is_some_and(|e| e == "progress") {
@@ -470,6 +473,9 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
             _ => "no group_lasso or success curve".to_owned(),
         };
         println!("  blind phase: {blind}");
+        if let Some(rows) = a.curves {
+            print!("{}", crate::analysis::curves::curve_table(&c.curves, rows));
+        }
         if let Some(s) = &scenario {
             print!(
                 "{}",

@@ -230,6 +230,10 @@ pub struct InspectArgs {
     /// depth (`sum |W|` over its columns), on this maze scenario's network.
     #[arg(long, value_name = "SCENARIO")]
     pub inputs: Option<PathBuf>,
+    /// Also print every training curve the checkpoint stores (return, success,
+    /// penalty, dimensions, ...) as the mean over each of N equal stretches of epochs.
+    #[arg(long, value_name = "N")]
+    pub curves: Option<usize>,
 }
 
 /// Runs a parsed command line.
