@@ -376,6 +376,7 @@ fn grid_learner(
             logprob_after_end: false,
             zero_first_memory,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
+            group_weight: Default::default(),
             returns: amr::train::Returns::Trajectory,
         },
         start,

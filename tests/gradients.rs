@@ -7,6 +7,7 @@ use amr::policy::{forward_step, Tape};
 use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, Gradient};
 use amr::scenario::{Border, GridConfig};
 use amr::train::amr_pg::normalised_costs;
+use amr::train::group_lasso::GroupWeight;
 use amr::train::{group_lasso, Actions, Learner, LearnerConfig};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -42,6 +43,7 @@ fn new_learner<R: Real, H: ActionHead>(
             logprob_after_end,
             zero_first_memory: false,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
+            group_weight: Default::default(),
             returns: amr::train::Returns::Trajectory,
             learning_rate: 0.1,
             lambda,
@@ -485,20 +487,25 @@ fn group_lasso_penalty_gradient() {
         .map(|_| rng.random_range(-1.0..1.0))
         .collect();
     let lambda = 0.7;
-    let mut g = vec![0.0; w.len()];
-    group_lasso::add_gradient(&w, cols, lambda, &mut g);
-    check_gradient(
-        "lambda sqrt(g) ||W||_2,1",
-        &w,
-        &g,
-        |p| lambda * group_lasso::value(p, cols),
-        1e-6,
-    );
+    for (weight, name) in [
+        (GroupWeight::SqrtSize, "lambda sqrt(g) ||W||_2,1"),
+        (GroupWeight::One, "lambda ||W||_2,1"),
+    ] {
+        let mut g = vec![0.0; w.len()];
+        group_lasso::add_gradient(&w, cols, lambda, weight, &mut g);
+        check_gradient(
+            name,
+            &w,
+            &g,
+            |p| lambda * group_lasso::weighted(p, cols, weight),
+            1e-6,
+        );
+    }
     // The documented subgradient at a dead row is 0.
     let mut dead = w.clone();
     dead[..cols].iter_mut().for_each(|v| *v = 0.0);
     let mut g = vec![0.0; w.len()];
-    group_lasso::add_gradient(&dead, cols, lambda, &mut g);
+    group_lasso::add_gradient(&dead, cols, lambda, GroupWeight::SqrtSize, &mut g);
     assert!(g[..cols].iter().all(|&v| v == 0.0));
     let expected = (cols as f64).sqrt()
         * (0..rows)
@@ -511,6 +518,8 @@ fn group_lasso_penalty_gradient() {
             })
             .sum::<f64>();
     assert!((group_lasso::value(&w, cols) - expected).abs() < 1e-12);
+    let unweighted = group_lasso::weighted(&w, cols, GroupWeight::One);
+    assert!((unweighted * (cols as f64).sqrt() - expected).abs() < 1e-12);
 }
 
 #[test]

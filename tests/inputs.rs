@@ -52,6 +52,8 @@ fn wrong_types_and_enum_values_name_the_key() {
     assert_mentions(&msg, &["bad.toml", "two-step", "full-bptt", "one-step"]);
     let msg = parse_err(&GOOD.replace("epochs = 2", "methods = [\"ppo\"]"));
     assert_mentions(&msg, &["bad.toml", "ppo", "pg", "amr"]);
+    let msg = parse_err(&GOOD.replace("epochs = 2", "group_weight = \"sqrt\""));
+    assert_mentions(&msg, &["bad.toml", "group_weight", "sqrt-size", "one"]);
     let msg = parse_err("name = \"t\"\ndescription = \"d\"\n[grid\n");
     assert_mentions(&msg, &["bad.toml"]);
 }

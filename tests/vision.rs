@@ -761,3 +761,27 @@ fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
         .count();
     assert_eq!(saved, 1, "only PG seed 0 is trained");
 }
+
+/// `[train] group_weight = "one"` (the authors' vision penalty, `lambda sum ||row||`)
+/// is a different AMR-PG training in every kind, so its key differs; PG trains no
+/// penalty, so its key (and its shipped checkpoints) stay; the default adds nothing
+/// to any key.
+#[test]
+fn the_group_weight_keys_amr_pg_alone_and_the_default_keys_nothing() {
+    use amr::scenario::{EnvConfig, GroupWeight, Method};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for file in ["vision.toml", "maze-quick.toml", "grid.toml"] {
+        let s = amr::scenario::load(&root.join(file)).unwrap();
+        let key = |s: &amr::scenario::Scenario, m| match &s.env {
+            EnvConfig::Vision(c) => amr::kinds::vision::training_key(s, c, m),
+            EnvConfig::Maze(c) => amr::kinds::maze::training_key(s, c, m),
+            EnvConfig::Grid(c) => amr::kinds::grid::training_key(s, c, m),
+        };
+        let mut one = s.clone();
+        one.train.group_weight = GroupWeight::One;
+        assert_eq!(key(&s, Method::Pg), key(&one, Method::Pg), "{file}");
+        assert_ne!(key(&s, Method::Amr), key(&one, Method::Amr), "{file}");
+        assert!(key(&one, Method::Amr).contains("One"), "{file}");
+        assert!(!key(&s, Method::Amr).contains("group_weight"), "{file}");
+    }
+}

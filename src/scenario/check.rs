@@ -381,6 +381,7 @@ impl Checker<'_> {
             logprob_after_end: t.logprob_after_end.unwrap_or(false),
             update_first_memory,
             penalty: t.penalty.unwrap_or(super::Penalty::Subgradient),
+            group_weight: t.group_weight.unwrap_or_default(),
         })
     }
 

@@ -205,6 +205,8 @@ pub struct TrainConfig {
     pub update_first_memory: FirstMemory,
     /// How the group-LASSO penalty enters the update.
     pub penalty: Penalty,
+    /// What multiplies each row's norm in the penalty besides lambda.
+    pub group_weight: GroupWeight,
     /// What weighs each step's log-probability: the trajectory's cost, or the
     /// discounted cost-to-go.
     pub returns: ReturnsKind,
@@ -241,6 +243,28 @@ pub enum Penalty {
     /// its cost gradients since it died also exceeds the threshold (the zero test of
     /// regularised dual averaging, see [`crate::train::group_lasso::DeadRows`]): one noisy batch cannot revive it.
     ProximalAdamAveraged,
+}
+
+/// The factor of every row norm in the penalty besides lambda (`[train] group_weight`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GroupWeight {
+    /// `sqrt(g)`, `g` the row length: the usual group-LASSO weighting, as the authors'
+    /// grid and maze code apply it.
+    #[default]
+    SqrtSize,
+    /// 1: `lambda sum_i ||row_i||`, the paper's formula and the authors' vision code.
+    One,
+}
+
+impl GroupWeight {
+    /// The factor for rows of `cols` entries.
+    pub fn factor(self, cols: usize) -> f64 {
+        match self {
+            GroupWeight::SqrtSize => (cols as f64).sqrt(),
+            GroupWeight::One => 1.0,
+        }
+    }
 }
 
 /// The memory before step 0 as the update sees it.

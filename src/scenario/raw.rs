@@ -97,6 +97,7 @@ pub(super) struct RawTrain {
     pub(super) logprob_after_end: Option<bool>,
     pub(super) update_first_memory: Option<FirstMemory>,
     pub(super) penalty: Option<Penalty>,
+    pub(super) group_weight: Option<super::GroupWeight>,
     pub(super) returns: Option<super::ReturnsKind>,
     pub(super) discount: Option<f64>,
 }

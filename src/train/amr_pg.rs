@@ -4,7 +4,7 @@
 //! repeat                                                                   Learner::epoch
 //!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> Learner::roll_out
 //!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised) / N   -> Learner::surrogate_gradient
-//!            + lambda grad sqrt(g) ||W_m||_{2,1}                          -> group_lasso::add_gradient
+//!            + lambda grad w ||W_m||_{2,1}   (w = sqrt(g) or 1)          -> group_lasso::add_gradient
 //!   w <- Adam(w, grad J)                                                   -> Adam::step
 //! until the epoch budget is spent                                          -> train::fit
 //! ```
@@ -24,7 +24,7 @@ use rand::Rng;
 use std::time::{Duration, Instant};
 
 /// Settings of one learner (one method, one seed).
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct LearnerConfig {
     /// Adam's step size.
     pub learning_rate: f64,
@@ -40,8 +40,29 @@ pub struct LearnerConfig {
     pub zero_first_memory: bool,
     /// Subgradient in the gradient, or a proximal step after Adam's.
     pub penalty: group_lasso::Penalty,
+    /// The factor of each row norm in the penalty besides lambda.
+    pub group_weight: group_lasso::GroupWeight,
     /// What weighs each step's log-probability.
     pub returns: Returns,
+}
+
+// By hand: the vision training key prints this struct, so a field added since the
+// first vision policies were trained shows only when it differs from its default
+// (their keys, and checkpoint folders, stay what they were).
+impl std::fmt::Debug for LearnerConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut s = f.debug_struct("LearnerConfig");
+        s.field("learning_rate", &self.learning_rate)
+            .field("lambda", &self.lambda)
+            .field("gradient", &self.gradient)
+            .field("logprob_after_end", &self.logprob_after_end)
+            .field("zero_first_memory", &self.zero_first_memory)
+            .field("penalty", &self.penalty);
+        if self.group_weight != group_lasso::GroupWeight::default() {
+            s.field("group_weight", &self.group_weight);
+        }
+        s.field("returns", &self.returns).finish()
+    }
 }
 
 /// What weighs a step's log-probability in the surrogate loss.
@@ -219,10 +240,11 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         &self.grad
     }
 
-    /// The AMR objective's sampled value: surrogate loss + `lambda sqrt(g) ||W_m||_{2,1}`.
+    /// The AMR objective's sampled value: surrogate loss + `lambda w ||W_m||_{2,1}`.
     pub fn objective(&self, surrogate: f64) -> f64 {
         let cols = self.arch.memory_inputs();
-        surrogate + self.config.lambda * group_lasso::value(self.memory_weights(), cols)
+        let w = self.config.group_weight;
+        surrogate + self.config.lambda * group_lasso::weighted(self.memory_weights(), cols, w)
     }
 
     /// Line 2 of Algorithm 1: roll out one batch of trajectories with the current
@@ -294,6 +316,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
                 &self.params[wm.clone()],
                 self.arch.memory_inputs(),
                 self.config.lambda,
+                self.config.group_weight,
                 &mut self.grad[wm],
             );
         }
@@ -341,7 +364,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             .as_ref()
             .map(|_| self.params[wm.clone()].to_vec());
         self.adam.step(&mut self.params, &self.grad);
-        let tau = self.config.lambda * (cols as f64).sqrt();
+        let tau = self.config.lambda * self.config.group_weight.factor(cols);
         match self.config.penalty {
             _ if self.config.lambda == 0.0 => {}
             group_lasso::Penalty::Subgradient => {}

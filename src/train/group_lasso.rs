@@ -1,11 +1,12 @@
-//! The group-LASSO penalty `lambda * sqrt(g) * ||W_m||_{2,1}` on the rows of the memory layer.
+//! The group-LASSO penalty `lambda * w * ||W_m||_{2,1}` on the rows of the memory layer.
 //!
-//! `g` is the group size (the number of columns of `W_m`), the usual group-LASSO
-//! weighting that the authors' code applies.
+//! `w` is `sqrt(g)` by default, `g` the group size (the number of columns of `W_m`):
+//! the usual group-LASSO weighting that the authors' grid and maze code apply; their
+//! vision code and the paper's formula use 1 (`[train] group_weight = "one"`).
 
 use crate::linalg::Real;
 
-pub use crate::scenario::Penalty;
+pub use crate::scenario::{GroupWeight, Penalty};
 
 /// The proximal step of `threshold * ||.||_2` on every row of a row-major
 /// `rows x cols` matrix: `row <- row * max(0, 1 - threshold / ||row||)`; a row whose
@@ -168,30 +169,41 @@ impl DeadRows {
     }
 }
 
-/// `sqrt(cols) * sum_i ||row_i(W)||_2` of a row-major `rows x cols` matrix (no lambda).
+/// `sqrt(cols) * sum_i ||row_i(W)||_2` of a row-major `rows x cols` matrix (no lambda):
+/// the `group_lasso` curve, comparable across runs whatever their `group_weight`.
 pub fn value<R: Real>(w: &[R], cols: usize) -> f64 {
-    let g = (cols as f64).sqrt();
-    g * w
-        .chunks_exact(cols)
-        .map(|row| {
-            row.iter()
-                .map(|v| v.to_f64() * v.to_f64())
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum::<f64>()
+    weighted(w, cols, GroupWeight::SqrtSize)
 }
 
-/// `grad += lambda * sqrt(cols) * row_i / ||row_i||` for every row.
+/// `weight * sum_i ||row_i(W)||_2` (no lambda): the penalty a learner minimises.
+pub fn weighted<R: Real>(w: &[R], cols: usize, weight: GroupWeight) -> f64 {
+    weight.factor(cols)
+        * w.chunks_exact(cols)
+            .map(|row| {
+                row.iter()
+                    .map(|v| v.to_f64() * v.to_f64())
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .sum::<f64>()
+}
+
+/// `grad += lambda * weight * row_i / ||row_i||` for every row.
 ///
 /// At an all-zero row the norm is not differentiable; we take the subgradient 0
 /// (the minimum-norm element of the subdifferential), so a dead row stays dead
 /// unless the cost gradient revives it.
-pub fn add_gradient<R: Real>(w: &[R], cols: usize, lambda: f64, grad: &mut [R]) {
+pub fn add_gradient<R: Real>(
+    w: &[R],
+    cols: usize,
+    lambda: f64,
+    weight: GroupWeight,
+    grad: &mut [R],
+) {
     if lambda == 0.0 {
         return;
     }
-    let scale = lambda * (cols as f64).sqrt();
+    let scale = lambda * weight.factor(cols);
     for (row, grow) in w.chunks_exact(cols).zip(grad.chunks_exact_mut(cols)) {
         let norm = row
             .iter()

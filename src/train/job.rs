@@ -36,6 +36,11 @@ pub fn learner_config(train: &TrainConfig, method: Method) -> LearnerConfig {
         logprob_after_end: train.logprob_after_end,
         zero_first_memory: train.update_first_memory == FirstMemory::Zero,
         penalty: train.penalty,
+        // A zero penalty has no weighting: PG's key stays the same whatever it says.
+        group_weight: match method {
+            Method::Pg => Default::default(),
+            Method::Amr => train.group_weight,
+        },
         returns: match train.returns {
             crate::scenario::ReturnsKind::Trajectory => super::Returns::Trajectory,
             crate::scenario::ReturnsKind::Discounted => super::Returns::Discounted {

@@ -43,5 +43,9 @@ pub fn training_key(scenario: &Scenario, grid: &GridConfig, method: Method) -> S
             t.returns, t.discount
         );
     }
+    let group_weight = learner_config(t, method).group_weight;
+    if group_weight != Default::default() {
+        key += &format!("\ntrain.group_weight = {group_weight:?}");
+    }
     key
 }

@@ -6,6 +6,7 @@ pub mod outcome;
 pub mod record;
 pub mod report;
 
+pub use key::training_key;
 pub use outcome::{JobOutcome, CURVES, FIDELITY_SAMPLES};
 
 use crate::analysis::{effective_dimension, greedy_episode, machine_fidelity, saliency};

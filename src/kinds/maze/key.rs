@@ -171,6 +171,10 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     if t.penalty != Penalty::Subgradient {
         key += &format!("\npenalty {:?}", t.penalty);
     }
+    let group_weight = learner_config(t, method).group_weight;
+    if group_weight != Default::default() {
+        key += &format!("\ngroup_weight {group_weight:?}");
+    }
     if t.logprob_after_end {
         key += "\nlogprob_after_end";
     }
