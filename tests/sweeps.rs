@@ -360,6 +360,22 @@ fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_i
     let name = shard.file_name().unwrap().to_string_lossy();
     assert!(e.contains(name.as_ref()) && e.contains("checksum"), "{e}");
     assert!(e.contains("--job 1"), "{e}");
+    // The sweep file edited after its jobs ran (a longer training): every shard now
+    // evaluated another policy than its job trains, and collecting says so.
+    sweep::run_job(&s, 1, &shards, &options).unwrap();
+    std::fs::write(
+        &f,
+        std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("epochs = 15", "epochs = 16"),
+    )
+    .unwrap();
+    let edited = sweep::load(&f).unwrap();
+    let e = sweep::collect(&edited, &shards).unwrap_err().to_string();
+    assert!(
+        e.contains("the scenario changed") && e.contains("checkpoints/") && e.contains("--job 0"),
+        "{e}"
+    );
 }
 
 #[test]

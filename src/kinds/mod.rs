@@ -9,7 +9,7 @@ pub mod vision;
 
 use crate::error::Result;
 use crate::run::{RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Scenario};
+use crate::scenario::{EnvConfig, Method, Scenario};
 
 /// A kind of scenario: the section of a scenario file that selects it, and how it
 /// runs a validated scenario end to end.
@@ -24,6 +24,8 @@ pub trait Kind: Sync {
     }
     /// Trains (or loads), evaluates, reports and records a scenario of this kind.
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary>;
+    /// The text whose hash names the checkpoint folder of `method`'s jobs.
+    fn training_key(&self, scenario: &Scenario, method: Method) -> String;
 }
 
 /// Every kind, in the order `amr list` and messages name them.
@@ -36,6 +38,11 @@ pub fn of(scenario: &Scenario) -> &'static dyn Kind {
         .copied()
         .find(|k| k.owns(&scenario.env))
         .expect("every environment section belongs to a registered kind")
+}
+
+/// The training key of `method`'s jobs in a validated scenario.
+pub fn training_key(scenario: &Scenario, method: Method) -> String {
+    of(scenario).training_key(scenario, method)
 }
 
 /// What a run would only find out at the end, checked before any work: where the

@@ -49,7 +49,7 @@ fn read_finished(sweep: &Sweep, out: &Path) -> Result<Vec<(usize, ResultRow)>> {
     for j in &sweep.jobs() {
         let shard = shard_path(sweep, out, j);
         if shard.exists() {
-            verify(sweep, &shard, j)?;
+            verify(sweep, out, j)?;
             for r in results::read(&shard)? {
                 rows.push((j.cell, r));
             }

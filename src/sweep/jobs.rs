@@ -51,25 +51,34 @@ pub fn run_job(sweep: &Sweep, index: usize, out: &Path, options: &RunOptions) ->
     })?;
     let s = job_scenario(sweep, out, job);
     run_scenario(&s, options)?;
-    seal(&s.record.path)?;
+    seal(&s.record.path, &checkpoint_folder(&s, job))?;
     Ok(s.record.path)
 }
 
-/// The checksum file beside a shard: `SHARD.rrd.crc32`, the shard's CRC-32 in hex.
+/// The checkpoint folder name (hash of the training key) of the policy a job trains:
+/// sealed with its shard, so a shard made before the scenario changed is not taken
+/// for the job's result.
+fn checkpoint_folder(job_scenario: &Scenario, job: &SweepJob) -> String {
+    let key = crate::kinds::training_key(job_scenario, job.method);
+    format!("{:016x}", crate::train::checkpoint::stable_hash(&key))
+}
+
+/// The checksum file beside a shard: `SHARD.rrd.crc32`, the shard's CRC-32 in hex,
+/// then `key HASH`, the checkpoint folder of the policy it evaluated.
 pub fn checksum_path(shard: &Path) -> PathBuf {
     let mut p = shard.as_os_str().to_owned();
     p.push(".crc32");
     PathBuf::from(p)
 }
 
-/// Writes the checksum of a finished shard beside it.
-fn seal(shard: &Path) -> Result<()> {
+/// Writes the checksum of a finished shard, and the folder of its policy, beside it.
+fn seal(shard: &Path, folder: &str) -> Result<()> {
     let io = |path: &Path| {
         let path = path.to_owned();
         move |source| Error::Io { path, source }
     };
     let bytes = std::fs::read(shard).map_err(io(shard))?;
-    let sum = format!("{:08x}\n", checksum(&bytes));
+    let sum = format!("{:08x}\nkey {folder}\n", checksum(&bytes));
     let path = checksum_path(shard);
     crate::store::write_atomically(&path, sum.as_bytes()).map_err(|e| {
         // A shard without its checksum would pass for an old one: remove it, so the
@@ -82,9 +91,11 @@ fn seal(shard: &Path) -> Result<()> {
     })
 }
 
-/// Checks a shard against the checksum written beside it when it was finished; a
-/// shard without one (written before shards had checksums) is read with a notice.
-pub fn verify(sweep: &Sweep, shard: &Path, job: &SweepJob) -> Result<()> {
+/// Checks job `job`'s shard in `out` against the checksum written beside it when it
+/// was finished, and against the policy the job trains now; a shard without a
+/// checksum (written before shards had them) is read with a notice.
+pub fn verify(sweep: &Sweep, out: &Path, job: &SweepJob) -> Result<()> {
+    let shard = &shard_path(sweep, out, job);
     let again = format!(
         "delete it and run the job again: amr sweep {} --job {}",
         sweep.source.display(),
@@ -102,12 +113,25 @@ pub fn verify(sweep: &Sweep, shard: &Path, job: &SweepJob) -> Result<()> {
         source,
     })?;
     let actual = format!("{:08x}", checksum(&bytes));
-    if stored.trim() != actual {
+    let mut lines = stored.lines();
+    let sum = lines.next().unwrap_or_default().trim();
+    if sum != actual {
         return Err(Error::Usage(format!(
-            "{}: the shard's checksum does not match its content (stored {}, computed {actual}): it changed after it was written; {again}",
+            "{}: the shard's checksum does not match its content (stored {sum}, computed {actual}): it changed after it was written; {again}",
             shard.display(),
-            stored.trim()
         )));
+    }
+    // Shards sealed before the key line existed are read as they are.
+    if let Some(made) = lines.find_map(|l| l.strip_prefix("key ")) {
+        let now = checkpoint_folder(&job_scenario(sweep, out, job), job);
+        if made.trim() != now {
+            return Err(Error::Usage(format!(
+                "{}: the shard evaluated the policy of checkpoints/{} but job {} now trains checkpoints/{now}: the scenario changed since the shard was made; {again}",
+                shard.display(),
+                made.trim(),
+                job.index
+            )));
+        }
     }
     Ok(())
 }

@@ -223,4 +223,11 @@ impl super::Kind for Grid {
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         run(scenario, options)
     }
+
+    fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Grid(cfg) = &scenario.env else {
+            unreachable!("the grid kind runs [grid] scenarios only")
+        };
+        key::training_key(scenario, cfg, method)
+    }
 }

@@ -172,4 +172,11 @@ impl super::Kind for Maze {
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         run(scenario, options)
     }
+
+    fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Maze(cfg) = &scenario.env else {
+            unreachable!("the maze kind runs [maze] scenarios only")
+        };
+        training_key(scenario, cfg, method)
+    }
 }

@@ -243,4 +243,11 @@ impl super::Kind for Vision {
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         run(scenario, options)
     }
+
+    fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Vision(cfg) = &scenario.env else {
+            unreachable!("the vision kind runs [vision] scenarios only")
+        };
+        training_key(scenario, cfg, method)
+    }
 }
