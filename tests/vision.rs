@@ -771,7 +771,8 @@ fn the_group_weight_keys_amr_pg_alone_and_the_default_keys_nothing() {
     use amr::scenario::{EnvConfig, GroupWeight, Method};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for file in ["vision.toml", "maze-quick.toml", "grid.toml"] {
-        let s = amr::scenario::load(&root.join(file)).unwrap();
+        let mut s = amr::scenario::load(&root.join(file)).unwrap();
+        s.train.group_weight = GroupWeight::default();
         let key = |s: &amr::scenario::Scenario, m| match &s.env {
             EnvConfig::Vision(c) => amr::kinds::vision::training_key(s, c, m),
             EnvConfig::Maze(c) => amr::kinds::maze::training_key(s, c, m),
@@ -783,5 +784,49 @@ fn the_group_weight_keys_amr_pg_alone_and_the_default_keys_nothing() {
         assert_ne!(key(&s, Method::Amr), key(&one, Method::Amr), "{file}");
         assert!(key(&one, Method::Amr).contains("One"), "{file}");
         assert!(!key(&s, Method::Amr).contains("group_weight"), "{file}");
+    }
+}
+
+/// The vision policies that ship load under the key of the scenario that names them
+/// (so `amr run` evaluates them instead of training hours again): method, seed,
+/// parameter count and a full training curve. PG seed 0 of `vision.toml` and the
+/// sqrt(g)-weighted AMR-PG seed 0 of `experiments/vision-sqrt-weight.toml` must be there.
+#[test]
+fn shipped_vision_policies_load_under_their_scenarios_keys() {
+    use amr::scenario::{EnvConfig, Method};
+    use amr::train::checkpoint::{self, Checkpoint};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (file, must) in [
+        ("vision.toml", vec![(Method::Pg, 0)]),
+        (
+            "experiments/vision-sqrt-weight.toml",
+            vec![(Method::Amr, 0)],
+        ),
+    ] {
+        let s = amr::scenario::load(&root.join("scenarios").join(file)).unwrap();
+        let EnvConfig::Vision(cfg) = &s.env else {
+            panic!("{file} is a vision scenario")
+        };
+        let arch = amr::kinds::vision::architecture(&s, cfg);
+        let dir = root.join(&s.checkpoints);
+        let mut found = Vec::new();
+        for &m in &s.train.methods {
+            let key = amr::kinds::vision::training_key(&s, cfg, m);
+            for seed in s.seeds.iter() {
+                let path = checkpoint::path(&dir, &key, m, seed);
+                if !path.exists() {
+                    continue;
+                }
+                let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                assert_eq!(c.key, key, "{}", path.display());
+                assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
+                assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
+                assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
+                found.push((m, seed));
+            }
+        }
+        for job in must {
+            assert!(found.contains(&job), "{file}: {job:?} does not ship");
+        }
     }
 }
