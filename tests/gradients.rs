@@ -895,6 +895,29 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
         5,
         false,
     );
+    // The authors' split encoder: RGB and depth towers (ReLU features), joined.
+    let spec = amr::policy::cnn::CnnSpec {
+        convs: cnn.towers[0].stack.convs.iter().map(|c| c.spec).collect(),
+        split: amr::policy::cnn::TowerSplit::RgbDepth,
+        tower_features: 3,
+        activation: Activation::Tanh,
+    };
+    let towers = Architecture::new(6, &[(5, Activation::Tanh)], 4, Activation::Tanh, 4)
+        .with_encoder([8, 8, 4], &spec)
+        .unwrap();
+    assert_eq!(towers.cnn().unwrap().towers.len(), 2);
+    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 256, 11);
+    check_learner(
+        "RGB and depth towers + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
+        towers,
+        head,
+        &mut env,
+        vec![0.0; 4],
+        0.5,
+        Gradient::FullBptt,
+        5,
+        false,
+    );
 }
 
 /// A readout between the memory and the head (dense ReLU, then tanh), without and

@@ -6,7 +6,8 @@ use crate::common::check_gradient;
 use amr::env::vision::geodesic::DistanceField;
 use amr::env::vision::render::{Camera, Frame, Scene};
 use amr::env::vision::{Drive, Pose, Reward, VisionSetup, VisionWorld};
-use amr::policy::conv::{Cnn, ConvSpec};
+use amr::policy::cnn::{Cnn, CnnSpec, TowerSplit};
+use amr::policy::conv::ConvSpec;
 use amr::policy::Activation;
 use amr::scenario::world::{Apartment, DepthEncoding, Footprint, Furniture, Rect, Room, Texture};
 use rand::rngs::StdRng;
@@ -326,77 +327,97 @@ fn a_squashing_drive_turns_samples_into_commands_through_tanh() {
 
 #[test]
 fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
-    // Two frames of 12 x 12 x 2 through conv 3@4/2 (5 x 5), conv 4@3/1 (3 x 3), FC 5 tanh.
-    let cnn = Cnn::new(
-        [12, 12, 2],
-        &[
-            ConvSpec {
-                filters: 3,
-                kernel: 4,
-                stride: 2,
-            },
-            ConvSpec {
-                filters: 4,
-                kernel: 3,
-                stride: 1,
-            },
-        ],
-        5,
-        Activation::Tanh,
-        7, // parameters after 7 others, as behind the cell's
-    )
-    .unwrap();
-    assert_eq!(cnn.convs[1].output, [3, 3, 4]);
-    let mut rng = StdRng::seed_from_u64(3);
-    let mut params = vec![0.0f64; cnn.params.end];
-    cnn.init_params(&mut params, &mut rng);
-    let n = 2;
-    let frames: Vec<f64> = (0..n * cnn.input_dim())
-        .map(|_| rng.random_range(0.0..1.0))
-        .collect();
-    let weights: Vec<f64> = (0..n * 5).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let loss = |p: &[f64], x: &[f64]| {
+    // Two frames of 12 x 12 x 4 through conv 3@4/2 (5 x 5), conv 4@3/1 (3 x 3), FC 5
+    // tanh; then the same convolutions as RGB and depth towers (FC 3 ReLU each),
+    // joined by FC 5 tanh.
+    let convs = vec![
+        ConvSpec {
+            filters: 3,
+            kernel: 4,
+            stride: 2,
+        },
+        ConvSpec {
+            filters: 4,
+            kernel: 3,
+            stride: 1,
+        },
+    ];
+    for split in [TowerSplit::One, TowerSplit::RgbDepth] {
+        let spec = CnnSpec {
+            convs: convs.clone(),
+            split,
+            tower_features: 3,
+            activation: Activation::Tanh,
+        };
+        // Parameters after 7 others, as behind the cell's.
+        let cnn = Cnn::new([12, 12, 4], &spec, 5, 7).unwrap();
+        assert_eq!(cnn.towers[0].stack.convs[1].output, [3, 3, 4]);
+        let towers: Vec<_> = cnn.towers.iter().map(|t| t.channels.clone()).collect();
+        match split {
+            TowerSplit::One => assert_eq!(towers, vec![0..4]),
+            TowerSplit::RgbDepth => assert_eq!(towers, vec![0..3, 3..4]),
+        }
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut params = vec![0.0f64; cnn.params.end];
+        cnn.init_params(&mut params, &mut rng);
+        let n = 2;
+        let frames: Vec<f64> = (0..n * cnn.input_dim())
+            .map(|_| rng.random_range(0.0..1.0))
+            .collect();
+        let weights: Vec<f64> = (0..n * 5).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let loss = |p: &[f64], x: &[f64]| {
+            let mut work = cnn.workspace(n);
+            let mut y = vec![0.0; n * 5];
+            cnn.forward(p, x, n, &mut work, &mut y);
+            y.iter().zip(&weights).map(|(a, b)| a * b).sum::<f64>()
+        };
         let mut work = cnn.workspace(n);
         let mut y = vec![0.0; n * 5];
-        cnn.forward(p, x, n, &mut work, &mut y);
-        y.iter().zip(&weights).map(|(a, b)| a * b).sum::<f64>()
-    };
-    let mut work = cnn.workspace(n);
-    let mut y = vec![0.0; n * 5];
-    cnn.forward(&params, &frames, n, &mut work, &mut y);
-    let mut grad = vec![0.0; params.len()];
-    let mut d_frames = vec![0.0; frames.len()];
-    cnn.backward(
-        &params,
-        &frames,
-        &y,
-        &weights,
-        n,
-        &mut work,
-        &mut grad,
-        Some(&mut d_frames),
-    );
-    assert!(
-        grad[..7].iter().all(|&g| g == 0.0),
-        "nothing outside the encoder's range"
-    );
-    check_gradient(
-        "encoder parameters",
-        &params[7..],
-        &grad[7..],
-        |p| {
-            let full: Vec<f64> = params[..7].iter().chain(p).copied().collect();
-            loss(&full, &frames)
-        },
-        1e-5,
-    );
-    check_gradient(
-        "encoder input",
-        &frames,
-        &d_frames,
-        |x| loss(&params, x),
-        1e-5,
-    );
+        cnn.forward(&params, &frames, n, &mut work, &mut y);
+        // The backward pass from activations saved and put back into a fresh
+        // workspace, as training runs it over the tape's frames.
+        let mut saved = vec![0.0; n * cnn.activations_len()];
+        for (j, out) in saved.chunks_exact_mut(cnn.activations_len()).enumerate() {
+            cnn.save_activations(&work, j, out);
+        }
+        let mut work = cnn.workspace(n);
+        for (j, s) in saved.chunks_exact(cnn.activations_len()).enumerate() {
+            cnn.load_activations(&mut work, j, s);
+        }
+        let mut grad = vec![0.0; params.len()];
+        let mut d_frames = vec![0.0; frames.len()];
+        cnn.backward(
+            &params,
+            &frames,
+            &y,
+            &weights,
+            n,
+            &mut work,
+            &mut grad,
+            Some(&mut d_frames),
+        );
+        assert!(
+            grad[..7].iter().all(|&g| g == 0.0),
+            "nothing outside the encoder's range"
+        );
+        check_gradient(
+            &format!("encoder parameters ({split:?})"),
+            &params[7..],
+            &grad[7..],
+            |p| {
+                let full: Vec<f64> = params[..7].iter().chain(p).copied().collect();
+                loss(&full, &frames)
+            },
+            1e-5,
+        );
+        check_gradient(
+            &format!("encoder input ({split:?})"),
+            &frames,
+            &d_frames,
+            |x| loss(&params, x),
+            1e-5,
+        );
+    }
 }
 
 /// A vision run small enough for CI (64 x 64 camera, 3 rollouts, 60-step episodes, 25
@@ -626,6 +647,16 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
         &["does not fit"],
     );
     refused(
+        "[policy.encoder]\ntower_features = 64\n",
+        "policy.encoder.tower_features",
+        &["rgb-depth"],
+    );
+    refused(
+        "[policy.encoder]\ntowers = \"rgb\"\n",
+        "towers",
+        &["one", "rgb-depth"],
+    );
+    refused(
         // (3.0, 3.8): 5 cm below the hallway's north wall, east of the alcove.
         "[[vision.suites]]\nname = \"wall\"\noffsets = [[1.0, 0.6, 0.0]]\n",
         "vision.suites[0]",
@@ -829,4 +860,26 @@ fn shipped_vision_policies_load_under_their_scenarios_keys() {
             assert!(found.contains(&job), "{file}: {job:?} does not ship");
         }
     }
+}
+
+/// The authors' network as `vision-authors.toml` builds it has their parameter count
+/// (about 1.51 M), counted by hand at 128 x 128: RGB tower 6 176 + 32 832 + 36 928 +
+/// 590 080 (FC 256 of 6 x 6 x 64), depth tower 2 080 + 32 832 + 36 928 + 590 080,
+/// join 512 -> 256: 131 328; K 356 x 100 (no bias) 35 600; readout 100 -> 128: 12 928;
+/// head 128 -> 4: 516.
+#[test]
+fn the_authors_vision_network_has_their_parameter_count() {
+    use amr::scenario::EnvConfig;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/authors/vision-authors.toml");
+    let s = amr::scenario::load(&path).unwrap();
+    let EnvConfig::Vision(cfg) = &s.env else {
+        panic!("a vision scenario")
+    };
+    let arch = amr::kinds::vision::architecture(&s, cfg);
+    let towers = 6_176 + 32_832 + 36_928 + 590_080 + 2_080 + 32_832 + 36_928 + 590_080;
+    assert_eq!(arch.num_params, towers + 131_328 + 35_600 + 12_928 + 516);
+    let cnn = arch.cnn().unwrap();
+    assert_eq!(cnn.towers.len(), 2);
+    assert_eq!(cnn.join.as_ref().map(|j| j.inputs), Some(512));
 }

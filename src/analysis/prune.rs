@@ -64,9 +64,8 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
     // An encoder in front is untouched: the same layers, behind the smaller cell's
     // parameters, its weights copied as they are.
     if let Some(cnn) = arch.cnn() {
-        let specs: Vec<_> = cnn.convs.iter().map(|c| c.spec).collect();
         small = small
-            .with_cnn(cnn.image, &specs, cnn.activation)
+            .with_encoder(cnn.image, &cnn.spec)
             .expect("the encoder fitted this image before");
     }
     let mut out = vec![0.0f32; small.num_params];

@@ -21,7 +21,7 @@ use std::time::Instant;
 fn encoder_flops(arch: &Architecture) -> (f64, f64) {
     let cnn = arch.cnn().expect("a vision network");
     let fwd = 2.0 * cnn.macs() as f64;
-    let first = cnn.convs.first().map_or(0, |c| c.macs()) as f64;
+    let first = cnn.first_conv_macs() as f64;
     (fwd, 2.0 * fwd - 2.0 * first)
 }
 

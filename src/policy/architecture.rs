@@ -7,7 +7,8 @@
 //! is dimension `i`'s incoming weights at every step, so a dead row removes the same
 //! dimension at every step.
 
-use super::conv::{Cnn, ConvSpec, ShapeError};
+use super::cnn::{Cnn, CnnSpec, TowerSplit};
+use super::conv::{ConvSpec, ShapeError};
 use crate::linalg::Real;
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
@@ -201,19 +202,32 @@ impl Architecture {
     }
 
     /// The same network behind a convolutional encoder of `image` (`[height, width,
-    /// channels]`) whose dense layer gives the cell's `obs_dim` features.
+    /// channels]`), one stack over every channel, whose dense layer gives the cell's
+    /// `obs_dim` features.
     pub fn with_cnn(
-        mut self,
+        self,
         image: [usize; 3],
         convs: &[ConvSpec],
         activation: Activation,
     ) -> Result<Self, ShapeError> {
-        if matches!(activation, Activation::Softmax { .. }) {
+        let spec = CnnSpec {
+            convs: convs.to_vec(),
+            split: TowerSplit::One,
+            tower_features: 0,
+            activation,
+        };
+        self.with_encoder(image, &spec)
+    }
+
+    /// The same network behind the convolutional encoder `spec` of `image`, whose
+    /// features are the cell's `obs_dim` inputs.
+    pub fn with_encoder(mut self, image: [usize; 3], spec: &CnnSpec) -> Result<Self, ShapeError> {
+        if matches!(spec.activation, Activation::Softmax { .. }) {
             return Err(ShapeError(
                 "the encoder's features cannot be a softmax".into(),
             ));
         }
-        let cnn = Cnn::new(image, convs, self.obs_dim, activation, self.num_params)?;
+        let cnn = Cnn::new(image, spec, self.obs_dim, self.num_params)?;
         self.num_params = cnn.params.end;
         self.stages.encoder = Encoder::Cnn(Box::new(cnn));
         Ok(self)

@@ -3,7 +3,7 @@
 //! one sum over every recorded row, in a fixed order, whatever the thread count.
 
 use super::architecture::Architecture;
-use super::conv::{Cnn, CnnWork};
+use super::cnn::{Cnn, CnnWork};
 use super::layer::activation_backward;
 use super::tape::{Tape, Weights};
 use crate::linalg::rows::{

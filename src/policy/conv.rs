@@ -1,12 +1,12 @@
-//! A convolutional encoder in front of the cell: valid convolutions with ReLU, then one
-//! dense layer whose output is the cell's `y_t`. Images are height x width x channels
+//! A stack of valid convolutions with ReLU, then one dense layer: the whole encoder
+//! in front of the cell, or one tower of it ([`super::cnn`]). Images are height x width x channels
 //! (channels innermost), so a convolution is one product: every output pixel's patch
 //! laid out as a row (im2col) times the filters, and its backward pass is two more
 //! products and a scatter of the patch gradients back onto the image (col2im).
 //!
 //! Training runs the forward pass once per step on the batch's frames during the
 //! rollout; the tape keeps each frame's convolution outputs (about 45 k floats at
-//! 128 x 128), and [`Cnn::backward`] runs over every recorded frame in chunks after the
+//! 128 x 128), and [`ConvStack::backward`] runs over every recorded frame in chunks after the
 //! time loop.
 
 use super::activation::Activation;
@@ -65,9 +65,9 @@ impl ConvLayer {
     }
 }
 
-/// The encoder: convolutions, then a dense layer to `outputs` features.
+/// Convolutions, then a dense layer to `outputs` features.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Cnn {
+pub struct ConvStack {
     /// The image `[height, width, channels]`.
     pub image: [usize; 3],
     /// The convolutions, in order.
@@ -90,7 +90,7 @@ pub struct Cnn {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShapeError(pub String);
 
-impl Cnn {
+impl ConvStack {
     /// Lays the encoder out for `image` with its parameters from `offset` on.
     pub fn new(
         image: [usize; 3],
@@ -139,7 +139,7 @@ impl Cnn {
         at += outputs * flat;
         let fc_bias_offset = at;
         at += outputs;
-        Ok(Cnn {
+        Ok(ConvStack {
             image,
             convs: layers,
             flat,
@@ -189,9 +189,9 @@ impl Cnn {
             .sum()
     }
 
-    /// Copies frame `j`'s convolution outputs from the last [`Cnn::forward`] into `out`
+    /// Copies frame `j`'s convolution outputs from the last [`ConvStack::forward`] into `out`
     /// (`activations_len` floats).
-    pub fn save_activations<R: Real>(&self, work: &CnnWork<R>, j: usize, out: &mut [R]) {
+    pub fn save_activations<R: Real>(&self, work: &StackWork<R>, j: usize, out: &mut [R]) {
         let mut at = 0;
         for (c, a) in self.convs.iter().zip(&work.acts) {
             let len = c.output.iter().product::<usize>();
@@ -200,9 +200,9 @@ impl Cnn {
         }
     }
 
-    /// Puts saved convolution outputs back as frame `j`'s, so that [`Cnn::backward`]
-    /// can run as if [`Cnn::forward`] had just computed them.
-    pub fn load_activations<R: Real>(&self, work: &mut CnnWork<R>, j: usize, saved: &[R]) {
+    /// Puts saved convolution outputs back as frame `j`'s, so that [`ConvStack::backward`]
+    /// can run as if [`ConvStack::forward`] had just computed them.
+    pub fn load_activations<R: Real>(&self, work: &mut StackWork<R>, j: usize, saved: &[R]) {
         let mut at = 0;
         for (c, a) in self.convs.iter().zip(work.acts.iter_mut()) {
             let len = c.output.iter().product::<usize>();
@@ -212,8 +212,8 @@ impl Cnn {
     }
 
     /// Scratch sized for `frames` frames at a time.
-    pub fn workspace<R: Real>(&self, frames: usize) -> CnnWork<R> {
-        CnnWork {
+    pub fn workspace<R: Real>(&self, frames: usize) -> StackWork<R> {
+        StackWork {
             frames,
             cols: vec![
                 R::ZERO;
@@ -240,7 +240,7 @@ impl Cnn {
     /// follow (a rollout runs the encoder on a few frames per step, and packing the
     /// dense layer's weights cost more than its product); those passes must be given
     /// the same `params`. The products are the same bit for bit either way.
-    pub fn pack_weights<R: Real>(&self, params: &[R], work: &mut CnnWork<R>) {
+    pub fn pack_weights<R: Real>(&self, params: &[R], work: &mut StackWork<R>) {
         let layers = self.convs.len() + 1;
         work.packed.resize_with(layers, PackedB::default);
         for (c, packed) in self.convs.iter().zip(&mut work.packed) {
@@ -281,7 +281,7 @@ impl Cnn {
         params: &[R],
         frames: &[R],
         n: usize,
-        work: &mut CnnWork<R>,
+        work: &mut StackWork<R>,
         features: &mut [R],
     ) {
         assert!(n <= work.frames, "more frames than the workspace holds");
@@ -345,18 +345,12 @@ impl Cnn {
         let bias = &params[self.fc_bias_offset..self.fc_bias_offset + self.outputs];
         for row in features.chunks_exact_mut(self.outputs) {
             row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
-            match self.activation {
-                Activation::Tanh => R::tanh_in_place(row),
-                Activation::Identity => {}
-                Activation::Elu => R::elu_in_place(row),
-                Activation::Relu => super::activation::relu_in_place(row),
-                Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
-            }
+            self.activation.apply_elementwise(row);
         }
     }
 
     /// Backpropagates `d_features` (`n x outputs`, the gradient with respect to the
-    /// features) through the encoder run by the last [`Cnn::forward`] on these `frames`
+    /// features) through the encoder run by the last [`ConvStack::forward`] on these `frames`
     /// with these `features`: adds the parameter gradient into `grad[self.params]`
     /// and, if asked, writes the gradient with respect to the frames.
     #[allow(clippy::too_many_arguments)]
@@ -367,11 +361,11 @@ impl Cnn {
         features: &[R],
         d_features: &[R],
         n: usize,
-        work: &mut CnnWork<R>,
+        work: &mut StackWork<R>,
         grad: &mut [R],
         d_frames: Option<&mut [R]>,
     ) {
-        let CnnWork {
+        let StackWork {
             cols,
             acts,
             grad_a,
@@ -381,27 +375,7 @@ impl Cnn {
         // dz of the dense layer, in grad_a.
         let dz = &mut grad_a[..n * self.outputs];
         dz.copy_from_slice(d_features);
-        for (d, &y) in dz.iter_mut().zip(features) {
-            *d = match self.activation {
-                Activation::Tanh => *d * (R::ONE - y * y),
-                Activation::Identity => *d,
-                Activation::Elu => {
-                    if y > R::ZERO {
-                        *d
-                    } else {
-                        *d * (y + R::ONE)
-                    }
-                }
-                Activation::Relu => {
-                    if y > R::ZERO {
-                        *d
-                    } else {
-                        R::ZERO
-                    }
-                }
-                Activation::Softmax { .. } => unreachable!("checked when the encoder is described"),
-            };
-        }
+        self.activation.backward_elementwise(features, dz);
         let last: &[R] = match acts.last() {
             Some(a) => &a[..n * self.flat],
             None => frames,
@@ -480,19 +454,19 @@ impl Cnn {
     }
 }
 
-/// Scratch for [`Cnn::forward`] and [`Cnn::backward`] on up to `frames` frames.
-pub struct CnnWork<R> {
+/// Scratch for [`ConvStack::forward`] and [`ConvStack::backward`] on up to `frames` frames.
+pub struct StackWork<R> {
     frames: usize,
     cols: Vec<R>,
     acts: Vec<Vec<R>>,
     grad_a: Vec<R>,
     grad_b: Vec<R>,
-    /// Weights packed by [`Cnn::pack_weights`] (convolutions, then the dense layer);
+    /// Weights packed by [`ConvStack::pack_weights`] (convolutions, then the dense layer);
     /// empty: every product packs its own.
     packed: Vec<PackedB<R>>,
 }
 
-impl<R> CnnWork<R> {
+impl<R> StackWork<R> {
     /// How many frames one call may take.
     pub fn frames(&self) -> usize {
         self.frames

@@ -3,7 +3,7 @@
 //! tape that skips finished ones), its shards on their threads.
 
 use super::architecture::Architecture;
-use super::conv::Cnn;
+use super::cnn::Cnn;
 use super::layer::dense_forward;
 use super::tape::{Tape, Weights};
 use crate::linalg::rows::{

@@ -9,6 +9,7 @@ pub mod activation;
 pub mod adam;
 pub mod architecture;
 pub mod bptt;
+pub mod cnn;
 pub mod conv;
 pub mod forward;
 pub mod heads;

@@ -3,7 +3,7 @@
 //! threads compute, and which episodes were still running at each step.
 
 use super::architecture::Architecture;
-use super::conv::CnnWork;
+use super::cnn::CnnWork;
 use super::layer::step_weights;
 use crate::linalg::{PackedB, Real};
 

@@ -263,7 +263,8 @@ impl Checker<'_> {
         };
         let encoder = match (env, p.encoder) {
             (EnvConfig::Vision(_), e) => {
-                let (convs, features) = e.map_or((None, None), |e| (e.convs, e.features));
+                let e = e.unwrap_or_default();
+                let (convs, features) = (e.convs, e.features);
                 let convs = convs.unwrap_or_else(|| Defaults::CONVS.to_vec());
                 if convs.iter().any(|c| c.contains(&0)) {
                     return self.fail(
@@ -276,7 +277,24 @@ impl Checker<'_> {
                     features.unwrap_or(Defaults::FEATURES),
                     1,
                 )?;
-                Some(super::EncoderConfig { convs, features })
+                let towers = e.towers.unwrap_or_default();
+                if e.tower_features.is_some() && towers == super::Towers::One {
+                    return self.fail(
+                        "policy.encoder.tower_features",
+                        "is the width of each tower: it needs policy.encoder.towers = \"rgb-depth\"",
+                    );
+                }
+                let tower_features = self.at_least(
+                    "policy.encoder.tower_features",
+                    e.tower_features.unwrap_or(features),
+                    1,
+                )?;
+                Some(super::EncoderConfig {
+                    convs,
+                    features,
+                    towers,
+                    tower_features,
+                })
             }
             (_, Some(_)) => {
                 return self.fail(

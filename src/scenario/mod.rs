@@ -169,12 +169,43 @@ impl std::fmt::Debug for PolicyConfig {
 }
 
 /// A convolutional encoder as `[policy.encoder]` describes it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct EncoderConfig {
     /// Each convolution as `[filters, kernel, stride]`.
     pub convs: Vec<[usize; 3]>,
     /// Width of the features `y_t` (the dense layer after the convolutions).
     pub features: usize,
+    /// One stack over the whole image, or RGB and depth through separate ones.
+    pub towers: Towers,
+    /// Width of each tower's dense ReLU layer (`towers = "rgb-depth"`).
+    pub tower_features: usize,
+}
+
+// By hand: the vision training key prints this struct, so the tower settings show
+// only when there is more than one tower (earlier policies keep their keys).
+impl std::fmt::Debug for EncoderConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("EncoderConfig");
+        d.field("convs", &self.convs)
+            .field("features", &self.features);
+        if self.towers != Towers::One {
+            d.field("towers", &self.towers)
+                .field("tower_features", &self.tower_features);
+        }
+        d.finish()
+    }
+}
+
+/// How the encoder splits the camera's channels (`[policy.encoder] towers`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Towers {
+    /// One stack of convolutions over RGB-D (the paper's description).
+    #[default]
+    One,
+    /// RGB and depth through separate stacks (each convolutions and a dense ReLU
+    /// layer), concatenated and joined by a dense layer into `y_t` (the authors' code).
+    RgbDepth,
 }
 
 /// Algorithm 1's settings, shared by both methods.

@@ -76,11 +76,13 @@ pub(super) struct RawPolicy {
     pub(super) readout: Option<Vec<usize>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawEncoder {
     pub(super) convs: Option<Vec<[usize; 3]>>,
     pub(super) features: Option<usize>,
+    pub(super) towers: Option<super::Towers>,
+    pub(super) tower_features: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]

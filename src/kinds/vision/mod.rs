@@ -16,7 +16,7 @@ pub use training::{architecture, VisionTraining};
 use crate::analysis::{effective_dimension, saliency};
 use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
-use crate::policy::conv::Cnn;
+use crate::policy::cnn::Cnn;
 use crate::policy::Architecture;
 use crate::run::{jobs, progress, reduce, run_jobs, untrained, RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
@@ -52,23 +52,7 @@ pub fn preflight(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -
         .as_ref()
         .expect("vision scenarios have an encoder");
     let [w, h] = cfg.camera.resolution;
-    let convs: Vec<_> = enc
-        .convs
-        .iter()
-        .map(|c| crate::policy::conv::ConvSpec {
-            filters: c[0],
-            kernel: c[1],
-            stride: c[2],
-        })
-        .collect();
-    Cnn::new(
-        [h, w, 4],
-        &convs,
-        enc.features,
-        crate::policy::Activation::Tanh,
-        0,
-    )
-    .map_err(|e| {
+    Cnn::new([h, w, 4], &training::encoder_spec(enc), enc.features, 0).map_err(|e| {
         invalid(
             scenario,
             "policy.encoder.convs",

@@ -5,10 +5,11 @@
 use super::outcome::CURVES;
 use crate::env::vision::{draw_starts, Pose, VisionBatch, VisionWorld};
 use crate::env::Env;
+use crate::policy::cnn::{CnnSpec, TowerSplit};
 use crate::policy::conv::ConvSpec;
 use crate::policy::{Activation, Architecture, GaussianPair};
 use crate::run::Job;
-use crate::scenario::{Scenario, VisionConfig};
+use crate::scenario::{EncoderConfig, Scenario, Towers, VisionConfig};
 use crate::train::checkpoint::Checkpoint;
 use crate::train::job::{JobRng, JobSpec, Trainable};
 use crate::train::{EpochStats, Learner};
@@ -26,15 +27,6 @@ pub fn architecture(scenario: &Scenario, cfg: &VisionConfig) -> Architecture {
     let hidden: Vec<(usize, Activation)> =
         p.hidden.iter().map(|&h| (h, Activation::Tanh)).collect();
     let steps = if p.time_varying { cfg.horizon } else { 1 };
-    let convs: Vec<ConvSpec> = enc
-        .convs
-        .iter()
-        .map(|c| ConvSpec {
-            filters: c[0],
-            kernel: c[1],
-            stride: c[2],
-        })
-        .collect();
     let [w, h] = cfg.camera.resolution;
     let mut arch = Architecture::with_memory_steps(
         enc.features,
@@ -49,8 +41,29 @@ pub fn architecture(scenario: &Scenario, cfg: &VisionConfig) -> Architecture {
             p.readout.iter().map(|&r| (r, Activation::Relu)).collect();
         arch = arch.with_readout(&readout);
     }
-    arch.with_cnn([h, w, 4], &convs, Activation::Tanh)
+    arch.with_encoder([h, w, 4], &encoder_spec(enc))
         .expect("the preflight checked that the convolutions fit the image")
+}
+
+/// The encoder `[policy.encoder]` describes: ReLU convolutions, tanh features.
+pub fn encoder_spec(enc: &EncoderConfig) -> CnnSpec {
+    CnnSpec {
+        convs: enc
+            .convs
+            .iter()
+            .map(|c| ConvSpec {
+                filters: c[0],
+                kernel: c[1],
+                stride: c[2],
+            })
+            .collect(),
+        split: match enc.towers {
+            Towers::One => TowerSplit::One,
+            Towers::RgbDepth => TowerSplit::RgbDepth,
+        },
+        tower_features: enc.tower_features,
+        activation: Activation::Tanh,
+    }
 }
 
 /// The action head of a vision scenario.
