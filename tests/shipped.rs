@@ -410,6 +410,38 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         "depth shares: diagonal {diagonal:?}, wall {wall:?}"
     );
 
+    // The vision AMR-PG with the sqrt(g)-weighted penalty (docs/vision.md): its curves
+    // in six rows, the penalty term 1088 at the start, about 1 after epoch 1000, no
+    // success in any stretch.
+    let text = inspect(&[
+        "checkpoints/5d27dc72d1c364bb/amr-seed0.ckpt",
+        "--curves",
+        "6",
+    ]);
+    assert_eq!(wiped(&text), 448, "{text}");
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip_while(|l| !l.contains("group_lasso"))
+        .skip(1)
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    assert_eq!(rows[0][0], "0-999", "{text}");
+    let penalty = |r: &[&str]| -> f64 { r[4].parse().unwrap() };
+    assert!(penalty(&rows[0]) > 100.0, "{text}");
+    assert!(rows[1..].iter().all(|r| penalty(r) < 2.0), "{text}");
+    assert!(rows.iter().all(|r| r[2] == "0.0"), "{text}");
+
+    // A file that is not there is named as missing, not as unusable.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(["inspect", "checkpoints/nowhere/amr-seed0.progress"])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no such file"), "{stderr}");
+
     // Another kind's scenario, or a maze network of another shape, is refused by name.
     for (scenario, words) in [
         (

@@ -431,6 +431,14 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
         return Err(Error::Usage("--curves must be at least 1".into()));
     }
     for path in &a.checkpoints {
+        // Not "unusable, delete it": there is nothing to delete (a finished run's
+        // progress file is gone, its .ckpt is beside it).
+        if !path.exists() {
+            return Err(Error::Usage(format!(
+                "{}: no such file (a finished run leaves a .ckpt, not a .progress)",
+                path.display()
+            )));
+        }
         // A run's progress file holds the checkpoint it has made so far.
         let (c, resumes_at) = if path.extension().is_some_and(|e| e == "progress") {
             let p = Progress::load(path)?;
