@@ -759,3 +759,29 @@ fn shipped_paper_policies_load_and_match_their_scenarios() {
         }
     }
 }
+
+/// What shapes a maze checkpoint's stored curves and samples is in its key: the
+/// saliency cutoff behind the effective-dimension curve, how often saliency is
+/// snapshotted and how many rollouts are sampled, how often. `maze.toml`'s values add
+/// nothing (its shipped policies keep their folders).
+#[test]
+fn the_maze_key_holds_what_shapes_the_stored_curves() {
+    use amr::kinds::maze::training_key;
+    let (s, cfg, _, _) = shipped_in("maze.toml");
+    let base = training_key(&s, &cfg, Method::Amr);
+    assert!(
+        !base.contains("record.") && !base.contains("analysis."),
+        "{base}"
+    );
+    let changed: [fn(&mut Scenario); 4] = [
+        |s| s.analysis.saliency_cutoff = 10.0,
+        |s| s.record.saliency_every = 25,
+        |s| s.record.sample_every = 50,
+        |s| s.record.sample_rollouts = 4,
+    ];
+    for change in changed {
+        let mut t = s.clone();
+        change(&mut t);
+        assert_ne!(training_key(&t, &cfg, Method::Amr), base);
+    }
+}

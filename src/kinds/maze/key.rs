@@ -184,5 +184,20 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     if t.returns != crate::scenario::ReturnsKind::Trajectory {
         key += &format!("\nreturns {:?} discount {:?}", t.returns, t.discount);
     }
+    // What shapes the stored saliency snapshots, effective-dimension curve and sampled
+    // rollouts, against the values every policy before these lines was trained with.
+    let (r, cutoff) = (&scenario.record, scenario.analysis.saliency_cutoff);
+    for (name, value, was) in [
+        ("saliency_every", r.saliency_every, 50),
+        ("sample_every", r.sample_every, 100),
+        ("sample_rollouts", r.sample_rollouts, 8),
+    ] {
+        if value != was {
+            key += &format!("\nrecord.{name} {value}");
+        }
+    }
+    if cutoff != 100.0 {
+        key += &format!("\nanalysis.saliency_cutoff {cutoff:?}");
+    }
     key
 }
