@@ -359,7 +359,7 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
         }
         let mut rng = StdRng::seed_from_u64(3);
         let mut params = vec![0.0f64; cnn.params.end];
-        cnn.init_params(&mut params, &mut rng);
+        cnn.init_params(&mut params, amr::policy::Init::FanIn, &mut rng);
         let n = 2;
         let frames: Vec<f64> = (0..n * cnn.input_dim())
             .map(|_| rng.random_range(0.0..1.0))
@@ -473,6 +473,9 @@ fn a_pruned_vision_policy_drives_as_the_full_one_and_is_saved_recorded_and_reloa
     s.train.methods = vec![Method::Amr];
     s.train.epochs = 20;
     s.train.lambda = 15.0;
+    // The row threshold this test was made with (lr 15 sqrt(356) per epoch, a few
+    // rows reach zero in 20 epochs), whatever weighting vision.toml chooses.
+    s.train.group_weight = amr::scenario::GroupWeight::SqrtSize;
     s.train.penalty = Penalty::Proximal;
     s.prune.enabled = true;
     s.prune.fine_tune_epochs = 2;
@@ -882,4 +885,79 @@ fn the_authors_vision_network_has_their_parameter_count() {
     let cnn = arch.cnn().unwrap();
     assert_eq!(cnn.towers.len(), 2);
     assert_eq!(cnn.join.as_ref().map(|j| j.inputs), Some(512));
+}
+
+/// `[policy] init = "glorot"` (the authors' Keras default): every weight within
+/// sqrt(6 / (fan_in + fan_out)) and reaching near it, every bias 0, the convolutions'
+/// fans counting kernel positions; the fan-in default still draws its biases. It is
+/// part of the vision key, and refused outside vision.
+#[test]
+fn glorot_initial_weights_have_keras_bounds_and_zero_biases() {
+    use amr::policy::Init;
+    use amr::scenario::EnvConfig;
+    use rand::SeedableRng;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let s = amr::scenario::load(&root.join("authors/vision-authors.toml")).unwrap();
+    let EnvConfig::Vision(cfg) = &s.env else {
+        panic!("a vision scenario")
+    };
+    let arch = amr::kinds::vision::architecture(&s, cfg);
+    assert_eq!(arch.init, Init::Glorot);
+    let mut rng = amr::train::job::JobRng::seed_from_u64(1);
+    let p: Vec<f64> = arch.init_params(&mut rng);
+    let within = |w: &[f64], bound: f64, what: &str| {
+        let max = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            max <= bound && max > 0.9 * bound,
+            "{what}: max {max}, bound {bound}"
+        );
+    };
+    for (i, l) in arch.layers.iter().enumerate() {
+        let w = &p[l.weight_offset..l.weight_offset + l.weight_len()];
+        within(
+            w,
+            (6.0 / (l.inputs + l.outputs) as f64).sqrt(),
+            &format!("layer {i}"),
+        );
+        if let Some(b) = l.bias_offset {
+            assert!(
+                p[b..b + l.outputs].iter().all(|&v| v == 0.0),
+                "layer {i} biases"
+            );
+        }
+    }
+    let memory = &arch.layers[arch.memory_layer()];
+    assert_eq!((memory.inputs, memory.outputs), (356, 100));
+    let cnn = arch.cnn().unwrap();
+    for t in &cnn.towers {
+        for c in &t.stack.convs {
+            let k2 = c.spec.kernel * c.spec.kernel;
+            let bound = (6.0 / (k2 * c.input[2] + k2 * c.spec.filters) as f64).sqrt();
+            within(&p[c.weight_offset..c.bias_offset], bound, "convolution");
+            let biases = &p[c.bias_offset..c.bias_offset + c.spec.filters];
+            assert!(biases.iter().all(|&v| v == 0.0), "convolution biases");
+        }
+    }
+    // The fan-in default draws biases too.
+    let fan_in = arch.clone().with_init(Init::FanIn);
+    let q: Vec<f64> = fan_in.init_params(&mut amr::train::job::JobRng::seed_from_u64(1));
+    let head = arch.head();
+    let b = head.bias_offset.unwrap();
+    assert!(q[b..b + head.outputs].iter().any(|&v| v != 0.0));
+    // In the key; refused in a maze scenario.
+    let key = amr::kinds::vision::training_key(&s, cfg, amr::scenario::Method::Amr);
+    assert!(key.contains("init: Glorot"), "{key}");
+    let dir = crate::common::TempDir::new("init-maze");
+    let f = dir.path().join("bad.toml");
+    let quick = root.join("maze-quick.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "base = {:?}\n[policy]\ninit = \"glorot\"\n",
+            quick.display().to_string()
+        ),
+    )
+    .unwrap();
+    let e = amr::scenario::load(&f).unwrap_err().to_string();
+    assert!(e.contains("policy.init") && e.contains("vision"), "{e}");
 }

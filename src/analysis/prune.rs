@@ -53,7 +53,8 @@ pub fn prune(arch: &Architecture, params: &[f32], kept: &[usize]) -> Pruned {
         arch.layers[mem].activation,
         arch.head_dim(),
         arch.memory_steps(),
-    );
+    )
+    .with_init(arch.init);
     let readout: Vec<(usize, Activation)> = arch.layers[arch.stages.readout.clone()]
         .iter()
         .map(|l| (l.outputs, l.activation))

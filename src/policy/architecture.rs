@@ -89,6 +89,31 @@ pub struct Architecture {
     pub stages: Stages,
     /// Total number of parameters.
     pub num_params: usize,
+    /// How [`Architecture::init_params`] draws them.
+    pub init: Init,
+}
+
+/// How initial weights are drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Init {
+    /// Weights and biases ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)): PyTorch's default for
+    /// linear layers, which the authors' grid and maze code use.
+    #[default]
+    FanIn,
+    /// Weights ~ U(-sqrt(6 / (fan_in + fan_out)), +..), biases 0: Keras's default,
+    /// which the authors' vision code uses (for a convolution the fans count kernel
+    /// positions: `k k c_in` and `k k filters`).
+    Glorot,
+}
+
+impl Init {
+    /// The bound of the uniform draw of a weight with these fans.
+    pub fn bound(self, fan_in: usize, fan_out: usize) -> f64 {
+        match self {
+            Init::FanIn => 1.0 / (fan_in as f64).sqrt(),
+            Init::Glorot => (6.0 / (fan_in + fan_out) as f64).sqrt(),
+        }
+    }
 }
 
 impl Architecture {
@@ -156,7 +181,14 @@ impl Architecture {
             },
             layers,
             num_params: offset,
+            init: Init::FanIn,
         }
+    }
+
+    /// The same network, its parameters drawn by `init`.
+    pub fn with_init(mut self, init: Init) -> Self {
+        self.init = init;
+        self
     }
 
     /// The same network with dense layers of these widths and activations between
@@ -307,17 +339,17 @@ impl Architecture {
             + self.cnn().map_or(0, |c| c.macs())
     }
 
-    /// Draws initial parameters: weights ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), biases likewise
-    /// (PyTorch's `nn.Linear` default, which the authors used).
+    /// Draws initial parameters as [`Architecture::init`] says (by default weights and
+    /// biases ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), PyTorch's `nn.Linear` default).
     pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
         let mut p = vec![R::ZERO; self.num_params];
         for l in &self.layers {
-            let bound = 1.0 / (l.inputs as f64).sqrt();
+            let bound = self.init.bound(l.inputs, l.outputs);
             let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
             for w in &mut p[l.weight_offset..l.weight_offset + l.weight_len()] {
                 *w = R::from_f64(u.sample(rng));
             }
-            if let Some(b) = l.bias_offset {
+            if let (Some(b), Init::FanIn) = (l.bias_offset, self.init) {
                 for w in &mut p[b..b + l.outputs] {
                     *w = R::from_f64(u.sample(rng));
                 }
@@ -325,7 +357,7 @@ impl Architecture {
         }
         // Drawn after the cell's, so a network without an encoder draws what it always did.
         if let Some(cnn) = self.cnn() {
-            cnn.init_params(&mut p, rng);
+            cnn.init_params(&mut p, self.init, rng);
         }
         p
     }

@@ -7,6 +7,7 @@
 //! the same places, the same products, bit for bit.
 
 use super::activation::Activation;
+use super::architecture::Init;
 use super::conv::{ConvSpec, ConvStack, ShapeError, StackWork};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
@@ -145,16 +146,19 @@ impl Cnn {
         self.towers.iter().map(first).sum()
     }
 
-    /// Draws the encoder's parameters: every tower's, then the join's, each
-    /// U(-1/sqrt(fan_in), 1/sqrt(fan_in)) as the dense layers.
-    pub fn init_params<R: Real>(&self, params: &mut [R], rng: &mut impl Rng) {
+    /// Draws the encoder's parameters as `init` says: every tower's, then the join's.
+    pub fn init_params<R: Real>(&self, params: &mut [R], init: Init, rng: &mut impl Rng) {
         for t in &self.towers {
-            t.stack.init_params(params, rng);
+            t.stack.init_params(params, init, rng);
         }
         if let Some(j) = &self.join {
-            let bound = 1.0 / (j.inputs as f64).sqrt();
+            let end = match init {
+                Init::FanIn => j.bias_offset + self.outputs,
+                Init::Glorot => j.bias_offset,
+            };
+            let bound = init.bound(j.inputs, self.outputs);
             let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
-            params[j.weight_offset..j.bias_offset + self.outputs]
+            params[j.weight_offset..end]
                 .iter_mut()
                 .for_each(|w| *w = R::from_f64(u.sample(rng)));
         }

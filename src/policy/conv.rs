@@ -10,6 +10,7 @@
 //! time loop.
 
 use super::activation::Activation;
+use super::architecture::Init;
 use super::patches::{col2im, column_sums, im2col, Geometry};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
@@ -161,22 +162,29 @@ impl ConvStack {
         self.convs.iter().map(ConvLayer::macs).sum::<usize>() + self.flat * self.outputs
     }
 
-    /// Draws the encoder's parameters into `params[self.params]`: U(-1/sqrt(fan_in),
-    /// 1/sqrt(fan_in)) for weights and biases, as the dense layers.
-    pub fn init_params<R: Real>(&self, params: &mut [R], rng: &mut impl Rng) {
-        let mut fill = |range: std::ops::Range<usize>, fan_in: usize| {
-            let bound = 1.0 / (fan_in as f64).sqrt();
+    /// Draws the stack's parameters into `params[self.params]` as `init` says (by
+    /// default U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases, as the dense
+    /// layers; Glorot leaves the biases 0).
+    pub fn init_params<R: Real>(&self, params: &mut [R], init: Init, rng: &mut impl Rng) {
+        let with_bias = init == Init::FanIn;
+        let mut fill = |weights: usize, biases: usize, len: usize, bound: f64| {
             let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
-            params[range]
+            let end = if with_bias { biases + len } else { biases };
+            params[weights..end]
                 .iter_mut()
                 .for_each(|w| *w = R::from_f64(u.sample(rng)));
         };
         for c in &self.convs {
-            fill(c.weight_offset..c.bias_offset + c.spec.filters, c.patch());
+            let k2 = c.spec.kernel * c.spec.kernel;
+            let bound = init.bound(c.patch(), k2 * c.spec.filters);
+            fill(c.weight_offset, c.bias_offset, c.spec.filters, bound);
         }
+        let bound = init.bound(self.flat, self.outputs);
         fill(
-            self.fc_weight_offset..self.fc_bias_offset + self.outputs,
-            self.flat,
+            self.fc_weight_offset,
+            self.fc_bias_offset,
+            self.outputs,
+            bound,
         );
     }
 

@@ -20,7 +20,7 @@ pub mod saliency;
 pub mod tape;
 
 pub use adam::Adam;
-pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
+pub use architecture::{Activation, Architecture, Encoder, Init, Layer, Stages};
 pub use bptt::{backward, observation_gradient, Gradient, Workspace};
 pub use forward::forward_step;
 pub use heads::{ActionHead, Categorical, Gaussian, GaussianPair};

@@ -314,6 +314,16 @@ impl Checker<'_> {
             }
             (_, None) => Vec::new(),
         };
+        let init = match (env, p.init) {
+            (EnvConfig::Vision(_), i) => i.unwrap_or_default(),
+            (_, Some(_)) => {
+                return self.fail(
+                    "policy.init",
+                    "exists only for [vision] scenarios (the authors' grid and maze code draw PyTorch's default, as this sandbox does)",
+                )
+            }
+            (_, None) => Default::default(),
+        };
         for (key, widths) in [("policy.hidden", &hidden), ("policy.readout", &readout)] {
             if widths.contains(&0) {
                 return self.fail(key, format!("layer widths must be >= 1, got {widths:?}"));
@@ -326,6 +336,7 @@ impl Checker<'_> {
             time_varying: p.time_varying.unwrap_or(false),
             encoder,
             readout,
+            init,
         })
     }
 

@@ -149,6 +149,19 @@ pub struct PolicyConfig {
     /// Widths of dense ReLU layers between the memory and the head (vision; the
     /// authors' network has one of 128); empty: the head reads the memory.
     pub readout: Vec<usize>,
+    /// How the initial weights are drawn (vision).
+    pub init: InitScheme,
+}
+
+/// How the initial weights are drawn (`[policy] init`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitScheme {
+    /// U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases (PyTorch's default).
+    #[default]
+    FanIn,
+    /// Glorot-uniform weights, zero biases (Keras's default; the authors' vision code).
+    Glorot,
 }
 
 // By hand, because the vision training key prints this: a field added later shows
@@ -163,6 +176,9 @@ impl std::fmt::Debug for PolicyConfig {
             .field("encoder", &self.encoder);
         if !self.readout.is_empty() {
             d.field("readout", &self.readout);
+        }
+        if self.init != InitScheme::FanIn {
+            d.field("init", &self.init);
         }
         d.finish()
     }

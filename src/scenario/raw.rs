@@ -74,6 +74,7 @@ pub(super) struct RawPolicy {
     pub(super) time_varying: Option<bool>,
     pub(super) encoder: Option<RawEncoder>,
     pub(super) readout: Option<Vec<usize>>,
+    pub(super) init: Option<super::InitScheme>,
 }
 
 #[derive(Deserialize, Default)]

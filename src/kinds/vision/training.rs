@@ -7,9 +7,9 @@ use crate::env::vision::{draw_starts, Pose, VisionBatch, VisionWorld};
 use crate::env::Env;
 use crate::policy::cnn::{CnnSpec, TowerSplit};
 use crate::policy::conv::ConvSpec;
-use crate::policy::{Activation, Architecture, GaussianPair};
+use crate::policy::{Activation, Architecture, GaussianPair, Init};
 use crate::run::Job;
-use crate::scenario::{EncoderConfig, Scenario, Towers, VisionConfig};
+use crate::scenario::{EncoderConfig, InitScheme, Scenario, Towers, VisionConfig};
 use crate::train::checkpoint::Checkpoint;
 use crate::train::job::{JobRng, JobSpec, Trainable};
 use crate::train::{EpochStats, Learner};
@@ -41,7 +41,12 @@ pub fn architecture(scenario: &Scenario, cfg: &VisionConfig) -> Architecture {
             p.readout.iter().map(|&r| (r, Activation::Relu)).collect();
         arch = arch.with_readout(&readout);
     }
-    arch.with_encoder([h, w, 4], &encoder_spec(enc))
+    let init = match p.init {
+        InitScheme::FanIn => Init::FanIn,
+        InitScheme::Glorot => Init::Glorot,
+    };
+    arch.with_init(init)
+        .with_encoder([h, w, 4], &encoder_spec(enc))
         .expect("the preflight checked that the convolutions fit the image")
 }
 
