@@ -7,8 +7,8 @@
 //! the same places, the same products, bit for bit.
 
 use super::activation::Activation;
-use super::architecture::Init;
 use super::conv::{ConvSpec, ConvStack, ShapeError, StackWork};
+use super::init::Init;
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};

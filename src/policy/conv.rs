@@ -10,7 +10,7 @@
 //! time loop.
 
 use super::activation::Activation;
-use super::architecture::Init;
+use super::init::Init;
 use super::patches::{col2im, column_sums, im2col, Geometry};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;

@@ -13,6 +13,7 @@ pub mod cnn;
 pub mod conv;
 pub mod forward;
 pub mod heads;
+pub mod init;
 pub mod layer;
 pub mod paper;
 mod patches;
@@ -20,8 +21,9 @@ pub mod saliency;
 pub mod tape;
 
 pub use adam::Adam;
-pub use architecture::{Activation, Architecture, Encoder, Init, Layer, Stages};
+pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
 pub use bptt::{backward, observation_gradient, Gradient, Workspace};
 pub use forward::forward_step;
 pub use heads::{ActionHead, Categorical, Gaussian, GaussianPair};
+pub use init::Init;
 pub use tape::Tape;

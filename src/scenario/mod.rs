@@ -6,6 +6,7 @@ mod check;
 mod files;
 mod grid;
 mod maze;
+mod policy;
 mod raw;
 mod vision;
 
