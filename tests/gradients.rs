@@ -859,43 +859,19 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
     assert_eq!(arch.raw_obs_dim(), 128);
     let cnn = arch.cnn().unwrap().clone();
     assert_eq!(cnn.params.end, arch.num_params);
-    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
     let head = GaussianPair {
         mean_scale: 1.0,
         min_variance: 0.01,
         tanh_mean: true,
         squashed: None,
     };
-    check_learner(
-        "CNN encoder + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
-        arch.clone(),
-        head,
-        &mut env,
-        vec![0.0; 4],
-        0.5,
-        Gradient::FullBptt,
-        5,
-        false,
-    );
     // The authors' tanh-squashed head, with a narrow log-std clip so that outputs can
-    // fall outside it.
+    // fall outside it; and their split encoder: RGB and depth towers (ReLU features),
+    // joined.
     let squashed = GaussianPair {
         squashed: Some([-0.05, 0.05]),
         ..head
     };
-    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
-    check_learner(
-        "CNN encoder + tanh cell + squashed Gaussian pair, BPTT over 4 steps, lambda 0.5",
-        arch,
-        squashed,
-        &mut env,
-        vec![0.0; 4],
-        0.5,
-        Gradient::FullBptt,
-        5,
-        false,
-    );
-    // The authors' split encoder: RGB and depth towers (ReLU features), joined.
     let spec = amr::policy::cnn::CnnSpec {
         convs: cnn.towers[0].stack.convs.iter().map(|c| c.spec).collect(),
         split: amr::policy::cnn::TowerSplit::RgbDepth,
@@ -906,18 +882,37 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
         .with_encoder([8, 8, 4], &spec)
         .unwrap();
     assert_eq!(towers.cnn().unwrap().towers.len(), 2);
-    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 256, 11);
-    check_learner(
-        "RGB and depth towers + tanh cell + Gaussian pair, BPTT over 4 steps, lambda 0.5",
-        towers,
-        head,
-        &mut env,
-        vec![0.0; 4],
-        0.5,
-        Gradient::FullBptt,
-        5,
-        false,
-    );
+    for (name, arch, head) in [
+        (
+            "CNN encoder + tanh cell + Gaussian pair",
+            arch.clone(),
+            head,
+        ),
+        (
+            "CNN encoder + tanh cell + squashed Gaussian pair",
+            arch,
+            squashed,
+        ),
+        (
+            "RGB and depth towers + tanh cell + Gaussian pair",
+            towers,
+            head,
+        ),
+    ] {
+        let raw = arch.raw_obs_dim();
+        let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, raw, 11);
+        check_learner(
+            &format!("{name}, BPTT over 4 steps, lambda 0.5"),
+            arch,
+            head,
+            &mut env,
+            vec![0.0; 4],
+            0.5,
+            Gradient::FullBptt,
+            5,
+            false,
+        );
+    }
 }
 
 /// A readout between the memory and the head (dense ReLU, then tanh), without and

@@ -9,7 +9,8 @@
 use super::activation::Activation;
 use super::conv::{ConvSpec, ConvStack, ShapeError, StackWork};
 use super::init::Init;
-use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
+use super::patches::Dense;
+use crate::linalg::{Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 use std::ops::Range;
@@ -284,22 +285,18 @@ impl Cnn {
             );
             col += t.stack.outputs;
         }
-        let mid = Mat::new(&work.mid[..n * join.inputs], n, join.inputs);
-        match &work.packed {
-            Some(w) => gemm_packed(mid, w, features),
-            None => {
-                let w = Mat::new(
-                    &params[join.weight_offset..join.bias_offset],
-                    self.outputs,
-                    join.inputs,
-                );
-                gemm(mid, w.t(), R::ZERO, features);
-            }
-        }
-        let bias = &params[join.bias_offset..join.bias_offset + self.outputs];
-        for row in features.chunks_exact_mut(self.outputs) {
-            row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
-            self.spec.activation.apply_elementwise(row);
+        let mid = &work.mid[..n * join.inputs];
+        self.join_layer(join)
+            .forward(params, mid, n, work.packed.as_ref(), features);
+    }
+
+    /// The join as a dense layer.
+    fn join_layer(&self, join: &Join) -> Dense {
+        Dense {
+            weights: join.weight_offset,
+            inputs: join.inputs,
+            outputs: self.outputs,
+            activation: self.spec.activation,
         }
     }
 
@@ -334,16 +331,9 @@ impl Cnn {
         let (k, o) = (join.inputs, self.outputs);
         let dz = &mut work.dz[..n * o];
         dz.copy_from_slice(d_features);
-        self.spec.activation.backward_elementwise(features, dz);
-        let dzm = Mat::new(&work.dz[..n * o], n, o);
-        let mid = Mat::new(&work.mid[..n * k], n, k);
-        let (gw, gb) = grad[join.weight_offset..join.bias_offset + o].split_at_mut(o * k);
-        gemm(dzm.t(), mid, R::ONE, gw);
-        for row in work.dz[..n * o].chunks_exact(o) {
-            gb.iter_mut().zip(row).for_each(|(g, &d)| *g += d);
-        }
-        let w = Mat::new(&params[join.weight_offset..join.bias_offset], o, k);
-        gemm(dzm, w, R::ZERO, &mut work.d_mid[..n * k]);
+        let dense = self.join_layer(join);
+        dense.backward_params(&work.mid[..n * k], features, n, dz, grad);
+        dense.backward_input(params, &work.dz[..n * o], n, &mut work.d_mid[..n * k]);
         if let Some(df) = d_frames.as_deref_mut() {
             df.iter_mut().for_each(|v| *v = R::ZERO);
         }

@@ -11,7 +11,7 @@
 
 use super::activation::Activation;
 use super::init::Init;
-use super::patches::{col2im, column_sums, im2col, Geometry};
+use super::patches::{col2im, column_sums, im2col, Dense, Geometry};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
@@ -338,22 +338,17 @@ impl ConvStack {
             Some(a) => &a[..n * self.flat],
             None => frames,
         };
-        let a = Mat::new(last, n, self.flat);
-        match work.packed.get(self.convs.len()) {
-            Some(w) => gemm_packed(a, w, features),
-            None => {
-                let w = Mat::new(
-                    &params[self.fc_weight_offset..self.fc_bias_offset],
-                    self.outputs,
-                    self.flat,
-                );
-                gemm(a, w.t(), R::ZERO, features);
-            }
-        }
-        let bias = &params[self.fc_bias_offset..self.fc_bias_offset + self.outputs];
-        for row in features.chunks_exact_mut(self.outputs) {
-            row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
-            self.activation.apply_elementwise(row);
+        let packed = work.packed.get(self.convs.len());
+        self.fc().forward(params, last, n, packed, features);
+    }
+
+    /// The dense layer after the convolutions.
+    fn fc(&self) -> Dense {
+        Dense {
+            weights: self.fc_weight_offset,
+            inputs: self.flat,
+            outputs: self.outputs,
+            activation: self.activation,
         }
     }
 
@@ -383,35 +378,22 @@ impl ConvStack {
         // dz of the dense layer, in grad_a.
         let dz = &mut grad_a[..n * self.outputs];
         dz.copy_from_slice(d_features);
-        self.activation.backward_elementwise(features, dz);
         let last: &[R] = match acts.last() {
             Some(a) => &a[..n * self.flat],
             None => frames,
         };
-        let dzm = Mat::new(&grad_a[..n * self.outputs], n, self.outputs);
-        let (gw, gb) = grad[self.fc_weight_offset..self.fc_bias_offset + self.outputs]
-            .split_at_mut(self.outputs * self.flat);
-        gemm(dzm.t(), Mat::new(last, n, self.flat), R::ONE, gw);
-        column_sums(&grad_a[..n * self.outputs], self.outputs, gb);
+        let fc = self.fc();
+        fc.backward_params(last, features, n, dz, grad);
+        let dz = &grad_a[..n * self.outputs];
         let want_input = d_frames.is_some();
         if self.convs.is_empty() {
             if let Some(df) = d_frames {
-                let w = Mat::new(
-                    &params[self.fc_weight_offset..self.fc_bias_offset],
-                    self.outputs,
-                    self.flat,
-                );
-                gemm(dzm, w, R::ZERO, df);
+                fc.backward_input(params, dz, n, df);
             }
             return;
         }
         // d(last activation) into grad_b.
-        let w = Mat::new(
-            &params[self.fc_weight_offset..self.fc_bias_offset],
-            self.outputs,
-            self.flat,
-        );
-        gemm(dzm, w, R::ZERO, &mut grad_b[..n * self.flat]);
+        fc.backward_input(params, dz, n, &mut grad_b[..n * self.flat]);
         let mut d_frames = d_frames;
         for i in (0..self.convs.len()).rev() {
             let c = &self.convs[i];

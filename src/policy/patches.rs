@@ -72,3 +72,77 @@ pub(super) fn col2im<R: Real>(c: Geometry, cols: &[R], n: usize, out: &mut [R]) 
         }
     }
 }
+
+/// A dense layer `y = f(x W^T + b)` whose `outputs x inputs` weights start at
+/// `weights` in a parameter vector, its biases right after: the encoder's last layer
+/// and the towers' join.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Dense {
+    pub(super) weights: usize,
+    pub(super) inputs: usize,
+    pub(super) outputs: usize,
+    pub(super) activation: super::activation::Activation,
+}
+
+impl Dense {
+    fn biases(&self) -> usize {
+        self.weights + self.outputs * self.inputs
+    }
+
+    /// `out = f(x W^T + b)` for the `n` rows of `x`, with `packed` weights if given.
+    pub(super) fn forward<R: Real>(
+        &self,
+        params: &[R],
+        x: &[R],
+        n: usize,
+        packed: Option<&crate::linalg::PackedB<R>>,
+        out: &mut [R],
+    ) {
+        let a = crate::linalg::Mat::new(x, n, self.inputs);
+        match packed {
+            Some(w) => crate::linalg::gemm_packed(a, w, out),
+            None => {
+                let w = self.weight_mat(params);
+                crate::linalg::gemm(a, w.t(), R::ZERO, out);
+            }
+        }
+        let bias = &params[self.biases()..self.biases() + self.outputs];
+        for row in out.chunks_exact_mut(self.outputs) {
+            row.iter_mut().zip(bias).for_each(|(o, &b)| *o += b);
+            self.activation.apply_elementwise(row);
+        }
+    }
+
+    /// Turns `dz` (the gradient with respect to the outputs `y`) into that of the
+    /// pre-activations, and adds the weight and bias gradients into `grad`.
+    pub(super) fn backward_params<R: Real>(
+        &self,
+        x: &[R],
+        y: &[R],
+        n: usize,
+        dz: &mut [R],
+        grad: &mut [R],
+    ) {
+        self.activation.backward_elementwise(y, dz);
+        let dzm = crate::linalg::Mat::new(&*dz, n, self.outputs);
+        let (gw, gb) = grad[self.weights..self.biases() + self.outputs]
+            .split_at_mut(self.outputs * self.inputs);
+        let x = crate::linalg::Mat::new(x, n, self.inputs);
+        crate::linalg::gemm(dzm.t(), x, R::ONE, gw);
+        column_sums(dz, self.outputs, gb);
+    }
+
+    /// `dx = dz W`, from the `dz` that [`Dense::backward_params`] left.
+    pub(super) fn backward_input<R: Real>(&self, params: &[R], dz: &[R], n: usize, dx: &mut [R]) {
+        let dzm = crate::linalg::Mat::new(dz, n, self.outputs);
+        crate::linalg::gemm(dzm, self.weight_mat(params), R::ZERO, dx);
+    }
+
+    fn weight_mat<'p, R: Real>(&self, params: &'p [R]) -> crate::linalg::Mat<'p, R> {
+        crate::linalg::Mat::new(
+            &params[self.weights..self.biases()],
+            self.outputs,
+            self.inputs,
+        )
+    }
+}
