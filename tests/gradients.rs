@@ -859,12 +859,7 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
     assert_eq!(arch.raw_obs_dim(), 128);
     let cnn = arch.cnn().unwrap().clone();
     assert_eq!(cnn.params.end, arch.num_params);
-    let head = GaussianPair {
-        mean_scale: 1.0,
-        min_variance: 0.01,
-        tanh_mean: true,
-        squashed: None,
-    };
+    let head = vision_head();
     // The authors' tanh-squashed head, with a narrow log-std clip so that outputs can
     // fall outside it; and their split encoder: RGB and depth towers (ReLU features),
     // joined.
@@ -921,27 +916,9 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
 #[test]
 fn a_readout_between_the_memory_and_the_head_bptt_over_several_steps() {
     use amr::policy::conv::ConvSpec;
-    use amr::policy::GaussianPair;
-    let head = GaussianPair {
-        mean_scale: 1.0,
-        min_variance: 0.01,
-        tanh_mean: true,
-        squashed: None,
-    };
+    let head = vision_head();
     let dense = Architecture::new(6, &[(5, Activation::Tanh)], 4, Activation::Tanh, 4)
         .with_readout(&[(5, Activation::Relu), (3, Activation::Tanh)]);
-    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 6, 3);
-    check_learner(
-        "dense cell + ReLU/tanh readout + Gaussian pair, BPTT over 4 steps, lambda 0.5",
-        dense,
-        head,
-        &mut env,
-        vec![0.0; 4],
-        0.5,
-        Gradient::FullBptt,
-        5,
-        false,
-    );
     let cnn = Architecture::new(6, &[], 4, Activation::Tanh, 4)
         .with_readout(&[(5, Activation::Relu)])
         .with_cnn(
@@ -954,18 +931,43 @@ fn a_readout_between_the_memory_and_the_head_bptt_over_several_steps() {
             Activation::Relu,
         )
         .unwrap();
-    let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, 128, 11);
-    check_learner(
-        "CNN (ReLU features) + tanh memory + ReLU readout + Gaussian pair, BPTT over 4 steps",
-        cnn,
-        head,
-        &mut env,
-        vec![0.0; 4],
-        0.5,
-        Gradient::FullBptt,
-        5,
-        false,
-    );
+    for (name, arch, obs, episode_seed) in [
+        (
+            "dense cell + ReLU/tanh readout + Gaussian pair",
+            dense,
+            6,
+            3,
+        ),
+        (
+            "CNN (ReLU features) + tanh memory + ReLU readout + Gaussian pair",
+            cnn,
+            128,
+            11,
+        ),
+    ] {
+        let mut env: ScriptedEnv<[f64; 2]> = ScriptedEnv::new(4, 4, obs, episode_seed);
+        check_learner(
+            &format!("{name}, BPTT over 4 steps, lambda 0.5"),
+            arch,
+            head,
+            &mut env,
+            vec![0.0; 4],
+            0.5,
+            Gradient::FullBptt,
+            5,
+            false,
+        );
+    }
+}
+
+/// The vision kind's two-command Gaussian head with tanh means.
+fn vision_head() -> amr::policy::GaussianPair {
+    amr::policy::GaussianPair {
+        mean_scale: 1.0,
+        min_variance: 0.01,
+        tanh_mean: true,
+        squashed: None,
+    }
 }
 
 #[test]

@@ -343,9 +343,9 @@ impl Cnn {
             let input = &mut work.inputs[i][..n * t.stack.input_dim()];
             gather(frames, self.image[2], &t.channels, input);
             let feats = &mut work.features[i][..n * width];
-            take_columns(&work.mid[..n * k], k, col, feats);
+            take_columns(&work.mid[..n * k], k, col, width, feats);
             let d_feats = &mut work.d_features[i][..n * width];
-            take_columns(&work.d_mid[..n * k], k, col, d_feats);
+            take_columns(&work.d_mid[..n * k], k, col, width, d_feats);
             let d_in = d_frames
                 .is_some()
                 .then(|| &mut work.d_inputs[i][..n * t.stack.input_dim()]);
@@ -400,10 +400,8 @@ fn put_columns<R: Real>(src: &[R], width: usize, dst: &mut [R], stride: usize, c
     }
 }
 
-/// Reads columns `col..col + dst`'s width of `src` (`n x stride`) into `dst`.
-fn take_columns<R: Real>(src: &[R], stride: usize, col: usize, dst: &mut [R]) {
-    let n = src.len() / stride;
-    let width = dst.len() / n.max(1);
+/// Reads columns `col..col + width` of `src` (`n x stride`) into `dst` (`n x width`).
+fn take_columns<R: Real>(src: &[R], stride: usize, col: usize, width: usize, dst: &mut [R]) {
     for (s, d) in src.chunks_exact(stride).zip(dst.chunks_exact_mut(width)) {
         d.copy_from_slice(&s[col..col + width]);
     }
