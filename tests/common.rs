@@ -169,3 +169,23 @@ pub const VISION_RESULT_METRICS: [&str; 9] = [
     "effective_dims",
     "effective_dims_late_median",
 ];
+
+/// Fails when a checkpoint's stored training key is not `expected`, naming the
+/// settings that differ (`name = value` lines of the canonical key) and the file.
+pub fn assert_same_key(stored: &str, expected: &str, file: &Path) {
+    if stored == expected {
+        return;
+    }
+    let lines =
+        |t: &str| -> std::collections::BTreeSet<String> { t.lines().map(str::to_owned).collect() };
+    let (s, e) = (lines(stored), lines(expected));
+    let only = |a: &std::collections::BTreeSet<String>, b: &std::collections::BTreeSet<String>| {
+        a.difference(b).cloned().collect::<Vec<_>>().join("\n  ")
+    };
+    panic!(
+        "{}: its training key differs from the scenario's\n stored only:\n  {}\n scenario only:\n  {}",
+        file.display(),
+        only(&s, &e),
+        only(&e, &s)
+    );
+}

@@ -735,7 +735,7 @@ fn shipped_seeds(file: &str) -> Vec<(Method, Vec<u64>)> {
                         return false;
                     }
                     let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
-                    assert_eq!(c.key, key, "{}", path.display());
+                    crate::common::assert_same_key(&c.key, &key, &path);
                     assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
                     assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
                     assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
@@ -762,17 +762,20 @@ fn shipped_paper_policies_load_and_match_their_scenarios() {
 
 /// What shapes a maze checkpoint's stored curves and samples is in its key: the
 /// saliency cutoff behind the effective-dimension curve, how often saliency is
-/// snapshotted and how many rollouts are sampled, how often. `maze.toml`'s values add
-/// nothing (its shipped policies keep their folders).
+/// snapshotted and how many rollouts are sampled, how often.
 #[test]
 fn the_maze_key_holds_what_shapes_the_stored_curves() {
     use amr::kinds::maze::training_key;
     let (s, cfg, _, _) = shipped_in("maze.toml");
     let base = training_key(&s, &cfg, Method::Amr);
-    assert!(
-        !base.contains("record.") && !base.contains("analysis."),
-        "{base}"
-    );
+    for line in [
+        "analysis.saliency_cutoff = 100.0",
+        "record.saliency_every = 50",
+        "record.sample_every = 100",
+        "record.sample_rollouts = 8",
+    ] {
+        assert!(base.contains(&format!("{line}\n")), "{line} in\n{base}");
+    }
     let changed: [fn(&mut Scenario); 4] = [
         |s| s.analysis.saliency_cutoff = 10.0,
         |s| s.record.saliency_every = 25,

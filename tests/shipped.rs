@@ -340,9 +340,9 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         String::from_utf8_lossy(&out.stdout).to_string()
     };
     let text = inspect(&[
-        "checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt",
-        "checkpoints/b42b41dba07a565f/amr-seed0.ckpt",
-        "checkpoints/3142b9f4e6ae4a6e/pg-seed0.ckpt",
+        "checkpoints/f57b3b9408b231ac/amr-seed0.ckpt",
+        "checkpoints/d5e7e6fbe758d978/amr-seed0.ckpt",
+        "checkpoints/063574951f9ad393/pg-seed0.ckpt",
     ]);
     let paragraphs: Vec<&str> = text.split("checkpoints/").skip(1).collect();
     assert_eq!(paragraphs.len(), 3, "{text}");
@@ -361,7 +361,7 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
     assert!(paragraphs[0].contains("3000 epochs trained"), "{text}");
 
     let text = inspect(&[
-        "checkpoints/84e49b0cfce558fe/pg-seed1.ckpt",
+        "checkpoints/1b0c4a392eff38c1/pg-seed1.ckpt",
         "--commands",
         "scenarios/authors/maze-authors.toml",
         "--greedy",
@@ -399,8 +399,8 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         (weights, depth)
     };
     let (diagonal, wall) = (
-        inputs("checkpoints/b42b41dba07a565f/amr-seed0.ckpt"),
-        inputs("checkpoints/b42b41dba07a565f/amr-seed1.ckpt"),
+        inputs("checkpoints/d5e7e6fbe758d978/amr-seed0.ckpt"),
+        inputs("checkpoints/d5e7e6fbe758d978/amr-seed1.ckpt"),
     );
     assert!(
         diagonal.0 > 50.0 && wall.0 < 35.0,
@@ -415,7 +415,7 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
     // in six rows, the penalty term 1088 at the start, about 1 after epoch 1000, no
     // success in any stretch.
     let text = inspect(&[
-        "checkpoints/5d27dc72d1c364bb/amr-seed0.ckpt",
+        "checkpoints/33bdb24c42990ad7/amr-seed0.ckpt",
         "--curves",
         "6",
     ]);
@@ -455,7 +455,7 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
         ),
     ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
-            .args(["inspect", "checkpoints/b42b41dba07a565f/amr-seed0.ckpt"])
+            .args(["inspect", "checkpoints/d5e7e6fbe758d978/amr-seed0.ckpt"])
             .args(["--inputs", scenario])
             .current_dir(root)
             .output()

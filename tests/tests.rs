@@ -9,6 +9,7 @@ mod gradients;
 mod grid;
 mod inputs;
 mod integrity;
+mod keys;
 mod linalg;
 mod live;
 mod maze;

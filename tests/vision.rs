@@ -798,10 +798,9 @@ fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
 
 /// `[train] group_weight = "one"` (the authors' vision penalty, `lambda sum ||row||`)
 /// is a different AMR-PG training in every kind, so its key differs; PG trains no
-/// penalty, so its key (and its shipped checkpoints) stay; the default adds nothing
-/// to any key.
+/// penalty, so its key (and its shipped checkpoints) stay.
 #[test]
-fn the_group_weight_keys_amr_pg_alone_and_the_default_keys_nothing() {
+fn the_group_weight_keys_amr_pg_alone() {
     use amr::scenario::{EnvConfig, GroupWeight, Method};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for file in ["vision.toml", "maze-quick.toml", "grid.toml"] {
@@ -816,8 +815,14 @@ fn the_group_weight_keys_amr_pg_alone_and_the_default_keys_nothing() {
         one.train.group_weight = GroupWeight::One;
         assert_eq!(key(&s, Method::Pg), key(&one, Method::Pg), "{file}");
         assert_ne!(key(&s, Method::Amr), key(&one, Method::Amr), "{file}");
-        assert!(key(&one, Method::Amr).contains("One"), "{file}");
-        assert!(!key(&s, Method::Amr).contains("group_weight"), "{file}");
+        assert!(
+            key(&one, Method::Amr).contains("train.group_weight = \"one\"\n"),
+            "{file}"
+        );
+        assert!(
+            key(&s, Method::Amr).contains("train.group_weight = \"sqrt-size\"\n"),
+            "{file}"
+        );
     }
 }
 
@@ -852,7 +857,7 @@ fn shipped_vision_policies_load_under_their_scenarios_keys() {
                     continue;
                 }
                 let c = Checkpoint::load(&path).unwrap_or_else(|e| panic!("{e}"));
-                assert_eq!(c.key, key, "{}", path.display());
+                crate::common::assert_same_key(&c.key, &key, &path);
                 assert_eq!((c.method, c.seed), (m, seed), "{}", path.display());
                 assert_eq!(c.params.len(), arch.num_params, "{}", path.display());
                 assert_eq!(c.curves[0].1.len(), s.train.epochs, "{}", path.display());
@@ -946,7 +951,7 @@ fn glorot_initial_weights_have_keras_bounds_and_zero_biases() {
     assert!(q[b..b + head.outputs].iter().any(|&v| v != 0.0));
     // In the key; refused in a maze scenario.
     let key = amr::kinds::vision::training_key(&s, cfg, amr::scenario::Method::Amr);
-    assert!(key.contains("init: Glorot"), "{key}");
+    assert!(key.contains("policy.init = \"glorot\"\n"), "{key}");
     let dir = crate::common::TempDir::new("init-maze");
     let f = dir.path().join("bad.toml");
     let quick = root.join("maze-quick.toml");

@@ -3,7 +3,8 @@
 //! the scenario with them, and hands it to the library.
 
 use super::{
-    signals, BenchArgs, InspectArgs, ListArgs, MemorySearchArgs, ResultsArgs, RunArgs, SweepArgs,
+    signals, BenchArgs, InspectArgs, ListArgs, MemorySearchArgs, RekeyArgs, ResultsArgs, RunArgs,
+    SweepArgs,
 };
 use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
@@ -498,4 +499,62 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `amr rekey`: moves each scenario's (or sweep's) checkpoints saved under the
+/// earlier training key to their canonical folder, or shows the keys.
+pub fn rekey(a: RekeyArgs) -> Result<()> {
+    let mut o = Overrides::new();
+    if let Some(dir) = &a.checkpoints {
+        o = o
+            .set_path("checkpoints", dir)
+            .map_err(|m| flag("--checkpoints", dir, m))?;
+    }
+    for file in &a.scenarios {
+        let scenarios = if crate::sweep::is_sweep(file) {
+            let sweep = crate::sweep::load(file)?;
+            let out = PathBuf::from("sweeps").join(crate::sweep::file_name(&sweep.name));
+            if !a.show {
+                report_moves(file, crate::sweep::rekey(&sweep, &out)?);
+                continue;
+            }
+            let jobs = sweep.jobs();
+            jobs.iter()
+                .map(|j| crate::sweep::job_scenario(&sweep, &out, j))
+                .collect()
+        } else {
+            vec![scenario::load_with(file, &o)?]
+        };
+        for s in &scenarios {
+            if a.show {
+                show_keys(s);
+            } else {
+                report_moves(file, crate::kinds::rekey(s)?);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn report_moves(file: &Path, moved: Vec<crate::train::rekey::Moved>) {
+    if moved.is_empty() {
+        println!("{}: nothing saved under an earlier key", file.display());
+    }
+    for m in moved {
+        println!("{} -> {}", m.from.display(), m.to.display());
+    }
+}
+
+fn show_keys(s: &scenario::Scenario) {
+    for &method in &s.train.methods {
+        let key = crate::kinds::training_key(s, method);
+        let folder = crate::train::checkpoint::path(&s.checkpoints, &key, method, 0);
+        println!(
+            "{} {}: {}",
+            s.source.display(),
+            method.label(),
+            folder.parent().unwrap_or(&s.checkpoints).display()
+        );
+        print!("{key}");
+    }
 }

@@ -1,6 +1,7 @@
 //! The command line: flags parsed into raw arguments ([`Cli`]), merged into the
 //! scenario before it is validated ([`scenario::Overrides`]), then one function per
-//! command (`run`, `sweep`, `memory-search`, `list`, `bench`, `results`).
+//! command (`run`, `sweep`, `memory-search`, `list`, `bench`, `results`, `inspect`,
+//! `rekey`).
 
 mod commands;
 pub mod signals;
@@ -41,6 +42,10 @@ pub enum Command {
     /// What trained policies' checkpoints hold: method, seed, training time, memory
     /// kept, the blind phase of AMR-PG's curves, and (maze) the turn commands.
     Inspect(InspectArgs),
+    /// Move the checkpoints of scenarios' (or sweeps') jobs saved under their earlier
+    /// training key to the folder of their canonical key, parameters untouched (a run
+    /// does this for its own jobs); with --show, print each method's key instead.
+    Rekey(RekeyArgs),
 }
 
 /// `amr run`.
@@ -162,6 +167,22 @@ pub struct MemorySearchArgs {
     pub threads: usize,
 }
 
+/// `amr rekey`.
+#[derive(Args, Debug)]
+pub struct RekeyArgs {
+    /// Scenario or sweep files whose jobs' checkpoints to move.
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Folder of trained-policy checkpoints of the scenario files (default: each
+    /// scenario's `checkpoints`; a sweep's jobs use their own).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoints: Option<PathBuf>,
+    /// Move nothing: print each method's training key, the text `training.txt` holds,
+    /// and the folder it names.
+    #[arg(long)]
+    pub show: bool,
+}
+
 /// `amr list`.
 #[derive(Args, Debug)]
 pub struct ListArgs {
@@ -214,7 +235,7 @@ pub struct ResultsArgs {
 /// `amr inspect`.
 #[derive(Args, Debug)]
 pub struct InspectArgs {
-    /// Checkpoint files (`.ckpt`, e.g. checkpoints/46bfe1ec2acf17cd/amr-seed0.ckpt), or
+    /// Checkpoint files (`.ckpt`, e.g. checkpoints/f57b3b9408b231ac/amr-seed0.ckpt), or
     /// an unfinished run's `.progress` (what it has trained so far).
     #[arg(required = true)]
     pub checkpoints: Vec<PathBuf>,
@@ -246,6 +267,7 @@ pub fn execute(cli: Cli) -> crate::Result<()> {
         Command::Bench(a) => commands::bench(a),
         Command::Results(a) => commands::results(a),
         Command::Inspect(a) => commands::inspect(a),
+        Command::Rekey(a) => commands::rekey(a),
     }
 }
 

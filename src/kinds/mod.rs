@@ -26,6 +26,9 @@ pub trait Kind: Sync {
     fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary>;
     /// The text whose hash names the checkpoint folder of `method`'s jobs.
     fn training_key(&self, scenario: &Scenario, method: Method) -> String;
+    /// The key the same jobs had before the canonical one, under which checkpoints
+    /// saved then are found ([`crate::train::rekey`]).
+    fn legacy_key(&self, scenario: &Scenario, method: Method) -> String;
 }
 
 /// Every kind, in the order `amr list` and messages name them.
@@ -43,6 +46,33 @@ pub fn of(scenario: &Scenario) -> &'static dyn Kind {
 /// The training key of `method`'s jobs in a validated scenario.
 pub fn training_key(scenario: &Scenario, method: Method) -> String {
     of(scenario).training_key(scenario, method)
+}
+
+/// The legacy training key of `method`'s jobs in a validated scenario.
+pub fn legacy_key(scenario: &Scenario, method: Method) -> String {
+    of(scenario).legacy_key(scenario, method)
+}
+
+/// Moves the checkpoints of the scenario's jobs saved under their legacy key to their
+/// canonical folder; what moved, one entry per file.
+pub fn rekey(scenario: &Scenario) -> Result<Vec<crate::train::rekey::Moved>> {
+    let Some(dir) = scenario.saved_checkpoints() else {
+        return Ok(Vec::new());
+    };
+    let kind = of(scenario);
+    let mut moved = Vec::new();
+    for &method in &scenario.train.methods {
+        let (legacy, canonical) = (
+            kind.legacy_key(scenario, method),
+            kind.training_key(scenario, method),
+        );
+        for seed in scenario.seeds.iter() {
+            moved.extend(crate::train::rekey::rekey(
+                dir, &legacy, &canonical, method, seed,
+            )?);
+        }
+    }
+    Ok(moved)
 }
 
 /// What a run would only find out at the end, checked before any work: where the
@@ -63,5 +93,16 @@ fn preflight(scenario: &Scenario) -> Result<()> {
 /// Runs a validated scenario end to end.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     preflight(scenario)?;
+    if !options.retrain {
+        for m in rekey(scenario)? {
+            if !options.quiet {
+                eprintln!(
+                    "{}: saved under its earlier training key, moved to {}",
+                    m.from.display(),
+                    m.to.display()
+                );
+            }
+        }
+    }
     of(scenario).run(scenario, options)
 }

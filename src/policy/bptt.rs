@@ -56,7 +56,7 @@ impl<R: Real> Workspace<R> {
 }
 
 /// How far back the policy gradient flows through the memory chain (`train.gradient`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Gradient {
     /// Exact gradient: backpropagation through the whole memory chain.

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::policy::Architecture;
 use crate::run::{Job, RunOptions};
 use crate::scenario::{Method, PruneKeep, Scenario};
-use crate::train::checkpoint::{self, stable_hash, Checkpoint};
+use crate::train::checkpoint::{self, Checkpoint};
 use crate::train::job::{self, learner_config, Control, JobSpec, Trainable};
 use std::path::{Path, PathBuf};
 
@@ -53,17 +53,10 @@ fn reduction_key(training_key: &str, kept: &[usize], fine_tune_epochs: usize) ->
     format!("{training_key}\nreduced to dimensions {kept:?}\nfine_tune_epochs {fine_tune_epochs}")
 }
 
-/// `{checkpoints}/{hash of the training key}/pruned/{method}-seed{seed}-{hash}.ckpt`,
-/// the last hash naming the reduction (kept dimensions, fine-tuning).
+/// Where the reduction `reduction` of the trained policy is saved
+/// ([`checkpoint::pruned_path`]).
 pub fn path(dir: &Path, trained: &Checkpoint, reduction: &str) -> PathBuf {
-    let trained_path = checkpoint::path(dir, &trained.key, trained.method, trained.seed);
-    let folder = trained_path.parent().unwrap_or(dir).join("pruned");
-    folder.join(format!(
-        "{}-seed{}-{:016x}.ckpt",
-        trained.method.key(),
-        trained.seed,
-        stable_hash(reduction)
-    ))
+    checkpoint::pruned_path(dir, &trained.key, trained.method, trained.seed, reduction)
 }
 
 /// Removes every dimension not in `kept` from the trained policy of `spec`'s job (the

@@ -70,7 +70,7 @@ impl Seeds {
 }
 
 /// Discrete navigation grid (paper section 5.1). Cells are 1-based `[row, col]`, rows grow downward.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct GridConfig {
     /// Number of rows.
     pub rows: i32,
@@ -89,7 +89,7 @@ pub struct GridConfig {
 }
 
 /// What happens at the edge of the grid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Border {
     /// The robot may leave the drawn grid (the authors' code: an empty 20 x 20 map
@@ -155,7 +155,7 @@ pub struct PolicyConfig {
 }
 
 /// How the initial weights are drawn (`[policy] init`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InitScheme {
     /// U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases (PyTorch's default).
@@ -214,7 +214,7 @@ impl std::fmt::Debug for EncoderConfig {
 }
 
 /// How the encoder splits the camera's channels (`[policy.encoder] towers`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Towers {
     /// One stack of convolutions over RGB-D (the paper's description).
@@ -263,7 +263,7 @@ pub struct TrainConfig {
 }
 
 /// What weighs each step's log-probability in the update (`[train] returns`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ReturnsKind {
     /// The whole trajectory's cost, normalised over the batch (Algorithm 1).
@@ -274,7 +274,7 @@ pub enum ReturnsKind {
 }
 
 /// How the penalty enters the update.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Penalty {
     /// Its subgradient is added to the gradient before the Adam step (the paper's
@@ -294,7 +294,7 @@ pub enum Penalty {
 }
 
 /// The factor of every row norm in the penalty besides lambda (`[train] group_weight`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GroupWeight {
     /// `sqrt(g)`, `g` the row length: the usual group-LASSO weighting, as the authors'
@@ -316,7 +316,7 @@ impl GroupWeight {
 }
 
 /// The memory before step 0 as the update sees it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FirstMemory {
     /// The one the rollout started from (the grid's one-hot start state).

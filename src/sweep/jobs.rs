@@ -63,6 +63,23 @@ fn checkpoint_folder(job_scenario: &Scenario, job: &SweepJob) -> String {
     format!("{:016x}", crate::train::checkpoint::stable_hash(&key))
 }
 
+/// The folder the same policy had under its legacy key: a shard sealed with it
+/// evaluated the same policy (see [`crate::train::rekey`]).
+fn legacy_folder(job_scenario: &Scenario, job: &SweepJob) -> String {
+    let key = crate::kinds::legacy_key(job_scenario, job.method);
+    format!("{:016x}", crate::train::checkpoint::stable_hash(&key))
+}
+
+/// Moves the checkpoints of every job of the sweep saved under their legacy key to
+/// their canonical folder ([`crate::kinds::rekey`]).
+pub fn rekey(sweep: &Sweep, out: &Path) -> Result<Vec<crate::train::rekey::Moved>> {
+    let mut moved = Vec::new();
+    for job in sweep.jobs() {
+        moved.extend(crate::kinds::rekey(&job_scenario(sweep, out, &job))?);
+    }
+    Ok(moved)
+}
+
 /// The checksum file beside a shard: `SHARD.rrd.crc32`, the shard's CRC-32 in hex,
 /// then `key HASH`, the checkpoint folder of the policy it evaluated.
 pub fn checksum_path(shard: &Path) -> PathBuf {
@@ -123,8 +140,9 @@ pub fn verify(sweep: &Sweep, out: &Path, job: &SweepJob) -> Result<()> {
     }
     // Shards sealed before the key line existed are read as they are.
     if let Some(made) = lines.find_map(|l| l.strip_prefix("key ")) {
-        let now = checkpoint_folder(&job_scenario(sweep, out, job), job);
-        if made.trim() != now {
+        let s = job_scenario(sweep, out, job);
+        let now = checkpoint_folder(&s, job);
+        if made.trim() != now && made.trim() != legacy_folder(&s, job) {
             return Err(Error::Usage(format!(
                 "{}: the shard evaluated the policy of checkpoints/{} but job {} now trains checkpoints/{now}: the scenario changed since the shard was made; {again}",
                 shard.display(),

@@ -20,7 +20,7 @@ pub use collect::{
     collect, collect_partial, collect_partial_to, collect_to, merge_tables, missing_jobs,
     read_shards, render_csv,
 };
-pub use jobs::{job_scenario, recording_id, run_job, shard_path};
+pub use jobs::{job_scenario, recording_id, rekey, run_job, shard_path};
 
 use crate::error::{Error, Result};
 use crate::scenario::{self, Method, Scenario, Seeds};

@@ -67,6 +67,18 @@ pub fn path(dir: &Path, key: &str, method: Method, seed: u64) -> PathBuf {
         .join(format!("{}-seed{seed}.ckpt", method.key()))
 }
 
+/// `{dir}/{hash of key}/pruned/{method}-seed{seed}-{hash of reduction}.ckpt`: a reduced
+/// network of the job trained under `key`, the last hash naming the reduction.
+pub fn pruned_path(dir: &Path, key: &str, method: Method, seed: u64, reduction: &str) -> PathBuf {
+    dir.join(format!("{:016x}", stable_hash(key)))
+        .join("pruned")
+        .join(format!(
+            "{}-seed{seed}-{:016x}.ckpt",
+            method.key(),
+            stable_hash(reduction)
+        ))
+}
+
 struct W(Vec<u8>);
 
 impl W {

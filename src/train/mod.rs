@@ -6,6 +6,8 @@ pub mod checkpoint;
 pub mod fit;
 pub mod group_lasso;
 pub mod job;
+pub mod key;
+pub mod rekey;
 pub mod rollout;
 pub mod stop;
 

@@ -2,6 +2,7 @@
 //! each policy's Moore machine, print the tables and write the recording.
 
 mod key;
+mod legacy_key;
 pub mod outcome;
 pub mod record;
 pub mod report;
@@ -229,5 +230,12 @@ impl super::Kind for Grid {
             unreachable!("the grid kind runs [grid] scenarios only")
         };
         key::training_key(scenario, cfg, method)
+    }
+
+    fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Grid(cfg) = &scenario.env else {
+            unreachable!("the grid kind runs [grid] scenarios only")
+        };
+        legacy_key::training_key(scenario, cfg, method)
     }
 }

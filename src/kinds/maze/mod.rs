@@ -4,6 +4,7 @@
 pub mod commands;
 pub mod evaluate;
 mod key;
+mod legacy_key;
 pub mod outcome;
 pub mod record;
 pub mod report;
@@ -178,5 +179,12 @@ impl super::Kind for Maze {
             unreachable!("the maze kind runs [maze] scenarios only")
         };
         training_key(scenario, cfg, method)
+    }
+
+    fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Maze(cfg) = &scenario.env else {
+            unreachable!("the maze kind runs [maze] scenarios only")
+        };
+        legacy_key::training_key(scenario, cfg, method)
     }
 }

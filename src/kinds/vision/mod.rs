@@ -4,6 +4,7 @@
 
 pub mod evaluate;
 mod key;
+mod legacy_key;
 pub mod outcome;
 pub mod record;
 pub mod report;
@@ -233,5 +234,12 @@ impl super::Kind for Vision {
             unreachable!("the vision kind runs [vision] scenarios only")
         };
         training_key(scenario, cfg, method)
+    }
+
+    fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
+        let crate::scenario::EnvConfig::Vision(cfg) = &scenario.env else {
+            unreachable!("the vision kind runs [vision] scenarios only")
+        };
+        legacy_key::training_key(scenario, cfg, method)
     }
 }

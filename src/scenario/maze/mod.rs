@@ -15,7 +15,7 @@ pub type Color = [f64; 3];
 pub type Range = [f64; 2];
 
 /// A fixed box: a wall.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct WallConfig {
     /// Name, used to address its colour in a suite (`left`, `top`, ...).
     pub name: String,
@@ -28,7 +28,7 @@ pub struct WallConfig {
 }
 
 /// A box whose centre is drawn once per maze.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ObstacleConfig {
     /// Name (`obstacle1`, ...).
     pub name: String,
@@ -43,7 +43,7 @@ pub struct ObstacleConfig {
 }
 
 /// Where episodes start: pose ranges, drawn per episode (fixed when lo == hi).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct StartConfig {
     /// x in metres.
     pub x: Range,
@@ -63,7 +63,7 @@ impl StartConfig {
 }
 
 /// The differential-drive robot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct RobotConfig {
     /// Disc radius in metres.
     pub radius: f64,
@@ -85,7 +85,7 @@ pub struct RobotConfig {
 }
 
 /// How the RGB-D observation is formed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorModel {
     /// Evenly spaced rays, linear depth `clamp(d, min, max) / max`, flat colours,
@@ -98,7 +98,7 @@ pub enum SensorModel {
 }
 
 /// Where a rasteriser samples a pixel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PixelSample {
     /// At its integer corner, `ndc = 2k / w - 1` (TinyRenderer's rasteriser).
@@ -108,7 +108,7 @@ pub enum PixelSample {
 }
 
 /// How a camera row's columns spread over the field of view.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ColumnAngles {
     /// A pinhole image's columns: `atan(ndc tan(fov / 2))`, denser towards the edges.
@@ -118,7 +118,7 @@ pub enum ColumnAngles {
 }
 
 /// What a camera row's depth channel holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CameraDepth {
     /// The renderer's depth-buffer value of the planar depth, cut at the far plane.
@@ -129,7 +129,7 @@ pub enum CameraDepth {
 
 /// The camera of `model = "camera"`: a `columns x image_rows` image with a square
 /// field of view `fov_deg`, near plane `min_range`, far plane `max_range`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CameraConfig {
     /// Height of the camera above the ground, metres.
     pub height: f64,
@@ -156,7 +156,7 @@ pub struct CameraConfig {
 }
 
 /// The RGB-D ray array.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SensorConfig {
     /// Number of rays.
     pub rays: usize,
@@ -173,7 +173,7 @@ pub struct SensorConfig {
 }
 
 /// When contacts and the goal are tested within a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ContactTiming {
     /// On the pose the step reaches: the robot stops at the first touching pose.
@@ -184,7 +184,7 @@ pub enum ContactTiming {
 }
 
 /// The continuous maze (paper section 5.2).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct MazeConfig {
     /// Steps per episode T.
     pub horizon: usize,

@@ -103,6 +103,16 @@ pub enum Texture {
 }
 
 impl Texture {
+    /// The name a scenario file writes for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Texture::Plain => "plain",
+            Texture::Wood => "wood",
+            Texture::Panels => "panels",
+            Texture::Tiles => "tiles",
+        }
+    }
+
     /// Every texture's name, as a scenario file writes it.
     pub const NAMES: [&'static str; 4] = ["plain", "wood", "panels", "tiles"];
 
@@ -375,6 +385,14 @@ pub enum DepthEncoding {
 }
 
 impl DepthEncoding {
+    /// The name a scenario file writes for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            DepthEncoding::Authors => "authors",
+            DepthEncoding::Clipped => "clipped",
+        }
+    }
+
     /// Every encoding's name, as a scenario file writes it.
     pub const NAMES: [&'static str; 2] = ["authors", "clipped"];
 
@@ -413,6 +431,14 @@ pub enum ActionModel {
 }
 
 impl ActionModel {
+    /// The name a scenario file writes for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionModel::Unicycle => "unicycle",
+            ActionModel::WheelSpeeds => "wheel-speeds",
+        }
+    }
+
     /// Every model's name, as a scenario file writes it.
     pub const NAMES: [&'static str; 2] = ["unicycle", "wheel-speeds"];
 

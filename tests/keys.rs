@@ -1,0 +1,249 @@
+//! The canonical training key: a scenario file that holds every setting training
+//! reads, and the migration of checkpoints saved under the earlier keys.
+
+use amr::scenario::{EnvConfig, Method, Scenario};
+use amr::train::job::learner_config;
+use std::path::{Path, PathBuf};
+
+fn key(s: &Scenario, m: Method) -> String {
+    amr::kinds::training_key(s, m)
+}
+
+/// Every scenario file that ships, sweeps' cells included.
+fn shipped_scenarios() -> Vec<(PathBuf, Scenario)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        if amr::sweep::is_sweep(&f) {
+            let sweep = amr::sweep::load(&f).unwrap();
+            for c in sweep.cells {
+                out.push((f.clone(), c.scenario));
+            }
+        } else {
+            out.push((f.clone(), amr::scenario::load(&f).unwrap()));
+        }
+    }
+    out
+}
+
+/// Suites only evaluate: the vision section holds its own, which the key leaves out.
+fn without_suites(env: &EnvConfig) -> EnvConfig {
+    match env {
+        EnvConfig::Vision(v) => EnvConfig::Vision(amr::scenario::VisionConfig {
+            suites: Vec::new(),
+            ..v.clone()
+        }),
+        other => other.clone(),
+    }
+}
+
+/// The key of every shipped scenario and method, read as a scenario file, gives back
+/// the same kind section, network and training settings (so its names are the
+/// scenario keys and it leaves nothing out that these files set), and its own key
+/// again.
+#[test]
+fn every_shipped_key_reads_back_as_a_scenario_with_the_same_training_settings() {
+    let scenarios = shipped_scenarios();
+    assert!(scenarios.len() > 40, "{} scenarios", scenarios.len());
+    for (file, s) in &scenarios {
+        for m in [Method::Pg, Method::Amr] {
+            let k = key(s, m);
+            // A maze file needs a suite to be valid; suites only evaluate.
+            let suite = match s.env {
+                EnvConfig::Maze(_) => "[[suites]]\nname = \"testing\"\nmazes = \"test\"\n",
+                _ => "",
+            };
+            let text = format!("name = \"key\"\ndescription = \"key\"\n{k}{suite}");
+            let back = amr::scenario::parse(&text, Path::new("training.txt"))
+                .unwrap_or_else(|e| panic!("{} {m:?}: {e}\n{k}", file.display()));
+            let at = format!("{} {m:?}", file.display());
+            assert_eq!(without_suites(&back.env), without_suites(&s.env), "{at}");
+            assert_eq!(back.policy, s.policy, "{at}");
+            let (t, u) = (&back.train, &s.train);
+            assert_eq!(
+                (t.epochs, t.rollouts, t.learning_rate, t.gradient),
+                (u.epochs, u.rollouts, u.learning_rate, u.gradient),
+                "{at}"
+            );
+            assert_eq!(
+                (
+                    t.logprob_after_end,
+                    t.update_first_memory,
+                    t.penalty,
+                    t.returns
+                ),
+                (
+                    u.logprob_after_end,
+                    u.update_first_memory,
+                    u.penalty,
+                    u.returns
+                ),
+                "{at}"
+            );
+            assert_eq!(
+                format!("{:?}", learner_config(t, m)),
+                format!("{:?}", learner_config(u, m)),
+                "{at}"
+            );
+            assert_eq!(back.record.saliency_every, s.record.saliency_every, "{at}");
+            assert_eq!(
+                back.analysis.saliency_cutoff, s.analysis.saliency_cutoff,
+                "{at}"
+            );
+            if !matches!(s.env, EnvConfig::Grid(_)) {
+                assert_eq!(
+                    (back.record.sample_every, back.record.sample_rollouts),
+                    (s.record.sample_every, s.record.sample_rollouts),
+                    "{at}"
+                );
+            }
+            assert_eq!(key(&back, m), k, "{at}: the key of its own key");
+        }
+    }
+}
+
+/// Settings that do not shape training leave the key alone, whichever kind: where
+/// the recording goes, what the path classifier says, the suites, the methods run and
+/// how often progress is saved; and the ray fan's key holds no camera setting.
+#[test]
+fn what_does_not_shape_training_is_not_in_the_key() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for file in ["grid.toml", "maze-quick.toml", "vision-quick.toml"] {
+        let s = amr::scenario::load(&root.join(file)).unwrap();
+        let mut t = s.clone();
+        t.record.path = "elsewhere.rrd".into();
+        t.record.episodes += 1;
+        t.analysis.wall_band += 0.1;
+        t.train.checkpoint_every += 7;
+        t.train.methods = vec![Method::Amr];
+        t.suites.clear();
+        t.evaluate.samples += 1;
+        t.prune.enabled = !t.prune.enabled;
+        for m in [Method::Pg, Method::Amr] {
+            assert_eq!(key(&s, m), key(&t, m), "{file} {m:?}");
+        }
+        // What does: one setting each.
+        let mut u = s.clone();
+        u.train.learning_rate *= 2.0;
+        assert_ne!(key(&s, Method::Pg), key(&u, Method::Pg), "{file}");
+    }
+    let maze = amr::scenario::load(&root.join("maze-quick.toml")).unwrap();
+    let k = key(&maze, Method::Amr);
+    assert!(!k.contains("maze.sensor.camera."), "{k}");
+    assert!(k.contains("maze.sensor.rays = 17\n"), "{k}");
+}
+
+/// A checkpoint, a progress file and a reduced network saved under a job's legacy key
+/// move to the canonical folder on the next run's start (and by `amr rekey`), holding
+/// the canonical key and otherwise the same bytes' worth: parameters, curves, Adam
+/// moments and random stream; the legacy folder goes once it is empty.
+#[test]
+fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged() {
+    use amr::train::checkpoint::{self, Checkpoint, Progress};
+    let dir = crate::common::TempDir::new("rekey");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut s = amr::scenario::load(&root.join("grid.toml")).unwrap();
+    s.checkpoints = dir.path().to_owned();
+    s.train.save_checkpoints = true;
+    s.seeds = amr::scenario::Seeds { start: 0, count: 2 };
+    s.train.methods = vec![Method::Amr];
+    let (legacy, canonical) = (
+        amr::kinds::legacy_key(&s, Method::Amr),
+        key(&s, Method::Amr),
+    );
+    assert_ne!(legacy, canonical);
+    // Seed 0 trained, with a reduction; seed 1 half-way.
+    let trained = Checkpoint {
+        key: legacy.clone(),
+        method: Method::Amr,
+        seed: 0,
+        gradient: amr::policy::Gradient::FullBptt,
+        params: vec![0.25, -1.5, 3.0e-7, f32::MIN_POSITIVE],
+        curves: vec![("cost".into(), vec![4.0, 3.5])],
+        saliency_epochs: vec![0, 1],
+        saliency: vec![vec![1.0, 0.5], vec![0.9, 0.0]],
+        samples: Vec::new(),
+        train_seconds: 12.5,
+    };
+    let old = checkpoint::path(dir.path(), &legacy, Method::Amr, 0);
+    trained.save(&old).unwrap();
+    let reduction = format!("{legacy}\nreduced to dimensions [0]\nfine_tune_epochs 0");
+    let pruned = Checkpoint {
+        key: reduction.clone(),
+        params: vec![0.25, -1.5],
+        ..trained.clone()
+    };
+    let old_pruned = checkpoint::pruned_path(dir.path(), &legacy, Method::Amr, 0, &reduction);
+    pruned.save(&old_pruned).unwrap();
+    std::fs::write(old.with_file_name("training.txt"), &legacy).unwrap();
+    let progress = Progress {
+        checkpoint: Checkpoint {
+            seed: 1,
+            ..trained.clone()
+        },
+        epoch: 1,
+        adam: (vec![0.5; 4], vec![0.25; 4], 1),
+        rng: checkpoint::RngState::of(&{
+            use rand::SeedableRng;
+            rand_chacha::ChaCha12Rng::seed_from_u64(9)
+        }),
+        dead_rows: None,
+    };
+    let old_progress = Progress::path(&checkpoint::path(dir.path(), &legacy, Method::Amr, 1));
+    progress.save(&old_progress).unwrap();
+
+    let moved = amr::kinds::rekey(&s).unwrap();
+    assert_eq!(moved.len(), 3, "{moved:?}");
+    let new = checkpoint::path(dir.path(), &canonical, Method::Amr, 0);
+    let c = Checkpoint::load(&new).unwrap();
+    assert_eq!(c.key, canonical);
+    assert_eq!(
+        Checkpoint {
+            key: legacy.clone(),
+            ..c
+        },
+        trained
+    );
+    let new_reduction = format!("{canonical}\nreduced to dimensions [0]\nfine_tune_epochs 0");
+    let p = Checkpoint::load(&checkpoint::pruned_path(
+        dir.path(),
+        &canonical,
+        Method::Amr,
+        0,
+        &new_reduction,
+    ))
+    .unwrap();
+    assert_eq!(p.params, pruned.params);
+    let q = Progress::load(&Progress::path(&checkpoint::path(
+        dir.path(),
+        &canonical,
+        Method::Amr,
+        1,
+    )))
+    .unwrap();
+    assert_eq!(q.checkpoint.key, canonical);
+    assert_eq!(
+        (q.epoch, &q.adam, q.rng.restore()),
+        (1, &progress.adam, progress.rng.restore())
+    );
+    assert!(!old.parent().unwrap().exists(), "the legacy folder is gone");
+    assert_eq!(
+        std::fs::read_to_string(new.with_file_name("training.txt")).unwrap(),
+        canonical
+    );
+    // Nothing is left to move, and a second pass changes nothing.
+    assert!(amr::kinds::rekey(&s).unwrap().is_empty());
+}
