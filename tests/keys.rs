@@ -247,3 +247,31 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
     // Nothing is left to move, and a second pass changes nothing.
     assert!(amr::kinds::rekey(&s).unwrap().is_empty());
 }
+
+/// The legacy keys still name the folders the shipped checkpoints had before the
+/// canonical key, so a clone or a cluster folder from before it finds its policies;
+/// any change to a legacy key's text (a renamed type or variant it prints) fails here.
+#[test]
+fn the_legacy_keys_name_the_folders_checkpoints_had_before_the_canonical_key() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for (file, method, folder) in [
+        ("maze.toml", Method::Pg, "3142b9f4e6ae4a6e"),
+        ("maze.toml", Method::Amr, "b42b41dba07a565f"),
+        ("authors/maze-authors.toml", Method::Pg, "84e49b0cfce558fe"),
+        ("authors/maze-authors.toml", Method::Amr, "46bfe1ec2acf17cd"),
+        ("vision.toml", Method::Pg, "b9567e3756a64b6c"),
+        ("vision.toml", Method::Amr, "7f83ab937714ca9f"),
+        (
+            "experiments/vision-sqrt-weight.toml",
+            Method::Amr,
+            "5d27dc72d1c364bb",
+        ),
+        // The grid ships no checkpoints; its legacy text pinned as it was.
+        ("authors/grid-authors.toml", Method::Amr, "55114768035f138f"),
+    ] {
+        let s = amr::scenario::load(&root.join(file)).unwrap();
+        let legacy = amr::kinds::legacy_key(&s, method);
+        let hash = format!("{:016x}", amr::train::checkpoint::stable_hash(&legacy));
+        assert_eq!(hash, folder, "{file} {method:?}:\n{legacy}");
+    }
+}

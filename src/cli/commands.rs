@@ -454,7 +454,11 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
                 .map(|(_, v)| v.as_slice())
         };
         let epochs = c.curves.first().map_or(0, |(_, v)| v.len());
-        let kind = c.key.lines().next().unwrap_or_default();
+        let first = c.key.lines().next().unwrap_or_default();
+        // The canonical key's header ends in the kind; a legacy key's first line names it.
+        let kind = first
+            .strip_prefix(crate::train::key::HEADER)
+            .map_or(first, |k| k.trim_start_matches(':').trim());
         println!(
             "{}: {} seed {} ({kind}), gradient {}, {epochs} epochs trained in {:.0} s",
             path.display(),

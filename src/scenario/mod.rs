@@ -165,8 +165,8 @@ pub enum InitScheme {
     Glorot,
 }
 
-// By hand, because the vision training key prints this: a field added later shows
-// only where it differs from its default, so every key made before it stays the same.
+// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
+// and must print what it printed when the checkpoints it finds were saved.
 impl std::fmt::Debug for PolicyConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("PolicyConfig");
@@ -198,8 +198,7 @@ pub struct EncoderConfig {
     pub tower_features: usize,
 }
 
-// By hand: the vision training key prints this struct, so the tower settings show
-// only when there is more than one tower (earlier policies keep their keys).
+// By hand and frozen, for the legacy vision key, as `PolicyConfig`'s.
 impl std::fmt::Debug for EncoderConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("EncoderConfig");

@@ -46,9 +46,8 @@ pub struct LearnerConfig {
     pub returns: Returns,
 }
 
-// By hand: the vision training key prints this struct, so a field added since the
-// first vision policies were trained shows only when it differs from its default
-// (their keys, and checkpoint folders, stay what they were).
+// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
+// and must print what it printed when the checkpoints it finds were saved.
 impl std::fmt::Debug for LearnerConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut s = f.debug_struct("LearnerConfig");

@@ -114,8 +114,8 @@ pub struct VisionHead {
     pub squashed: Option<[f64; 2]>,
 }
 
-// By hand, because the training key prints this: a field added later shows only where
-// it differs from its default, so every key made before it stays the same.
+// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
+// and must print what it printed when the checkpoints it finds were saved.
 impl std::fmt::Debug for VisionHead {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("VisionHead");
