@@ -237,8 +237,7 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     s.train.penalty = Penalty::Proximal;
     s.prune.enabled = true;
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();
@@ -305,8 +304,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
     s.prune.enabled = true;
     s.prune.fine_tune_epochs = 5;
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     let trained = run_scenario(&s, &options).unwrap().train_seconds;

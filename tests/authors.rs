@@ -358,10 +358,12 @@ fn authors_contact_and_goal_timing_stop_one_step_later() {
 }
 
 /// A grid learner (paper network, one-step gradient) from the one-hot start or zero.
+use amr::scenario::FirstMemory;
+
 fn grid_learner(
     horizon: usize,
     start: Vec<f64>,
-    zero_first_memory: bool,
+    update_first_memory: amr::scenario::FirstMemory,
     params: Vec<f64>,
 ) -> amr::train::Learner<f64, amr::policy::Categorical> {
     let arch = amr::policy::paper::grid_network(5, 10, 100.0, 5);
@@ -372,9 +374,9 @@ fn grid_learner(
         amr::train::LearnerConfig {
             learning_rate: 0.1,
             lambda: 0.1,
-            gradient: amr::policy::Gradient::OneStep,
+            gradient: amr::policy::Truncation::OneStep,
             logprob_after_end: false,
-            zero_first_memory,
+            update_first_memory,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
             group_weight: Default::default(),
             returns: amr::train::Returns::Trajectory,
@@ -401,17 +403,17 @@ fn authors_grid_update_evaluates_step_0_from_a_zero_memory() {
     let one_hot: Vec<f64> = (0..10).map(|k| if k == 0 { 1.0 } else { 0.0 }).collect();
     let mut env = GridBatch::new(&grid, 16);
     // The authors' update: roll out from the one-hot start, evaluate step 0 from zero.
-    let mut authors = grid_learner(1, one_hot.clone(), true, params.clone());
+    let mut authors = grid_learner(1, one_hot.clone(), FirstMemory::Zero, params.clone());
     authors.gradient(&mut env, Actions::Sample(&mut rng));
     let actions = authors.rollouts().actions.clone();
     // With one step, that is exactly the update of a rollout that started from zero
     // and took the same actions.
-    let mut from_zero = grid_learner(1, vec![0.0; 10], false, params.clone());
+    let mut from_zero = grid_learner(1, vec![0.0; 10], FirstMemory::Rollout, params.clone());
     from_zero.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
     assert_eq!(authors.rollouts().costs, from_zero.rollouts().costs);
     assert_eq!(authors.grad(), from_zero.grad());
     // And not the update of the one-hot start.
-    let mut ours = grid_learner(1, one_hot, false, params);
+    let mut ours = grid_learner(1, one_hot, FirstMemory::Rollout, params);
     ours.gradient(&mut env, Actions::<StdRng, _>::Replay(&actions));
     assert_ne!(authors.grad(), ours.grad());
 }

@@ -4,7 +4,7 @@ use crate::common::{check_gradient, ScriptedEnv};
 use amr::env::{Env, GridBatch};
 use amr::linalg::Real;
 use amr::policy::{forward_step, Tape};
-use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, Gradient};
+use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, Truncation};
 use amr::scenario::{Border, GridConfig};
 use amr::train::amr_pg::normalised_costs;
 use amr::train::group_lasso::GroupWeight;
@@ -29,7 +29,7 @@ fn new_learner<R: Real, H: ActionHead>(
     params: Vec<R>,
     head: H,
     lambda: f64,
-    gradient: Gradient,
+    gradient: Truncation,
     initial: Vec<R>,
     batch: usize,
     horizon: usize,
@@ -41,7 +41,7 @@ fn new_learner<R: Real, H: ActionHead>(
         head,
         LearnerConfig {
             logprob_after_end,
-            zero_first_memory: false,
+            update_first_memory: amr::scenario::FirstMemory::Rollout,
             penalty: amr::train::group_lasso::Penalty::Subgradient,
             group_weight: Default::default(),
             returns: amr::train::Returns::Trajectory,
@@ -66,7 +66,7 @@ fn check_learner<E: Env, H: ActionHead<Action = E::Action>>(
     env: &mut E,
     initial: Vec<f64>,
     lambda: f64,
-    gradient: Gradient,
+    gradient: Truncation,
     seed: u64,
     after_end: bool,
 ) {
@@ -123,7 +123,7 @@ fn memory_layer_and_head_one_step() {
         &mut env,
         init,
         0.0,
-        Gradient::FullBptt,
+        Truncation::Full,
         1,
         false,
     );
@@ -142,7 +142,7 @@ fn grid_bptt_surrogate_with_penalty() {
         &mut env,
         init,
         0.1,
-        Gradient::FullBptt,
+        Truncation::Full,
         2,
         false,
     );
@@ -182,7 +182,7 @@ fn time_varying_grid_memory_bptt_with_penalty() {
         &mut env,
         init,
         0.1,
-        Gradient::FullBptt,
+        Truncation::Full,
         5,
         false,
     );
@@ -208,7 +208,7 @@ fn time_varying_maze_cell_with_fewer_matrices_than_steps() {
         &mut env,
         vec![0.0; 5],
         0.5,
-        Gradient::FullBptt,
+        Truncation::Full,
         4,
         false,
     );
@@ -242,7 +242,7 @@ fn equal_memory_matrices_are_the_time_invariant_network() {
             params,
             head,
             0.0,
-            Gradient::FullBptt,
+            Truncation::Full,
             vec![0.0; 5],
             batch,
             horizon,
@@ -285,7 +285,7 @@ fn recurrent_elu_tanh_cell_with_gaussian_head_bptt() {
         &mut env,
         vec![0.0; 5],
         0.5,
-        Gradient::FullBptt,
+        Truncation::Full,
         3,
         false,
     );
@@ -305,7 +305,7 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
         &mut env,
         vec![0.0; 5],
         0.5,
-        Gradient::FullBptt,
+        Truncation::Full,
         3,
         true,
     );
@@ -322,7 +322,7 @@ fn logprob_after_end_counts_the_finished_steps_and_its_gradient_checks() {
                 params,
                 head,
                 0.5,
-                Gradient::FullBptt,
+                Truncation::Full,
                 vec![0.0; 5],
                 6,
                 5,
@@ -394,7 +394,7 @@ fn one_step_check(memory_steps: usize) {
         params.clone(),
         head,
         0.0,
-        Gradient::OneStep,
+        Truncation::OneStep,
         vec![0.0; 5],
         batch,
         horizon,
@@ -463,7 +463,7 @@ fn one_step_check(memory_steps: usize) {
         params,
         head,
         0.0,
-        Gradient::FullBptt,
+        Truncation::Full,
         vec![0.0; 5],
         batch,
         horizon,
@@ -618,7 +618,7 @@ fn sharded_run<R: Real>(
         params,
         head,
         0.5,
-        Gradient::FullBptt,
+        Truncation::Full,
         vec![R::ZERO; 40],
         batch,
         horizon,
@@ -803,7 +803,7 @@ fn bptt_gives_the_gradient_with_respect_to_every_observation() {
             let (_, tape) = replayed_loss(&arch, &params, &obs, &c, &ends, horizon, skip);
             let mut ws = Workspace::new(&arch, b, horizon);
             let mut grad = vec![0.0; arch.num_params];
-            backward(&arch, &tape, &c, Gradient::FullBptt, &mut ws, &mut grad);
+            backward(&arch, &tape, &c, Truncation::Full, &mut ws, &mut grad);
             let mut dy = vec![0.0; horizon * b * nobs];
             observation_gradient(&arch, &tape, &ws, &mut dy);
             let name = format!(
@@ -903,7 +903,7 @@ fn cnn_encoder_in_front_of_the_cell_bptt_over_several_steps() {
             &mut env,
             vec![0.0; 4],
             0.5,
-            Gradient::FullBptt,
+            Truncation::Full,
             5,
             false,
         );
@@ -953,7 +953,7 @@ fn a_readout_between_the_memory_and_the_head_bptt_over_several_steps() {
             &mut env,
             vec![0.0; 4],
             0.5,
-            Gradient::FullBptt,
+            Truncation::Full,
             5,
             false,
         );

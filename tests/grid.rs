@@ -14,7 +14,7 @@ fn load(path: &str) -> Scenario {
 
 fn quiet(threads: usize) -> RunOptions {
     RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         threads,
         ..Default::default()
     }
@@ -158,8 +158,7 @@ fn memory_search_bisects_to_the_smallest_size_within_tolerance() {
     let s = scenario::load_with(&path, &overrides).unwrap();
     let dir = crate::common::TempDir::new("memsearch");
     let options = amr::run::RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     let sizes = Sizes {

@@ -74,7 +74,7 @@ fn a_flipped_byte_anywhere_in_a_checkpoint_or_progress_file_is_refused() {
     let stop = StopFlag::manual();
     stop.request();
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         stop,
         ..Default::default()
     };
@@ -83,7 +83,7 @@ fn a_flipped_byte_anywhere_in_a_checkpoint_or_progress_file_is_refused() {
     every_flip_is_refused(&progress, Progress::load);
     // The finished checkpoint.
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();
@@ -102,7 +102,7 @@ fn a_checkpoint_of_the_format_before_checksums_still_loads() {
     let dir = TempDir::new("integrity-v1");
     let s = kept_grid(dir.path());
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();
@@ -193,7 +193,7 @@ fn no_partial_files(dir: &Path) {
 fn a_failed_progress_or_checkpoint_write_leaves_the_previous_file_and_the_run_resumes() {
     let dir = TempDir::new("faults");
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         ..Default::default()
     };
     let mut whole = kept_grid(dir.path());
@@ -241,7 +241,7 @@ fn a_run_whose_recording_cannot_be_written_keeps_its_checkpoints() {
     let dir = TempDir::new("faults-recording");
     let s = kept_grid(dir.path());
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         ..Default::default()
     };
     amr::store::fail_nth_write_under(&s.record.path, 1);
@@ -285,8 +285,7 @@ fn a_shard_whose_checksum_cannot_be_written_is_run_again() {
     let sweep = amr::sweep::load(&d.join("s.toml")).unwrap();
     let out = d.join("out");
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     // Under jobs/: the shard's own rename, then its checksum.

@@ -170,7 +170,7 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
         key: legacy.clone(),
         method: Method::Amr,
         seed: 0,
-        gradient: amr::policy::Gradient::FullBptt,
+        gradient: amr::policy::Truncation::Full,
         params: vec![0.25, -1.5, 3.0e-7, f32::MIN_POSITIVE],
         curves: vec![("cost".into(), vec![4.0, 3.5])],
         saliency_epochs: vec![0, 1],

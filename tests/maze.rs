@@ -9,7 +9,7 @@ use amr::env::robot::{DiffDrive, Pose};
 use amr::env::sensor::RaySensor;
 use amr::env::Env;
 use amr::kinds::run_scenario;
-use amr::policy::Gradient;
+use amr::policy::Truncation;
 use amr::record::{paths, reader::read_scalars};
 use amr::run::RunOptions;
 use amr::scenario::{self, EnvConfig, MazeConfig, Method, Scenario, Seeds};
@@ -210,7 +210,7 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
         key: "k".into(),
         method: Method::Amr,
         seed: 3,
-        gradient: Gradient::FullBptt,
+        gradient: Truncation::Full,
         params: vec![0.5, -1.25, 3.0],
         curves: vec![("cost".into(), vec![1.0, 2.0])],
         saliency_epochs: vec![0, 9],
@@ -245,7 +245,7 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
 /// machine (the numbers do not depend on the thread count).
 fn quiet() -> RunOptions {
     RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         threads: 2,
         ..Default::default()
     }

@@ -93,8 +93,7 @@ fn proximal_penalty_gives_exact_zero_rows_that_stay_counted_the_same() {
     s.train.penalty = Penalty::Proximal;
     s.seeds = amr::scenario::Seeds { start: 0, count: 2 };
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();

@@ -297,7 +297,7 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
         s.checkpoints = dir.path().join("checkpoints");
         s.record.path = dir.path().join("brief.rrd");
         let options = RunOptions {
-            quiet: true,
+            verbosity: amr::run::Verbosity::Quiet,
             ..Default::default()
         };
         run_scenario(&s, &options).unwrap_or_else(|e| panic!("{}: {e}", f.display()));

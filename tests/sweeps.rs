@@ -161,11 +161,11 @@ fn listed_cells_change_one_thing_each_and_columns_show_what_each_inherits() {
     assert_eq!(s.cells[1].scenario.train.lambda, 0.5);
     assert_eq!(
         s.cells[2].scenario.train.gradient,
-        amr::policy::Gradient::OneStep
+        amr::policy::Truncation::OneStep
     );
     assert_eq!(
         s.cells[0].scenario.train.gradient,
-        amr::policy::Gradient::FullBptt
+        amr::policy::Truncation::Full
     );
     assert_eq!(s.jobs().len(), 3 * 2 * 2);
     let bad = |sweep: &str| {
@@ -206,7 +206,7 @@ fn a_sweeps_table_equals_running_each_cell_alone() {
     let s = sweep::load(&f).unwrap();
     assert_eq!(s.reference, Some(1));
     let options = RunOptions {
-        quiet: true,
+        verbosity: amr::run::Verbosity::Quiet,
         ..Default::default()
     };
     let (csv, rrd) = sweep::run(&s, &dir.path().join("out"), &options).unwrap();
@@ -261,7 +261,7 @@ fn every_shipped_sweep_runs_each_cell_at_a_tiny_budget() {
             c.scenario.checkpoints = dir.path().join("checkpoints");
         }
         let options = RunOptions {
-            quiet: true,
+            verbosity: amr::run::Verbosity::Quiet,
             ..Default::default()
         };
         let (csv, _) = sweep::run(&s, &dir.path().join(&s.name), &options)
@@ -283,8 +283,7 @@ fn jobs_run_one_by_one_then_collected_give_the_local_table_and_a_missing_shard_i
     );
     let s = sweep::load(&f).unwrap();
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     let (local, _) = sweep::run(&s, &dir.path().join("local"), &options).unwrap();

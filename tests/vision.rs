@@ -480,8 +480,7 @@ fn a_pruned_vision_policy_drives_as_the_full_one_and_is_saved_recorded_and_reloa
     s.prune.enabled = true;
     s.prune.fine_tune_epochs = 2;
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     let first = run_scenario(&s, &options).unwrap().results;
@@ -553,8 +552,7 @@ fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread
     for threads in [1, 2] {
         s.record.path = dir.path().join(format!("short-{threads}.rrd"));
         let options = RunOptions {
-            quiet: true,
-            silent: true,
+            verbosity: amr::run::Verbosity::Silent,
             threads,
             ..Default::default()
         };
@@ -621,8 +619,7 @@ fn bad_vision_scenarios_are_refused_naming_the_key() {
             Ok(s) => run_scenario(
                 &s,
                 &RunOptions {
-                    quiet: true,
-                    silent: true,
+                    verbosity: amr::run::Verbosity::Silent,
                     ..Default::default()
                 },
             )
@@ -743,8 +740,7 @@ fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
         colors: Default::default(),
     }];
     let options = |no_train: bool, partial: bool| RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: amr::run::Verbosity::Silent,
         threads: 1,
         no_train,
         partial,

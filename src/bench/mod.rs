@@ -252,8 +252,7 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
     g.record.path = dir.join("grid.rrd");
     // The run's tables are not figures of the benchmark: print nothing of it.
     let quiet = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: crate::run::Verbosity::Silent,
         ..Default::default()
     };
     let (mut grid_times, mut record_share) = (Vec::new(), Vec::new());

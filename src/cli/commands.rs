@@ -8,7 +8,7 @@ use super::{
 };
 use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
-use crate::run::{writable_dir, writable_file, RunOptions};
+use crate::run::{writable_dir, writable_file, RunOptions, Verbosity};
 use crate::scenario::{self, Method, Overrides, Seeds};
 use std::path::{Path, PathBuf};
 
@@ -57,14 +57,17 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     signals::install_handlers();
     let options = RunOptions {
-        quiet: a.quiet,
+        verbosity: if a.quiet {
+            Verbosity::Quiet
+        } else {
+            Verbosity::Normal
+        },
         threads: a.threads,
         retrain: a.retrain,
         no_train: a.no_train,
         partial: a.partial,
         stop: signals::stop_flag(),
         command: resume_command(),
-        silent: false,
         live: live_view(a.spawn, a.connect.as_deref(), &s.name),
     };
     run_scenario(&s, &options)?;
@@ -187,7 +190,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     signals::install_handlers();
     let options = RunOptions {
-        quiet: a.quiet,
+        verbosity: if a.quiet {
+            Verbosity::Quiet
+        } else {
+            Verbosity::Normal
+        },
         threads: a.threads,
         stop: signals::stop_flag(),
         command: resume_command(),
@@ -231,8 +238,7 @@ pub fn memory_search(a: MemorySearchArgs) -> Result<()> {
     writable_dir(&out).map_err(|m| flag("--out", &out, m))?;
     signals::install_handlers();
     let options = RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: crate::run::Verbosity::Silent,
         threads: a.threads,
         stop: signals::stop_flag(),
         command: resume_command(),

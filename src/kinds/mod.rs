@@ -95,7 +95,7 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSumm
     preflight(scenario)?;
     if !options.retrain {
         for m in rekey(scenario)? {
-            if !options.quiet {
+            if !options.quiet() {
                 eprintln!(
                     "{}: saved under its earlier training key, moved to {}",
                     m.from.display(),

@@ -58,32 +58,41 @@ impl<R: Real> Workspace<R> {
 /// How far back the policy gradient flows through the memory chain (`train.gradient`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Gradient {
+pub enum Truncation {
     /// Exact gradient: backpropagation through the whole memory chain.
-    FullBptt,
+    #[serde(rename = "full-bptt")]
+    Full,
     /// The authors' maze code: `m_{t-1}` is treated as a recorded constant.
     OneStep,
 }
 
-impl Gradient {
+impl Truncation {
     /// Every setting, in the order the scenario schema lists them.
-    pub const ALL: [Gradient; 2] = [Gradient::FullBptt, Gradient::OneStep];
+    pub const ALL: [Truncation; 2] = [Truncation::Full, Truncation::OneStep];
 
     /// The name in scenario files, summaries and checkpoints: `full-bptt`, `one-step`.
     pub fn key(self) -> &'static str {
         match self {
-            Gradient::FullBptt => "full-bptt",
-            Gradient::OneStep => "one-step",
+            Truncation::Full => "full-bptt",
+            Truncation::OneStep => "one-step",
         }
     }
 
-    /// The setting named `key` (see [`Gradient::key`]).
-    pub fn from_key(key: &str) -> Option<Gradient> {
-        Gradient::ALL.into_iter().find(|g| g.key() == key)
+    /// The name the legacy training keys printed (`Debug` of the type's former name).
+    pub fn legacy_name(self) -> &'static str {
+        match self {
+            Truncation::Full => "FullBptt",
+            Truncation::OneStep => "OneStep",
+        }
+    }
+
+    /// The setting named `key` (see [`Truncation::key`]).
+    pub fn from_key(key: &str) -> Option<Truncation> {
+        Truncation::ALL.into_iter().find(|g| g.key() == key)
     }
 }
 
-impl std::fmt::Display for Gradient {
+impl std::fmt::Display for Truncation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.key())
     }
@@ -103,7 +112,7 @@ pub fn backward<R: Real>(
     arch: &Architecture,
     tape: &Tape<R>,
     head_grad: &[R],
-    gradient: Gradient,
+    gradient: Truncation,
     ws: &mut Workspace<R>,
     grad: &mut [R],
 ) {
@@ -220,7 +229,7 @@ fn encoder_gradient<R: Real>(
 /// first layer's pre-activation gradients that [`backward`] keeps. It is what trains an
 /// encoder in front of the cell and what an input saliency map is made of. Computed
 /// apart from the time loop, so that a training step that does not ask for it does
-/// not pay for it; with [`Gradient::OneStep`] it is the gradient of that truncation.
+/// not pay for it; with [`Truncation::OneStep`] it is the gradient of that truncation.
 /// Rows of finished episodes on a skipping tape get zero, as their `dZ` is zero.
 pub fn observation_gradient<R: Real>(
     arch: &Architecture,
@@ -259,7 +268,7 @@ fn backward_chain<'o, R: Real>(
     head_grad: &[R],
     dz: &mut [&mut [R]],
     carry: &mut [R],
-    gradient: Gradient,
+    gradient: Truncation,
 ) {
     let n = carry.len() / arch.memory_dim;
     // The head sits on the trunk's last layer: the memory, or the readout's last.
@@ -283,7 +292,7 @@ fn backward_chain<'o, R: Real>(
         let d = Mat::new(&*d, n, width);
         if li > 0 {
             gemm_packed(d, w.backward_at(arch, li, t), lower[li - 1]);
-        } else if gradient == Gradient::FullBptt {
+        } else if gradient == Truncation::Full {
             // Only the memory half of the cell input needs a gradient (packed so).
             gemm_packed(d, w.backward_at(arch, 0, t), carry);
         }
@@ -304,7 +313,7 @@ fn backward_live_rows<'o, R: Real>(
     head_grad: &[R],
     dz: &mut [&mut [R]],
     carry: &mut [R],
-    gradient: Gradient,
+    gradient: Truncation,
     pack: &mut [R],
 ) {
     let n = live_rows(live).count();
@@ -331,7 +340,7 @@ fn backward_live_rows<'o, R: Real>(
     for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(trunk) {
         unpack_rows(d_p, live, l.outputs, d);
     }
-    if gradient == Gradient::FullBptt {
+    if gradient == Truncation::Full {
         unpack_rows(carry_p, live, nmem, carry);
     }
 }

@@ -22,7 +22,7 @@ pub mod tape;
 
 pub use adam::Adam;
 pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
-pub use bptt::{backward, observation_gradient, Gradient, Workspace};
+pub use bptt::{backward, observation_gradient, Truncation, Workspace};
 pub use forward::forward_step;
 pub use heads::{ActionHead, Categorical, Gaussian, GaussianPair};
 pub use init::Init;

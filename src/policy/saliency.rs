@@ -62,7 +62,7 @@ pub fn step_input_gradient(
         arch,
         &tape,
         weights,
-        super::Gradient::FullBptt,
+        super::Truncation::Full,
         &mut ws,
         &mut scratch,
     );

@@ -16,8 +16,8 @@ use std::sync::Mutex;
 /// How to run, beyond what the scenario says.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// No progress bar and no notices: only the results tables (and errors).
-    pub quiet: bool,
+    /// What the run prints besides errors.
+    pub verbosity: Verbosity,
     /// Worker threads (0: one per core).
     pub threads: usize,
     /// Train even where a checkpoint exists.
@@ -30,10 +30,32 @@ pub struct RunOptions {
     pub stop: crate::train::StopFlag,
     /// The command that ran, for the message that says how to resume.
     pub command: String,
-    /// Print nothing at the end (a run inside another command: a sweep's jobs).
-    pub silent: bool,
     /// A viewer watching the run live (`--spawn`, `--connect`), if any.
     pub live: Option<std::sync::Arc<crate::record::live::Live>>,
+}
+
+/// What a run prints besides errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Verbosity {
+    /// Progress bars, notices and the results tables.
+    #[default]
+    Normal,
+    /// The results tables alone (`--quiet`).
+    Quiet,
+    /// Nothing (a run inside another command: a sweep's jobs, a benchmark).
+    Silent,
+}
+
+impl RunOptions {
+    /// No progress bar and no notices.
+    pub fn quiet(&self) -> bool {
+        self.verbosity != Verbosity::Normal
+    }
+
+    /// Not even the results tables.
+    pub fn silent(&self) -> bool {
+        self.verbosity == Verbosity::Silent
+    }
 }
 
 /// Whether a recording can be written at `path`: not a directory, and its folder can

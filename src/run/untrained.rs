@@ -85,7 +85,7 @@ pub fn settle(
             ),
         });
     }
-    if !options.quiet {
+    if !options.quiet() {
         eprintln!(
             "{}: --partial: evaluating the {} trained of {} policies; not trained yet: {}",
             scenario.source.display(),
@@ -123,7 +123,7 @@ pub fn announce(
             ),
         });
     }
-    if options.quiet {
+    if options.quiet() {
         return Ok(());
     }
     let per_epoch = epoch_seconds()?;

@@ -8,7 +8,7 @@ use super::{
     PathRuleKind, PruneConfig, PruneKeep, RecordConfig, Scenario, Seeds, TrainConfig,
 };
 use crate::error::{Error, Result};
-use crate::policy::Gradient;
+use crate::policy::Truncation;
 use std::path::{Path, PathBuf};
 
 /// Every default of the schema. The keys shared by both environments take the
@@ -72,7 +72,7 @@ impl Defaults {
     const FIRST_SEED: u64 = 0;
     const CHECKPOINTS: &'static str = "checkpoints";
     pub(super) const BETA: f64 = 100.0;
-    const GRADIENT: Gradient = Gradient::FullBptt;
+    const GRADIENT: Truncation = Truncation::Full;
     const METHODS: [Method; 2] = Method::ALL;
     const SALIENCY_CUTOFF: f64 = 100.0;
     const WALL_BAND: f64 = 1.2;
@@ -254,7 +254,7 @@ impl Checker<'_> {
                     "the maze's and the vision rollouts already start from a zero memory; the key is for [grid]",
                 );
             }
-            if gradient != Gradient::OneStep {
+            if gradient != Truncation::OneStep {
                 return self.fail(
                     "train.update_first_memory",
                     "\"zero\" needs train.gradient = \"one-step\": with full BPTT, step 1's recorded memory no longer comes from the step 0 the gradient flows into",

@@ -23,7 +23,7 @@ pub use vision::{
     VisionStart, VisionSuite, AUTHORS_TESTING_DX, AUTHORS_WIDENED,
 };
 
-use crate::policy::Gradient;
+use crate::policy::Truncation;
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -236,7 +236,7 @@ pub struct TrainConfig {
     /// Group-LASSO weight for AMR-PG (PG uses 0).
     pub lambda: f64,
     /// How far the gradient flows back through the memory chain.
-    pub gradient: Gradient,
+    pub gradient: Truncation,
     /// Which methods to train.
     pub methods: Vec<Method>,
     /// Epochs between two saves of a job's progress (0: never).

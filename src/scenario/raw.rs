@@ -3,7 +3,7 @@
 
 use super::maze::{RawMaze, RawSuite};
 use super::{Border, EvalActions, FirstMemory, Method, Mode, PathRuleKind, Penalty};
-use crate::policy::Gradient;
+use crate::policy::Truncation;
 use serde::Deserialize;
 use std::path::PathBuf;
 
@@ -93,7 +93,7 @@ pub(super) struct RawTrain {
     pub(super) rollouts: Option<usize>,
     pub(super) learning_rate: Option<f64>,
     pub(super) lambda: Option<f64>,
-    pub(super) gradient: Option<Gradient>,
+    pub(super) gradient: Option<Truncation>,
     pub(super) methods: Option<Vec<Method>>,
     pub(super) checkpoint_every: Option<usize>,
     pub(super) save_checkpoints: Option<bool>,

@@ -414,7 +414,7 @@ pub fn run(
     options: &crate::run::RunOptions,
 ) -> Result<(PathBuf, PathBuf)> {
     let jobs = sweep.jobs();
-    let bar = if options.quiet {
+    let bar = if options.quiet() {
         indicatif::ProgressBar::hidden()
     } else {
         indicatif::ProgressBar::new(jobs.len() as u64)
@@ -428,8 +428,7 @@ pub fn run(
     );
     // The jobs report nothing themselves: the sweep's bar is the one progress report.
     let quiet = crate::run::RunOptions {
-        quiet: true,
-        silent: true,
+        verbosity: crate::run::Verbosity::Silent,
         ..options.clone()
     };
     for j in &jobs {

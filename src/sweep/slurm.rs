@@ -46,8 +46,7 @@ pub fn measure(sweep: &Sweep, scratch: &Path) -> Result<JobCost> {
             run_scenario(
                 &s,
                 &RunOptions {
-                    quiet: true,
-                    silent: true,
+                    verbosity: crate::run::Verbosity::Silent,
                     threads: 1,
                     ..RunOptions::default()
                 },

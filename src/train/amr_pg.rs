@@ -19,7 +19,7 @@ use super::group_lasso;
 use super::rollout::{rollout, Actions, Rollouts};
 use crate::env::Env;
 use crate::linalg::Real;
-use crate::policy::{backward, ActionHead, Adam, Architecture, Gradient, Tape, Workspace};
+use crate::policy::{backward, ActionHead, Adam, Architecture, Tape, Truncation, Workspace};
 use rand::Rng;
 use std::time::{Duration, Instant};
 
@@ -31,13 +31,13 @@ pub struct LearnerConfig {
     /// Weight of the group-LASSO penalty; 0 gives plain PG.
     pub lambda: f64,
     /// How far the gradient flows back in time.
-    pub gradient: Gradient,
+    pub gradient: Truncation,
     /// The policy keeps sampling after an episode ended and every step's
     /// log-probability counts (the authors' loss); otherwise only running steps count.
     pub logprob_after_end: bool,
     /// The update evaluates step 0 from a zero memory instead of the rollout's
     /// initial memory (the authors' grid update; meaningful with the one-step gradient).
-    pub zero_first_memory: bool,
+    pub update_first_memory: crate::scenario::FirstMemory,
     /// Subgradient in the gradient, or a proximal step after Adam's.
     pub penalty: group_lasso::Penalty,
     /// The factor of each row norm in the penalty besides lambda.
@@ -53,9 +53,12 @@ impl std::fmt::Debug for LearnerConfig {
         let mut s = f.debug_struct("LearnerConfig");
         s.field("learning_rate", &self.learning_rate)
             .field("lambda", &self.lambda)
-            .field("gradient", &self.gradient)
+            .field("gradient", &format_args!("{}", self.gradient.legacy_name()))
             .field("logprob_after_end", &self.logprob_after_end)
-            .field("zero_first_memory", &self.zero_first_memory)
+            .field(
+                "zero_first_memory",
+                &(self.update_first_memory == crate::scenario::FirstMemory::Zero),
+            )
             .field("penalty", &self.penalty);
         if self.group_weight != group_lasso::GroupWeight::default() {
             s.field("group_weight", &self.group_weight);
@@ -187,7 +190,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         // Steps after an episode ended matter only when their log-probabilities count.
         tape.set_skip_finished(&arch, !config.logprob_after_end);
         let mut rollouts = Rollouts::new(batch, horizon, arch.raw_obs_dim());
-        rollouts.policy_after_end = config.logprob_after_end;
+        rollouts.logprob_after_end = config.logprob_after_end;
         let dead_rows = (config.penalty == group_lasso::Penalty::ProximalAdamAveraged)
             .then(|| group_lasso::DeadRows::new(arch.memory_dim, arch.memory_inputs()));
         Learner {
@@ -270,7 +273,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     /// normalised-cost baseline, by BPTT, plus lambda times the gradient of the
     /// group-LASSO penalty, left in [`Learner::grad`]. Returns the surrogate loss.
     pub fn surrogate_gradient(&mut self) -> f64 {
-        if self.config.zero_first_memory {
+        if self.config.update_first_memory == crate::scenario::FirstMemory::Zero {
             let zeros = vec![R::ZERO; self.batch_memory.len()];
             self.tape.rerecord_first_step(&self.arch, &zeros);
         }
@@ -442,7 +445,7 @@ pub fn normalised_returns<A, R>(rollouts: &Rollouts<A, R>, discount: f64, out: &
 /// loss, where `A(t, n)` is the step's advantage (`C_hat_n` for Algorithm 1).
 /// Forced actions (after the goal or a collision) were not drawn from the policy and
 /// contribute nothing, unless the policy kept sampling after the end
-/// ([`Rollouts::policy_after_end`]): then every step counts.
+/// ([`Rollouts::logprob_after_end`]): then every step counts.
 pub fn surrogate_head_gradient<R: Real, H: ActionHead>(
     arch: &Architecture,
     head: &H,

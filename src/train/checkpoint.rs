@@ -9,7 +9,7 @@
 //! (no checksum) still load, with a one-line notice.
 
 use crate::error::{Error, Result};
-use crate::policy::Gradient;
+use crate::policy::Truncation;
 use crate::scenario::Method;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -39,7 +39,7 @@ pub struct Checkpoint {
     /// Training seed.
     pub seed: u64,
     /// How the gradient was computed (stored as its key, `full-bptt` or `one-step`).
-    pub gradient: Gradient,
+    pub gradient: Truncation,
     /// Flat network parameters.
     pub params: Vec<f32>,
     /// Training curves: `(name, value per epoch)`.
@@ -194,7 +194,7 @@ impl Checkpoint {
             .ok_or_else(|| format!("unknown method `{method}` (allowed: pg, amr)"))?;
         let seed = r.u64()?;
         let gradient = r.str()?;
-        let gradient = Gradient::from_key(&gradient).ok_or_else(|| {
+        let gradient = Truncation::from_key(&gradient).ok_or_else(|| {
             format!("unknown gradient `{gradient}` (allowed: full-bptt, one-step)")
         })?;
         let n = r.len()?;

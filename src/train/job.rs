@@ -15,7 +15,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::policy::saliency::{effective_dimension, saliency};
 use crate::policy::{ActionHead, Architecture};
-use crate::scenario::{FirstMemory, Method, Scenario, TrainConfig};
+use crate::scenario::{Method, Scenario, TrainConfig};
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::time::Instant;
@@ -34,7 +34,7 @@ pub fn learner_config(train: &TrainConfig, method: Method) -> LearnerConfig {
         },
         gradient: train.gradient,
         logprob_after_end: train.logprob_after_end,
-        zero_first_memory: train.update_first_memory == FirstMemory::Zero,
+        update_first_memory: train.update_first_memory,
         penalty: train.penalty,
         // A zero penalty has no weighting: PG's key stays the same whatever it says.
         group_weight: match method {

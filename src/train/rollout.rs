@@ -35,7 +35,7 @@ pub struct Rollouts<A, R> {
     pub at_goal: Vec<bool>,
     /// Whether the policy keeps drawing actions after an episode ended (the
     /// environment ignores them; the update may count their log-probabilities).
-    pub policy_after_end: bool,
+    pub logprob_after_end: bool,
     /// Time spent in the environment (reset, observe, step) during the last rollout.
     pub simulate_time: Duration,
     /// Time spent in the network's forward pass and action sampling during the last rollout.
@@ -55,7 +55,7 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             costs: vec![0.0; batch],
             step_costs: vec![0.0; batch * horizon],
             at_goal: vec![false; batch],
-            policy_after_end: false,
+            logprob_after_end: false,
             simulate_time: Duration::ZERO,
             forward_time: Duration::ZERO,
             obs: vec![0.0; batch * obs_dim],
@@ -67,7 +67,7 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
 impl<A, R> Rollouts<A, R> {
     /// Whether the action at `k = t * batch + n` was the policy's own draw.
     pub fn policy_acts(&self, k: usize) -> bool {
-        self.live[k] || self.policy_after_end
+        self.live[k] || self.logprob_after_end
     }
 }
 

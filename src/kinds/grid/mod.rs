@@ -130,7 +130,7 @@ pub fn train_one(
         shards: 1,
         on_epoch,
         say: &|line| {
-            if !options.quiet {
+            if !options.quiet() {
                 eprintln!("{line}")
             }
         },
@@ -171,7 +171,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         unreachable!("run_scenario dispatches on the environment");
     };
     let jobs = jobs(scenario);
-    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet());
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
     let (workers, _) = crate::run::thread_split(options.threads, jobs.len());
@@ -194,8 +194,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         results,
         verdicts,
         &tables,
-        options.quiet,
-        options.silent,
+        options.quiet(),
+        options.silent(),
         |r| {
             record::record(
                 scenario,

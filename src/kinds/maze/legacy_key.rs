@@ -151,7 +151,7 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
     let t = &scenario.train;
     let lambda = learner_config(t, method).lambda;
     let mut key = format!(
-        "amr maze training v2\nmaze: {:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {:?}",
+        "amr maze training v2\nmaze: {:?}\npolicy: {:?}\nepochs {} rollouts {} learning_rate {} lambda {lambda} gradient {}",
         frozen(cfg),
         v2::PolicyConfig {
             memory_dim: scenario.policy.memory_dim,
@@ -161,7 +161,7 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
         t.epochs,
         t.rollouts,
         t.learning_rate,
-        t.gradient
+        t.gradient.legacy_name()
     );
     let limit = cfg.robot.command_limit;
     if cfg.robot.command_limits != [-limit, limit] {

@@ -111,10 +111,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     let narrowed = untrained::narrowed(scenario, &jobs);
     let scenario = narrowed.as_ref().unwrap_or(scenario);
     let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
-    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet);
+    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet());
     bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
     let tick = || bar.inc(1);
-    let say = |line: String| match (options.quiet, bar.is_hidden()) {
+    let say = |line: String| match (options.quiet(), bar.is_hidden()) {
         (true, _) => {}
         (false, true) => eprintln!("{line}"),
         (false, false) => bar.println(line),
@@ -197,8 +197,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         results,
         verdicts,
         std::slice::from_ref(&table),
-        options.quiet,
-        options.silent,
+        options.quiet(),
+        options.silent(),
         |r| {
             record::record(
                 scenario,
