@@ -1,6 +1,6 @@
 //! The analysis rules on hand-made inputs: the path classifier and the 100x cut-off.
 
-use amr::analysis::paths::{classify, classify_by_side, PathClass, PathRule};
+use amr::analysis::routes::{classify, classify_by_side, PathClass, PathRule};
 use amr::analysis::{effective_dimension, kept_dimensions};
 
 /// The maze's default rule (`[analysis]` defaults): walls' inner faces at x = -4.9 and

@@ -4,7 +4,7 @@
 //! and goal tests.
 
 use amr::env::camera::{depth_buffer, pixel_ndc, shade, CameraRow};
-use amr::env::maze::{worlds, Layout, MazeBatch};
+use amr::env::maze::{worlds, MazeBatch, Placement};
 use amr::env::physics::{BoxSpec, World};
 use amr::env::robot::{DiffDrive, Pose};
 use amr::env::sensor::RaySensor;
@@ -287,7 +287,7 @@ fn upper_only_turn_clip_is_executed_and_fed_back_unbounded_below() {
     cfg.robot.command_limits = [f64::NEG_INFINITY, 20.0];
     let w = worlds(
         &cfg,
-        &[Layout {
+        &[Placement {
             obstacles: vec![[-2.0, 6.0], [3.5, 5.0]],
         }],
     );
@@ -316,7 +316,7 @@ fn drive_up(cfg: &MazeConfig, x: f32, timing: ContactTiming) -> (f32, usize, boo
     let mut cfg = cfg.clone();
     cfg.contact_timing = timing;
     cfg.obstacles.clear();
-    let w = worlds(&cfg, &[Layout { obstacles: vec![] }]);
+    let w = worlds(&cfg, &[Placement { obstacles: vec![] }]);
     let palette = vec![[0.5; 3]; 5];
     let mut env = MazeBatch::new(
         &cfg,

@@ -6,8 +6,8 @@ pub mod blind;
 pub mod curves;
 pub mod greedy;
 pub mod moore;
-pub mod paths;
 pub mod prune;
+pub mod routes;
 pub mod stats;
 
 pub use greedy::{greedy_episode, machine_fidelity, GreedyEpisode};

@@ -11,17 +11,17 @@ use rand::{Rng, SeedableRng};
 
 /// Where one maze's obstacles are: one centre per configured obstacle.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Layout {
+pub struct Placement {
     /// Obstacle centres, in the scenario's obstacle order.
     pub obstacles: Vec<[f32; 2]>,
 }
 
-/// Draws `count` layouts; `stream` separates the training set (0) from the test set (1),
+/// Draws `count` placements; `stream` separates the training set (0) from the test set (1),
 /// so both are fixed by the scenario's `maze_seed` alone.
-pub fn draw_layouts(cfg: &MazeConfig, count: usize, stream: u64) -> Vec<Layout> {
+pub fn draw_placements(cfg: &MazeConfig, count: usize, stream: u64) -> Vec<Placement> {
     let mut rng = StdRng::seed_from_u64(cfg.maze_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ stream);
     (0..count)
-        .map(|_| Layout {
+        .map(|_| Placement {
             obstacles: cfg
                 .obstacles
                 .iter()
@@ -68,7 +68,7 @@ pub fn palette(cfg: &MazeConfig, suite: Option<&SuiteConfig>) -> Vec<[f32; 3]> {
 }
 
 /// The boxes of one maze: walls, then its obstacles.
-pub fn boxes(cfg: &MazeConfig, layout: &Layout) -> Vec<BoxSpec> {
+pub fn boxes(cfg: &MazeConfig, placement: &Placement) -> Vec<BoxSpec> {
     let nw = cfg.walls.len();
     let walls = cfg.walls.iter().enumerate().map(|(i, w)| BoxSpec {
         surface: i,
@@ -78,7 +78,7 @@ pub fn boxes(cfg: &MazeConfig, layout: &Layout) -> Vec<BoxSpec> {
     let obstacles = cfg
         .obstacles
         .iter()
-        .zip(&layout.obstacles)
+        .zip(&placement.obstacles)
         .enumerate()
         .map(|(i, (o, c))| BoxSpec {
             surface: nw + i,
@@ -88,10 +88,10 @@ pub fn boxes(cfg: &MazeConfig, layout: &Layout) -> Vec<BoxSpec> {
     walls.chain(obstacles).collect()
 }
 
-/// Builds the physics world of every layout.
-pub fn worlds(cfg: &MazeConfig, layouts: &[Layout]) -> Vec<World> {
+/// Builds the physics world of every placement.
+pub fn worlds(cfg: &MazeConfig, placements: &[Placement]) -> Vec<World> {
     let goal_surface = cfg.walls.len() + cfg.obstacles.len();
-    layouts
+    placements
         .iter()
         .map(|l| {
             World::new(
@@ -340,10 +340,10 @@ impl Env for MazeBatch<'_> {
 
 /// The fixed maze sets of a scenario.
 pub struct MazeSets {
-    /// Training layouts.
-    pub train: Vec<Layout>,
-    /// Test layouts.
-    pub test: Vec<Layout>,
+    /// Training placements.
+    pub train: Vec<Placement>,
+    /// Test placements.
+    pub test: Vec<Placement>,
     /// Their worlds.
     pub train_worlds: Vec<World>,
     /// Their worlds.
@@ -353,8 +353,8 @@ pub struct MazeSets {
 impl MazeSets {
     /// Draws both sets from `maze_seed`.
     pub fn new(cfg: &MazeConfig) -> Self {
-        let train = draw_layouts(cfg, cfg.training_mazes, 0);
-        let test = draw_layouts(cfg, cfg.test_mazes, 1);
+        let train = draw_placements(cfg, cfg.training_mazes, 0);
+        let test = draw_placements(cfg, cfg.test_mazes, 1);
         MazeSets {
             train_worlds: worlds(cfg, &train),
             test_worlds: worlds(cfg, &test),
@@ -364,7 +364,7 @@ impl MazeSets {
     }
 
     /// Layouts and worlds of one set.
-    pub fn get(&self, set: MazeSet) -> (&[Layout], &[World]) {
+    pub fn get(&self, set: MazeSet) -> (&[Placement], &[World]) {
         match set {
             MazeSet::Train => (&self.train, &self.train_worlds),
             MazeSet::Test => (&self.test, &self.test_worlds),

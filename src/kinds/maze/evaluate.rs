@@ -4,8 +4,8 @@
 //! for the recording.
 
 use super::outcome::{Episode, EpisodeDetail, SuiteRun};
-use crate::analysis::paths::{classify, classify_by_side, PathClass, PathRule};
-use crate::env::maze::{draw_starts, palette, Layout, MazeBatch};
+use crate::analysis::routes::{classify, classify_by_side, PathClass, PathRule};
+use crate::env::maze::{draw_starts, palette, MazeBatch, Placement};
 use crate::env::physics::World;
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;
@@ -39,7 +39,7 @@ pub fn evaluate(
     scenario: &Scenario,
     cfg: &MazeConfig,
     suite: &SuiteConfig,
-    (layouts, worlds): (&[Layout], &[World]),
+    (placements, worlds): (&[Placement], &[World]),
     arch: &Architecture,
     params: &[f32],
     detailed: usize,
@@ -90,7 +90,7 @@ pub fn evaluate(
         .map(|i| {
             let path: Vec<[f32; 2]> = env.traces()[i].iter().map(Pose::xy).collect();
             let final_distance = env.normalised_distance(i) as f64;
-            let route = layouts[i % layouts.len()]
+            let route = placements[i % placements.len()]
                 .obstacles
                 .get(a.route_obstacle)
                 .map_or(PathClass::Other, |c| {

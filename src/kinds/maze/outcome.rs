@@ -1,7 +1,7 @@
 //! What one maze job produced (its trained policy and every suite's episodes): plain
 //! data shared by the driver, the report and the recording.
 
-use crate::analysis::paths::PathClass;
+use crate::analysis::routes::PathClass;
 pub use crate::analysis::stats::{late_effective_dims, late_effective_dims_motion};
 use crate::env::robot::Pose;
 use crate::env::sensor::RayReading;

@@ -3,7 +3,7 @@
 //! memory heat map, the most salient dimensions).
 
 use super::outcome::{JobOutcome, CURVES};
-use crate::env::maze::{palette, Layout, MazeSets};
+use crate::env::maze::{palette, MazeSets, Placement};
 use crate::env::robot::Pose;
 use crate::error::Result;
 use crate::policy::Architecture;
@@ -62,7 +62,7 @@ pub fn record(
     rec.y_up(paths::WORLD)?;
     rec.y_up("training")?;
     // Static maps: the bare arena for training samples, each recorded maze per suite.
-    let walls_only = Layout {
+    let walls_only = Placement {
         obstacles: Vec::new(),
     };
     record_map(
@@ -75,8 +75,8 @@ pub fn record(
     )?;
     let k = scenario.record.episodes;
     for s in &scenario.suites {
-        let (layouts, _) = sets.get(s.mazes);
-        for (i, l) in layouts.iter().take(k).enumerate() {
+        let (placements, _) = sets.get(s.mazes);
+        for (i, l) in placements.iter().take(k).enumerate() {
             record_map(
                 &rec,
                 &paths::suite_map(&s.name, i),
@@ -245,11 +245,11 @@ fn record_map(
     rec: &Recorder,
     entity: &str,
     cfg: &MazeConfig,
-    layout: &Layout,
+    placement: &Placement,
     colors: &[[f32; 3]],
     with_obstacles: bool,
 ) -> Result<()> {
-    let mut boxes = crate::env::maze::boxes(cfg, layout);
+    let mut boxes = crate::env::maze::boxes(cfg, placement);
     if !with_obstacles {
         boxes.truncate(cfg.walls.len());
     }

@@ -2,7 +2,7 @@
 //! stdout and written into the recording's summary as the same text.
 
 use super::outcome::{late_effective_dims, JobOutcome};
-use crate::analysis::paths::PathClass;
+use crate::analysis::routes::PathClass;
 use crate::analysis::stats::mean_std;
 use crate::policy::Architecture;
 use crate::run::of_method;
