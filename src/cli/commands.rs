@@ -482,6 +482,17 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
                 crate::analysis::effective_dimension(sal, 100.0),
                 sal.len()
             );
+            // Stricter cut-offs: how many rows stand out where every row shrank alike.
+            let counts: Vec<String> = [2.0, 3.0, 5.0, 10.0]
+                .iter()
+                .map(|&f| {
+                    format!(
+                        "{} within {f}x",
+                        crate::analysis::effective_dimension(sal, f)
+                    )
+                })
+                .collect();
+            println!("          of the largest row: {}", counts.join(", "));
         }
         let blind = match (curve("group_lasso"), curve("success")) {
             _ if c.method == Method::Pg => "no penalty (PG), no blind phase".to_owned(),
