@@ -3,7 +3,8 @@
 # viewer (../shared/tools/rrd-screenshot: software rendering, no display needed):
 # the grid (grid.toml), the maze with a diagonal and a wall-following policy side by
 # side (the authors' setup, seed 0: PG diagonal, AMR-PG along the wall, opened on the
-# testing tab), and vision-quick (trains it if its checkpoints are missing: minutes).
+# testing tab), vision-quick (trains it if its checkpoints are missing: minutes) and
+# vision.toml's shipped seed-0 policies.
 #
 #   scripts/docs-screenshots.sh [path/to/rrd-screenshot]
 set -euo pipefail
@@ -33,4 +34,9 @@ small "$tmp/maze.png" docs/img/maze-wall-vs-diagonal.png
 "$amr" run scenarios/vision-quick.toml --quiet --out "$tmp/vision.rrd" > /dev/null
 "$shot" "$tmp/vision.rrd" "$tmp/vision.png" 1400x900 > /dev/null
 small "$tmp/vision.png" docs/img/vision-quick.png
+
+# The shipped paper-config policies of seed 0, PG and AMR-PG, evaluated (seconds).
+"$amr" run scenarios/vision.toml --seeds 1 --partial --quiet --out "$tmp/vision-paper.rrd" > /dev/null
+"$shot" "$tmp/vision-paper.rrd" "$tmp/vision-paper.png" 1400x900 > /dev/null
+small "$tmp/vision-paper.png" docs/img/vision-paper.png
 ls -l docs/img

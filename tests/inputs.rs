@@ -126,6 +126,17 @@ fn prune_keys_are_checked_and_exist_only_where_a_dead_dimension_outputs_zero() {
     assert_mentions(&msg, &["bad.toml", "prune.cost_tolerance", ">= 0"]);
     let msg = maze("keep = \"largest\"\n").unwrap_err();
     assert_mentions(&msg, &["bad.toml", "largest", "salient", "nonzero"]);
+    assert_eq!(ok.prune.cutoff, None, "the analysis cut-off by default");
+    assert_eq!(maze("cutoff = 3.0\n").unwrap().prune.cutoff, Some(3.0));
+    let msg = maze("cutoff = 0.5\n").unwrap_err();
+    assert_mentions(&msg, &["bad.toml", "prune.cutoff", ">= 1", "0.5"]);
+    let msg = maze("keep = \"nonzero\"\ncutoff = 3.0\n").unwrap_err();
+    assert_mentions(&msg, &["bad.toml", "prune.cutoff", "salient"]);
+    // The pruning's own cut-off, not the analysis one, picks the rows it keeps.
+    let saliency = [1.0, 0.5, 0.2, 0.001];
+    assert_eq!(amr::run::reduce::kept(&ok, &saliency), vec![0, 1, 2]);
+    let strict = maze("cutoff = 3.0\n").unwrap();
+    assert_eq!(amr::run::reduce::kept(&strict, &saliency), vec![0, 1]);
     let msg = parse_err(&format!("{GOOD}[prune]\n"));
     assert_mentions(
         &msg,

@@ -34,6 +34,7 @@ const SHIPPED: &[&str] = &[
     "paper/maze-authors-amr-greedy.toml",
     "paper/maze-authors-seeds.toml",
     "paper/maze-pg-seeds.toml",
+    "paper/vision-amr-pruned-3x.toml",
     "paper/vision-amr-pruned.toml",
     "sweeps/grid-lambda.toml",
     "sweeps/maze-authors-factorial.toml",

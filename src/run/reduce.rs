@@ -27,7 +27,13 @@ fn wanted(scenario: &Scenario, method: crate::scenario::Method) -> bool {
 /// stays, it outputs 0 and the layers need a width).
 pub fn kept(scenario: &Scenario, saliency: &[f64]) -> Vec<usize> {
     let mut kept = match scenario.prune.keep {
-        PruneKeep::Salient => kept_dimensions(saliency, scenario.analysis.saliency_cutoff),
+        PruneKeep::Salient => kept_dimensions(
+            saliency,
+            scenario
+                .prune
+                .cutoff
+                .unwrap_or(scenario.analysis.saliency_cutoff),
+        ),
         PruneKeep::Nonzero => (0..saliency.len()).filter(|&i| saliency[i] > 0.0).collect(),
     };
     if kept.is_empty() {

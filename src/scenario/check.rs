@@ -195,6 +195,7 @@ impl Checker<'_> {
                 methods: vec![Method::Amr],
                 fine_tune_epochs: 0,
                 keep: PruneKeep::Salient,
+                cutoff: None,
                 cost_tolerance: Defaults::PRUNE_COST_TOLERANCE,
             },
             (Some(_), EnvConfig::Grid(_)) => {
@@ -208,6 +209,22 @@ impl Checker<'_> {
                 methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
                 fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),
                 keep: p.keep.unwrap_or(PruneKeep::Salient),
+                cutoff: match (p.cutoff, p.keep) {
+                    (None, _) => None,
+                    (Some(_), Some(PruneKeep::Nonzero)) => {
+                        return self.fail(
+                            "prune.cutoff",
+                            "applies only to keep = \"salient\" (keep = \"nonzero\" keeps every row that is not exactly zero)",
+                        )
+                    }
+                    (Some(c), _) if !(c.is_finite() && c >= 1.0) => {
+                        return self.fail(
+                            "prune.cutoff",
+                            format!("must be a finite factor >= 1 (a row is kept unless it is that many times smaller than the largest), got {c}"),
+                        )
+                    }
+                    (Some(c), _) => Some(c),
+                },
                 cost_tolerance: self.non_negative(
                     "prune.cost_tolerance",
                     p.cost_tolerance

@@ -345,6 +345,10 @@ pub struct PruneConfig {
     pub fine_tune_epochs: usize,
     /// Which dimensions the pruned network keeps.
     pub keep: PruneKeep,
+    /// The saliency cut-off of `keep = "salient"` when it is not the analysis one
+    /// (`[analysis] saliency_cutoff`, which also shapes the stored curves and so the
+    /// training key): a stricter cut of the same trained policies.
+    pub cutoff: Option<f64>,
     /// The largest change of a suite's mean cost, as a fraction of the full policy's,
     /// at which the pruned policy still counts as the full one.
     pub cost_tolerance: f64,

@@ -49,6 +49,7 @@ pub(super) struct RawPrune {
     pub(super) methods: Option<Vec<Method>>,
     pub(super) fine_tune_epochs: Option<usize>,
     pub(super) keep: Option<super::PruneKeep>,
+    pub(super) cutoff: Option<f64>,
     pub(super) cost_tolerance: Option<f64>,
 }
 

@@ -112,7 +112,7 @@ pub fn verdicts(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String])
             if amr < pg {
                 "AMR-PG reduces the memory"
             } else {
-                "no reduction at this budget"
+                "no reduction by the 100x rule"
             }
         ));
         let suite_mean = |name: &str, m, f: &dyn Fn(&super::outcome::Episode) -> f64| {
