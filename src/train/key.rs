@@ -5,22 +5,24 @@
 //! names it, every default filled in, the lines sorted, so the same effective settings
 //! always give the same text however a file spells them (`training.txt` in the folder
 //! is this text). The shared sections are written here and the kind's section by the
-//! kind; both destructure the typed configuration without `..`, so a field added to
-//! any of them does not compile until it is either written or named here as one that
-//! does not shape training. `tests/keys.rs` reads every shipped scenario's key back as
-//! a scenario file and finds the same settings.
+//! kind. The shared writers and the vision kind destructure the typed configuration
+//! without `..`, so a field added to any of them does not compile until it is either
+//! written or named as one that does not shape training; the maze and the grid
+//! serialise their sections whole, so a field added there enters the key by itself.
+//! `tests/keys.rs` reads every shipped scenario's key back as a scenario file and
+//! finds the same settings.
 
-use crate::scenario::Method;
 use crate::scenario::{
-    AnalysisConfig, EncoderConfig, PolicyConfig, RecordConfig, ReturnsKind, Scenario, Towers,
-    TrainConfig,
+    AnalysisConfig, EncoderConfig, Method, PolicyConfig, RecordConfig, ReturnsKind, Scenario,
+    Towers, TrainConfig,
 };
 use crate::train::job::learner_config;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// The first line of every key: what made it, and the version of the trainer's
-/// numerics it was trained with (a change to them trains anew).
+/// The first line of every key, before the kind: what made it and its format (bumped
+/// when the text changes, or when the trainer's numerics change and every policy
+/// should train anew).
 pub const HEADER: &str = "# amr training key, format 3";
 
 /// A training key being written: settings by their scenario-file names.
@@ -98,9 +100,29 @@ pub fn training_key(
     kind: &str,
     kind_section: impl FnOnce(&mut KeyText),
 ) -> String {
+    let Scenario {
+        policy: p,
+        train: t,
+        record,
+        analysis,
+        // The kind's section: `kind_section`.
+        env: _,
+        // What is run, from where and where its output goes, and what evaluation and
+        // pruning do afterwards: none of it shapes training.
+        name: _,
+        description: _,
+        source: _,
+        seeds: _,
+        mode: _,
+        checkpoints: _,
+        suites: _,
+        base: _,
+        evaluate: _,
+        prune: _,
+    } = scenario;
     let mut key = KeyText::default();
-    policy(&mut key, &scenario.policy);
-    train(&mut key, &scenario.train, method);
+    policy(&mut key, p);
+    train(&mut key, t, method);
     let RecordConfig {
         saliency_every,
         // Where the recording goes and what it shows after training.
@@ -111,7 +133,7 @@ pub fn training_key(
         // Kinds that sample training rollouts write these.
         sample_every: _,
         sample_rollouts: _,
-    } = &scenario.record;
+    } = record;
     key.set("record.saliency_every", saliency_every);
     let AnalysisConfig {
         saliency_cutoff,
@@ -124,7 +146,7 @@ pub fn training_key(
         strategy_within: _,
         path_rule: _,
         route_obstacle: _,
-    } = &scenario.analysis;
+    } = analysis;
     // It shapes the stored effective-dimension curve.
     key.set("analysis.saliency_cutoff", saliency_cutoff);
     kind_section(&mut key);

@@ -2,11 +2,10 @@
 //! checkpoints saved then are named by its hash, and a run (or `amr rekey`) finds them
 //! through it and moves them to their canonical folder. Frozen: nothing new goes here.
 //!
-//! What it was:
-//! The grid's training key: the text whose hash names a grid job's checkpoint folder
-//! (when `train.save_checkpoints` keeps them). It lists every setting that decides
-//! what training produces and what the checkpoint stores, under the scenario keys'
-//! names, one `key = value` line each.
+//! As it was described then: the grid's training key: the text whose hash names a grid
+//! job's checkpoint folder (when `train.save_checkpoints` keeps them). It lists every
+//! setting that decides what training produces and what the checkpoint stores, under
+//! the scenario keys' names, one `key = value` line each.
 
 use crate::scenario::{GridConfig, Method, Scenario};
 use crate::train::job::learner_config;

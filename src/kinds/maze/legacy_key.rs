@@ -2,8 +2,8 @@
 //! checkpoints saved then are named by its hash, and a run (or `amr rekey`) finds them
 //! through it and moves them to their canonical folder. Frozen: nothing new goes here.
 //!
-//! What it was:
-//! The training key: the text whose hash names a maze job's checkpoint folder.
+//! As it was described then: the training key: the text whose hash names a maze job's
+//! checkpoint folder.
 //!
 //! Its first lines are frozen: they print the settings that existed when version 2
 //! of the trainer was cut, in the `Debug` form of the structs of that time (mirrored

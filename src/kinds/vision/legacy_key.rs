@@ -2,11 +2,11 @@
 //! checkpoints saved then are named by its hash, and a run (or `amr rekey`) finds them
 //! through it and moves them to their canonical folder. Frozen: nothing new goes here.
 //!
-//! What it was:
-//! The vision training key: the text whose hash names a vision job's checkpoint
-//! folder. It is one serialisation of every setting training reads (the vision
-//! section without its suites, the network, Algorithm 1's settings for the method,
-//! the snapshot and sampling settings), in the `Debug` form of the typed scenario.
+//! As it was described then: the vision training key: the text whose hash names a
+//! vision job's checkpoint folder. It is one serialisation of every setting training
+//! reads (the vision section without its suites, the network, Algorithm 1's settings
+//! for the method, the snapshot and sampling settings), in the `Debug` form of the
+//! typed scenario.
 
 use crate::scenario::{Method, Scenario, VisionConfig};
 use crate::train::job::learner_config;
