@@ -275,3 +275,46 @@ fn the_legacy_keys_name_the_folders_checkpoints_had_before_the_canonical_key() {
         assert_eq!(hash, folder, "{file} {method:?}:\n{legacy}");
     }
 }
+
+/// `amr rekey --show` prints each method's key and the folder it names; `amr rekey`
+/// on a scenario with nothing under an earlier key says so and moves nothing; a
+/// missing file is an error that names it.
+#[test]
+fn the_rekey_command_shows_the_keys_and_moves_only_what_an_earlier_key_saved() {
+    use std::process::Command;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_amr"))
+            .current_dir(root)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["rekey", "--show", "scenarios/maze.toml"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let s = amr::scenario::load(&root.join("scenarios/maze.toml")).unwrap();
+    for m in [Method::Pg, Method::Amr] {
+        let k = key(&s, m);
+        assert!(text.contains(&k), "{text}");
+        let folder = format!("{:016x}", amr::train::checkpoint::stable_hash(&k));
+        assert!(text.contains(&format!("checkpoints/{folder}\n")), "{text}");
+    }
+    let dir = crate::common::TempDir::new("rekey-cli");
+    let out = run(&[
+        "rekey",
+        "scenarios/maze-quick.toml",
+        "--checkpoints",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("nothing saved under an earlier key"),
+        "{text}"
+    );
+    let out = run(&["rekey", "scenarios/no-such.toml"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no-such.toml"), "{err}");
+}
