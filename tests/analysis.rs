@@ -503,6 +503,23 @@ fn the_blind_phase_of_hand_built_curves() {
     assert!(b
         .to_string()
         .contains("(epochs 22-42), back to 0.2 at epoch 46, final 1.00"));
+    assert_eq!(b.first_back, Some(46), "no relapse: the same epoch");
+    // A relapse: success 0 again on epochs 55-74, so the last blind epoch is 74 and
+    // the 20-epoch mean is back at 0.2 at epoch 78; the recovery was at 46.
+    let relapse: Vec<f64> = (0..80)
+        .map(|e| {
+            if (3..43).contains(&e) || (55..75).contains(&e) {
+                0.0
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let r = blind_phase(&penalty, &relapse).unwrap();
+    assert_eq!((r.first_back, r.back_at), (Some(46), Some(78)));
+    assert!(r
+        .to_string()
+        .contains("back to 0.2 at epoch 46 (and, after its last epoch below 1 %, at epoch 78)"));
     // A penalty that never falls that far: no blind phase to speak of.
     assert_eq!(blind_phase(&vec![1.0; 80], &success), None);
 }

@@ -20,6 +20,10 @@ pub struct BlindPhase {
     pub blind_span: Option<(usize, usize)>,
     /// First epoch after the blind span (or `wiped_at`) with a mean success of 0.2 or more.
     pub back_at: Option<usize>,
+    /// First epoch after the blind span's first epoch with a mean success of 0.2 or
+    /// more: the recovery, where a run relapses below 1 % later (then `back_at` is
+    /// after the relapse).
+    pub first_back: Option<usize>,
     /// The mean success over the last 20 epochs.
     pub last: f64,
 }
@@ -46,6 +50,7 @@ pub fn blind_phase(penalty: &[f64], success: &[f64]) -> Option<BlindPhase> {
     let blind: Vec<usize> = (wiped_at..mean.len()).filter(|&i| mean[i] < 0.01).collect();
     let blind_span = blind.first().zip(blind.last()).map(|(&a, &b)| (a, b));
     let from = blind_span.map_or(wiped_at, |(_, b)| b);
+    let first = blind_span.map_or(wiped_at, |(a, _)| a);
     Some(BlindPhase {
         wiped_at,
         lowest: mean[wiped_at..]
@@ -55,6 +60,7 @@ pub fn blind_phase(penalty: &[f64], success: &[f64]) -> Option<BlindPhase> {
         blind_epochs: blind.len(),
         blind_span,
         back_at: (from..mean.len()).find(|&i| mean[i] >= 0.2),
+        first_back: (first..mean.len()).find(|&i| mean[i] >= 0.2),
         last: mean[mean.len() - 1],
     })
 }
@@ -69,9 +75,17 @@ impl std::fmt::Display for BlindPhase {
         if let Some((a, b)) = self.blind_span {
             write!(f, " (epochs {a}-{b})")?;
         }
-        match self.back_at {
-            Some(e) => write!(f, ", back to 0.2 at epoch {e}")?,
-            None => write!(f, ", never back to 0.2")?,
+        match (self.first_back, self.back_at) {
+            (Some(a), Some(b)) if a < b => write!(
+                f,
+                ", back to 0.2 at epoch {a} (and, after its last epoch below 1 %, at epoch {b})"
+            )?,
+            (Some(a), None) => write!(
+                f,
+                ", back to 0.2 at epoch {a} (not again after its last epoch below 1 %)"
+            )?,
+            (_, Some(b)) => write!(f, ", back to 0.2 at epoch {b}")?,
+            (None, None) => write!(f, ", never back to 0.2")?,
         }
         write!(f, ", final {:.2}", self.last)
     }
