@@ -57,11 +57,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     signals::install_handlers();
     let options = RunOptions {
-        verbosity: if a.quiet {
-            Verbosity::Quiet
-        } else {
-            Verbosity::Normal
-        },
+        verbosity: Verbosity::of_flag(a.quiet),
         threads: a.threads,
         retrain: a.retrain,
         no_train: a.no_train,
@@ -190,11 +186,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     signals::install_handlers();
     let options = RunOptions {
-        verbosity: if a.quiet {
-            Verbosity::Quiet
-        } else {
-            Verbosity::Normal
-        },
+        verbosity: Verbosity::of_flag(a.quiet),
         threads: a.threads,
         stop: signals::stop_flag(),
         command: resume_command(),

@@ -46,6 +46,17 @@ pub enum Verbosity {
     Silent,
 }
 
+impl Verbosity {
+    /// `Quiet` when `--quiet` was given, else `Normal`.
+    pub fn of_flag(quiet: bool) -> Self {
+        if quiet {
+            Verbosity::Quiet
+        } else {
+            Verbosity::Normal
+        }
+    }
+}
+
 impl RunOptions {
     /// No progress bar and no notices.
     pub fn quiet(&self) -> bool {
