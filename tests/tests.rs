@@ -3,6 +3,7 @@
 mod analysis;
 mod authors;
 mod common;
+mod compare;
 mod fastmath;
 mod fuzz;
 mod gradients;

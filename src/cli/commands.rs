@@ -3,8 +3,8 @@
 //! the scenario with them, and hands it to the library.
 
 use super::{
-    signals, BenchArgs, InspectArgs, ListArgs, MemorySearchArgs, RekeyArgs, ResultsArgs, RunArgs,
-    SweepArgs,
+    signals, BenchArgs, CompareArgs, InspectArgs, ListArgs, MemorySearchArgs, RekeyArgs,
+    ResultsArgs, RunArgs, SweepArgs,
 };
 use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
@@ -570,4 +570,21 @@ fn show_keys(s: &scenario::Scenario) {
         );
         print!("{key}");
     }
+}
+
+/// `amr compare`: recorded runs side by side in one recording, their results printed.
+pub fn compare(a: CompareArgs) -> Result<()> {
+    writable_file(&a.out).map_err(|m| flag("--out", &a.out, m))?;
+    let (path, table) = crate::compare::compare(&crate::compare::CompareSpec {
+        recordings: a.recordings,
+        labels: a.labels,
+        suite: a.suite,
+        episode: a.episode,
+        policies: a.policies,
+        seed: a.seed,
+        out: a.out,
+    })?;
+    print!("{table}");
+    eprintln!("recording: {}", path.display());
+    Ok(())
 }

@@ -46,6 +46,35 @@ pub enum Command {
     /// training key to the folder of their canonical key, parameters untouched (a run
     /// does this for its own jobs); with --show, print each method's key instead.
     Rekey(RekeyArgs),
+    /// Put recorded runs side by side in one recording: the same suite's episode of
+    /// each (path, camera, memory), their training curves and their results.
+    Compare(CompareArgs),
+}
+
+/// `amr compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Two or more recordings written by `amr run` or sweep jobs (`sweeps/NAME/jobs/*.rrd`).
+    #[arg(required = true, num_args = 2.., value_name = "RECORDING")]
+    pub recordings: Vec<PathBuf>,
+    /// A name per recording, in order (default: each file's stem); repeat the flag.
+    #[arg(long = "label", value_name = "TEXT")]
+    pub labels: Vec<String>,
+    /// The suite whose episode is drawn (default: `testing`, else the first recorded).
+    #[arg(long, value_name = "NAME")]
+    pub suite: Option<String>,
+    /// Which of the suite's recorded episodes (`[record] episodes` of them), from 0.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub episode: usize,
+    /// Only these policies, comma-separated (`pg`, `amr`, `amr-pruned`; default: all drawn).
+    #[arg(long, value_delimiter = ',', value_name = "KEYS")]
+    pub policies: Vec<String>,
+    /// The seed shown (default: each policy's first recorded seed).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Where to write the comparison.
+    #[arg(long, value_name = "FILE", default_value = "recordings/compare.rrd")]
+    pub out: PathBuf,
 }
 
 /// `amr run`.
@@ -268,6 +297,7 @@ pub fn execute(cli: Cli) -> crate::Result<()> {
         Command::Results(a) => commands::results(a),
         Command::Inspect(a) => commands::inspect(a),
         Command::Rekey(a) => commands::rekey(a),
+        Command::Compare(a) => commands::compare(a),
     }
 }
 

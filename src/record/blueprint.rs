@@ -426,3 +426,105 @@ pub fn sweep_layout(pairs: &[(String, String)], methods: &[Method]) -> Blueprint
     Blueprint::new(Tabs::new(vec![first, overview, spread, curves]))
         .with_time_panel(TimePanel::new().with_timeline(paths::CELL))
 }
+
+/// One column of a side-by-side comparison: a policy of one of the compared
+/// recordings, its entities already under that recording's prefix (leading `/`).
+pub struct CompareColumn {
+    /// Shown above the column's views.
+    pub title: String,
+    /// The compared recording's root, e.g. `/camera-row` (the 2-D views' origin, so
+    /// that its `world` transform applies).
+    pub root: String,
+    /// The map's entities (walls, obstacles, goal) the path is drawn over.
+    pub map: Vec<String>,
+    /// The policy's episode subtree: path, robot, rays.
+    pub episode: String,
+    /// What its camera saw (`rgb`, `depth`, `looks` below it), for a vision run.
+    pub camera: Option<String>,
+    /// Its memory activation heat map in the episode, if recorded.
+    pub activation: Option<String>,
+    /// Its memory saliency bars, if recorded.
+    pub saliency: Option<String>,
+}
+
+/// The comparison's layout: the columns side by side (map and path, camera, memory),
+/// then the training curves of every column in one view per metric, then the summary.
+pub fn compare_layout(
+    columns: &[CompareColumn],
+    curves: &[(String, Vec<String>)],
+    summary: &str,
+) -> Blueprint {
+    let side: Vec<ContainerLike> = columns
+        .iter()
+        .map(|c| {
+            let mut rows: Vec<(ContainerLike, f32)> = Vec::new();
+            if let Some(cam) = &c.camera {
+                let eye = |part: &str, title: String| -> ContainerLike {
+                    Spatial2DView::new(title)
+                        .with_origin(format!("{cam}/{part}"))
+                        .into()
+                };
+                rows.push((
+                    Horizontal::new([
+                        eye("rgb", format!("{}: camera", c.title)),
+                        eye("depth", "depth".to_owned()),
+                        eye("looks", "where it looks".to_owned()),
+                    ])
+                    .into(),
+                    1.3,
+                ));
+            }
+            let contents: Vec<String> = c
+                .map
+                .iter()
+                .cloned()
+                .chain(std::iter::once(format!("{}/**", c.episode)))
+                .map(|e| format!("+ {e}"))
+                .collect();
+            rows.push((
+                Spatial2DView::new(format!("{}: path (step timeline)", c.title))
+                    .with_origin(c.root.clone())
+                    .with_contents(contents)
+                    .into(),
+                2.0,
+            ));
+            if let Some(a) = &c.activation {
+                rows.push((
+                    TensorView::new(format!("{}: memory activation (step x dim)", c.title))
+                        .with_origin(a.clone())
+                        .into(),
+                    1.0,
+                ));
+            }
+            if let Some(s) = &c.saliency {
+                rows.push((
+                    BarChartView::new(format!("{}: memory saliency", c.title))
+                        .with_origin(s.clone())
+                        .into(),
+                    0.8,
+                ));
+            }
+            let shares: Vec<f32> = rows.iter().map(|r| r.1).collect();
+            Vertical::new(rows.into_iter().map(|r| r.0).collect::<Vec<_>>())
+                .with_row_shares(shares)
+                .into()
+        })
+        .collect();
+    let curve_views: Vec<ContainerLike> = curves
+        .iter()
+        .map(|(metric, entities)| {
+            TimeSeriesView::new(format!("{metric} (epoch timeline)"))
+                .with_origin("/")
+                .with_contents(entities.iter().map(|e| format!("+ {e}")))
+                .into()
+        })
+        .collect();
+    let tabs: Vec<ContainerLike> = vec![
+        Horizontal::new(side).with_name("Side by side").into(),
+        Grid::new(curve_views).with_name("Training curves").into(),
+        TextDocumentView::new("Results side by side")
+            .with_origin(summary.to_owned())
+            .into(),
+    ];
+    Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline(paths::STEP))
+}

@@ -3,6 +3,7 @@
 //! name only once it is complete.
 
 pub mod blueprint;
+mod copy;
 pub mod live;
 pub mod paths;
 pub mod reader;

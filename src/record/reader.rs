@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Calls `each` with every chunk of the recording store (the blueprint's are skipped).
-fn for_each_chunk(path: &Path, mut each: impl FnMut(&Chunk)) -> Result<()> {
+pub(crate) fn for_each_chunk(path: &Path, mut each: impl FnMut(&Chunk)) -> Result<()> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::log::LogMsg;
     let err = |e: &dyn std::fmt::Display| Error::Recording(format!("{}: {e}", path.display()));
