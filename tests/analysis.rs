@@ -337,7 +337,7 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
             assert!(got.contains_key(&e), "missing {e}");
         }
     }
-    let curve = got.get("/curves/cost/amr-tuned/seed_00");
+    let curve = got.get("/curves/sampled_cost/amr-tuned/seed_00");
     assert!(curve.is_some_and(|t| t.contains("epoch")), "{curve:?}");
 
     let first = amr::results::read(&s.record.path).unwrap();

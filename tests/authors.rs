@@ -36,7 +36,7 @@ fn camera_columns_look_along_the_rasteriser_pixel_positions() {
     // TinyRenderer samples integer screen coordinates: column 0 at the left edge.
     assert_eq!(pixel_ndc(0, 17, PixelSample::Corner), -1.0);
     assert!((pixel_ndc(16, 17, PixelSample::Corner) - 15.0 / 17.0).abs() < 1e-12);
-    assert!((pixel_ndc(8, 17, PixelSample::Centre)).abs() < 1e-12);
+    assert!((pixel_ndc(8, 17, PixelSample::Center)).abs() < 1e-12);
     let cam = CameraRow::new(&maze(PixelSample::Corner).sensor);
     close(cam.offsets[0], 45f64.to_radians(), 1e-6, "leftmost column");
     close(
@@ -51,7 +51,7 @@ fn camera_columns_look_along_the_rasteriser_pixel_positions() {
         1e-6,
         "middle column, slightly left",
     );
-    let cam = CameraRow::new(&maze(PixelSample::Centre).sensor);
+    let cam = CameraRow::new(&maze(PixelSample::Center).sensor);
     close(
         cam.offsets[0],
         (16.0f64 / 17.0).atan(),
@@ -84,7 +84,7 @@ fn depth_buffer_values_and_where_row_8_meets_the_ground() {
     let corner = CameraRow::new(&maze(PixelSample::Corner).sensor);
     close(corner.ground_depth.unwrap(), 2.5, 1e-6, "ground depth");
     assert_eq!(
-        CameraRow::new(&maze(PixelSample::Centre).sensor).ground_depth,
+        CameraRow::new(&maze(PixelSample::Center).sensor).ground_depth,
         None
     );
 }
@@ -123,7 +123,7 @@ fn wall_ahead(z: f32) -> World {
 
 #[test]
 fn the_far_plane_cuts_planar_depth_so_edge_columns_reach_4_metres() {
-    let cfg = maze(PixelSample::Centre);
+    let cfg = maze(PixelSample::Center);
     let cam = CameraRow::new(&cfg.sensor);
     let palette = [[0.5f32; 3], [0.0, 1.0, 0.0]];
     let pose = Pose {
@@ -200,7 +200,7 @@ fn each_camera_part_swaps_for_the_ray_fans_own_and_all_together_give_the_fan() {
     // Depth: the distance along the ray over 3 m, cut at 3 m along the ray. At planar
     // 2.9 m (no ground: pixel centres) the middle column reads 2.9 / 3; the edge
     // column's ray would need 3.98 m, so it sees nothing: depth 1, the clear colour.
-    let mut ray = maze(PixelSample::Centre);
+    let mut ray = maze(PixelSample::Center);
     ray.sensor.camera.depth = CameraDepth::Ray;
     let obs = observe(&ray, 2.9);
     close(obs[51 + 8], 2.9 / 3.0, 1e-5, "middle column, ray depth");

@@ -114,9 +114,14 @@ fn two_runs_side_by_side_hold_their_own_data_and_numbers() {
         || e == "/compare/summary"
         || e.starts_with("/__")));
     // The curves are copied value for value.
-    let source = reader::read_scalars(&d.join("fan.rrd"), "curves/cost", paths::EPOCH).unwrap();
-    let copy =
-        reader::read_scalars(&d.join("both.rrd"), "ray-fan/curves/cost", paths::EPOCH).unwrap();
+    let source =
+        reader::read_scalars(&d.join("fan.rrd"), "curves/sampled_cost", paths::EPOCH).unwrap();
+    let copy = reader::read_scalars(
+        &d.join("both.rrd"),
+        "ray-fan/curves/sampled_cost",
+        paths::EPOCH,
+    )
+    .unwrap();
     assert!(!source.is_empty());
     for (entity, series) in &source {
         assert_eq!(&copy[&format!("/ray-fan{entity}")], series, "{entity}");

@@ -130,7 +130,7 @@ fn what_does_not_shape_training_is_not_in_the_key() {
         t.train.checkpoint_every += 7;
         t.train.methods = vec![Method::Amr];
         t.suites.clear();
-        t.evaluate.samples += 1;
+        t.evaluate.episodes_per_maze += 1;
         t.prune.enabled = !t.prune.enabled;
         for m in [Method::Pg, Method::Amr] {
             assert_eq!(key(&s, m), key(&t, m), "{file} {m:?}");
@@ -172,10 +172,10 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
         seed: 0,
         gradient: amr::policy::Truncation::Full,
         params: vec![0.25, -1.5, 3.0e-7, f32::MIN_POSITIVE],
-        curves: vec![("cost".into(), vec![4.0, 3.5])],
+        curves: vec![("sampled_cost".into(), vec![4.0, 3.5])],
         saliency_epochs: vec![0, 1],
         saliency: vec![vec![1.0, 0.5], vec![0.9, 0.0]],
-        samples: Vec::new(),
+        training_paths: Vec::new(),
         train_seconds: 12.5,
     };
     let old = checkpoint::path(dir.path(), &legacy, Method::Amr, 0);
@@ -317,4 +317,54 @@ fn the_rekey_command_shows_the_keys_and_moves_only_what_an_earlier_key_saved() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no-such.toml"), "{err}");
+}
+
+/// Settings renamed since they were first written are still read, each with a notice
+/// naming the file and the new spelling, and train exactly as the new spelling does.
+#[test]
+fn old_spellings_are_read_with_a_notice_and_key_as_the_new_ones() {
+    let dir = crate::common::TempDir::new("renamed");
+    let maze = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
+    let file = |name: &str, evaluate: &str, sample: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(
+            &p,
+            format!(
+                "base = {:?}\nname = \"r\"\ndescription = \"d\"\n[evaluate]\nactions = \"sampled\"\n{evaluate}\n[maze.sensor]\nmodel = \"camera\"\n[maze.sensor.camera]\npixel_sample = \"{sample}\"\n",
+                maze.display().to_string()
+            ),
+        )
+        .unwrap();
+        p
+    };
+    let old = amr::scenario::load(&file("old.toml", "samples = 2", "centre")).unwrap();
+    let new = amr::scenario::load(&file("new.toml", "episodes_per_maze = 2", "center")).unwrap();
+    assert_eq!(old.evaluate.episodes_per_maze, 2);
+    let EnvConfig::Maze(m) = &old.env else {
+        panic!("a maze scenario")
+    };
+    assert_eq!(
+        m.sensor.camera.pixel_sample,
+        amr::scenario::PixelSample::Center
+    );
+    assert_eq!(old.notices.len(), 2, "{:?}", old.notices);
+    assert!(
+        old.notices[0].contains("old.toml")
+            && old.notices[0].contains("`[evaluate] samples` is now `episodes_per_maze`")
+    );
+    assert!(
+        old.notices[1].contains("pixel_sample = \"centre\"")
+            && old.notices[1].contains("\"center\"")
+    );
+    assert!(new.notices.is_empty(), "{:?}", new.notices);
+    for m in Method::ALL {
+        assert_eq!(key(&old, m), key(&new, m));
+        // The frozen key of the time still names the variant as it was then.
+        let legacy = amr::kinds::legacy_key(&old, m);
+        assert!(legacy.contains("pixel_sample: Centre"), "{legacy}");
+    }
+    // Both spellings at once: the old one is refused by name.
+    let both = file("both.toml", "samples = 2\nepisodes_per_maze = 2", "center");
+    let e = amr::scenario::load(&both).unwrap_err().to_string();
+    assert!(e.contains("both.toml") && e.contains("samples"), "{e}");
 }

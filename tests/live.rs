@@ -50,9 +50,9 @@ fn a_run_streams_its_curves_to_a_grpc_receiver_while_it_trains_and_writes_the_sa
     loop {
         if let Some(text) = next(Duration::from_millis(100)) {
             // A message's entity path is in its Arrow batch's metadata, which its
-            // Debug text shows ("rerun:entity_path": "/curves/cost/pg/seed_00").
+            // Debug text shows ("rerun:entity_path": "/curves/sampled_cost/pg/seed_00").
             let running = ended_at.is_none() && !watched.exists();
-            if running && text.contains("/curves/cost/") {
+            if running && text.contains("/curves/sampled_cost/") {
                 live_curves += 1;
             }
             final_results |= text.contains("/results/");

@@ -212,15 +212,38 @@ fn checkpoints_round_trip_and_refuse_other_versions() {
         seed: 3,
         gradient: Truncation::Full,
         params: vec![0.5, -1.25, 3.0],
-        curves: vec![("cost".into(), vec![1.0, 2.0])],
+        curves: vec![("sampled_cost".into(), vec![1.0, 2.0])],
         saliency_epochs: vec![0, 9],
         saliency: vec![vec![1.0], vec![0.5]],
-        samples: vec![(0, vec![vec![[0.0, 1.0], [2.0, 3.0]]])],
+        training_paths: vec![(0, vec![vec![[0.0, 1.0], [2.0, 3.0]]])],
         train_seconds: 1.5,
     };
     let p = dir.path().join("a/b.ckpt");
     c.save(&p).unwrap();
     assert_eq!(Checkpoint::load(&p).unwrap(), c);
+    // A checkpoint written when the sampled rollouts' curves had the evaluation's names
+    // is read under today's names, values untouched.
+    let old = Checkpoint {
+        curves: vec![
+            ("cost".into(), vec![1.0, 2.0]),
+            ("success".into(), vec![0.5]),
+            ("group_lasso".into(), vec![3.0]),
+        ],
+        ..c.clone()
+    };
+    old.save(&p).unwrap();
+    let names: Vec<String> = Checkpoint::load(&p)
+        .unwrap()
+        .curves
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(names, ["sampled_cost", "sampled_success", "group_lasso"]);
+    assert_eq!(
+        Checkpoint::load(&p).unwrap().curve("sampled_cost"),
+        Some(&[1.0, 2.0][..])
+    );
+    c.save(&p).unwrap();
     let mut bytes = std::fs::read(&p).unwrap();
     bytes[8] = 99;
     std::fs::write(&p, &bytes).unwrap();

@@ -132,7 +132,12 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 out.push((format!("/machine/{run}"), "static"));
                 out.push((format!("/machine_minimal/{run}"), "static"));
                 out.push((format!("/charts/memory_states/{m}"), "static"));
-                for c in ["cost", "group_lasso", "effective_dims", "memory_states"] {
+                for c in [
+                    "sampled_cost",
+                    "group_lasso",
+                    "effective_dims",
+                    "memory_states",
+                ] {
                     out.push((format!("/curves/{c}/{run}"), "epoch"));
                     out.push((format!("/curves/{c}/{m}/mean"), "epoch"));
                 }
@@ -160,7 +165,10 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 let mut reduced = vec![format!("{}-pruned", m.key())];
                 if p.fine_tune_epochs > 0 {
                     reduced.push(format!("{}-tuned", m.key()));
-                    out.push((format!("/curves/cost/{}-tuned/seed_00", m.key()), "epoch"));
+                    out.push((
+                        format!("/curves/sampled_cost/{}-tuned/seed_00", m.key()),
+                        "epoch",
+                    ));
                 }
                 for who in reduced {
                     for suite in &s.suites {
@@ -185,13 +193,13 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
             }
             for &m in &methods {
                 let run = format!("{m}/seed_00");
-                out.push((format!("/training/{run}/samples"), "epoch"));
+                out.push((format!("/training/{run}/paths"), "epoch"));
                 out.push((format!("/memory/{run}/saliency"), "static"));
                 out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
                 for c in [
-                    "cost",
-                    "final_distance",
-                    "success",
+                    "sampled_cost",
+                    "sampled_final_distance",
+                    "sampled_success",
                     "group_lasso",
                     "effective_dims",
                 ] {
@@ -239,13 +247,13 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
             }
             for &m in &methods {
                 let run = format!("{m}/seed_00");
-                out.push((format!("/training/{run}/samples"), "epoch"));
+                out.push((format!("/training/{run}/paths"), "epoch"));
                 out.push((format!("/memory/{run}/saliency"), "static"));
                 out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
                 for c in [
-                    "return",
-                    "success",
-                    "contact",
+                    "sampled_return",
+                    "sampled_success",
+                    "sampled_contact",
                     "group_lasso",
                     "effective_dims",
                 ] {

@@ -144,6 +144,11 @@ fn copy_table(
 /// `amr sweep`: the plan, one job, the collection, Slurm scripts, or the whole sweep.
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let sweep = crate::sweep::load(&a.sweep)?;
+    if !a.quiet {
+        for n in &sweep.notices {
+            eprintln!("notice: {n}");
+        }
+    }
     if a.plan {
         print!("{}", sweep.plan());
         return Ok(());
@@ -486,13 +491,13 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
                 .collect();
             println!("          of the largest row: {}", counts.join(", "));
         }
-        let blind = match (curve("group_lasso"), curve("success")) {
+        let blind = match (curve("group_lasso"), curve("sampled_success")) {
             _ if c.method == Method::Pg => "no penalty (PG), no blind phase".to_owned(),
             (Some(g), Some(s)) => blind_phase(g, s).map_or_else(
                 || "the penalty term never falls below 1 % of its start".to_owned(),
                 |b| b.to_string(),
             ),
-            _ => "no group_lasso or success curve".to_owned(),
+            _ => "no group_lasso or sampled_success curve".to_owned(),
         };
         println!("  blind phase: {blind}");
         if let Some(rows) = a.curves {

@@ -49,7 +49,7 @@ pub struct CameraRow {
 pub fn pixel_ndc(k: usize, n: usize, sample: PixelSample) -> f64 {
     let offset = match sample {
         PixelSample::Corner => 0.0,
-        PixelSample::Centre => 1.0,
+        PixelSample::Center => 1.0,
     };
     (2.0 * k as f64 + offset) / n as f64 - 1.0
 }
@@ -77,7 +77,7 @@ impl CameraRow {
             PixelSample::Corner => {
                 pixel_ndc(c.image_rows - 1 - c.row, c.image_rows, c.pixel_sample)
             }
-            PixelSample::Centre => -pixel_ndc(c.row, c.image_rows, c.pixel_sample),
+            PixelSample::Center => -pixel_ndc(c.row, c.image_rows, c.pixel_sample),
         };
         let drop = -ndc_y * tan_half;
         let far = sensor.max_range as f32;

@@ -93,6 +93,11 @@ fn preflight(scenario: &Scenario) -> Result<()> {
 /// Runs a validated scenario end to end.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
     preflight(scenario)?;
+    if !options.quiet() {
+        for n in &scenario.notices {
+            eprintln!("notice: {n}");
+        }
+    }
     if !options.retrain {
         for m in rekey(scenario)? {
             if !options.quiet() {

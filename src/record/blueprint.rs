@@ -170,7 +170,7 @@ fn overview_and_samples(
             .with_origin("/")
             .with_contents([
                 format!("+ /{}/**", paths::TRAINING_MAP),
-                format!("+ /{}", paths::training_samples(m, seed)),
+                format!("+ /{}", paths::training_paths(m, seed)),
             ])
             .into()
         })

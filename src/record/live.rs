@@ -28,7 +28,7 @@ pub struct JobSoFar<'a> {
     /// `(name, value per epoch)`.
     pub curves: &'a [(String, Vec<f64>)],
     /// `(epoch, polylines)`.
-    pub samples: &'a [(i64, Vec<super::Polyline>)],
+    pub training_paths: &'a [(i64, Vec<super::Polyline>)],
 }
 
 /// A live stream to a viewer; every method is a no-op once the viewer is gone.
@@ -40,7 +40,7 @@ pub struct Live {
     name: String,
     uri: re_uri::ProxyUri,
     /// The sampled training paths already sent, per `(method, seed)`, so each goes once.
-    samples_sent: Mutex<Vec<((Method, u64), usize)>>,
+    paths_sent: Mutex<Vec<((Method, u64), usize)>>,
 }
 
 impl std::fmt::Debug for Live {
@@ -91,7 +91,7 @@ impl Live {
             rec: OnceLock::new(),
             name: name.to_owned(),
             uri,
-            samples_sent: Mutex::new(Vec::new()),
+            paths_sent: Mutex::new(Vec::new()),
         })
     }
 
@@ -132,10 +132,10 @@ impl Live {
                 let _ = rec.log(paths::curve(name, method, seed), &Scalars::single(v));
             }
         }
-        self.new_samples(rec, method, seed, c);
+        self.new_training_paths(rec, method, seed, c);
     }
 
-    /// Sends a resumed job's history at once (its curves and samples so far).
+    /// Sends a resumed job's history at once (its curves and training paths so far).
     pub fn history(&self, method: Method, seed: u64, c: &JobSoFar) {
         let Some(rec) = self.rec() else { return };
         let color = method_color(method);
@@ -153,11 +153,11 @@ impl Live {
                 let _ = rec.log(entity.as_str(), &Scalars::single(v));
             }
         }
-        self.new_samples(rec, method, seed, c);
+        self.new_training_paths(rec, method, seed, c);
     }
 
-    fn new_samples(&self, rec: &RecordingStream, method: Method, seed: u64, c: &JobSoFar) {
-        let mut sent = self.samples_sent.lock().unwrap_or_else(|e| e.into_inner());
+    fn new_training_paths(&self, rec: &RecordingStream, method: Method, seed: u64, c: &JobSoFar) {
+        let mut sent = self.paths_sent.lock().unwrap_or_else(|e| e.into_inner());
         let at = match sent.iter().position(|(k, _)| *k == (method, seed)) {
             Some(i) => i,
             None => {
@@ -166,16 +166,16 @@ impl Live {
             }
         };
         let color = method_color(method);
-        for (epoch, strips) in &c.samples[sent[at].1..] {
+        for (epoch, strips) in &c.training_paths[sent[at].1..] {
             rec.set_time_sequence(paths::EPOCH, *epoch);
             let _ = rec.log(
-                paths::training_samples(method, seed),
+                paths::training_paths(method, seed),
                 &LineStrips2D::new(strips.iter().cloned())
                     .with_colors([Color::from_rgb(color[0], color[1], color[2])])
                     .with_radii([0.03]),
             );
         }
-        sent[at].1 = c.samples.len();
+        sent[at].1 = c.training_paths.len();
     }
 }
 

@@ -182,8 +182,8 @@ pub fn vision_memory(suite: &str, episode: usize, policy: &str, seed: u64) -> St
 pub const TRAINING_MAP: &str = "training/map";
 
 /// Sampled training rollouts of one run on the `epoch` timeline.
-pub fn training_samples(method: Method, seed: u64) -> String {
-    format!("training/{}/samples", run(method, seed))
+pub fn training_paths(method: Method, seed: u64) -> String {
+    format!("training/{}/paths", run(method, seed))
 }
 
 /// The timeline of a sweep's per-seed spread: the cell's index in the sweep.

@@ -107,7 +107,7 @@ pub fn reduce<K: Trainable>(
             curves: Vec::new(),
             saliency_epochs: Vec::new(),
             saliency: Vec::new(),
-            samples: Vec::new(),
+            training_paths: Vec::new(),
             train_seconds: 0.0,
             ..trained.clone()
         }

@@ -200,9 +200,9 @@ pub fn record_training(
         color,
     )?;
     let (epochs, strips): (Vec<i64>, Vec<Vec<crate::record::Polyline>>) =
-        c.samples.iter().cloned().unzip();
+        c.training_paths.iter().cloned().unzip();
     rec.strips_per_epoch(
-        &paths::training_samples(m, seed),
+        &paths::training_paths(m, seed),
         &epochs,
         &strips,
         color,

@@ -258,6 +258,7 @@ impl Checker<'_> {
             suites,
             base: None,
             env,
+            notices: Vec::new(),
         })
     }
 
@@ -346,14 +347,18 @@ impl Checker<'_> {
                 (Some(e), _) => e,
             };
         let actions = e.actions.unwrap_or(EvalActions::Greedy);
-        let samples = self.at_least("evaluate.samples", e.samples.unwrap_or(1), 1)?;
-        if actions == EvalActions::Greedy && samples != 1 {
+        let episodes = e.episodes_per_maze.unwrap_or(1);
+        let episodes_per_maze = self.at_least("evaluate.episodes_per_maze", episodes, 1)?;
+        if actions == EvalActions::Greedy && episodes_per_maze != 1 {
             return self.fail(
-                "evaluate.samples",
-                format!("greedy actions give the same episode every time: use 1, or actions = \"sampled\" (got {samples})"),
+                "evaluate.episodes_per_maze",
+                format!("greedy actions give the same episode every time: use 1, or actions = \"sampled\" (got {episodes_per_maze})"),
             );
         }
-        Ok(EvaluateConfig { actions, samples })
+        Ok(EvaluateConfig {
+            actions,
+            episodes_per_maze,
+        })
     }
 
     fn analysis(&self, a: RawAnalysis, env: &EnvConfig) -> Result<AnalysisConfig> {

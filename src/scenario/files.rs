@@ -62,8 +62,9 @@ impl Overrides {
 /// Reads a scenario file, merges `overrides` into it, then parses and validates.
 pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
     let text = read(path)?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
-    if !table.contains_key("base") && overrides.is_empty() {
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
+    let mut notices = super::renamed::upgrade(&mut table, path);
+    if !table.contains_key("base") && overrides.is_empty() && notices.is_empty() {
         // Straight from the text: the parser's messages then carry line and column.
         return parse(&text, path);
     }
@@ -71,12 +72,13 @@ pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
         .get("base")
         .and_then(|b| b.as_str())
         .map(|b| path.parent().unwrap_or(Path::new(".")).join(b));
-    let mut merged = with_base(path, table, 0)?;
+    let mut merged = with_base(path, table, 0, &mut notices)?;
     overrides
         .apply(&mut merged)
         .map_err(|m| Error::Usage(format!("{}: {m}", path.display())))?;
     let mut s = from_table(merged, path)?;
     s.base = base;
+    s.notices = notices;
     Ok(s)
 }
 
@@ -113,11 +115,14 @@ pub fn set_key(
     Ok(())
 }
 
-/// A file's table with its `base` chain merged in (the `base` key itself removed).
-pub fn merged_table(path: &Path) -> Result<toml::Table> {
+/// A file's table with its `base` chain merged in (the `base` key itself removed),
+/// old spellings upgraded, and a notice for each of those.
+pub fn merged_table(path: &Path) -> Result<(toml::Table, Vec<String>)> {
     let text = read(path)?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
-    with_base(path, table, 0)
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
+    let mut notices = super::renamed::upgrade(&mut table, path);
+    let merged = with_base(path, table, 0, &mut notices)?;
+    Ok((merged, notices))
 }
 
 /// Validates a merged scenario table; `path` names it in messages.
@@ -142,7 +147,14 @@ fn parse_error(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
-fn with_base(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::Table> {
+/// Merges `table` over its `base` chain; old spellings in the bases are upgraded too,
+/// each with a notice added to `notices`.
+fn with_base(
+    path: &Path,
+    mut table: toml::Table,
+    depth: usize,
+    notices: &mut Vec<String>,
+) -> Result<toml::Table> {
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };
@@ -168,9 +180,10 @@ fn with_base(path: &Path, mut table: toml::Table, depth: usize) -> Result<toml::
         message: e.to_string(),
     };
     let base_text = read(&base_path).map_err(in_base)?;
-    let base_table: toml::Table =
+    let mut base_table: toml::Table =
         toml::from_str(&base_text).map_err(|e| in_base(parse_error(&base_path, e)))?;
-    let mut merged = with_base(&base_path, base_table, depth + 1)?;
+    notices.extend(super::renamed::upgrade(&mut base_table, &base_path));
+    let mut merged = with_base(&base_path, base_table, depth + 1, notices)?;
     merge(&mut merged, table);
     Ok(merged)
 }

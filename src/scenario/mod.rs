@@ -8,6 +8,7 @@ mod grid;
 mod maze;
 mod policy;
 mod raw;
+mod renamed;
 mod vision;
 
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
@@ -371,7 +372,7 @@ pub struct EvaluateConfig {
     /// Greedy or sampled actions.
     pub actions: EvalActions,
     /// Episodes per maze of a suite (sampled actions; greedy runs one).
-    pub samples: usize,
+    pub episodes_per_maze: usize,
 }
 
 /// Analysis settings.
@@ -470,4 +471,6 @@ pub struct Scenario {
     pub evaluate: EvaluateConfig,
     /// Hard memory reduction (maze).
     pub prune: PruneConfig,
+    /// Old spellings of settings read in the file or its bases, one message each.
+    pub notices: Vec<String>,
 }

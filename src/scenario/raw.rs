@@ -110,7 +110,7 @@ pub(super) struct RawTrain {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawEvaluate {
     pub(super) actions: Option<EvalActions>,
-    pub(super) samples: Option<usize>,
+    pub(super) episodes_per_maze: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]

@@ -76,6 +76,8 @@ pub struct Sweep {
     /// The cell `[sweep] reference` names (e.g. the paper's setting), marked in the
     /// recording's plots and tables.
     pub reference: Option<usize>,
+    /// Old spellings of settings read in the file or its bases, one message each.
+    pub notices: Vec<String>,
 }
 
 /// Whether the file at `path` is a sweep (has a `[sweep]` table) rather than a scenario.
@@ -206,7 +208,7 @@ fn inherited(table: &toml::Table, key: &str) -> String {
 /// file sets), `[sweep] seeds` and `[sweep] axes`; every cell is validated before any
 /// work, and a bad axis names the file and the axis.
 pub fn load(path: &Path) -> Result<Sweep> {
-    let mut table = scenario::merged_table(path)?;
+    let (mut table, notices) = scenario::merged_table(path)?;
     let Some(toml::Value::Table(sweep)) = table.remove("sweep") else {
         return Err(invalid(
             path,
@@ -401,6 +403,7 @@ pub fn load(path: &Path) -> Result<Sweep> {
         axes,
         cells,
         reference,
+        notices,
     })
 }
 

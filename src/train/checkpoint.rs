@@ -49,7 +49,7 @@ pub struct Checkpoint {
     /// Saliency snapshots.
     pub saliency: Vec<Vec<f64>>,
     /// Sampled training rollouts: `(epoch, paths)`, each path a list of `[x, y]`.
-    pub samples: Vec<(i64, Vec<Vec<[f32; 2]>>)>,
+    pub training_paths: Vec<(i64, Vec<Vec<[f32; 2]>>)>,
     /// Training wall-clock seconds.
     pub train_seconds: f64,
 }
@@ -172,8 +172,8 @@ impl Checkpoint {
             w.u64(*e as u64);
             w.f64s(s);
         }
-        w.u64(self.samples.len() as u64);
-        for (e, paths) in &self.samples {
+        w.u64(self.training_paths.len() as u64);
+        for (e, paths) in &self.training_paths {
             w.u64(*e as u64);
             w.u64(paths.len() as u64);
             for p in paths {
@@ -204,7 +204,7 @@ impl Checkpoint {
         let n = r.len()?;
         let mut curves = Vec::with_capacity(n);
         for _ in 0..n {
-            curves.push((r.str()?, r.f64s()?));
+            curves.push((current_curve_name(r.str()?), r.f64s()?));
         }
         let n = r.len()?;
         let (mut saliency_epochs, mut saliency) = (Vec::new(), Vec::new());
@@ -213,7 +213,7 @@ impl Checkpoint {
             saliency.push(r.f64s()?);
         }
         let n = r.len()?;
-        let mut samples = Vec::with_capacity(n);
+        let mut training_paths = Vec::with_capacity(n);
         for _ in 0..n {
             let e = r.u64()? as i64;
             let np = r.len()?;
@@ -226,7 +226,7 @@ impl Checkpoint {
                 }
                 paths.push(p);
             }
-            samples.push((e, paths));
+            training_paths.push((e, paths));
         }
         let train_seconds = r.f64()?;
         Ok(Checkpoint {
@@ -238,7 +238,7 @@ impl Checkpoint {
             curves,
             saliency_epochs,
             saliency,
-            samples,
+            training_paths,
             train_seconds,
         })
     }
@@ -467,5 +467,23 @@ fn read_file(path: &Path, magic: &[u8; 8]) -> Result<Vec<u8>> {
                 "format version {version}, this build reads versions {UNCHECKED_VERSION} and {VERSION}: retrain with --retrain"
             ),
         }),
+    }
+}
+
+/// The curves measured on an epoch's sampled rollouts were once named as the
+/// evaluation results are (`cost`, `success`, ...); a checkpoint that stores an old
+/// name is read under the new one, so that every curve has one name.
+const RENAMED_CURVES: [(&str, &str); 5] = [
+    ("cost", "sampled_cost"),
+    ("final_distance", "sampled_final_distance"),
+    ("success", "sampled_success"),
+    ("return", "sampled_return"),
+    ("contact", "sampled_contact"),
+];
+
+fn current_curve_name(name: String) -> String {
+    match RENAMED_CURVES.iter().find(|(old, _)| *old == name) {
+        Some((_, new)) => (*new).to_owned(),
+        None => name,
     }
 }

@@ -212,7 +212,7 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
 fn so_far(c: &Checkpoint) -> crate::record::live::JobSoFar<'_> {
     crate::record::live::JobSoFar {
         curves: &c.curves,
-        samples: &c.samples,
+        training_paths: &c.training_paths,
     }
 }
 
@@ -289,7 +289,7 @@ pub fn train<K: Trainable>(
                 .collect(),
             saliency_epochs: Vec::new(),
             saliency: Vec::new(),
-            samples: Vec::new(),
+            training_paths: Vec::new(),
             train_seconds: 0.0,
         },
         on_epoch: ctl.on_epoch,

@@ -119,6 +119,7 @@ pub fn training_key(
         base: _,
         evaluate: _,
         prune: _,
+        notices: _,
     } = scenario;
     let mut key = KeyText::default();
     policy(&mut key, p);

@@ -8,7 +8,7 @@ pub mod record;
 pub mod report;
 
 pub use key::training_key;
-pub use outcome::{JobOutcome, CURVES, FIDELITY_SAMPLES};
+pub use outcome::{JobOutcome, CURVES, FIDELITY_EPISODES};
 
 use crate::analysis::{effective_dimension, greedy_episode, machine_fidelity, saliency};
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
@@ -150,7 +150,7 @@ pub fn train_one(
         params,
         &initial,
         &minimal,
-        FIDELITY_SAMPLES,
+        FIDELITY_EPISODES,
         job.seed,
     );
     Ok(JobOutcome {

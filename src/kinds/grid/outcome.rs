@@ -7,7 +7,7 @@ use crate::train::job::Trained;
 
 /// Training curves of a grid run: `(metric, title)`, in checkpoint order.
 pub const CURVES: [(&str, &str); 4] = [
-    ("cost", "Mean trajectory cost (sampled rollouts)"),
+    ("sampled_cost", "Mean trajectory cost (sampled rollouts)"),
     (
         "group_lasso",
         "sqrt(g) ||W_m||_2,1 (penalty without lambda)",
@@ -32,13 +32,13 @@ pub struct JobOutcome {
     /// Its machine with equivalent states merged.
     pub minimal: MinimalMachine,
     /// How often the minimised machine's action is the network's greedy one, over
-    /// [`FIDELITY_SAMPLES`] episodes of uniformly random actions.
+    /// [`FIDELITY_EPISODES`] episodes of uniformly random actions.
     pub fidelity: f64,
 }
 
 /// Random-action episodes over which a machine's fidelity to its network is measured
 /// (drawn with the job's seed).
-pub const FIDELITY_SAMPLES: usize = 1000;
+pub const FIDELITY_EPISODES: usize = 1000;
 
 impl JobOutcome {
     /// Whether the greedy policy is the paper's memory-optimal answer: 2 memory states

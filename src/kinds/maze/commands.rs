@@ -42,7 +42,7 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
     let mut s = scenario.clone();
     if greedy {
         s.evaluate.actions = EvalActions::Greedy;
-        s.evaluate.samples = 1;
+        s.evaluate.episodes_per_maze = 1;
     }
     let (cfg, arch) = network(&s, params, "the turn commands")?;
     let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {

@@ -45,7 +45,7 @@ pub fn evaluate(
     detailed: usize,
     seed: u64,
 ) -> SuiteRun {
-    let n = worlds.len() * scenario.evaluate.samples;
+    let n = worlds.len() * scenario.evaluate.episodes_per_maze;
     let mut env = MazeBatch::new(
         cfg,
         worlds,

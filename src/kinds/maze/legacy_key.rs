@@ -69,6 +69,13 @@ mod v2 {
         pub max_range: f64,
     }
 
+    /// Where pixels were sampled, under the variant names of the time.
+    #[derive(Debug)]
+    pub(super) enum PixelSample {
+        Corner,
+        Centre,
+    }
+
     /// The camera as it was when `model = "camera"` was added.
     #[allow(dead_code)]
     #[derive(Debug)]
@@ -76,7 +83,7 @@ mod v2 {
         pub height: f64,
         pub image_rows: usize,
         pub row: usize,
-        pub pixel_sample: crate::scenario::PixelSample,
+        pub pixel_sample: PixelSample,
         pub light: [f64; 3],
         pub shading: [f64; 3],
         pub ground_color: [f64; 3],
@@ -92,7 +99,10 @@ fn camera_line(c: &CameraConfig) -> String {
             height: c.height,
             image_rows: c.image_rows,
             row: c.row,
-            pixel_sample: c.pixel_sample,
+            pixel_sample: match c.pixel_sample {
+                crate::scenario::PixelSample::Corner => v2::PixelSample::Corner,
+                crate::scenario::PixelSample::Center => v2::PixelSample::Centre,
+            },
             light: c.light,
             shading: c.shading,
             ground_color: c.ground_color,

@@ -10,9 +10,15 @@ use crate::train::job::Trained;
 
 /// Training curves of a maze run: `(metric, title)`, in checkpoint order.
 pub const CURVES: [(&str, &str); 5] = [
-    ("cost", "Mean trajectory cost (sampled rollouts)"),
-    ("final_distance", "Mean final normalised distance"),
-    ("success", "Fraction of rollouts reaching the goal"),
+    ("sampled_cost", "Mean trajectory cost (sampled rollouts)"),
+    (
+        "sampled_final_distance",
+        "Mean final normalised distance (sampled rollouts)",
+    ),
+    (
+        "sampled_success",
+        "Fraction of sampled rollouts reaching the goal",
+    ),
     (
         "group_lasso",
         "sqrt(g) ||W_m||_2,1 (penalty without lambda)",

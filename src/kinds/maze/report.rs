@@ -61,7 +61,7 @@ pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
     if scenario.evaluate.actions == EvalActions::Sampled {
         out.push(format!(
             "evaluation samples actions ({} episode(s) per maze)",
-            scenario.evaluate.samples
+            scenario.evaluate.episodes_per_maze
         ));
     }
     out
@@ -77,7 +77,7 @@ pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
         EvalActions::Greedy => "greedy policy".to_owned(),
         EvalActions::Sampled => format!(
             "sampled actions, {} episode(s) per maze",
-            scenario.evaluate.samples
+            scenario.evaluate.episodes_per_maze
         ),
     };
     let _ = writeln!(

@@ -43,7 +43,7 @@ pub struct MazeTraining<'a> {
 
 impl MazeTraining<'_> {
     /// Whether epoch `epoch` of `epochs` records its sampled rollouts' paths.
-    fn samples(&self, epoch: usize, epochs: usize) -> bool {
+    fn draws_paths(&self, epoch: usize, epochs: usize) -> bool {
         epoch.is_multiple_of(self.scenario.record.sample_every) || epoch + 1 == epochs
     }
 
@@ -91,7 +91,7 @@ impl<'a> Trainable for MazeTraining<'a> {
         env: &mut MazeBatch<'a>,
         rng: &mut impl Rng,
     ) {
-        if self.samples(epoch, epochs) {
+        if self.draws_paths(epoch, epochs) {
             env.trace(self.scenario.record.sample_rollouts);
         }
         if !self.cfg.start.is_fixed() && epoch > 0 {
@@ -125,10 +125,10 @@ impl<'a> Trainable for MazeTraining<'a> {
         for (curve, v) in log.curves.iter_mut().zip(values) {
             curve.1.push(v);
         }
-        if self.samples(epoch, epochs) {
+        if self.draws_paths(epoch, epochs) {
             let paths = env.traces().iter();
             let paths = paths.map(|p| p.iter().map(Pose::xy).collect()).collect();
-            log.samples.push((epoch as i64, paths));
+            log.training_paths.push((epoch as i64, paths));
             env.trace(0);
         }
     }

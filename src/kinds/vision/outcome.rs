@@ -8,9 +8,18 @@ use crate::train::job::Trained;
 
 /// Training curves of a vision run: `(metric, title)`, in checkpoint order.
 pub const CURVES: [(&str, &str); 5] = [
-    ("return", "Mean return (sampled rollouts, higher is better)"),
-    ("success", "Fraction of rollouts reaching the goal"),
-    ("contact", "Fraction of rollouts with a contact"),
+    (
+        "sampled_return",
+        "Mean return (sampled rollouts, higher is better)",
+    ),
+    (
+        "sampled_success",
+        "Fraction of sampled rollouts reaching the goal",
+    ),
+    (
+        "sampled_contact",
+        "Fraction of sampled rollouts with a contact",
+    ),
     (
         "group_lasso",
         "sqrt(g) ||W_m||_2,1 (penalty without lambda)",

@@ -92,7 +92,7 @@ pub struct VisionTraining<'a> {
 }
 
 impl VisionTraining<'_> {
-    fn samples(&self, epoch: usize, epochs: usize) -> bool {
+    fn draws_paths(&self, epoch: usize, epochs: usize) -> bool {
         epoch.is_multiple_of(self.scenario.record.sample_every) || epoch + 1 == epochs
     }
 
@@ -159,7 +159,7 @@ impl<'a> Trainable for VisionTraining<'a> {
         env: &mut VisionBatch<'a>,
         rng: &mut impl Rng,
     ) {
-        if self.samples(epoch, epochs) {
+        if self.draws_paths(epoch, epochs) {
             env.trace(self.scenario.record.sample_rollouts);
         }
         if !self.fixed_start() && epoch > 0 {
@@ -190,10 +190,10 @@ impl<'a> Trainable for VisionTraining<'a> {
         for (curve, v) in log.curves.iter_mut().zip(values) {
             curve.1.push(v);
         }
-        if self.samples(epoch, epochs) {
+        if self.draws_paths(epoch, epochs) {
             let paths = env.traces().iter();
             let paths = paths.map(|p| p.iter().map(Pose::xy).collect()).collect();
-            log.samples.push((epoch as i64, paths));
+            log.training_paths.push((epoch as i64, paths));
             env.trace(0);
         }
     }

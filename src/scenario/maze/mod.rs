@@ -104,7 +104,7 @@ pub enum PixelSample {
     /// At its integer corner, `ndc = 2k / w - 1` (TinyRenderer's rasteriser).
     Corner,
     /// At its centre, `ndc = (2k + 1) / w - 1` (OpenGL's convention).
-    Centre,
+    Center,
 }
 
 /// How a camera row's columns spread over the field of view.
