@@ -86,7 +86,7 @@ pub fn compare(spec: &CompareSpec) -> Result<(PathBuf, String)> {
         )));
     }
     let titles: Vec<String> = chosen.iter().map(|c| title(&sources, c)).collect();
-    let table = results_table(&sources, &chosen, &titles)?;
+    let table = results_table(&sources, &chosen, &titles);
     let columns: Vec<CompareColumn> = chosen
         .iter()
         .zip(&titles)
@@ -459,7 +459,7 @@ fn curves(sources: &[Source], chosen: &[Chosen]) -> Vec<(String, Vec<String>)> {
 
 /// The columns' per-seed results, one row per suite and metric and one column per
 /// compared policy, as Markdown.
-fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> Result<String> {
+fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> String {
     let mut read: BTreeMap<usize, Vec<ResultRow>> = BTreeMap::new();
     for c in chosen {
         if let std::collections::btree_map::Entry::Vacant(v) = read.entry(c.source) {
@@ -535,7 +535,7 @@ fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> Re
         };
         row(&mut out, place, suite, metric);
     }
-    Ok(out)
+    out
 }
 
 /// Counts as integers, the rest with four significant digits.
