@@ -448,7 +448,10 @@ fn curves(sources: &[Source], chosen: &[Chosen]) -> Vec<(String, Vec<String>)> {
     for c in chosen {
         let s = &sources[c.source];
         for e in s.entities.iter().filter(|e| is_curve_of(e, &c.drawn)) {
-            let metric = e.split('/').nth(1).unwrap_or("").to_owned();
+            // A recording written before the sampled curves were renamed shares the view
+            // of the same curve under its new name.
+            let stored = e.split('/').nth(1).unwrap_or("").to_owned();
+            let metric = crate::train::checkpoint::current_curve_name(stored);
             by.entry(metric)
                 .or_default()
                 .push(format!("/{}/{e}", s.prefix));

@@ -481,7 +481,8 @@ const RENAMED_CURVES: [(&str, &str); 5] = [
     ("contact", "sampled_contact"),
 ];
 
-fn current_curve_name(name: String) -> String {
+/// Today's name of a stored curve (`cost` -> `sampled_cost`, others unchanged).
+pub fn current_curve_name(name: String) -> String {
     match RENAMED_CURVES.iter().find(|(old, _)| *old == name) {
         Some((_, new)) => (*new).to_owned(),
         None => name,
