@@ -414,3 +414,61 @@ fn slurm_scripts_are_an_array_over_the_plan_and_a_collect_job_after_it() {
     let submit = std::fs::read_to_string(&scripts.submit).unwrap();
     assert!(submit.contains("--dependency=afterok:"), "{submit}");
 }
+
+/// The decisive pair of the camera taken apart ships: seed 0 with the whole camera row
+/// (`maze-sensor.toml` job 5, the wall route) and without its ground plane
+/// (`maze-camera-parts.toml` job 12, the diagonal). Each job, run from a clone, loads
+/// its policy instead of training and gives the per-seed rows its sweep's CSV holds, so
+/// `amr compare` can put the two side by side in seconds.
+#[test]
+fn the_shipped_camera_pair_evaluates_to_its_committed_rows() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = TempDir::new("camera-pair");
+    let options = RunOptions {
+        verbosity: amr::run::Verbosity::Silent,
+        threads: 2,
+        ..Default::default()
+    };
+    for (file, job, csv) in [
+        ("maze-sensor.toml", 5, "maze-sensor.csv"),
+        ("maze-camera-parts.toml", 12, "maze-camera-parts.csv"),
+    ] {
+        let s = sweep::load(&root.join("scenarios/sweeps").join(file)).unwrap();
+        let j = &s.jobs()[job];
+        let scenario = sweep::job_scenario(&s, dir.path(), j);
+        let amr::scenario::EnvConfig::Maze(cfg) = &scenario.env else {
+            panic!("{file} is a maze sweep")
+        };
+        let key = amr::kinds::maze::training_key(&scenario, cfg, j.method);
+        let ckpt = amr::train::checkpoint::path(&root.join("checkpoints"), &key, j.method, j.seed);
+        // Without it the job would train for an hour: refuse instead.
+        assert!(ckpt.exists(), "{} does not ship", ckpt.display());
+        let mut s = s;
+        for c in &mut s.cells {
+            c.scenario.checkpoints = root.join("checkpoints");
+        }
+        sweep::run_job(&s, job, dir.path(), &options).unwrap();
+        let shard = sweep::shard_path(&s, dir.path(), j);
+        let mut got = results::read(&shard).unwrap();
+        got.sort_by(|a, b| a.suite.cmp(&b.suite));
+        let cell = &s.cells[j.cell].name;
+        let mut want: Vec<_> = results::read_csv(&root.join("results").join(csv))
+            .unwrap()
+            .into_iter()
+            .filter(|r| &r.cell == cell && r.seed == j.seed as i64 && r.method == j.method.key())
+            .collect();
+        want.sort_by(|a, b| a.suite.cmp(&b.suite));
+        assert_eq!(got.len(), want.len(), "{file} job {job}");
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.suite, w.suite, "{file} job {job}");
+            for (metric, v) in &w.metrics {
+                let x = g.metrics[metric];
+                assert!(
+                    (x - v).abs() <= 1e-9 * v.abs().max(1.0),
+                    "{file} job {job} {} {metric}: {x} vs the CSV's {v}",
+                    g.suite
+                );
+            }
+        }
+    }
+}
