@@ -4,7 +4,8 @@
 # the grid (grid.toml), the maze with a diagonal and a wall-following policy side by
 # side (the authors' setup, seed 0: PG diagonal, AMR-PG along the wall, opened on the
 # testing tab), vision-quick (trains it if its checkpoints are missing: minutes) and
-# vision.toml's shipped seed-0 policies.
+# vision.toml's shipped seed-0 policies, and the camera row with and without its ground
+# plane side by side (`amr compare`).
 #
 #   scripts/docs-screenshots.sh [path/to/rrd-screenshot]
 set -euo pipefail
@@ -39,4 +40,11 @@ small "$tmp/vision.png" docs/img/vision-quick.png
 "$amr" run scenarios/vision.toml --seeds 1 --partial --quiet --out "$tmp/vision-paper.rrd" > /dev/null
 "$shot" "$tmp/vision-paper.rrd" "$tmp/vision-paper.png" 1400x900 > /dev/null
 small "$tmp/vision-paper.png" docs/img/vision-paper.png
+# The camera row's decisive pair (shipped): seed 0 with and without the ground plane.
+"$amr" sweep scenarios/sweeps/maze-sensor.toml --job 5 --out "$tmp/sensor" --quiet > /dev/null
+"$amr" sweep scenarios/sweeps/maze-camera-parts.toml --job 12 --out "$tmp/parts" --quiet > /dev/null
+"$amr" compare "$tmp"/sensor/jobs/0005-*.rrd "$tmp"/parts/jobs/0012-*.rrd \
+    --label "camera row" --label "camera row without the ground" --out "$tmp/camera-ground.rrd" > /dev/null
+"$shot" "$tmp/camera-ground.rrd" "$tmp/camera-ground.png" 1400x900 > /dev/null
+small "$tmp/camera-ground.png" docs/img/camera-ground.png
 ls -l docs/img
