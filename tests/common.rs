@@ -189,3 +189,16 @@ pub fn assert_same_key(stored: &str, expected: &str, file: &Path) {
         only(&e, &s)
     );
 }
+
+/// Runs the `amr` binary in `cwd`: exit code, stdout, stderr (a panic fails the test).
+pub fn run_amr(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_amr"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    (out.status.code().unwrap_or(-1), stdout, stderr)
+}

@@ -4,19 +4,8 @@
 use crate::common::TempDir;
 use amr::record::{paths, reader};
 use std::path::Path;
-use std::process::Command;
 
-fn amr(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs");
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    (out.status.code().unwrap_or(-1), stdout, stderr)
-}
+use crate::common::run_amr as amr;
 
 /// A maze run of a few epochs on a tiny network, with the given sensor.
 fn tiny(dir: &Path, name: &str, sensor: &str) {

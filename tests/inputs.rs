@@ -234,14 +234,8 @@ fn out_of_range_values_name_the_key_and_the_range() {
 }
 
 fn amr(args: &[&str], cwd: &Path) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_amr"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs");
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
-    (out.status.code().unwrap_or(-1), stderr)
+    let (code, _, stderr) = crate::common::run_amr(args, cwd);
+    (code, stderr)
 }
 
 #[test]
