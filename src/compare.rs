@@ -94,22 +94,15 @@ pub fn compare(spec: &CompareSpec) -> Result<(PathBuf, String)> {
         .collect();
     let curves = curves(&sources, &chosen);
     let summary = "compare/summary";
-    let layout = compare_layout(&columns, &curves, &format!("/{summary}"));
+    let layout = compare_layout(&columns, &views(&curves), &format!("/{summary}"));
     let name = titles.join(" vs ");
     let rec = Recorder::create(&spec.out, &name, None, layout, None)?;
     for s in &sources {
         rec.copy_recording(&s.path, &s.prefix)?;
     }
-    for (k, (c, t)) in chosen.iter().zip(&titles).enumerate() {
-        let s = &sources[c.source];
-        for e in s.entities.iter().filter(|e| is_curve_of(e, &c.drawn)) {
-            let what = e.split('/').nth(1).unwrap_or("");
-            rec.restyle_series(
-                &format!("{}/{e}", s.prefix),
-                &format!("{t}: {what}"),
-                PALETTE[k],
-            )?;
-        }
+    for c in &curves {
+        let name = format!("{}: {}", titles[c.column], c.metric);
+        rec.restyle_series(&c.entity, &name, PALETTE[c.column])?;
     }
     rec.markdown(summary, &summary_markdown(&sources, &titles, &table))?;
     Ok((rec.finish()?, table))
@@ -125,12 +118,6 @@ fn sources(spec: &CompareSpec) -> Result<Vec<Source>> {
         return Err(Error::Usage(format!(
             "{} --label for {n} recordings: give one per recording, in order, or none",
             spec.labels.len()
-        )));
-    }
-    if spec.out.extension().and_then(|e| e.to_str()) != Some("rrd") {
-        return Err(Error::Usage(format!(
-            "--out {}: the recording file must end in .rrd",
-            spec.out.display()
         )));
     }
     let mut out: Vec<Source> = Vec::new();
@@ -442,20 +429,41 @@ fn is_curve_of(entity: &str, d: &Drawn) -> bool {
         && parts[3] == crate::record::paths::seed_key(d.seed)
 }
 
-/// `(metric, entities)`: every column's curve of each metric, in one view each.
-fn curves(sources: &[Source], chosen: &[Chosen]) -> Vec<(String, Vec<String>)> {
-    let mut by: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    for c in chosen {
+/// One training curve of a column, as copied into the comparison.
+struct ColumnCurve {
+    /// Index into the columns.
+    column: usize,
+    /// Today's name of the curve (a recording written before the sampled curves were
+    /// renamed shares the view of the same curve under its new name).
+    metric: String,
+    /// Its entity in the comparison (leading `/`, under the source's prefix).
+    entity: String,
+}
+
+/// Every column's training curves.
+fn curves(sources: &[Source], chosen: &[Chosen]) -> Vec<ColumnCurve> {
+    let mut out = Vec::new();
+    for (column, c) in chosen.iter().enumerate() {
         let s = &sources[c.source];
         for e in s.entities.iter().filter(|e| is_curve_of(e, &c.drawn)) {
-            // A recording written before the sampled curves were renamed shares the view
-            // of the same curve under its new name.
             let stored = e.split('/').nth(1).unwrap_or("").to_owned();
-            let metric = crate::train::checkpoint::current_curve_name(stored);
-            by.entry(metric)
-                .or_default()
-                .push(format!("/{}/{e}", s.prefix));
+            out.push(ColumnCurve {
+                column,
+                metric: crate::train::checkpoint::current_curve_name(stored),
+                entity: format!("/{}/{e}", s.prefix),
+            });
         }
+    }
+    out
+}
+
+/// `(metric, entities)`: one view per metric holding every column's curve of it.
+fn views(curves: &[ColumnCurve]) -> Vec<(String, Vec<String>)> {
+    let mut by: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for c in curves {
+        by.entry(c.metric.clone())
+            .or_default()
+            .push(c.entity.clone());
     }
     by.into_iter().collect()
 }
@@ -470,15 +478,19 @@ fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> St
             v.insert(results::read(&sources[c.source].path).unwrap_or_default());
         }
     }
-    let rows_of = |c: &Chosen| -> Vec<&ResultRow> {
-        read[&c.source]
-            .iter()
-            .filter(|r| r.method == c.drawn.policy && r.seed == c.drawn.seed as i64)
-            .collect()
-    };
+    // Each column's rows (one per suite), found once.
+    let rows: Vec<Vec<&ResultRow>> = chosen
+        .iter()
+        .map(|c| {
+            read[&c.source]
+                .iter()
+                .filter(|r| r.method == c.drawn.policy && r.seed == c.drawn.seed as i64)
+                .collect()
+        })
+        .collect();
     let mut keys: Vec<(String, String)> = Vec::new();
-    for c in chosen {
-        for r in rows_of(c) {
+    for column in &rows {
+        for r in column {
             for m in r.metrics.keys() {
                 let k = (r.suite.clone(), m.clone());
                 if !keys.contains(&k) {
@@ -487,8 +499,8 @@ fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> St
             }
         }
     }
-    let cell = |c: &Chosen, suite: &str, metric: &str| -> Option<f64> {
-        rows_of(c)
+    let cell = |column: &[&ResultRow], suite: &str, metric: &str| -> Option<f64> {
+        column
             .iter()
             .find(|r| r.suite == suite)
             .and_then(|r| r.metrics.get(metric).copied())
@@ -504,8 +516,8 @@ fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> St
             .map(|k| &k.0)
             .collect();
         suites.len() > 1
-            && chosen.iter().all(|c| {
-                let mut values = suites.iter().filter_map(|s| cell(c, s, metric));
+            && rows.iter().all(|column| {
+                let mut values = suites.iter().filter_map(|s| cell(column, s, metric));
                 let first = values.next();
                 values.all(|v| Some(v) == first)
             })
@@ -514,9 +526,9 @@ fn results_table(sources: &[Source], chosen: &[Chosen], titles: &[String]) -> St
     let _ = writeln!(out, "| suite | metric | {} |", titles.join(" | "));
     let _ = writeln!(out, "|---|---|{}", "---|".repeat(titles.len()));
     let row = |out: &mut String, place: &str, suite: &str, metric: &str| {
-        let cells: Vec<String> = chosen
+        let cells: Vec<String> = rows
             .iter()
-            .map(|c| cell(c, suite, metric).map_or("-".to_owned(), number))
+            .map(|column| cell(column, suite, metric).map_or("-".to_owned(), number))
             .collect();
         let _ = writeln!(out, "| {place} | {metric} | {} |", cells.join(" | "));
     };

@@ -154,4 +154,11 @@ fn a_comparison_refuses_what_it_cannot_draw_and_leaves_no_file() {
     let (code, _, err) = amr(&["compare", "fan.rrd", "other.rrd", "--out", "fan.rrd"], d);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("one of the compared recordings"), "{err}");
+    let (code, _, err) = amr(&["compare", "fan.rrd", "other.rrd", "--out", "out.txt"], d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("out.txt") && err.contains("must end in .rrd"),
+        "{err}"
+    );
+    assert!(!d.join("out.txt").exists());
 }

@@ -23,13 +23,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     let mut o = with_seeds_and_epochs(Overrides::new(), a.seeds, a.epochs)?;
     if let Some(out) = &a.out {
-        if out.extension().and_then(|e| e.to_str()) != Some("rrd") {
-            return Err(Error::Usage(format!(
-                "--out {}: the recording file must end in .rrd",
-                out.display()
-            )));
-        }
-        writable_file(out).map_err(|m| flag("--out", out, m))?;
+        rrd_flag(out)?;
         o = o
             .set_path("record.path", out)
             .map_err(|m| flag("--out", out, m))?;
@@ -93,6 +87,17 @@ fn live_view(
 }
 
 /// Checks a `--csv` path before any work: a `.csv` file that can be written.
+/// `--out FILE.rrd`: a recording name in a folder that can be written.
+fn rrd_flag(out: &Path) -> Result<()> {
+    if out.extension().and_then(|e| e.to_str()) != Some("rrd") {
+        return Err(Error::Usage(format!(
+            "--out {}: the recording file must end in .rrd",
+            out.display()
+        )));
+    }
+    writable_file(out).map_err(|m| flag("--out", out, m))
+}
+
 fn csv_flag(csv: &Path) -> Result<()> {
     if csv.extension().and_then(|e| e.to_str()) != Some("csv") {
         return Err(Error::Usage(format!(
@@ -579,7 +584,7 @@ fn show_keys(s: &scenario::Scenario) {
 
 /// `amr compare`: recorded runs side by side in one recording, their results printed.
 pub fn compare(a: CompareArgs) -> Result<()> {
-    writable_file(&a.out).map_err(|m| flag("--out", &a.out, m))?;
+    rrd_flag(&a.out)?;
     let (path, table) = crate::compare::compare(&crate::compare::CompareSpec {
         recordings: a.recordings,
         labels: a.labels,

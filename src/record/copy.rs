@@ -8,9 +8,8 @@ use std::path::Path;
 
 impl Recorder {
     /// Copies every entity of the recording at `source` (its data, not its blueprint
-    /// nor its properties) to `/prefix/...`, times and row ids kept; returns how many
-    /// chunks were copied.
-    pub fn copy_recording(&self, source: &Path, prefix: &str) -> Result<usize> {
+    /// nor its properties) to `/prefix/...`, times and row ids kept.
+    pub fn copy_recording(&self, source: &Path, prefix: &str) -> Result<()> {
         let root = EntityPath::from(prefix);
         let mut copied = 0;
         reader::for_each_chunk(source, |chunk| {
@@ -29,7 +28,7 @@ impl Recorder {
                 source.display()
             )));
         }
-        Ok(copied)
+        Ok(())
     }
 
     /// Gives a copied curve its own legend name and colour (the copies of two runs'
