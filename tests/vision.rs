@@ -420,14 +420,89 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
     }
 }
 
-/// A vision run small enough for CI (64 x 64 camera, 3 rollouts, 60-step episodes, 25
-/// epochs at the paper's lr and lambda, one suite of 3 stored starts), read back from
-/// its recording. At this budget nothing is learned yet; what AMR-PG claims here is
-/// that its penalty shrinks the memory layer: from the same initial weights (same
-/// seed), AMR-PG's `sqrt(g) ||W_m||_2,1` ends below PG's and below its own start,
-/// while every promised metric is recorded. The run is repeated on one thread and on
-/// two (the encoder runs outside the row shards, the cell inside them): the results
-/// are bit for bit the same.
+/// The paper's encoder (conv 32@8/4, 64@4/2, 64@3/2, FC 256 tanh) on twenty 64 x 64
+/// frames, as one stack and as RGB and depth towers, in f32 as training runs it: the
+/// features, the parameter gradient and the frames' gradient are the same bits on
+/// one, two and three threads (each product's output is cut among them, no sum is).
+#[test]
+fn the_encoder_gives_the_same_bits_on_any_number_of_threads() {
+    use amr::linalg::Threads;
+    let convs = [(32, 8, 4), (64, 4, 2), (64, 3, 2)].map(|(filters, kernel, stride)| ConvSpec {
+        filters,
+        kernel,
+        stride,
+    });
+    for split in [TowerSplit::One, TowerSplit::RgbDepth] {
+        let spec = CnnSpec {
+            convs: convs.to_vec(),
+            split,
+            tower_features: 128,
+            activation: Activation::Tanh,
+        };
+        let cnn = Cnn::new([64, 64, 4], &spec, 256, 0).unwrap();
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut params = vec![0.0f32; cnn.params.end];
+        cnn.init_params(&mut params, amr::policy::Init::FanIn, &mut rng);
+        let n = 20;
+        let frames: Vec<f32> = (0..n * cnn.input_dim())
+            .map(|_| rng.random_range(0.0..1.0))
+            .collect();
+        let d_y: Vec<f32> = (0..n * 256).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut runs = Vec::new();
+        for count in [1, 2, 3] {
+            let pool = (count > 1).then(|| {
+                std::sync::Arc::new(
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(count - 1)
+                        .build()
+                        .unwrap(),
+                )
+            });
+            let threads = Threads::new(pool);
+            assert_eq!(threads.count(), count);
+            let mut work = cnn.workspace(n);
+            work.set_threads(threads);
+            let mut y = vec![0.0f32; n * 256];
+            cnn.forward(&params, &frames, n, &mut work, &mut y);
+            let mut grad = vec![0.0f32; params.len()];
+            let mut d_frames = vec![0.0f32; frames.len()];
+            cnn.backward(
+                &params,
+                &frames,
+                &y,
+                &d_y,
+                n,
+                &mut work,
+                &mut grad,
+                Some(&mut d_frames),
+            );
+            assert!(grad.iter().any(|&g| g != 0.0) && d_frames.iter().any(|&g| g != 0.0));
+            runs.push((y, grad, d_frames));
+        }
+        for (k, run) in runs.iter().enumerate().skip(1) {
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&run.0),
+                bits(&runs[0].0),
+                "{split:?}: features on {} threads",
+                k + 1
+            );
+            assert_eq!(
+                bits(&run.1),
+                bits(&runs[0].1),
+                "{split:?}: gradient on {} threads",
+                k + 1
+            );
+            assert_eq!(
+                bits(&run.2),
+                bits(&runs[0].2),
+                "{split:?}: frame gradient on {} threads",
+                k + 1
+            );
+        }
+    }
+}
+
 /// vision.toml cut to seconds: one seed, 64 x 64, 60 steps, three testing starts.
 fn short_vision() -> amr::scenario::Scenario {
     use amr::scenario::{EnvConfig, Seeds, SuiteStarts, VisionSuite};
@@ -538,6 +613,14 @@ fn a_pruned_vision_policy_drives_as_the_full_one_and_is_saved_recorded_and_reloa
     );
 }
 
+/// A vision run small enough for CI (64 x 64 camera, 3 rollouts, 60-step episodes, 25
+/// epochs at the paper's lr and lambda, one suite of 3 stored starts), read back from
+/// its recording. At this budget nothing is learned yet; what AMR-PG claims here is
+/// that its penalty shrinks the memory layer: from the same initial weights (same
+/// seed), AMR-PG's `sqrt(g) ||W_m||_2,1` ends below PG's and below its own start,
+/// while every promised metric is recorded. The run is repeated on one thread and on
+/// two (the encoder splits its products' outputs, the cell its rollouts): the results
+/// are bit for bit the same.
 #[test]
 fn a_short_vision_run_shrinks_amr_pgs_memory_layer_and_is_the_same_on_any_thread_count() {
     use amr::kinds::run_scenario;

@@ -68,9 +68,14 @@ fn time_encoder(arch: &Architecture, frames: usize, reps: usize) -> (f64, f64) {
     (summary(fwd).0, summary(both).0)
 }
 
-/// Median seconds of a whole training epoch (3 rollouts from the training range),
-/// with the phases' medians.
-fn time_epochs(s: &Scenario, cfg: &VisionConfig, reps: usize) -> Result<(f64, [f64; 4], f64)> {
+/// Median seconds of a whole training epoch (3 rollouts from the training range) on
+/// `threads` threads, with the phases' medians.
+fn time_epochs(
+    s: &Scenario,
+    cfg: &VisionConfig,
+    threads: usize,
+    reps: usize,
+) -> Result<(f64, [f64; 4], f64)> {
     let world = VisionWorld::new(&VisionSetup::of(cfg, &Default::default()))
         .map_err(|e| Error::Usage(e.to_string()))?;
     let arch = architecture(s, cfg);
@@ -86,7 +91,8 @@ fn time_epochs(s: &Scenario, cfg: &VisionConfig, reps: usize) -> Result<(f64, [f
         vec![0.0f32; arch.memory_dim],
         batch,
         cfg.horizon,
-    );
+    )
+    .with_shards(threads);
     let mut env = VisionBatch::new(&world, draw_starts(&cfg.start, batch, &mut rng));
     let (mut totals, mut phases, mut live) = (Vec::new(), vec![Vec::new(); 4], Vec::new());
     for rep in 0..=reps {
@@ -184,6 +190,7 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
         );
         // Ours and PyTorch's alternate, so that a noisy neighbour hits both alike.
         let mut ours = Vec::new();
+        let mut ours_all = Vec::new();
         let mut theirs: Vec<(f64, String)> = Vec::new();
         let settings: Vec<TorchSetting> = [1, cores]
             .into_iter()
@@ -197,7 +204,7 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
             })
             .collect();
         for round in 0..2 {
-            let (total, ph, live) = time_epochs(&s, &cfg, options.reps.min(3))?;
+            let (total, ph, live) = time_epochs(&s, &cfg, 1, options.reps.min(3))?;
             ours.push(total);
             if round == 0 {
                 println!(
@@ -211,6 +218,16 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
                     ph[3]
                 );
             }
+            if cores > 1 {
+                let (total, ph, _) = time_epochs(&s, &cfg, cores, options.reps.min(3))?;
+                ours_all.push(total);
+                if round == 0 {
+                    println!(
+                        "  one epoch, {cores} threads: {total:.3} s = simulate {:.3} + forward {:.3} + backward {:.3} + Adam {:.3}",
+                        ph[0], ph[1], ph[2], ph[3]
+                    );
+                }
+            }
             if has_torch {
                 for &setting in &settings {
                     if let Some((epoch, _, who)) =
@@ -221,11 +238,24 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
                 }
             }
         }
-        let ours_med = summary(ours.clone()).0;
-        println!("  ours, median of {} interleaved rounds: {ours_med:.3} s per epoch (one thread, rendering included)", ours.len());
+        let one = summary(ours.clone()).0;
+        let (ours_med, ours_who) = match ours_all.is_empty() {
+            true => (one, "one thread".to_string()),
+            false => {
+                let all = summary(ours_all.clone()).0;
+                println!("  ours, median of {} interleaved rounds: {one:.3} s per epoch on one thread, {all:.3} s on {cores} ({:.2}x; rendering included)", ours.len(), one / all);
+                match all < one {
+                    true => (all, format!("{cores} threads")),
+                    false => (one, "one thread".to_string()),
+                }
+            }
+        };
+        if ours_all.is_empty() {
+            println!("  ours, median of {} interleaved rounds: {one:.3} s per epoch (one thread, rendering included)", ours.len());
+        }
         if let Some((best, who)) = theirs.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
             println!(
-                "  PyTorch at its best setting ({who}; of 1 and {cores} threads, oneDNN on and off, MKL_CBWR unset and AVX2): {best:.3} s per epoch without any simulation: PyTorch takes {:.2}x our time",
+                "  PyTorch at its best setting ({who}; of 1 and {cores} threads, oneDNN on and off, MKL_CBWR unset and AVX2): {best:.3} s per epoch without any simulation: PyTorch takes {:.2}x our time at our best ({ours_who})",
                 best / ours_med
             );
         } else if !options.no_torch {

@@ -34,6 +34,15 @@ pub trait Env {
     fn live(&self, i: usize) -> bool;
     /// Applies `u` to episode `i` (ignored once the episode is over) and adds the next state's cost.
     fn step(&mut self, i: usize, u: Self::Action);
+    /// Applies `actions[i]` to every episode `i`, exactly as [`Env::step`] on each in
+    /// turn would; an environment whose observations are costly may share their work
+    /// among `threads`.
+    fn step_all(&mut self, actions: &[Self::Action], threads: &crate::linalg::Threads) {
+        let _ = threads;
+        for (i, &u) in actions.iter().enumerate() {
+            self.step(i, u);
+        }
+    }
     /// `sum_t c_t` so far for episode `i`.
     fn cost(&self, i: usize) -> f64;
     /// True if episode `i` has reached the goal.

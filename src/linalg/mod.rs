@@ -5,7 +5,9 @@
 
 pub mod packed;
 pub mod rows;
+pub mod split;
 pub use packed::{gemm_packed, PackedB};
+pub use split::Threads;
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -197,6 +199,25 @@ impl<'a, R: Real> Mat<'a, R> {
             // A matrix without rows has no data to offset into.
             data: &self.data[range.start.min(self.data.len())..],
             cols: range.len(),
+            ..self
+        }
+    }
+
+    /// The rows `range` of an untransposed matrix, at no cost.
+    pub fn rows(self, range: std::ops::Range<usize>) -> Self {
+        assert!(!self.transposed, "rows of a transposed view");
+        assert!(
+            range.start <= range.end && range.end <= self.rows,
+            "row range out of bounds"
+        );
+        let start = (range.start * self.stride).min(self.data.len());
+        let end = match range.len() {
+            0 => start,
+            len => start + (len - 1) * self.stride + self.cols,
+        };
+        Mat {
+            data: &self.data[start..end],
+            rows: range.len(),
             ..self
         }
     }

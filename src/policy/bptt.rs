@@ -195,6 +195,7 @@ fn encoder_gradient<R: Real>(
         .encoder
         .take()
         .expect("a workspace for this architecture");
+    work.set_threads(crate::linalg::Threads::new(tape.pool.clone()));
     let (b, nobs, raw) = (tape.batch, arch.obs_dim, cnn.input_dim());
     let (nin, len) = (arch.input_dim(), cnn.activations_len());
     let rows = tape.steps * b;

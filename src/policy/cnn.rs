@@ -10,7 +10,7 @@ use super::activation::Activation;
 use super::conv::{ConvSpec, ConvStack, ShapeError, StackWork};
 use super::init::Init;
 use super::patches::Dense;
-use crate::linalg::{Mat, PackedB, Real};
+use crate::linalg::{Mat, PackedB, Real, Threads};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 use std::ops::Range;
@@ -231,6 +231,7 @@ impl Cnn {
             d_mid: vec![R::ZERO; frames * width],
             dz: vec![R::ZERO; if split { frames * self.outputs } else { 0 }],
             packed: None,
+            threads: Threads::default(),
         }
     }
 
@@ -286,8 +287,14 @@ impl Cnn {
             col += t.stack.outputs;
         }
         let mid = &work.mid[..n * join.inputs];
-        self.join_layer(join)
-            .forward(params, mid, n, work.packed.as_ref(), features);
+        self.join_layer(join).forward(
+            &work.threads,
+            params,
+            mid,
+            n,
+            work.packed.as_ref(),
+            features,
+        );
     }
 
     /// The join as a dense layer.
@@ -332,8 +339,15 @@ impl Cnn {
         let dz = &mut work.dz[..n * o];
         dz.copy_from_slice(d_features);
         let dense = self.join_layer(join);
-        dense.backward_params(&work.mid[..n * k], features, n, dz, grad);
-        dense.backward_input(params, &work.dz[..n * o], n, &mut work.d_mid[..n * k]);
+        let threads = &work.threads;
+        dense.backward_params(threads, &work.mid[..n * k], features, n, dz, grad);
+        dense.backward_input(
+            threads,
+            params,
+            &work.dz[..n * o],
+            n,
+            &mut work.d_mid[..n * k],
+        );
         if let Some(df) = d_frames.as_deref_mut() {
             df.iter_mut().for_each(|v| *v = R::ZERO);
         }
@@ -421,11 +435,20 @@ pub struct CnnWork<R> {
     d_mid: Vec<R>,
     dz: Vec<R>,
     packed: Option<PackedB<R>>,
+    threads: Threads,
 }
 
 impl<R> CnnWork<R> {
     /// How many frames one call may take.
     pub fn frames(&self) -> usize {
         self.stacks[0].frames()
+    }
+
+    /// Lets the passes use `threads` (the results do not depend on how many).
+    pub fn set_threads(&mut self, threads: Threads) {
+        for s in &mut self.stacks {
+            s.set_threads(threads.clone());
+        }
+        self.threads = threads;
     }
 }

@@ -8,11 +8,18 @@
 //! rollout; the tape keeps each frame's convolution outputs (about 45 k floats at
 //! 128 x 128), and [`ConvStack::backward`] runs over every recorded frame in chunks after the
 //! time loop.
+//!
+//! Both passes split each product's output among the workspace's threads (rows of
+//! pixels, or the weight gradient's columns), never a sum, so the encoder gives the
+//! same bits on any number of threads: a training step has only a few frames, and the
+//! parallelism has to come from inside them.
 
 use super::activation::Activation;
 use super::init::Init;
-use super::patches::{col2im, column_sums, im2col, Dense, Geometry};
-use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real};
+use super::patches::{col2im, column_sums, im2col, im2col_on, Dense, Geometry};
+use crate::linalg::rows::split_rows;
+use crate::linalg::split::{gemm_columns, gemm_rows, starts};
+use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real, Threads};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 
@@ -241,6 +248,7 @@ impl ConvStack {
             grad_a: vec![R::ZERO; frames * self.max_activation()],
             grad_b: vec![R::ZERO; frames * self.max_activation()],
             packed: Vec::new(),
+            threads: Threads::default(),
         }
     }
 
@@ -303,43 +311,57 @@ impl ConvStack {
             n * self.outputs,
             "feature batch has the wrong size"
         );
+        let StackWork {
+            cols,
+            acts,
+            packed,
+            threads,
+            ..
+        } = work;
         for (i, c) in self.convs.iter().enumerate() {
-            let (before, rest) = work.acts.split_at_mut(i);
+            let (before, rest) = acts.split_at_mut(i);
             let input: &[R] = if i == 0 {
                 frames
             } else {
                 &before[i - 1][..n * c.input.iter().product::<usize>()]
             };
+            // Each thread lays out, multiplies and rectifies its own rows of pixels.
             let rows = n * c.pixels();
-            let cols = &mut work.cols[..rows * c.patch()];
-            im2col(c.geometry(), input, n, cols);
-            let out = &mut rest[0][..rows * c.spec.filters];
-            let a = Mat::new(&*cols, rows, c.patch());
-            match work.packed.get(i) {
-                Some(w) => gemm_packed(a, w, out),
-                None => {
-                    let w = Mat::new(
-                        &params[c.weight_offset..c.bias_offset],
-                        c.spec.filters,
-                        c.patch(),
-                    );
-                    gemm(a, w.t(), R::ZERO, out);
-                }
-            }
+            let ranges = threads.ranges(rows, c.macs() * n);
+            let at = starts(&ranges);
+            let cols = split_rows(&mut cols[..rows * c.patch()], &at, c.patch());
+            let outs = split_rows(&mut rest[0][..rows * c.spec.filters], &at, c.spec.filters);
+            let w = Mat::new(
+                &params[c.weight_offset..c.bias_offset],
+                c.spec.filters,
+                c.patch(),
+            );
             let bias = &params[c.bias_offset..c.bias_offset + c.spec.filters];
-            for row in out.chunks_exact_mut(c.spec.filters) {
-                for (o, &b) in row.iter_mut().zip(bias) {
-                    let v = *o + b;
-                    *o = if v > R::ZERO { v } else { R::ZERO };
+            let packed = packed.get(i);
+            let pieces = ranges.into_iter().zip(cols).zip(outs).collect();
+            threads.run(pieces, |_, ((r, cols), out)| {
+                let len = r.len();
+                im2col(c.geometry(), input, r, cols);
+                let a = Mat::new(&*cols, len, c.patch());
+                match packed {
+                    Some(w) => gemm_packed(a, w, out),
+                    None => gemm(a, w.t(), R::ZERO, out),
                 }
-            }
+                for row in out.chunks_exact_mut(c.spec.filters) {
+                    for (o, &b) in row.iter_mut().zip(bias) {
+                        let v = *o + b;
+                        *o = if v > R::ZERO { v } else { R::ZERO };
+                    }
+                }
+            });
         }
-        let last: &[R] = match work.acts.last() {
+        let last: &[R] = match acts.last() {
             Some(a) => &a[..n * self.flat],
             None => frames,
         };
-        let packed = work.packed.get(self.convs.len());
-        self.fc().forward(params, last, n, packed, features);
+        let packed = packed.get(self.convs.len());
+        self.fc()
+            .forward(threads, params, last, n, packed, features);
     }
 
     /// The dense layer after the convolutions.
@@ -373,6 +395,7 @@ impl ConvStack {
             acts,
             grad_a,
             grad_b,
+            threads,
             ..
         } = work;
         // dz of the dense layer, in grad_a.
@@ -383,17 +406,17 @@ impl ConvStack {
             None => frames,
         };
         let fc = self.fc();
-        fc.backward_params(last, features, n, dz, grad);
+        fc.backward_params(threads, last, features, n, dz, grad);
         let dz = &grad_a[..n * self.outputs];
         let want_input = d_frames.is_some();
         if self.convs.is_empty() {
             if let Some(df) = d_frames {
-                fc.backward_input(params, dz, n, df);
+                fc.backward_input(threads, params, dz, n, df);
             }
             return;
         }
         // d(last activation) into grad_b.
-        fc.backward_input(params, dz, n, &mut grad_b[..n * self.flat]);
+        fc.backward_input(threads, params, dz, n, &mut grad_b[..n * self.flat]);
         let mut d_frames = d_frames;
         for i in (0..self.convs.len()).rev() {
             let c = &self.convs[i];
@@ -414,11 +437,12 @@ impl ConvStack {
             };
             let rows = n * c.pixels();
             let colbuf = &mut cols[..rows * c.patch()];
-            im2col(c.geometry(), input, n, colbuf);
+            im2col_on(threads, c.geometry(), input, n, colbuf);
             let dzm = Mat::new(&grad_b[..out_len], rows, c.spec.filters);
             let (gw, gb) = grad[c.weight_offset..c.bias_offset + c.spec.filters]
                 .split_at_mut(c.spec.filters * c.patch());
-            gemm(dzm.t(), Mat::new(colbuf, rows, c.patch()), R::ONE, gw);
+            let colm = Mat::new(&*colbuf, rows, c.patch());
+            gemm_columns(threads, dzm.t(), colm, R::ONE, gw);
             column_sums(&grad_b[..out_len], c.spec.filters, gb);
             if i == 0 && !want_input {
                 break;
@@ -429,14 +453,13 @@ impl ConvStack {
                 c.spec.filters,
                 c.patch(),
             );
-            gemm(dzm, w, R::ZERO, colbuf);
+            gemm_rows(threads, dzm, w, R::ZERO, colbuf);
             let target: &mut [R] = if i == 0 {
                 d_frames.as_deref_mut().expect("asked for")
             } else {
                 &mut grad_a[..in_len]
             };
-            target.iter_mut().for_each(|v| *v = R::ZERO);
-            col2im(c.geometry(), colbuf, n, target);
+            col2im(threads, c.geometry(), colbuf, n, target);
             if i > 0 {
                 std::mem::swap(grad_a, grad_b);
             }
@@ -454,11 +477,18 @@ pub struct StackWork<R> {
     /// Weights packed by [`ConvStack::pack_weights`] (convolutions, then the dense layer);
     /// empty: every product packs its own.
     packed: Vec<PackedB<R>>,
+    /// The threads the passes split their products among.
+    threads: Threads,
 }
 
 impl<R> StackWork<R> {
     /// How many frames one call may take.
     pub fn frames(&self) -> usize {
         self.frames
+    }
+
+    /// Lets the passes use `threads` (the results do not depend on how many).
+    pub fn set_threads(&mut self, threads: Threads) {
+        self.threads = threads;
     }
 }

@@ -2,7 +2,10 @@
 //! (im2col), its transpose (col2im) scattering patch gradients back onto the image,
 //! and the column sums that give a bias gradient.
 
-use crate::linalg::Real;
+use crate::linalg::rows::split_rows;
+use crate::linalg::split::{gemm_columns, gemm_packed_rows, gemm_rows, starts};
+use crate::linalg::{Mat, PackedB, Real, Threads};
+use std::ops::Range;
 
 /// Where the patches lie: image `[height, width, channels]`, output
 /// `[height, width, filters]`, square kernel and stride.
@@ -28,49 +31,74 @@ pub(super) fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
     }
 }
 
-/// Each output pixel's `kernel x kernel x channels` patch as one row.
-pub(super) fn im2col<R: Real>(c: Geometry, input: &[R], n: usize, cols: &mut [R]) {
+/// Each output pixel's `kernel x kernel x channels` patch as one row, for the output
+/// rows `rows` of `n` frames (row `q` is frame `q / pixels`, pixel `q % pixels`).
+pub(super) fn im2col<R: Real>(c: Geometry, input: &[R], rows: Range<usize>, cols: &mut [R]) {
     let [h, w, ch] = c.input;
     let [oh, ow, _] = c.output;
     let (k, s) = (c.kernel, c.stride);
     let run = k * ch;
-    let mut rows = cols.chunks_exact_mut(c.patch());
-    for f in 0..n {
+    let pixels = oh * ow;
+    for (q, row) in rows.zip(cols.chunks_exact_mut(c.patch())) {
+        let (f, p) = (q / pixels, q % pixels);
+        let (oy, ox) = (p / ow, p % ow);
         let img = &input[f * h * w * ch..(f + 1) * h * w * ch];
-        for oy in 0..oh {
-            for ox in 0..ow {
-                let row = rows.next().expect("sized by the caller");
-                for ky in 0..k {
-                    let at = ((oy * s + ky) * w + ox * s) * ch;
-                    row[ky * run..(ky + 1) * run].copy_from_slice(&img[at..at + run]);
-                }
-            }
+        for ky in 0..k {
+            let at = ((oy * s + ky) * w + ox * s) * ch;
+            row[ky * run..(ky + 1) * run].copy_from_slice(&img[at..at + run]);
         }
     }
 }
 
-/// Adds each patch row back onto the pixels it came from (im2col's transpose).
-pub(super) fn col2im<R: Real>(c: Geometry, cols: &[R], n: usize, out: &mut [R]) {
+/// [`im2col`] of every output row of `n` frames, the rows cut among `threads`.
+pub(super) fn im2col_on<R: Real>(
+    threads: &Threads,
+    c: Geometry,
+    input: &[R],
+    n: usize,
+    cols: &mut [R],
+) {
+    let rows = n * c.output[0] * c.output[1];
+    let ranges = threads.ranges(rows, rows * c.patch());
+    let pieces = split_rows(cols, &starts(&ranges), c.patch());
+    threads.run(ranges.into_iter().zip(pieces).collect(), |_, (r, cols)| {
+        im2col(c, input, r, cols)
+    });
+}
+
+/// Adds each patch row back onto the pixels it came from (im2col's transpose),
+/// overwriting `out` (`n` frames): frames are disjoint, so they are cut among
+/// `threads`, each frame's sums in one order.
+pub(super) fn col2im<R: Real>(threads: &Threads, c: Geometry, cols: &[R], n: usize, out: &mut [R]) {
     let [h, w, ch] = c.input;
     let [oh, ow, _] = c.output;
     let (k, s) = (c.kernel, c.stride);
     let run = k * ch;
-    let mut rows = cols.chunks_exact(c.patch());
-    for f in 0..n {
-        let img = &mut out[f * h * w * ch..(f + 1) * h * w * ch];
-        for oy in 0..oh {
-            for ox in 0..ow {
-                let row = rows.next().expect("sized by the caller");
-                for ky in 0..k {
-                    let at = ((oy * s + ky) * w + ox * s) * ch;
-                    img[at..at + run]
-                        .iter_mut()
-                        .zip(&row[ky * run..(ky + 1) * run])
-                        .for_each(|(o, &v)| *o += v);
+    let (frame_in, frame_rows) = (h * w * ch, oh * ow * c.patch());
+    let ranges = threads.ranges(n, n * frame_rows);
+    let pieces = split_rows(out, &starts(&ranges), frame_in);
+    threads.run(ranges.into_iter().zip(pieces).collect(), |_, (r, out)| {
+        out.fill(R::ZERO);
+        let cols = &cols[r.start * frame_rows..r.end * frame_rows];
+        for (img, frame) in out
+            .chunks_exact_mut(frame_in)
+            .zip(cols.chunks_exact(frame_rows))
+        {
+            let mut rows = frame.chunks_exact(c.patch());
+            for oy in 0..oh {
+                for ox in 0..ow {
+                    let row = rows.next().expect("sized by the caller");
+                    for ky in 0..k {
+                        let at = ((oy * s + ky) * w + ox * s) * ch;
+                        img[at..at + run]
+                            .iter_mut()
+                            .zip(&row[ky * run..(ky + 1) * run])
+                            .for_each(|(o, &v)| *o += v);
+                    }
                 }
             }
         }
-    }
+    });
 }
 
 /// A dense layer `y = f(x W^T + b)` whose `outputs x inputs` weights start at
@@ -92,19 +120,17 @@ impl Dense {
     /// `out = f(x W^T + b)` for the `n` rows of `x`, with `packed` weights if given.
     pub(super) fn forward<R: Real>(
         &self,
+        threads: &Threads,
         params: &[R],
         x: &[R],
         n: usize,
-        packed: Option<&crate::linalg::PackedB<R>>,
+        packed: Option<&PackedB<R>>,
         out: &mut [R],
     ) {
-        let a = crate::linalg::Mat::new(x, n, self.inputs);
+        let a = Mat::new(x, n, self.inputs);
         match packed {
-            Some(w) => crate::linalg::gemm_packed(a, w, out),
-            None => {
-                let w = self.weight_mat(params);
-                crate::linalg::gemm(a, w.t(), R::ZERO, out);
-            }
+            Some(w) => gemm_packed_rows(threads, a, w, out),
+            None => gemm_rows(threads, a, self.weight_mat(params).t(), R::ZERO, out),
         }
         let bias = &params[self.biases()..self.biases() + self.outputs];
         for row in out.chunks_exact_mut(self.outputs) {
@@ -117,6 +143,7 @@ impl Dense {
     /// pre-activations, and adds the weight and bias gradients into `grad`.
     pub(super) fn backward_params<R: Real>(
         &self,
+        threads: &Threads,
         x: &[R],
         y: &[R],
         n: usize,
@@ -124,22 +151,28 @@ impl Dense {
         grad: &mut [R],
     ) {
         self.activation.backward_elementwise(y, dz);
-        let dzm = crate::linalg::Mat::new(&*dz, n, self.outputs);
+        let dzm = Mat::new(&*dz, n, self.outputs);
         let (gw, gb) = grad[self.weights..self.biases() + self.outputs]
             .split_at_mut(self.outputs * self.inputs);
-        let x = crate::linalg::Mat::new(x, n, self.inputs);
-        crate::linalg::gemm(dzm.t(), x, R::ONE, gw);
+        gemm_columns(threads, dzm.t(), Mat::new(x, n, self.inputs), R::ONE, gw);
         column_sums(dz, self.outputs, gb);
     }
 
     /// `dx = dz W`, from the `dz` that [`Dense::backward_params`] left.
-    pub(super) fn backward_input<R: Real>(&self, params: &[R], dz: &[R], n: usize, dx: &mut [R]) {
-        let dzm = crate::linalg::Mat::new(dz, n, self.outputs);
-        crate::linalg::gemm(dzm, self.weight_mat(params), R::ZERO, dx);
+    pub(super) fn backward_input<R: Real>(
+        &self,
+        threads: &Threads,
+        params: &[R],
+        dz: &[R],
+        n: usize,
+        dx: &mut [R],
+    ) {
+        let dzm = Mat::new(dz, n, self.outputs);
+        gemm_rows(threads, dzm, self.weight_mat(params), R::ZERO, dx);
     }
 
-    fn weight_mat<'p, R: Real>(&self, params: &'p [R]) -> crate::linalg::Mat<'p, R> {
-        crate::linalg::Mat::new(
+    fn weight_mat<'p, R: Real>(&self, params: &'p [R]) -> Mat<'p, R> {
+        Mat::new(
             &params[self.weights..self.biases()],
             self.outputs,
             self.inputs,

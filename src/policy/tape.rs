@@ -137,7 +137,8 @@ impl<R: Real> Tape<R> {
     }
 
     /// Splits the rollouts into `shards` contiguous row ranges (at least 1, at most
-    /// one per rollout), each computed on its own thread.
+    /// one per rollout), each computed on its own thread; an encoder cuts each of its
+    /// products' outputs among the same threads.
     ///
     /// Every value on the tape, and the gradient of [`backward`], is bit-identical for
     /// any shard count: each row's GEMM work is the same whichever thread does it, and
@@ -153,6 +154,9 @@ impl<R: Real> Tape<R> {
                 .expect("cannot start the row-shard threads");
             std::sync::Arc::new(pool)
         });
+        if let Some(work) = self.encoder.as_mut() {
+            work.set_threads(crate::linalg::Threads::new(self.pool.clone()));
+        }
     }
 
     /// Starts a new episode batch of the policy `params` from the given initial memory
@@ -197,6 +201,11 @@ impl<R: Real> Tape<R> {
     /// Number of threads the passes use.
     pub fn shards(&self) -> usize {
         self.starts.len() - 1
+    }
+
+    /// The threads the passes use, for other work of the same rollout.
+    pub fn threads(&self) -> crate::linalg::Threads {
+        crate::linalg::Threads::new(self.pool.clone())
     }
 
     /// Number of steps recorded so far.

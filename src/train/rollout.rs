@@ -135,10 +135,13 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             out.actions[k] = u;
         }
         fwd += lap(&mut clock);
-        for i in 0..n {
-            let before = env.cost(i);
-            env.step(i, out.actions[t * n + i]);
-            out.step_costs[t * n + i] = env.cost(i) - before;
+        let costs = &mut out.step_costs[t * n..(t + 1) * n];
+        for (i, c) in costs.iter_mut().enumerate() {
+            *c = env.cost(i);
+        }
+        env.step_all(&out.actions[t * n..(t + 1) * n], &tape.threads());
+        for (i, c) in costs.iter_mut().enumerate() {
+            *c = env.cost(i) - *c;
         }
         after_step(t + 1, env);
         sim += lap(&mut clock);

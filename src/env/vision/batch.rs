@@ -3,6 +3,13 @@
 
 use super::{Pose, VisionWorld};
 use crate::env::Env;
+use crate::linalg::rows::split_rows;
+use crate::linalg::split::starts;
+use crate::linalg::Threads;
+
+/// Rendering work per observation float, in the multiply-adds [`Threads::ranges`]
+/// weighs (a 128 x 128 frame takes about 0.4 ms, some 20 M multiply-adds' time).
+const RENDER_WORK_PER_FLOAT: usize = 300;
 
 /// What one episode did, beyond its return.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -93,6 +100,42 @@ impl<'w> VisionBatch<'w> {
         &self.obs[i * d..(i + 1) * d]
     }
 
+    /// Moves episode `i` by `u` and adds its reward; true if it has a new frame to
+    /// render (it moved and is still running).
+    fn advance(&mut self, i: usize, u: [f64; 2]) -> bool {
+        if !self.live[i] {
+            return false;
+        }
+        let w = self.world;
+        let (pose, path, contact) = w.drive(self.pose[i], u);
+        // Pressed against a wall the centre can sit a hair inside the eroded cells;
+        // the field then has no value there and the progress is taken as zero.
+        let g = Some(w.field.distance(pose.xy()))
+            .filter(|g| g.is_finite())
+            .unwrap_or(self.log[i].geodesic);
+        let log = &mut self.log[i];
+        let r = &w.reward;
+        let mut reward = r.progress * (log.geodesic - g) - r.heading * w.heading_error(pose) as f64;
+        if contact {
+            reward -= r.contact;
+            log.contact_steps += 1;
+        }
+        log.geodesic = g;
+        log.path += path as f64;
+        log.steps += 1;
+        self.pose[i] = pose;
+        if w.goal_distance(pose.xy()) <= w.goal_radius {
+            reward += r.goal;
+            self.reached[i] = true;
+            self.live[i] = false;
+        }
+        self.ret[i] += reward;
+        if let Some(t) = self.traces.get_mut(i) {
+            t.push(pose);
+        }
+        self.live[i]
+    }
+
     fn sense(&mut self, i: usize) {
         let d = self.world.obs_dim();
         self.world
@@ -143,39 +186,44 @@ impl Env for VisionBatch<'_> {
     }
 
     fn step(&mut self, i: usize, u: [f64; 2]) {
-        if !self.live[i] {
-            return;
-        }
-        let w = self.world;
-        let (pose, path, contact) = w.drive(self.pose[i], u);
-        // Pressed against a wall the centre can sit a hair inside the eroded cells;
-        // the field then has no value there and the progress is taken as zero.
-        let g = Some(w.field.distance(pose.xy()))
-            .filter(|g| g.is_finite())
-            .unwrap_or(self.log[i].geodesic);
-        let log = &mut self.log[i];
-        let r = &w.reward;
-        let mut reward = r.progress * (log.geodesic - g) - r.heading * w.heading_error(pose) as f64;
-        if contact {
-            reward -= r.contact;
-            log.contact_steps += 1;
-        }
-        log.geodesic = g;
-        log.path += path as f64;
-        log.steps += 1;
-        self.pose[i] = pose;
-        if w.goal_distance(pose.xy()) <= w.goal_radius {
-            reward += r.goal;
-            self.reached[i] = true;
-            self.live[i] = false;
-        }
-        self.ret[i] += reward;
-        if let Some(t) = self.traces.get_mut(i) {
-            t.push(pose);
-        }
-        if self.live[i] {
+        if self.advance(i, u) {
             self.sense(i);
         }
+    }
+
+    /// Renders the episodes' new frames after all have moved, each frame's rows cut
+    /// among `threads` (a step has only a few frames; the pixels are the same).
+    fn step_all(&mut self, actions: &[[f64; 2]], threads: &Threads) {
+        let moved: Vec<bool> = actions
+            .iter()
+            .enumerate()
+            .map(|(i, &u)| self.advance(i, u))
+            .collect();
+        let w = self.world;
+        let (d, row) = (w.obs_dim(), w.row_len());
+        let height = d / row;
+        let frames = moved.iter().filter(|&&m| m).count();
+        let ranges = threads.ranges(height, frames * d * RENDER_WORK_PER_FLOAT);
+        // Piece k: rows ranges[k] of every frame to render.
+        let mut pieces: Vec<Vec<(Pose, &mut [f32])>> = ranges.iter().map(|_| Vec::new()).collect();
+        let at = starts(&ranges);
+        for ((obs, &pose), _) in self
+            .obs
+            .chunks_exact_mut(d)
+            .zip(&self.pose)
+            .zip(&moved)
+            .filter(|(_, &m)| m)
+        {
+            for (piece, rows) in pieces.iter_mut().zip(split_rows(obs, &at, row)) {
+                piece.push((pose, rows));
+            }
+        }
+        let pieces: Vec<_> = ranges.into_iter().zip(pieces).collect();
+        threads.run(pieces, |_, (rows, frames)| {
+            for (pose, out) in frames {
+                w.observe_rows(pose, rows.clone(), out);
+            }
+        });
     }
 
     fn cost(&self, i: usize) -> f64 {

@@ -353,9 +353,19 @@ impl VisionWorld {
 
     /// Renders the observation `y_t` from `pose` into `out`.
     pub fn observe(&self, pose: Pose, out: &mut [f32]) {
+        self.observe_rows(pose, 0..self.camera.height, out);
+    }
+
+    /// The image rows `rows` of [`VisionWorld::observe`] only, into `out` (those rows).
+    pub fn observe_rows(&self, pose: Pose, rows: std::ops::Range<usize>, out: &mut [f32]) {
         self.scene
-            .render_into(&self.camera, [pose.x, pose.y, pose.yaw], out);
+            .render_rows(&self.camera, [pose.x, pose.y, pose.yaw], rows, out);
         encode_depth(out, self.depth);
+    }
+
+    /// Width of one image row of an observation, in floats.
+    pub fn row_len(&self) -> usize {
+        4 * self.camera.width
     }
 
     /// The heading error at `pose` in radians, in [0, pi].

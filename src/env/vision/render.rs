@@ -167,14 +167,27 @@ impl Scene {
 
     /// Renders from pose `[x, y, yaw]` into `pixels` (`h x w x [r, g, b, depth]`, see [`Frame`]).
     pub fn render_into(&self, camera: &Camera, pose: [f32; 3], pixels: &mut [f32]) {
-        let (w, h) = (camera.width, camera.height);
+        self.render_rows(camera, pose, 0..camera.height, pixels);
+    }
+
+    /// Renders the image rows `rows` only into `pixels` (those rows, `rows.len() x w
+    /// x 4`): each pixel is the same as in the whole frame, so threads can share one
+    /// frame by rows (each finds the columns' crossings itself).
+    pub fn render_rows(
+        &self,
+        camera: &Camera,
+        pose: [f32; 3],
+        rows: std::ops::Range<usize>,
+        pixels: &mut [f32],
+    ) {
+        let w = camera.width;
         let [x, y, yaw] = pose;
         let fwd = [yaw.cos(), yaw.sin()];
         let right = [fwd[1], -fwd[0]];
         let eye = [x - camera.behind * fwd[0], y - camera.behind * fwd[1]];
         let hc = camera.lens_height;
-        debug_assert_eq!(pixels.len(), 4 * w * h);
-        let rows: Vec<f32> = (0..h).map(|i| camera.row_tan(i)).collect();
+        debug_assert_eq!(pixels.len(), 4 * w * rows.len());
+        let rows: Vec<f32> = rows.map(|i| camera.row_tan(i)).collect();
         let mut crossings: Vec<Crossing> = Vec::with_capacity(self.prisms.len());
         for j in 0..w {
             let u = camera.column_tan(j);
