@@ -212,14 +212,24 @@ fn encoder_gradient<R: Real>(
     let mut feats = vec![R::ZERO; ENCODER_CHUNK * nobs];
     for chunk in used.chunks(ENCODER_CHUNK) {
         let n = chunk.len();
+        // Consecutive frames are read where the tape keeps them: a frame is 256 KB at
+        // 128 x 128, and copies took a tenth of a profiled `amr bench --part vision`.
+        let consecutive = chunk[n - 1] - chunk[0] == n - 1;
         for (j, &k) in chunk.iter().enumerate() {
-            frames[j * raw..(j + 1) * raw].copy_from_slice(&tape.frames[k * raw..(k + 1) * raw]);
+            if !consecutive {
+                frames[j * raw..(j + 1) * raw]
+                    .copy_from_slice(&tape.frames[k * raw..(k + 1) * raw]);
+            }
             d_feats[j * nobs..(j + 1) * nobs].copy_from_slice(&dy[k * nobs..(k + 1) * nobs]);
             // y_t is the first part of the cell input the tape kept.
             feats[j * nobs..(j + 1) * nobs].copy_from_slice(&tape.inputs[k * nin..k * nin + nobs]);
             cnn.load_activations(&mut work, j, &tape.activations[k * len..(k + 1) * len]);
         }
-        let (x, f, df) = (&frames[..n * raw], &feats[..n * nobs], &d_feats[..n * nobs]);
+        let x = match consecutive {
+            true => &tape.frames[chunk[0] * raw..(chunk[0] + n) * raw],
+            false => &frames[..n * raw],
+        };
+        let (f, df) = (&feats[..n * nobs], &d_feats[..n * nobs]);
         cnn.backward(&tape.weights.params, x, f, df, n, &mut work, grad, None);
     }
     ws.encoder = Some((dy, work));

@@ -109,11 +109,19 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
     after_step(0, env);
     tape.reset(arch, params, initial_memory);
     for t in 0..env.horizon() {
-        for i in 0..n {
-            env.observe(i, &mut out.obs[i * od..(i + 1) * od]);
-        }
-        for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
-            *r = R::from_f64(v as f64);
+        // In f32 the observations go straight where the network reads them (a camera
+        // frame is 256 KB; the copy showed in profiles).
+        if let Some(obs) = R::as_f32_mut(&mut out.obs_r) {
+            for i in 0..n {
+                env.observe(i, &mut obs[i * od..(i + 1) * od]);
+            }
+        } else {
+            for i in 0..n {
+                env.observe(i, &mut out.obs[i * od..(i + 1) * od]);
+            }
+            for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
+                *r = R::from_f64(v as f64);
+            }
         }
         for i in 0..n {
             out.live[t * n + i] = env.live(i);

@@ -132,7 +132,7 @@ impl Texture {
         match self {
             Texture::Plain => 1.0,
             Texture::Wood => {
-                if (u / 0.04).floor().rem_euclid(2.0) == 0.0 {
+                if even((u / 0.04).floor()) {
                     1.0
                 } else {
                     0.86
@@ -153,15 +153,38 @@ impl Texture {
 
     /// The floor's tiles at floor point `(x, y)`: a checker of two shades, dark grout.
     pub fn tile(x: f32, y: f32) -> f32 {
-        let (fx, fy) = (x.rem_euclid(0.5), y.rem_euclid(0.5));
+        let (fx, fy) = (rem_half(x), rem_half(y));
         if fx < 0.02 || fy < 0.02 {
             0.5
-        } else if ((x / 0.5).floor() + (y / 0.5).floor()).rem_euclid(2.0) == 0.0 {
+        } else if even((x / 0.5).floor() + (y / 0.5).floor()) {
             1.0
         } else {
             0.8
         }
     }
+}
+
+/// `x.rem_euclid(0.5)` without `fmodf` (a software loop that took a third of the
+/// renderer's time; every floor pixel calls this twice): `2x` and its distance to its
+/// integer part are exact, as `fmod` is, so the value is the same (a zero may differ
+/// in sign, which no comparison sees).
+fn rem_half(x: f32) -> f32 {
+    if x.is_nan() || x.abs() >= 1e30 {
+        return x.rem_euclid(0.5);
+    }
+    let y = 2.0 * x;
+    let r = 0.5 * (y - y.trunc());
+    if r < 0.0 {
+        r + 0.5
+    } else {
+        r
+    }
+}
+
+/// Whether the integral `n` is even, as `n.rem_euclid(2.0) == 0.0` says (false for
+/// infinities and NaN); every `f32` from 2^24 on is even.
+fn even(n: f32) -> bool {
+    n.is_finite() && (n.abs() >= 16_777_216.0 || (n as i32) % 2 == 0)
 }
 
 /// A room: part of the free space, with the colour of the walls that bound it.
@@ -448,6 +471,41 @@ impl ActionModel {
             "unicycle" => Some(ActionModel::Unicycle),
             "wheel-speeds" => Some(ActionModel::WheelSpeeds),
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{even, rem_half};
+
+    // The renderer's textures must keep every pixel of the shipped policies' frames.
+    #[test]
+    fn the_fast_remainders_equal_rem_euclid() {
+        let mut xs = vec![
+            0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 0.02, -0.02, 1e-30, -1e-30,
+        ];
+        xs.extend([
+            1e29,
+            -1e29,
+            1e31,
+            16_777_216.0,
+            16_777_217.0,
+            f32::MAX,
+            f32::MIN,
+        ]);
+        xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::NAN]);
+        // Every 2^-12 step over the apartment's range, and a few off the grid.
+        xs.extend((-80_000..80_000).map(|k| k as f32 / 4096.0));
+        xs.extend((0..20_000).map(|k| (k as f32 * 0.7311 - 7000.0) / 1000.0));
+        for x in xs {
+            let (want, got) = (x.rem_euclid(0.5), rem_half(x));
+            assert!(
+                want == got || (want.is_nan() && got.is_nan()),
+                "rem_half({x}) = {got}, rem_euclid {want}"
+            );
+            let n = (x / 0.5).floor();
+            assert_eq!(even(n), n.rem_euclid(2.0) == 0.0, "even({n})");
         }
     }
 }
