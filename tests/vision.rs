@@ -423,7 +423,8 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
 /// The paper's encoder (conv 32@8/4, 64@4/2, 64@3/2, FC 256 tanh) on twenty 64 x 64
 /// frames, as one stack and as RGB and depth towers, in f32 as training runs it: the
 /// features, the parameter gradient and the frames' gradient are the same bits on
-/// one, two and three threads (each product's output is cut among them, no sum is).
+/// one, two and three threads (each product's output is cut among them, no sum is),
+/// and with or without the frames' gradient.
 #[test]
 fn the_encoder_gives_the_same_bits_on_any_number_of_threads() {
     use amr::linalg::Threads;
@@ -477,6 +478,17 @@ fn the_encoder_gives_the_same_bits_on_any_number_of_threads() {
                 Some(&mut d_frames),
             );
             assert!(grad.iter().any(|&g| g != 0.0) && d_frames.iter().any(|&g| g != 0.0));
+            // Without the frames' gradient (as training runs it) the first layer's
+            // weight gradient is built in blocks of rows: the same bits.
+            let mut alone = vec![0.0f32; params.len()];
+            cnn.backward(&params, &frames, &y, &d_y, n, &mut work, &mut alone, None);
+            assert!(
+                alone
+                    .iter()
+                    .zip(&grad)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{split:?}, {count} threads: the blocked weight gradient differs"
+            );
             runs.push((y, grad, d_frames));
         }
         for (k, run) in runs.iter().enumerate().skip(1) {

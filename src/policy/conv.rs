@@ -16,7 +16,7 @@
 
 use super::activation::Activation;
 use super::init::Init;
-use super::patches::{col2im, column_sums, im2col, im2col_on, Dense, Geometry};
+use super::patches::{col2im, column_sums, im2col, im2col_on, weight_gradient, Dense, Geometry};
 use crate::linalg::rows::split_rows;
 use crate::linalg::split::{gemm_columns, gemm_rows, starts};
 use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real, Threads};
@@ -436,17 +436,23 @@ impl ConvStack {
                 &acts[i - 1][..in_len]
             };
             let rows = n * c.pixels();
+            let (gw, gb) = grad[c.weight_offset..c.bias_offset + c.spec.filters]
+                .split_at_mut(c.spec.filters * c.patch());
+            if i == 0 && !want_input {
+                // Training's first layer needs its weight gradient only: its patches
+                // (the largest, 31 MB for 32 frames at 128 x 128) are laid out in
+                // blocks that stay in each thread's cache instead of going to memory.
+                let dz = &grad_b[..out_len];
+                weight_gradient(threads, c.geometry(), input, dz, rows, gw);
+                column_sums(dz, c.spec.filters, gb);
+                break;
+            }
             let colbuf = &mut cols[..rows * c.patch()];
             im2col_on(threads, c.geometry(), input, n, colbuf);
             let dzm = Mat::new(&grad_b[..out_len], rows, c.spec.filters);
-            let (gw, gb) = grad[c.weight_offset..c.bias_offset + c.spec.filters]
-                .split_at_mut(c.spec.filters * c.patch());
             let colm = Mat::new(&*colbuf, rows, c.patch());
             gemm_columns(threads, dzm.t(), colm, R::ONE, gw);
             column_sums(&grad_b[..out_len], c.spec.filters, gb);
-            if i == 0 && !want_input {
-                break;
-            }
             // dcols = dz W, then scattered back onto the input's gradient.
             let w = Mat::new(
                 &params[c.weight_offset..c.bias_offset],

@@ -4,7 +4,7 @@
 
 use crate::linalg::rows::split_rows;
 use crate::linalg::split::{gemm_columns, gemm_packed_rows, gemm_rows, starts};
-use crate::linalg::{Mat, PackedB, Real, Threads};
+use crate::linalg::{gemm, Mat, PackedB, Real, Threads};
 use std::ops::Range;
 
 /// Where the patches lie: image `[height, width, channels]`, output
@@ -64,6 +64,86 @@ pub(super) fn im2col_on<R: Real>(
     threads.run(ranges.into_iter().zip(pieces).collect(), |_, (r, cols)| {
         im2col(c, input, r, cols)
     });
+}
+
+/// Rows per block of [`weight_gradient`]: a multiple of the GEMM's k-block (`KC` =
+/// 256), so that adding block after block into the gradient adds the same k-block
+/// sums in the same order as one product over every row (the bits are the same).
+const GRADIENT_BLOCK_ROWS: usize = 8 * 256;
+
+/// `gw += dZ^T cols(input)` for the `rows` output rows of a convolution (`dz` is
+/// `rows x filters`), without laying every patch out at once: each thread takes a
+/// range of the patch's columns and, block by block of rows, lays out only those
+/// columns and multiplies them, so the patches never leave its cache.
+pub(super) fn weight_gradient<R: Real>(
+    threads: &Threads,
+    c: Geometry,
+    input: &[R],
+    dz: &[R],
+    rows: usize,
+    gw: &mut [R],
+) {
+    let (patch, filters) = (c.patch(), c.output[2]);
+    let ranges = threads.ranges(patch, rows * patch * filters);
+    let mut blocks: Vec<Vec<R>> = ranges
+        .iter()
+        .map(|r| {
+            let mut b = Vec::with_capacity(filters * r.len());
+            gw.chunks_exact(patch)
+                .for_each(|row| b.extend_from_slice(&row[r.clone()]));
+            b
+        })
+        .collect();
+    let pieces = ranges.iter().cloned().zip(blocks.iter_mut()).collect();
+    threads.run(pieces, |_, (cr, g): (Range<usize>, &mut Vec<R>)| {
+        let mut cols = vec![R::ZERO; GRADIENT_BLOCK_ROWS.min(rows) * cr.len()];
+        for r0 in (0..rows).step_by(GRADIENT_BLOCK_ROWS) {
+            let r1 = (r0 + GRADIENT_BLOCK_ROWS).min(rows);
+            let cols = &mut cols[..(r1 - r0) * cr.len()];
+            im2col_columns(c, input, r0..r1, cr.clone(), cols);
+            let dzm = Mat::new(&dz[r0 * filters..r1 * filters], r1 - r0, filters);
+            gemm(dzm.t(), Mat::new(cols, r1 - r0, cr.len()), R::ONE, g);
+        }
+    });
+    for (r, b) in ranges.iter().zip(&blocks) {
+        for (row, src) in gw.chunks_exact_mut(patch).zip(b.chunks_exact(r.len())) {
+            row[r.clone()].copy_from_slice(src);
+        }
+    }
+}
+
+/// The columns `columns` of [`im2col`]'s rows `rows` (`rows.len() x columns.len()`).
+fn im2col_columns<R: Real>(
+    c: Geometry,
+    input: &[R],
+    rows: Range<usize>,
+    columns: Range<usize>,
+    cols: &mut [R],
+) {
+    let [h, w, ch] = c.input;
+    let [oh, ow, _] = c.output;
+    let (k, s) = (c.kernel, c.stride);
+    let run = k * ch;
+    let pixels = oh * ow;
+    // The kernel rows the columns touch, and the part of each.
+    let parts: Vec<(usize, Range<usize>)> = (columns.start / run..columns.end.div_ceil(run))
+        .map(|ky| {
+            let from = columns.start.max(ky * run) - ky * run;
+            let to = columns.end.min((ky + 1) * run) - ky * run;
+            (ky, from..to)
+        })
+        .collect();
+    for (q, row) in rows.zip(cols.chunks_exact_mut(columns.len())) {
+        let (f, p) = (q / pixels, q % pixels);
+        let (oy, ox) = (p / ow, p % ow);
+        let img = &input[f * h * w * ch..(f + 1) * h * w * ch];
+        let mut at_out = 0;
+        for (ky, part) in &parts {
+            let at = ((oy * s + ky) * w + ox * s) * ch;
+            row[at_out..at_out + part.len()].copy_from_slice(&img[at + part.start..at + part.end]);
+            at_out += part.len();
+        }
+    }
 }
 
 /// Adds each patch row back onto the pixels it came from (im2col's transpose),
