@@ -191,6 +191,9 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
         // Ours and PyTorch's alternate, so that a noisy neighbour hits both alike.
         let mut ours = Vec::new();
         let mut ours_all = Vec::new();
+        // The same epochs without the simulation (rendering and driving), which
+        // PyTorch's reference does not have.
+        let (mut ours_net, mut ours_all_net) = (Vec::new(), Vec::new());
         let mut theirs: Vec<(f64, String)> = Vec::new();
         let settings: Vec<TorchSetting> = [1, cores]
             .into_iter()
@@ -206,6 +209,7 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
         for round in 0..2 {
             let (total, ph, live) = time_epochs(&s, &cfg, 1, options.reps.min(3))?;
             ours.push(total);
+            ours_net.push(total - ph[0]);
             if round == 0 {
                 println!(
                     "  one epoch ({} rollouts x {} steps, {:.0} % of steps running), one thread: {total:.3} s = simulate {:.3} + forward {:.3} + backward {:.3} + Adam {:.3}",
@@ -221,6 +225,7 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
             if cores > 1 {
                 let (total, ph, _) = time_epochs(&s, &cfg, cores, options.reps.min(3))?;
                 ours_all.push(total);
+                ours_all_net.push(total - ph[0]);
                 if round == 0 {
                     println!(
                         "  one epoch, {cores} threads: {total:.3} s = simulate {:.3} + forward {:.3} + backward {:.3} + Adam {:.3}",
@@ -239,14 +244,19 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
             }
         }
         let one = summary(ours.clone()).0;
-        let (ours_med, ours_who) = match ours_all.is_empty() {
-            true => (one, "one thread".to_string()),
+        let one_net = summary(ours_net.clone()).0;
+        let (ours_med, ours_net_med, ours_who) = match ours_all.is_empty() {
+            true => (one, one_net, "one thread".to_string()),
             false => {
                 let all = summary(ours_all.clone()).0;
                 println!("  ours, median of {} interleaved rounds: {one:.3} s per epoch on one thread, {all:.3} s on {cores} ({:.2}x; rendering included)", ours.len(), one / all);
                 match all < one {
-                    true => (all, format!("{cores} threads")),
-                    false => (one, "one thread".to_string()),
+                    true => (
+                        all,
+                        summary(ours_all_net.clone()).0,
+                        format!("{cores} threads"),
+                    ),
+                    false => (one, one_net, "one thread".to_string()),
                 }
             }
         };
@@ -257,6 +267,10 @@ pub(super) fn run(options: &BenchOptions) -> Result<()> {
             println!(
                 "  PyTorch at its best setting ({who}; of 1 and {cores} threads, oneDNN on and off, MKL_CBWR unset and AVX2): {best:.3} s per epoch without any simulation: PyTorch takes {:.2}x our time at our best ({ours_who})",
                 best / ours_med
+            );
+            println!(
+                "  the network alone (our epoch without its simulation, {ours_who}): {ours_net_med:.3} s: PyTorch takes {:.2}x our time",
+                best / ours_net_med
             );
         } else if !options.no_torch {
             println!(
