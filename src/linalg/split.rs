@@ -55,32 +55,66 @@ pub fn starts(ranges: &[Range<usize>]) -> Vec<usize> {
     s
 }
 
-/// `C <- A B + beta C` with `A`'s (untransposed) rows cut among the threads.
-pub fn gemm_rows<R: Real>(threads: &Threads, a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
-    let (m, k) = a.shape();
-    let n = b.shape().1;
-    let ranges = threads.ranges(m, m * k * n);
+/// Runs `job(rows, c_rows)` on consecutive row blocks of `c` (`m x n`), one per
+/// thread, as many as `macs` is worth; one block: on the caller, with no hand-off.
+fn on_row_blocks<R: Real>(
+    threads: &Threads,
+    (m, n, macs): (usize, usize, usize),
+    c: &mut [R],
+    job: impl Fn(Range<usize>, &mut [R]) + Sync,
+) {
+    let ranges = threads.ranges(m, macs);
     if ranges.len() == 1 {
-        return gemm(a, b, beta, c);
+        return job(0..m, c);
     }
     let pieces = split_rows(c, &starts(&ranges), n);
     threads.run(ranges.into_iter().zip(pieces).collect(), |_, (r, c)| {
+        job(r, c)
+    });
+}
+
+/// `C <- A B + beta C` with `A`'s (untransposed) rows cut among the threads.
+pub fn gemm_rows<R: Real>(threads: &Threads, a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
+    let ((m, k), n) = (a.shape(), b.shape().1);
+    on_row_blocks(threads, (m, n, m * k * n), c, |r, c| {
         gemm(a.rows(r), b, beta, c)
     });
 }
 
 /// `C <- A B` with `B` packed and `A`'s (untransposed) rows cut among the threads.
 pub fn gemm_packed_rows<R: Real>(threads: &Threads, a: Mat<R>, b: &PackedB<R>, c: &mut [R]) {
-    let (m, k) = a.shape();
-    let n = b.shape().1;
-    let ranges = threads.ranges(m, m * k * n);
-    if ranges.len() == 1 {
-        return gemm_packed(a, b, c);
-    }
-    let pieces = split_rows(c, &starts(&ranges), n);
-    threads.run(ranges.into_iter().zip(pieces).collect(), |_, (r, c)| {
+    let ((m, k), n) = (a.shape(), b.shape().1);
+    on_row_blocks(threads, (m, n, m * k * n), c, |r, c| {
         gemm_packed(a.rows(r), b, c)
     });
+}
+
+/// The columns `ranges` of the row-major `c` (`width` wide), each as its own
+/// row-major block: what a thread accumulates into apart from the others.
+pub fn column_blocks<R: Real>(c: &[R], width: usize, ranges: &[Range<usize>]) -> Vec<Vec<R>> {
+    ranges
+        .iter()
+        .map(|r| {
+            let mut block = Vec::with_capacity(c.len() / width.max(1) * r.len());
+            c.chunks_exact(width)
+                .for_each(|row| block.extend_from_slice(&row[r.clone()]));
+            block
+        })
+        .collect()
+}
+
+/// Writes [`column_blocks`]'s blocks back into their columns of `c`.
+pub fn put_column_blocks<R: Real>(
+    c: &mut [R],
+    width: usize,
+    ranges: &[Range<usize>],
+    blocks: &[Vec<R>],
+) {
+    for (r, block) in ranges.iter().zip(blocks) {
+        for (row, src) in c.chunks_exact_mut(width).zip(block.chunks_exact(r.len())) {
+            row[r.clone()].copy_from_slice(src);
+        }
+    }
 }
 
 /// `C <- A B + beta C` with `B`'s (untransposed) columns cut among the threads: for a
@@ -88,35 +122,18 @@ pub fn gemm_packed_rows<R: Real>(threads: &Threads, a: Mat<R>, b: &PackedB<R>, c
 /// thread's block of `C` is computed in a copy (with `beta`, as in place), then
 /// written back: the same arithmetic on the same values.
 pub fn gemm_columns<R: Real>(threads: &Threads, a: Mat<R>, b: Mat<R>, beta: R, c: &mut [R]) {
-    let (m, k) = a.shape();
-    let n = b.shape().1;
+    let ((m, k), n) = (a.shape(), b.shape().1);
     let ranges = threads.ranges(n, m * k * n);
     if ranges.len() == 1 {
         return gemm(a, b, beta, c);
     }
     assert_eq!(c.len(), m * n, "output buffer has the wrong length");
-    let mut blocks: Vec<Vec<R>> = ranges
-        .iter()
-        .map(|r| {
-            let mut block = Vec::with_capacity(m * r.len());
-            if beta != R::ZERO {
-                c.chunks_exact(n)
-                    .for_each(|row| block.extend_from_slice(&row[r.clone()]));
-            } else {
-                block.resize(m * r.len(), R::ZERO);
-            }
-            block
-        })
-        .collect();
+    let mut blocks = column_blocks(c, n, &ranges);
     let pieces = ranges.iter().cloned().zip(blocks.iter_mut()).collect();
     threads.run(pieces, |_, (r, block): (Range<usize>, &mut Vec<R>)| {
         gemm(a, b.columns(r), beta, block)
     });
-    for (r, block) in ranges.iter().zip(&blocks) {
-        for (row, src) in c.chunks_exact_mut(n).zip(block.chunks_exact(r.len())) {
-            row[r.clone()].copy_from_slice(src);
-        }
-    }
+    put_column_blocks(c, n, &ranges, &blocks);
 }
 
 #[cfg(test)]

@@ -3,7 +3,9 @@
 //! and the column sums that give a bias gradient.
 
 use crate::linalg::rows::split_rows;
-use crate::linalg::split::{gemm_columns, gemm_packed_rows, gemm_rows, starts};
+use crate::linalg::split::{
+    column_blocks, gemm_columns, gemm_packed_rows, gemm_rows, put_column_blocks, starts,
+};
 use crate::linalg::{gemm, Mat, PackedB, Real, Threads};
 use std::ops::Range;
 
@@ -85,15 +87,7 @@ pub(super) fn weight_gradient<R: Real>(
 ) {
     let (patch, filters) = (c.patch(), c.output[2]);
     let ranges = threads.ranges(patch, rows * patch * filters);
-    let mut blocks: Vec<Vec<R>> = ranges
-        .iter()
-        .map(|r| {
-            let mut b = Vec::with_capacity(filters * r.len());
-            gw.chunks_exact(patch)
-                .for_each(|row| b.extend_from_slice(&row[r.clone()]));
-            b
-        })
-        .collect();
+    let mut blocks = column_blocks(gw, patch, &ranges);
     let pieces = ranges.iter().cloned().zip(blocks.iter_mut()).collect();
     threads.run(pieces, |_, (cr, g): (Range<usize>, &mut Vec<R>)| {
         let mut cols = vec![R::ZERO; GRADIENT_BLOCK_ROWS.min(rows) * cr.len()];
@@ -105,11 +99,7 @@ pub(super) fn weight_gradient<R: Real>(
             gemm(dzm.t(), Mat::new(cols, r1 - r0, cr.len()), R::ONE, g);
         }
     });
-    for (r, b) in ranges.iter().zip(&blocks) {
-        for (row, src) in gw.chunks_exact_mut(patch).zip(b.chunks_exact(r.len())) {
-            row[r.clone()].copy_from_slice(src);
-        }
-    }
+    put_column_blocks(gw, patch, &ranges, &blocks);
 }
 
 /// The columns `columns` of [`im2col`]'s rows `rows` (`rows.len() x columns.len()`).
