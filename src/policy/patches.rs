@@ -36,20 +36,7 @@ pub(super) fn column_sums<R: Real>(m: &[R], cols: usize, out: &mut [R]) {
 /// Each output pixel's `kernel x kernel x channels` patch as one row, for the output
 /// rows `rows` of `n` frames (row `q` is frame `q / pixels`, pixel `q % pixels`).
 pub(super) fn im2col<R: Real>(c: Geometry, input: &[R], rows: Range<usize>, cols: &mut [R]) {
-    let [h, w, ch] = c.input;
-    let [oh, ow, _] = c.output;
-    let (k, s) = (c.kernel, c.stride);
-    let run = k * ch;
-    let pixels = oh * ow;
-    for (q, row) in rows.zip(cols.chunks_exact_mut(c.patch())) {
-        let (f, p) = (q / pixels, q % pixels);
-        let (oy, ox) = (p / ow, p % ow);
-        let img = &input[f * h * w * ch..(f + 1) * h * w * ch];
-        for ky in 0..k {
-            let at = ((oy * s + ky) * w + ox * s) * ch;
-            row[ky * run..(ky + 1) * run].copy_from_slice(&img[at..at + run]);
-        }
-    }
+    im2col_columns(c, input, rows, 0..c.patch(), cols);
 }
 
 /// [`im2col`] of every output row of `n` frames, the rows cut among `threads`.
