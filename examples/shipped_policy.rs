@@ -55,13 +55,12 @@ fn run(method: Method, seed: u64, out: &Path) -> Result<(), Box<dyn std::error::
 
     let arch = architecture(&scenario, &cfg);
     let sets = MazeSets::new(&cfg);
-    let testing = scenario
+    let testing = cfg
         .suites
         .iter()
         .find(|s| s.name == "testing")
         .expect("maze.toml has a testing suite");
     let run = evaluate(
-        &scenario,
         &cfg,
         testing,
         sets.get(testing.mazes),

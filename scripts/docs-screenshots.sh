@@ -25,7 +25,7 @@ small "$tmp/grid.png" docs/img/grid.png
 # included, when the screenshot is taken.
 cat > "$tmp/maze.toml" <<TOML
 base = "$(pwd)/scenarios/authors/maze-authors.toml"
-[record]
+[maze]
 first_tab = "testing"
 TOML
 "$amr" run "$tmp/maze.toml" --seeds 1 --no-train --quiet --out "$tmp/maze.rrd" > /dev/null

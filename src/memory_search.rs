@@ -41,12 +41,12 @@ pub struct Search {
 fn mean_cost(scenario: &Scenario, summary: &RunSummary, method: Method, metric: &str) -> f64 {
     let key = match &scenario.env {
         EnvConfig::Grid(_) | EnvConfig::Vision(_) => metric.to_owned(),
-        EnvConfig::Maze(_) => {
-            let suite = scenario
+        EnvConfig::Maze(m) => {
+            let suite = m
                 .suites
                 .iter()
                 .find(|s| s.name == "testing")
-                .unwrap_or(&scenario.suites[0]);
+                .unwrap_or(&m.suites[0]);
             format!("{}/{metric}", suite.name)
         }
     };

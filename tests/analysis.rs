@@ -235,14 +235,14 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     s.train.epochs = 60;
     s.train.lambda = 5.0;
     s.train.penalty = Penalty::Proximal;
-    s.prune.enabled = true;
+    s.env.prune_mut().unwrap().enabled = true;
     let options = RunOptions {
         verbosity: amr::run::Verbosity::Silent,
         ..Default::default()
     };
     run_scenario(&s, &options).unwrap();
     let rows = amr::results::read(&s.record.path).unwrap();
-    assert_eq!(rows.len(), s.suites.len());
+    assert_eq!(rows.len(), amr::kinds::maze::config(&s).suites.len());
     for r in rows {
         let m = |k: &str| r.metrics[k];
         assert!(
@@ -268,7 +268,7 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     // `keep = "nonzero"` keeps every row that is not exactly zero: at least the salient
     // ones, and the pruned policy acts as the full one (evaluated from the checkpoint).
     let salient = amr::results::read(&s.record.path).unwrap();
-    s.prune.keep = amr::scenario::PruneKeep::Nonzero;
+    s.env.prune_mut().unwrap().keep = amr::scenario::PruneKeep::Nonzero;
     s.record.path = dir.path().join("nonzero.rrd");
     run_scenario(&s, &options).unwrap();
     let rows = amr::results::read(&s.record.path).unwrap();
@@ -285,7 +285,7 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     }
 }
 
-/// `[prune] fine_tune_epochs`: the pruned network trains further without the penalty,
+/// `[maze.prune] fine_tune_epochs`: the pruned network trains further without the penalty,
 /// is saved under the trained policy's folder, recorded beside the unpruned one, and
 /// a second run loads it instead of fine-tuning again.
 #[test]
@@ -301,8 +301,8 @@ fn a_fine_tuned_pruned_maze_policy_is_saved_recorded_and_reloaded() {
     s.record.path = dir.path().join("first.rrd");
     s.train.methods = vec![Method::Amr];
     s.train.epochs = 20;
-    s.prune.enabled = true;
-    s.prune.fine_tune_epochs = 5;
+    s.env.prune_mut().unwrap().enabled = true;
+    s.env.prune_mut().unwrap().fine_tune_epochs = 5;
     let options = RunOptions {
         verbosity: amr::run::Verbosity::Silent,
         ..Default::default()

@@ -73,13 +73,30 @@ fn on_maze_quick(dir: &TempDir, body: &str) -> Result<scenario::Scenario, String
 #[test]
 fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
     let dir = TempDir::new("path-rule-keys");
-    let maze = |extra: &str| on_maze_quick(&dir, &format!("[analysis]\n{extra}"));
+    let maze = |extra: &str| on_maze_quick(&dir, &format!("[maze.routes]\n{extra}"));
+    let routes = |s: &scenario::Scenario| amr::kinds::maze::config(s).routes.clone();
     let ok = maze("path_rule = \"sides\"\nroute_obstacle = \"obstacle2\"\n").unwrap();
-    assert_eq!(ok.analysis.path_rule, scenario::PathRuleKind::Sides);
-    assert_eq!(ok.analysis.route_obstacle, 1);
+    assert_eq!(routes(&ok).path_rule, scenario::PathRuleKind::Sides);
+    assert_eq!(routes(&ok).route_obstacle, 1);
+    assert!(ok.notices.is_empty(), "{:?}", ok.notices);
     let default = maze("").unwrap();
-    assert_eq!(default.analysis.path_rule, scenario::PathRuleKind::Bands);
-    assert_eq!(default.analysis.route_obstacle, 0);
+    assert_eq!(routes(&default).path_rule, scenario::PathRuleKind::Bands);
+    assert_eq!(routes(&default).route_obstacle, 0);
+    // Their old place, `[analysis]`, is still read, with a notice naming the new one.
+    let old = on_maze_quick(&dir, "[analysis]\npath_rule = \"sides\"\n").unwrap();
+    assert_eq!(
+        routes(&old),
+        routes(&maze("path_rule = \"sides\"\n").unwrap())
+    );
+    assert_eq!(old.notices.len(), 1, "{:?}", old.notices);
+    assert_mentions(
+        &old.notices[0],
+        &[
+            "bad.toml",
+            "[analysis] path_rule",
+            "[maze.routes] path_rule",
+        ],
+    );
     let msg = maze("path_rule = \"corners\"\n").unwrap_err();
     assert_mentions(
         &msg,
@@ -90,16 +107,26 @@ fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
         &msg,
         &[
             "bad.toml",
-            "analysis.route_obstacle",
+            "maze.routes.route_obstacle",
             "red",
             "obstacle1",
             "obstacle2",
         ],
     );
+    // On the grid, the old place is refused by the kinds that have it.
     let msg = parse_err(&format!(
         "{GOOD}\n[analysis]\nroute_obstacle = \"obstacle1\"\n"
     ));
-    assert_mentions(&msg, &["bad.toml", "analysis.route_obstacle", "[maze]"]);
+    assert_mentions(
+        &msg,
+        &[
+            "bad.toml",
+            "analysis.route_obstacle",
+            "[maze]",
+            "[maze.routes] route_obstacle",
+            "[grid]",
+        ],
+    );
 }
 
 /// The readout between the memory and the head is the vision network's (the authors'
@@ -116,32 +143,44 @@ fn a_readout_exists_only_for_vision() {
 #[test]
 fn prune_keys_are_checked_and_exist_only_where_a_dead_dimension_outputs_zero() {
     let dir = TempDir::new("prune-keys");
-    let maze = |extra: &str| on_maze_quick(&dir, &format!("name = \"t\"\n[prune]\n{extra}"));
+    let maze = |extra: &str| on_maze_quick(&dir, &format!("name = \"t\"\n[maze.prune]\n{extra}"));
+    let prune = |s: &scenario::Scenario| s.env.prune().unwrap().clone();
     let ok = maze("").unwrap();
+    assert!(prune(&ok).enabled, "on once the section is written");
     assert_eq!(
-        ok.prune.cost_tolerance, 0.05,
+        prune(&ok).cost_tolerance,
+        0.05,
         "the memory search's tolerance"
     );
     let msg = maze("cost_tolerance = -0.1\n").unwrap_err();
-    assert_mentions(&msg, &["bad.toml", "prune.cost_tolerance", ">= 0"]);
+    assert_mentions(&msg, &["bad.toml", "maze.prune.cost_tolerance", ">= 0"]);
     let msg = maze("keep = \"largest\"\n").unwrap_err();
     assert_mentions(&msg, &["bad.toml", "largest", "salient", "nonzero"]);
-    assert_eq!(ok.prune.cutoff, None, "the analysis cut-off by default");
-    assert_eq!(maze("cutoff = 3.0\n").unwrap().prune.cutoff, Some(3.0));
+    assert_eq!(prune(&ok).cutoff, None, "the analysis cut-off by default");
+    assert_eq!(prune(&maze("cutoff = 3.0\n").unwrap()).cutoff, Some(3.0));
     let msg = maze("cutoff = 0.5\n").unwrap_err();
-    assert_mentions(&msg, &["bad.toml", "prune.cutoff", ">= 1", "0.5"]);
+    assert_mentions(&msg, &["bad.toml", "maze.prune.cutoff", ">= 1", "0.5"]);
     let msg = maze("keep = \"nonzero\"\ncutoff = 3.0\n").unwrap_err();
-    assert_mentions(&msg, &["bad.toml", "prune.cutoff", "salient"]);
+    assert_mentions(&msg, &["bad.toml", "maze.prune.cutoff", "salient"]);
     // The pruning's own cut-off, not the analysis one, picks the rows it keeps.
     let saliency = [1.0, 0.5, 0.2, 0.001];
-    assert_eq!(amr::run::reduce::kept(&ok, &saliency), vec![0, 1, 2]);
-    let strict = maze("cutoff = 3.0\n").unwrap();
-    assert_eq!(amr::run::reduce::kept(&strict, &saliency), vec![0, 1]);
+    let kept = |s: &scenario::Scenario| {
+        amr::run::reduce::kept(&prune(s), s.analysis.saliency_cutoff, &saliency)
+    };
+    assert_eq!(kept(&ok), vec![0, 1, 2]);
+    assert_eq!(kept(&maze("cutoff = 3.0\n").unwrap()), vec![0, 1]);
+    // Without the section, nothing is pruned.
+    assert!(!prune(&on_maze_quick(&dir, "name = \"t\"\n").unwrap()).enabled);
+    // The old place, `[prune]`, reads as the new one; on the grid it is refused.
+    let old = on_maze_quick(&dir, "name = \"t\"\n[prune]\ncutoff = 3.0\n").unwrap();
+    assert_eq!(prune(&old), prune(&maze("cutoff = 3.0\n").unwrap()));
+    assert_mentions(&old.notices[0], &["bad.toml", "[prune]", "[maze.prune]"]);
     let msg = parse_err(&format!("{GOOD}[prune]\n"));
     assert_mentions(
         &msg,
         &["bad.toml", "prune", "[maze] and [vision]", "softmax"],
     );
+    assert!(parse_err(&format!("{GOOD}[grid.prune]\n")).contains("prune"));
 }
 
 #[test]
@@ -150,11 +189,12 @@ fn first_tab_names_a_suite_of_the_maze() {
     let maze = |tab: &str| {
         on_maze_quick(
             &dir,
-            &format!("name = \"t\"\n[record]\nfirst_tab = \"{tab}\"\n"),
+            &format!("name = \"t\"\n[maze]\nfirst_tab = \"{tab}\"\n"),
         )
     };
+    let first_tab = |s: &scenario::Scenario| amr::kinds::maze::config(s).first_tab.clone();
     assert_eq!(
-        maze("testing").unwrap().record.first_tab.as_deref(),
+        first_tab(&maze("testing").unwrap()).as_deref(),
         Some("testing")
     );
     let msg = maze("tests").unwrap_err();
@@ -162,14 +202,16 @@ fn first_tab_names_a_suite_of_the_maze() {
         &msg,
         &[
             "bad.toml",
-            "record.first_tab",
+            "maze.first_tab",
             "tests",
             "testing",
             "widened-starts",
         ],
     );
+    let old = on_maze_quick(&dir, "name = \"t\"\n[record]\nfirst_tab = \"testing\"\n").unwrap();
+    assert_eq!(first_tab(&old).as_deref(), Some("testing"));
     let msg = parse_err(&GOOD.replace("[train]", "[record]\nfirst_tab = \"testing\"\n[train]"));
-    assert_mentions(&msg, &["bad.toml", "record.first_tab", "[maze]"]);
+    assert_mentions(&msg, &["bad.toml", "record.first_tab", "[maze] first_tab"]);
 }
 
 #[test]
@@ -379,7 +421,10 @@ fn overrides_are_merged_before_validation_so_derived_defaults_follow() {
     assert_eq!(s.seeds.iter().collect::<Vec<_>>(), [3, 4]);
     // Everything else is the file's.
     assert_eq!(s.train.rollouts, plain.train.rollouts);
-    assert_eq!(s.suites, plain.suites);
+    assert_eq!(
+        amr::kinds::maze::config(&s).suites,
+        amr::kinds::maze::config(&plain).suites
+    );
     // An override is validated like the file: a bad value names the key.
     let e = scenario::load_with(&maze, &scenario::Overrides::new().set("train.epochs", 0))
         .unwrap_err()
@@ -502,10 +547,10 @@ fn maze_geometry_must_fit_the_arena_before_any_work() {
     // A suite's starts are checked like the training starts.
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
     let text = std::fs::read_to_string(&path).unwrap()
-        + "\n[[suites]]\nname = \"far\"\nmazes = \"test\"\nstart = { x = [-4.0, -4.0], y = [-5.0, 0.0], theta_deg = [0.0, 0.0] }\n";
+        + "\n[[maze.suites]]\nname = \"far\"\nmazes = \"test\"\nstart = { x = [-4.0, -4.0], y = [-5.0, 0.0], theta_deg = [0.0, 0.0] }\n";
     assert_mentions(
         &parse_err(&text),
-        &["bad.toml", "suites[", ".start", "outside the arena"],
+        &["bad.toml", "maze.suites[", ".start", "outside the arena"],
     );
 }
 
@@ -567,7 +612,7 @@ fn the_keys_reference_is_the_schema() {
     // A probe of `key` in `section`: a table header (an array of tables for the
     // documented `[[...]]` sections), then the key.
     let arrays: BTreeSet<&str> = [
-        "suites",
+        "maze.suites",
         "maze.walls",
         "maze.obstacles",
         "vision.suites",

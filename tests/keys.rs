@@ -40,13 +40,27 @@ fn shipped_scenarios() -> Vec<(PathBuf, Scenario)> {
 }
 
 /// Suites only evaluate: the vision section holds its own, which the key leaves out.
-fn without_suites(env: &EnvConfig) -> EnvConfig {
-    match env {
-        EnvConfig::Vision(v) => EnvConfig::Vision(amr::scenario::VisionConfig {
-            suites: Vec::new(),
-            ..v.clone()
+/// `env` with what only evaluates (suites, evaluation, pruning, the path classifier,
+/// the first tab) taken from `from`.
+fn with_evaluation_of(env: &EnvConfig, from: &EnvConfig) -> EnvConfig {
+    match (env, from) {
+        (EnvConfig::Vision(v), EnvConfig::Vision(f)) => {
+            EnvConfig::Vision(amr::scenario::VisionConfig {
+                suites: f.suites.clone(),
+                evaluate: f.evaluate.clone(),
+                prune: f.prune.clone(),
+                ..v.clone()
+            })
+        }
+        (EnvConfig::Maze(m), EnvConfig::Maze(f)) => EnvConfig::Maze(amr::scenario::MazeConfig {
+            suites: f.suites.clone(),
+            evaluate: f.evaluate.clone(),
+            prune: f.prune.clone(),
+            routes: f.routes.clone(),
+            first_tab: f.first_tab.clone(),
+            ..m.clone()
         }),
-        other => other.clone(),
+        (other, _) => other.clone(),
     }
 }
 
@@ -70,7 +84,7 @@ fn every_shipped_key_reads_back_as_a_scenario_with_the_same_training_settings() 
             let back = amr::scenario::parse(&text, Path::new("training.txt"))
                 .unwrap_or_else(|e| panic!("{} {m:?}: {e}\n{k}", file.display()));
             let at = format!("{} {m:?}", file.display());
-            assert_eq!(without_suites(&back.env), without_suites(&s.env), "{at}");
+            assert_eq!(with_evaluation_of(&back.env, &s.env), s.env, "{at}");
             assert_eq!(back.policy, s.policy, "{at}");
             let (t, u) = (&back.train, &s.train);
             assert_eq!(
@@ -126,12 +140,27 @@ fn what_does_not_shape_training_is_not_in_the_key() {
         let mut t = s.clone();
         t.record.path = "elsewhere.rrd".into();
         t.record.episodes += 1;
-        t.analysis.wall_band += 0.1;
         t.train.checkpoint_every += 7;
         t.train.methods = vec![Method::Amr];
-        t.suites.clear();
-        t.evaluate.episodes_per_maze += 1;
-        t.prune.enabled = !t.prune.enabled;
+        match &mut t.env {
+            EnvConfig::Maze(m) => {
+                m.routes.wall_band += 0.1;
+                m.suites.clear();
+                m.first_tab = Some("testing".into());
+            }
+            EnvConfig::Vision(v) => v.suites.clear(),
+            EnvConfig::Grid(_) => {}
+        }
+        if let Some(p) = t.env.prune_mut() {
+            p.enabled = !p.enabled;
+            p.fine_tune_epochs += 3;
+        }
+        if let EnvConfig::Maze(m) = &mut t.env {
+            m.evaluate.episodes_per_maze += 1;
+        }
+        if let EnvConfig::Vision(v) = &mut t.env {
+            v.evaluate.episodes_per_maze += 1;
+        }
         for m in [Method::Pg, Method::Amr] {
             assert_eq!(key(&s, m), key(&t, m), "{file} {m:?}");
         }
@@ -325,29 +354,36 @@ fn the_rekey_command_shows_the_keys_and_moves_only_what_an_earlier_key_saved() {
 fn old_spellings_are_read_with_a_notice_and_key_as_the_new_ones() {
     let dir = crate::common::TempDir::new("renamed");
     let maze = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze.toml");
-    let file = |name: &str, evaluate: &str, sample: &str| {
+    let file = |name: &str, section: &str, evaluate: &str, sample: &str| {
         let p = dir.path().join(name);
         std::fs::write(
             &p,
             format!(
-                "base = {:?}\nname = \"r\"\ndescription = \"d\"\n[evaluate]\nactions = \"sampled\"\n{evaluate}\n[maze.sensor]\nmodel = \"camera\"\n[maze.sensor.camera]\npixel_sample = \"{sample}\"\n",
+                "base = {:?}\nname = \"r\"\ndescription = \"d\"\n[{section}]\nactions = \"sampled\"\n{evaluate}\n[maze.sensor]\nmodel = \"camera\"\n[maze.sensor.camera]\npixel_sample = \"{sample}\"\n",
                 maze.display().to_string()
             ),
         )
         .unwrap();
         p
     };
-    let old = amr::scenario::load(&file("old.toml", "samples = 2", "centre")).unwrap();
-    let new = amr::scenario::load(&file("new.toml", "episodes_per_maze = 2", "center")).unwrap();
-    assert_eq!(old.evaluate.episodes_per_maze, 2);
+    let old = amr::scenario::load(&file("old.toml", "evaluate", "samples = 2", "centre")).unwrap();
+    let new = amr::scenario::load(&file(
+        "new.toml",
+        "maze.evaluate",
+        "episodes_per_maze = 2",
+        "center",
+    ))
+    .unwrap();
     let EnvConfig::Maze(m) = &old.env else {
         panic!("a maze scenario")
     };
+    assert_eq!(m.evaluate.episodes_per_maze, 2);
+    assert_eq!(old.env, new.env);
     assert_eq!(
         m.sensor.camera.pixel_sample,
         amr::scenario::PixelSample::Center
     );
-    assert_eq!(old.notices.len(), 2, "{:?}", old.notices);
+    assert_eq!(old.notices.len(), 3, "{:?}", old.notices);
     assert!(
         old.notices[0].contains("old.toml")
             && old.notices[0].contains("`[evaluate] samples` is now `episodes_per_maze`")
@@ -355,6 +391,12 @@ fn old_spellings_are_read_with_a_notice_and_key_as_the_new_ones() {
     assert!(
         old.notices[1].contains("pixel_sample = \"centre\"")
             && old.notices[1].contains("\"center\"")
+    );
+    assert!(
+        old.notices[2].contains("old.toml")
+            && old.notices[2].contains("[evaluate] is now [maze.evaluate]"),
+        "{:?}",
+        old.notices
     );
     assert!(new.notices.is_empty(), "{:?}", new.notices);
     for m in Method::ALL {
@@ -364,7 +406,12 @@ fn old_spellings_are_read_with_a_notice_and_key_as_the_new_ones() {
         assert!(legacy.contains("pixel_sample: Centre"), "{legacy}");
     }
     // Both spellings at once: the old one is refused by name.
-    let both = file("both.toml", "samples = 2\nepisodes_per_maze = 2", "center");
+    let both = file(
+        "both.toml",
+        "evaluate",
+        "samples = 2\nepisodes_per_maze = 2",
+        "center",
+    );
     let e = amr::scenario::load(&both).unwrap_err().to_string();
     assert!(e.contains("both.toml") && e.contains("samples"), "{e}");
 }

@@ -402,7 +402,10 @@ fn reduced_maze_amr_pg_shrinks_its_memory_and_still_reaches_the_goal() {
     // Same training section: an evaluation-only scenario finds the checkpoints.
     let mut eval = reduced(dir.path());
     eval.mode = amr::scenario::Mode::Evaluate;
-    eval.suites.retain(|x| x.name == "swapped-colours");
+    let EnvConfig::Maze(m) = &mut eval.env else {
+        unreachable!("a maze scenario")
+    };
+    m.suites.retain(|x| x.name == "swapped-colours");
     eval.record.path = dir.path().join("eval.rrd");
     let summary = run_scenario(&eval, &quiet()).unwrap();
     assert_eq!(summary.results.len(), 2);

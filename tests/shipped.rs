@@ -154,9 +154,9 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 }
             }
         }
-        EnvConfig::Maze(_) => {
+        EnvConfig::Maze(maze) => {
             out.push(("/training/map/boxes".into(), "static"));
-            let p = &s.prune;
+            let p = &maze.prune;
             for m in p
                 .methods
                 .iter()
@@ -171,14 +171,14 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                     ));
                 }
                 for who in reduced {
-                    for suite in &s.suites {
+                    for suite in &maze.suites {
                         let at = format!("{}/maze_00/{who}/seed_00", suite.name);
                         out.push((format!("/world/{at}/path"), "static"));
                         out.push((format!("/world/{at}/robot"), "step"));
                         out.push((format!("/memory/{at}/activation"), "static"));
                     }
                 }
-                for suite in &s.suites {
+                for suite in &maze.suites {
                     for metric in [
                         "pruned_cost",
                         "pruned_memory_dim",
@@ -205,7 +205,7 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                 ] {
                     out.push((format!("/curves/{c}/{run}"), "epoch"));
                 }
-                for suite in &s.suites {
+                for suite in &maze.suites {
                     let maze = format!("{}/maze_00", suite.name);
                     out.push((format!("/world/{maze}/map/boxes"), "static"));
                     out.push((format!("/world/{maze}/map/goal"), "static"));
@@ -221,7 +221,7 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
         }
         EnvConfig::Vision(v) => {
             out.push(("/training/map/walls".into(), "static"));
-            let p = &s.prune;
+            let p = &v.prune;
             for m in p
                 .methods
                 .iter()
@@ -302,7 +302,9 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
         let dir = TempDir::new("shipped");
         s.seeds = Seeds { start: 0, count: 1 };
         s.train.epochs = 2;
-        s.prune.fine_tune_epochs = s.prune.fine_tune_epochs.min(2);
+        if let Some(p) = s.env.prune_mut() {
+            p.fine_tune_epochs = p.fine_tune_epochs.min(2);
+        }
         s.checkpoints = dir.path().join("checkpoints");
         s.record.path = dir.path().join("brief.rrd");
         let options = RunOptions {

@@ -564,8 +564,8 @@ fn a_pruned_vision_policy_drives_as_the_full_one_and_is_saved_recorded_and_reloa
     // rows reach zero in 20 epochs), whatever weighting vision.toml chooses.
     s.train.group_weight = amr::scenario::GroupWeight::SqrtSize;
     s.train.penalty = Penalty::Proximal;
-    s.prune.enabled = true;
-    s.prune.fine_tune_epochs = 2;
+    s.env.prune_mut().unwrap().enabled = true;
+    s.env.prune_mut().unwrap().fine_tune_epochs = 2;
     let options = RunOptions {
         verbosity: amr::run::Verbosity::Silent,
         ..Default::default()

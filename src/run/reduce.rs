@@ -8,7 +8,7 @@ use crate::analysis::prune::{prune, Footprint, Pruned};
 use crate::error::{Error, Result};
 use crate::policy::Architecture;
 use crate::run::{Job, RunOptions};
-use crate::scenario::{Method, PruneKeep, Scenario};
+use crate::scenario::{Method, PruneConfig, PruneKeep, Scenario};
 use crate::train::checkpoint::{self, Checkpoint};
 use crate::train::job::{self, learner_config, Control, JobSpec, Trainable};
 use std::path::{Path, PathBuf};
@@ -17,23 +17,26 @@ use std::path::{Path, PathBuf};
 /// not a replay of the first training epochs' draws.
 const FINE_TUNE_STREAM: u64 = 0x7072_756e_6564_0001;
 
-/// Whether `[prune]` asks for `method`'s policies to be reduced.
-fn wanted(scenario: &Scenario, method: crate::scenario::Method) -> bool {
-    scenario.prune.enabled && scenario.prune.methods.contains(&method)
+/// The kind's `[<kind>.prune]`, when it asks for `method`'s policies to be reduced.
+fn wanted(scenario: &Scenario, method: crate::scenario::Method) -> Option<&PruneConfig> {
+    scenario
+        .env
+        .prune()
+        .filter(|p| p.enabled && p.methods.contains(&method))
 }
 
-/// The memory dimensions a reduction keeps, by `[prune] keep`, from the final
-/// saliency of the trained policy; never none (every row of `W_m` zero: dimension 0
-/// stays, it outputs 0 and the layers need a width).
-pub fn kept(scenario: &Scenario, saliency: &[f64]) -> Vec<usize> {
-    let mut kept = match scenario.prune.keep {
-        PruneKeep::Salient => kept_dimensions(
-            saliency,
-            scenario
-                .prune
-                .cutoff
-                .unwrap_or(scenario.analysis.saliency_cutoff),
-        ),
+/// `[<kind>.prune] fine_tune_epochs` (0 for a kind without pruning).
+fn fine_tune_epochs(scenario: &Scenario) -> usize {
+    scenario.env.prune().map_or(0, |p| p.fine_tune_epochs)
+}
+
+/// The memory dimensions a reduction keeps, by `prune.keep`, from the final saliency
+/// of the trained policy (`analysis_cutoff`: `[analysis] saliency_cutoff`); never none
+/// (every row of `W_m` zero: dimension 0 stays, it outputs 0 and the layers need a
+/// width).
+pub fn kept(prune: &PruneConfig, analysis_cutoff: f64, saliency: &[f64]) -> Vec<usize> {
+    let mut kept = match prune.keep {
+        PruneKeep::Salient => kept_dimensions(saliency, prune.cutoff.unwrap_or(analysis_cutoff)),
         PruneKeep::Nonzero => (0..saliency.len()).filter(|&i| saliency[i] > 0.0).collect(),
     };
     if kept.is_empty() {
@@ -80,7 +83,7 @@ pub fn reduce<K: Trainable>(
     options: &RunOptions,
 ) -> Result<Reduced> {
     let pruned = prune(arch, &trained.params, kept);
-    let epochs = scenario.prune.fine_tune_epochs;
+    let epochs = fine_tune_epochs(scenario);
     let key = reduction_key(&trained.key, kept, epochs);
     let path = path(&scenario.checkpoints, trained, &key);
     if path.exists() && !options.retrain {
@@ -132,7 +135,7 @@ fn fine_tune<K: Trainable>(
     shards: usize,
     options: &RunOptions,
 ) -> Result<Checkpoint> {
-    let epochs = scenario.prune.fine_tune_epochs;
+    let epochs = fine_tune_epochs(scenario);
     let label = format!("{} (pruned, fine-tuning)", spec.label);
     let spec = JobSpec {
         key: key.to_owned(),
@@ -275,10 +278,10 @@ pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
     options: &RunOptions,
     evaluate_all: impl Fn(&Architecture, &[f32]) -> Vec<S>,
 ) -> Result<Option<PrunedOutcome<S>>> {
-    if !wanted(scenario, spec.method) {
+    let Some(prune) = wanted(scenario, spec.method) else {
         return Ok(None);
-    }
-    let kept = kept(scenario, saliency);
+    };
+    let kept = kept(prune, scenario.analysis.saliency_cutoff, saliency);
     let r = reduce(scenario, kind, spec, arch, trained, &kept, shards, options)?;
     let small = &r.pruned;
     let small_saliency = |params: &[f32]| {

@@ -2,10 +2,10 @@
 //! every default filled from [`Defaults`] and every value checked, with a message that
 //! names the file, the key and what is allowed.
 
-use super::raw::{RawAnalysis, RawEvaluate, RawRecord, RawScenario, RawTrain};
+use super::raw::{RawAnalysis, RawRecord, RawScenario, RawTrain};
 use super::{
-    AnalysisConfig, EnvConfig, EvalActions, EvaluateConfig, FirstMemory, Method, Mode,
-    PathRuleKind, PruneConfig, PruneKeep, RecordConfig, Scenario, Seeds, TrainConfig,
+    AnalysisConfig, EnvConfig, FirstMemory, Method, Mode, RecordConfig, Scenario, Seeds,
+    TrainConfig,
 };
 use crate::error::{Error, Result};
 use crate::policy::Truncation;
@@ -75,16 +75,8 @@ impl Defaults {
     const GRADIENT: Truncation = Truncation::Full;
     const METHODS: [Method; 2] = Method::ALL;
     const SALIENCY_CUTOFF: f64 = 100.0;
-    const WALL_BAND: f64 = 1.2;
-    const WALL_FRACTION: f64 = 0.5;
-    const CORRIDOR: [f64; 4] = [-1.2, 1.4, 1.5, 8.5];
-    const LEFT_WALL_X: f64 = -4.9;
-    const TOP_WALL_Y: f64 = 9.9;
-    const STRATEGY_WITHIN: f64 = 0.5;
     const SAMPLE_ROLLOUTS: usize = 8;
     const EPISODES: usize = 3;
-    /// The memory search's default tolerance: one notion of "as good" for a smaller memory.
-    const PRUNE_COST_TOLERANCE: f64 = 0.05;
 }
 
 /// Checks one file's values; every message names `path`.
@@ -133,10 +125,11 @@ impl Checker<'_> {
         }
         let given = [raw.grid.is_some(), raw.maze.is_some(), raw.vision.is_some()];
         if given.iter().filter(|&&g| g).count() > 1 {
-            let names: Vec<&str> = ["[grid]", "[maze]", "[vision]"]
+            let names: Vec<String> = super::SECTIONS
                 .into_iter()
                 .zip(given)
-                .filter_map(|(n, g)| g.then_some(n))
+                .filter(|&(_, g)| g)
+                .map(|(n, _)| format!("[{n}]"))
                 .collect();
             return self.fail(
                 "grid",
@@ -154,84 +147,12 @@ impl Checker<'_> {
                 )
             }
         };
-        let suites = match &env {
-            EnvConfig::Maze(m) => self.suites(m, raw.suites)?,
-            _ if !raw.suites.is_empty() => {
-                return self.fail(
-                    "suites",
-                    "[[suites]] are the maze's; a [vision] scenario lists [[vision.suites]]",
-                )
-            }
-            _ => Vec::new(),
-        };
         let count = raw.seeds.unwrap_or(Defaults::SEEDS) as usize;
         let seeds = Seeds {
             start: raw.first_seed.unwrap_or(Defaults::FIRST_SEED),
             count: self.at_least("seeds", count, 1)? as u64,
         };
         let record = self.record(raw.record, &raw.name, &d)?;
-        if let Some(tab) = &record.first_tab {
-            let names: Vec<&str> = suites.iter().map(|s| s.name.as_str()).collect();
-            if !matches!(env, EnvConfig::Maze(_)) {
-                return self.fail(
-                    "record.first_tab",
-                    "exists only for [maze] scenarios (a suite tab to open on); a [vision] recording opens on its testing suite",
-                );
-            }
-            if !names.contains(&tab.as_str()) {
-                return self.fail(
-                    "record.first_tab",
-                    format!(
-                        "`{tab}` is not a suite of this scenario; allowed: {}",
-                        names.join(", ")
-                    ),
-                );
-            }
-        }
-        let evaluate = self.evaluate(raw.evaluate, &env)?;
-        let prune = match (raw.prune, &env) {
-            (None, _) => PruneConfig {
-                enabled: false,
-                methods: vec![Method::Amr],
-                fine_tune_epochs: 0,
-                keep: PruneKeep::Salient,
-                cutoff: None,
-                cost_tolerance: Defaults::PRUNE_COST_TOLERANCE,
-            },
-            (Some(_), EnvConfig::Grid(_)) => {
-                return self.fail(
-                    "prune",
-                    "exists only for [maze] and [vision] scenarios: the grid's softmax memory gives a dead dimension a nonzero share, so removing it changes the policy",
-                )
-            }
-            (Some(p), EnvConfig::Maze(_) | EnvConfig::Vision(_)) => PruneConfig {
-                enabled: p.enabled.unwrap_or(true),
-                methods: p.methods.unwrap_or_else(|| vec![Method::Amr]),
-                fine_tune_epochs: p.fine_tune_epochs.unwrap_or(0),
-                keep: p.keep.unwrap_or(PruneKeep::Salient),
-                cutoff: match (p.cutoff, p.keep) {
-                    (None, _) => None,
-                    (Some(_), Some(PruneKeep::Nonzero)) => {
-                        return self.fail(
-                            "prune.cutoff",
-                            "applies only to keep = \"salient\" (keep = \"nonzero\" keeps every row that is not exactly zero)",
-                        )
-                    }
-                    (Some(c), _) if !(c.is_finite() && c >= 1.0) => {
-                        return self.fail(
-                            "prune.cutoff",
-                            format!("must be a finite factor >= 1 (a row is kept unless it is that many times smaller than the largest), got {c}"),
-                        )
-                    }
-                    (Some(c), _) => Some(c),
-                },
-                cost_tolerance: self.non_negative(
-                    "prune.cost_tolerance",
-                    p.cost_tolerance
-                        .unwrap_or(Defaults::PRUNE_COST_TOLERANCE),
-                )?,
-            },
-        };
         let train = self.train(raw.train, &d, &env)?;
         let mode = raw.mode.unwrap_or(Defaults::MODE);
         if mode == Mode::Evaluate && !train.save_checkpoints {
@@ -243,10 +164,8 @@ impl Checker<'_> {
         Ok(Scenario {
             policy: self.policy(raw.policy, &env, &d)?,
             train,
-            analysis: self.analysis(raw.analysis, &env)?,
+            analysis: self.analysis(raw.analysis)?,
             record,
-            evaluate,
-            prune,
             name: raw.name,
             description: raw.description,
             source: self.path.to_owned(),
@@ -255,7 +174,6 @@ impl Checker<'_> {
             checkpoints: raw
                 .checkpoints
                 .unwrap_or_else(|| PathBuf::from(Defaults::CHECKPOINTS)),
-            suites,
             base: None,
             env,
             notices: Vec::new(),
@@ -336,32 +254,7 @@ impl Checker<'_> {
         })
     }
 
-    fn evaluate(&self, e: Option<RawEvaluate>, env: &EnvConfig) -> Result<EvaluateConfig> {
-        let e =
-            match (e, env) {
-                (None, _) => RawEvaluate::default(),
-                (Some(_), EnvConfig::Grid(_)) => return self.fail(
-                    "evaluate",
-                    "exists only for [maze] scenarios (the grid reads its greedy Moore machine)",
-                ),
-                (Some(e), _) => e,
-            };
-        let actions = e.actions.unwrap_or(EvalActions::Greedy);
-        let episodes = e.episodes_per_maze.unwrap_or(1);
-        let episodes_per_maze = self.at_least("evaluate.episodes_per_maze", episodes, 1)?;
-        if actions == EvalActions::Greedy && episodes_per_maze != 1 {
-            return self.fail(
-                "evaluate.episodes_per_maze",
-                format!("greedy actions give the same episode every time: use 1, or actions = \"sampled\" (got {episodes_per_maze})"),
-            );
-        }
-        Ok(EvaluateConfig {
-            actions,
-            episodes_per_maze,
-        })
-    }
-
-    fn analysis(&self, a: RawAnalysis, env: &EnvConfig) -> Result<AnalysisConfig> {
+    fn analysis(&self, a: RawAnalysis) -> Result<AnalysisConfig> {
         let cutoff = a.saliency_cutoff.unwrap_or(Defaults::SALIENCY_CUTOFF);
         if !(cutoff.is_finite() && cutoff > 1.0) {
             return self.fail(
@@ -369,57 +262,9 @@ impl Checker<'_> {
                 format!("must be a finite number > 1, got {cutoff}"),
             );
         }
-        let wall_band = self.positive(
-            "analysis.wall_band",
-            a.wall_band.unwrap_or(Defaults::WALL_BAND),
-        )?;
-        let wall_fraction = a.wall_fraction.unwrap_or(Defaults::WALL_FRACTION);
-        if !(wall_fraction > 0.0 && wall_fraction <= 1.0) {
-            return self.fail(
-                "analysis.wall_fraction",
-                format!("must be in (0, 1], got {wall_fraction}"),
-            );
-        }
-        let corridor = a.corridor.unwrap_or(Defaults::CORRIDOR);
-        if !(corridor[0] < corridor[1] && corridor[2] < corridor[3]) {
-            return self.fail(
-                "analysis.corridor",
-                format!("must be [x_lo, x_hi, y_lo, y_hi] with lo < hi, got {corridor:?}"),
-            );
-        }
         Ok(AnalysisConfig {
             saliency_cutoff: cutoff,
-            wall_band,
-            wall_fraction,
-            corridor,
-            left_wall_x: a.left_wall_x.unwrap_or(Defaults::LEFT_WALL_X),
-            top_wall_y: a.top_wall_y.unwrap_or(Defaults::TOP_WALL_Y),
-            strategy_within: self.positive(
-                "analysis.strategy_within",
-                a.strategy_within.unwrap_or(Defaults::STRATEGY_WITHIN),
-            )?,
-            path_rule: a.path_rule.unwrap_or(PathRuleKind::Bands),
-            route_obstacle: self.route_obstacle(a.route_obstacle, env)?,
         })
-    }
-
-    /// The obstacle named by `analysis.route_obstacle` (default: the first), by index.
-    fn route_obstacle(&self, name: Option<String>, env: &EnvConfig) -> Result<usize> {
-        let key = "analysis.route_obstacle";
-        let Some(name) = name else { return Ok(0) };
-        let EnvConfig::Maze(m) = env else {
-            return self.fail(key, "exists only for [maze] scenarios");
-        };
-        match m.obstacles.iter().position(|o| o.name == name) {
-            Some(i) => Ok(i),
-            None => {
-                let names: Vec<&str> = m.obstacles.iter().map(|o| o.name.as_str()).collect();
-                self.fail(
-                    key,
-                    format!("no obstacle named {name:?}; allowed: {names:?}"),
-                )
-            }
-        }
     }
 
     fn record(&self, r: RawRecord, name: &str, d: &Defaults) -> Result<RecordConfig> {
@@ -440,7 +285,6 @@ impl Checker<'_> {
             sample_rollouts: r.sample_rollouts.unwrap_or(Defaults::SAMPLE_ROLLOUTS),
             episodes: r.episodes.unwrap_or(Defaults::EPISODES),
             recording_id: None,
-            first_tab: r.first_tab,
         };
         if record.path.extension().and_then(|e| e.to_str()) != Some("rrd") {
             return self.fail(

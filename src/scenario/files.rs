@@ -65,6 +65,9 @@ pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
     let mut notices = super::renamed::upgrade(&mut table, path);
     if !table.contains_key("base") && overrides.is_empty() && notices.is_empty() {
+        notices = own_moves(&mut table, path, None)?;
+    }
+    if !table.contains_key("base") && overrides.is_empty() && notices.is_empty() {
         // Straight from the text: the parser's messages then carry line and column.
         return parse(&text, path);
     }
@@ -78,6 +81,7 @@ pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
         .map_err(|m| Error::Usage(format!("{}: {m}", path.display())))?;
     let mut s = from_table(merged, path)?;
     s.base = base;
+    notices.append(&mut s.notices);
     s.notices = notices;
     Ok(s)
 }
@@ -125,12 +129,29 @@ pub fn merged_table(path: &Path) -> Result<(toml::Table, Vec<String>)> {
     Ok((merged, notices))
 }
 
-/// Validates a merged scenario table; `path` names it in messages.
-pub fn from_table(table: toml::Table, path: &Path) -> Result<Scenario> {
+/// Validates a merged scenario table; `path` names it in messages. Settings merged in
+/// after the files (flags, sweep cells) may still use an old place of a kind's setting:
+/// they are moved there, each with a notice.
+pub fn from_table(mut table: toml::Table, path: &Path) -> Result<Scenario> {
+    let beside = format!("{} (a setting given beside it)", path.display());
+    let notices = super::renamed::move_into_kind(&mut table, path, None, true, &beside)?;
     let raw: RawScenario = toml::Value::Table(table)
         .try_into()
         .map_err(|e| parse_error(path, e))?;
-    Checker { path }.scenario(raw)
+    let mut s = Checker { path }.scenario(raw)?;
+    s.notices = notices;
+    Ok(s)
+}
+
+/// Moves one file's settings written at an old place into the kind's section: the
+/// file's own, or `base_kind`, that of the files it is based on.
+fn own_moves(
+    table: &mut toml::Table,
+    path: &Path,
+    base_kind: Option<&'static str>,
+) -> Result<Vec<String>> {
+    let kind = super::renamed::kind_of(table).or(base_kind);
+    super::renamed::move_into_kind(table, path, kind, false, &path.display().to_string())
 }
 
 fn read(path: &Path) -> Result<String> {
@@ -156,6 +177,7 @@ fn with_base(
     notices: &mut Vec<String>,
 ) -> Result<toml::Table> {
     let Some(base) = table.remove("base") else {
+        notices.extend(own_moves(&mut table, path, None)?);
         return Ok(table);
     };
     let Some(base) = base.as_str() else {
@@ -184,6 +206,11 @@ fn with_base(
         toml::from_str(&base_text).map_err(|e| in_base(parse_error(&base_path, e)))?;
     notices.extend(super::renamed::upgrade(&mut base_table, &base_path));
     let mut merged = with_base(&base_path, base_table, depth + 1, notices)?;
+    notices.extend(own_moves(
+        &mut table,
+        path,
+        super::renamed::kind_of(&merged),
+    )?);
     merge(&mut merged, table);
     Ok(merged)
 }
@@ -201,6 +228,14 @@ fn merge(into: &mut toml::Table, from: toml::Table) {
 
 /// Parses and validates scenario text; `path` is used in messages and to resolve nothing else.
 pub fn parse(text: &str, path: &Path) -> Result<Scenario> {
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| parse_error(path, e))?;
+    let notices = own_moves(&mut table, path, None)?;
+    if !notices.is_empty() {
+        let mut s = from_table(table, path)?;
+        s.notices = notices;
+        return Ok(s);
+    }
+    // Straight from the text: the parser's messages then carry line and column.
     let raw: RawScenario = toml::from_str(text).map_err(|e| parse_error(path, e))?;
     Checker { path }.scenario(raw)
 }

@@ -3,6 +3,7 @@
 
 pub mod catalogue;
 mod check;
+mod evaluation;
 mod files;
 mod grid;
 mod maze;
@@ -13,10 +14,12 @@ mod vision;
 
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
 
+pub use evaluation::{EvalActions, EvaluateConfig, PruneConfig, PruneKeep};
+
 pub use maze::{
     CameraConfig, CameraDepth, ColumnAngles, ContactTiming, MazeConfig, MazeSet, ObstacleConfig,
-    PixelSample, Range, RobotConfig, SensorConfig, SensorModel, StartConfig, SuiteConfig,
-    WallConfig,
+    PathRuleKind, PixelSample, Range, RobotConfig, RoutesConfig, SensorConfig, SensorModel,
+    StartConfig, SuiteConfig, WallConfig,
 };
 
 pub use vision::{
@@ -100,6 +103,9 @@ pub enum Border {
     Wall,
 }
 
+/// The sections that select a kind, in the order of [`EnvConfig`]'s variants.
+pub const SECTIONS: [&str; 3] = ["grid", "maze", "vision"];
+
 /// The environment a scenario runs in.
 // One value per scenario, read by reference: the maze variant's size costs nothing.
 #[allow(clippy::large_enum_variant)]
@@ -114,12 +120,39 @@ pub enum EnvConfig {
 }
 
 impl EnvConfig {
-    /// The scenario file's section this came from: `grid` or `maze`.
+    /// The scenario file's section this came from: one of [`SECTIONS`].
     pub fn section(&self) -> &'static str {
         match self {
             EnvConfig::Grid(_) => "grid",
             EnvConfig::Maze(_) => "maze",
             EnvConfig::Vision(_) => "vision",
+        }
+    }
+
+    /// How trained policies are evaluated, for the kinds that evaluate on suites.
+    pub fn evaluate(&self) -> Option<&EvaluateConfig> {
+        match self {
+            EnvConfig::Grid(_) => None,
+            EnvConfig::Maze(m) => Some(&m.evaluate),
+            EnvConfig::Vision(v) => Some(&v.evaluate),
+        }
+    }
+
+    /// Hard memory reduction, for the kinds whose networks can be pruned.
+    pub fn prune(&self) -> Option<&PruneConfig> {
+        match self {
+            EnvConfig::Grid(_) => None,
+            EnvConfig::Maze(m) => Some(&m.prune),
+            EnvConfig::Vision(v) => Some(&v.prune),
+        }
+    }
+
+    /// [`EnvConfig::prune`], to change.
+    pub fn prune_mut(&mut self) -> Option<&mut PruneConfig> {
+        match self {
+            EnvConfig::Grid(_) => None,
+            EnvConfig::Maze(m) => Some(&mut m.prune),
+            EnvConfig::Vision(v) => Some(&mut v.prune),
         }
     }
 }
@@ -325,87 +358,11 @@ pub enum FirstMemory {
     Zero,
 }
 
-/// How evaluation chooses actions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum EvalActions {
-    /// The distribution's mode (the maze's mean command).
-    Greedy,
-    /// Drawn from the policy, as the authors' `test_policy.py` does.
-    Sampled,
-}
-
-/// Hard memory reduction of trained maze policies.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PruneConfig {
-    /// Whether the cut dimensions are removed and the smaller network evaluated again.
-    pub enabled: bool,
-    /// Whose policies (default AMR-PG's).
-    pub methods: Vec<Method>,
-    /// Epochs of PG (no penalty) that train the pruned network further (0: none).
-    pub fine_tune_epochs: usize,
-    /// Which dimensions the pruned network keeps.
-    pub keep: PruneKeep,
-    /// The saliency cut-off of `keep = "salient"` when it is not the analysis one
-    /// (`[analysis] saliency_cutoff`, which also shapes the stored curves and so the
-    /// training key): a stricter cut of the same trained policies.
-    pub cutoff: Option<f64>,
-    /// The largest change of a suite's mean cost, as a fraction of the full policy's,
-    /// at which the pruned policy still counts as the full one.
-    pub cost_tolerance: f64,
-}
-
-/// Which memory dimensions a pruned network keeps (`[prune] keep`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PruneKeep {
-    /// Those the saliency cut-off keeps (the effective dimensions).
-    Salient,
-    /// Every dimension whose row of `W_m` is not exactly zero (with a proximal
-    /// penalty: the pruned network then acts as the full one up to rounding).
-    Nonzero,
-}
-
-/// How trained maze policies are evaluated.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EvaluateConfig {
-    /// Greedy or sampled actions.
-    pub actions: EvalActions,
-    /// Episodes per maze of a suite (sampled actions; greedy runs one).
-    pub episodes_per_maze: usize,
-}
-
-/// Analysis settings.
+/// Analysis settings shared by every kind.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AnalysisConfig {
     /// A memory dimension is cut when its saliency is at least this many times smaller than the largest.
     pub saliency_cutoff: f64,
-    /// Path classifier: a point is "along the wall" within this many metres of the left or top wall.
-    pub wall_band: f64,
-    /// Path classifier: a path is wall-following when at least this fraction of it runs along the wall.
-    pub wall_fraction: f64,
-    /// Path classifier: the corridor between the obstacles, `[x_lo, x_hi, y_lo, y_hi]` in metres.
-    pub corridor: [f64; 4],
-    /// Path classifier: x of the left wall's inner face.
-    pub left_wall_x: f64,
-    /// Path classifier: y of the top wall's inner face.
-    pub top_wall_y: f64,
-    /// Path classifier: only paths ending within this normalised distance get a strategy.
-    pub strategy_within: f64,
-    /// Which rule gives a maze path its class (`wall_following`, `diagonal`, `other`).
-    pub path_rule: PathRuleKind,
-    /// Index (in `[[maze.obstacles]]`) of the obstacle whose side decides the route.
-    pub route_obstacle: usize,
-}
-
-/// The rule behind a maze path's class.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PathRuleKind {
-    /// Share of the path within a band along the left and top walls, else the corridor.
-    Bands,
-    /// The side of the route obstacle on which the path goes north.
-    Sides,
 }
 
 /// What goes into the recording besides the results.
@@ -425,8 +382,6 @@ pub struct RecordConfig {
     /// The recording's id; none (a random one) unless a sweep sets it, so that its
     /// shards merge into one recording.
     pub recording_id: Option<String>,
-    /// The suite whose tab the recording opens on (maze); none: the overview.
-    pub first_tab: Option<String>,
 }
 
 impl Scenario {
@@ -453,8 +408,6 @@ pub struct Scenario {
     pub mode: Mode,
     /// Folder of the trained-policy checkpoints.
     pub checkpoints: PathBuf,
-    /// Evaluation suites (maze).
-    pub suites: Vec<SuiteConfig>,
     /// The file named by `base`, if any (it trains what this one evaluates).
     pub base: Option<PathBuf>,
     /// Environment.
@@ -467,10 +420,6 @@ pub struct Scenario {
     pub analysis: AnalysisConfig,
     /// Recording.
     pub record: RecordConfig,
-    /// Evaluation (maze).
-    pub evaluate: EvaluateConfig,
-    /// Hard memory reduction (maze).
-    pub prune: PruneConfig,
     /// Old spellings of settings read in the file or its bases, one message each.
     pub notices: Vec<String>,
 }

@@ -1,8 +1,8 @@
 //! The scenario file as written: every key optional where a default exists, unknown
 //! keys rejected by serde (its message names the key and the allowed ones).
 
-use super::maze::{RawMaze, RawSuite};
-use super::{Border, EvalActions, FirstMemory, Method, Mode, PathRuleKind, Penalty};
+use super::maze::RawMaze;
+use super::{Border, FirstMemory, Method, Mode, Penalty};
 use crate::policy::Truncation;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -19,8 +19,6 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) maze: Option<RawMaze>,
     #[serde(default)]
-    pub(super) suites: Vec<RawSuite>,
-    #[serde(default)]
     pub(super) seeds: Option<u64>,
     #[serde(default)]
     pub(super) first_seed: Option<u64>,
@@ -36,21 +34,6 @@ pub(super) struct RawScenario {
     pub(super) analysis: RawAnalysis,
     #[serde(default)]
     pub(super) record: RawRecord,
-    #[serde(default)]
-    pub(super) evaluate: Option<RawEvaluate>,
-    #[serde(default)]
-    pub(super) prune: Option<RawPrune>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawPrune {
-    pub(super) enabled: Option<bool>,
-    pub(super) methods: Option<Vec<Method>>,
-    pub(super) fine_tune_epochs: Option<usize>,
-    pub(super) keep: Option<super::PruneKeep>,
-    pub(super) cutoff: Option<f64>,
-    pub(super) cost_tolerance: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -108,23 +91,8 @@ pub(super) struct RawTrain {
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
-pub(super) struct RawEvaluate {
-    pub(super) actions: Option<EvalActions>,
-    pub(super) episodes_per_maze: Option<usize>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
 pub(super) struct RawAnalysis {
     pub(super) saliency_cutoff: Option<f64>,
-    pub(super) wall_band: Option<f64>,
-    pub(super) wall_fraction: Option<f64>,
-    pub(super) corridor: Option<[f64; 4]>,
-    pub(super) left_wall_x: Option<f64>,
-    pub(super) top_wall_y: Option<f64>,
-    pub(super) strategy_within: Option<f64>,
-    pub(super) path_rule: Option<PathRuleKind>,
-    pub(super) route_obstacle: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -135,5 +103,4 @@ pub(super) struct RawRecord {
     pub(super) sample_every: Option<usize>,
     pub(super) sample_rollouts: Option<usize>,
     pub(super) episodes: Option<usize>,
-    pub(super) first_tab: Option<String>,
 }

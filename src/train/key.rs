@@ -107,18 +107,15 @@ pub fn training_key(
         analysis,
         // The kind's section: `kind_section`.
         env: _,
-        // What is run, from where and where its output goes, and what evaluation and
-        // pruning do afterwards: none of it shapes training.
+        // What is run, from where and where its output goes: none of it shapes
+        // training (what evaluation and pruning do afterwards is in the kind's section).
         name: _,
         description: _,
         source: _,
         seeds: _,
         mode: _,
         checkpoints: _,
-        suites: _,
         base: _,
-        evaluate: _,
-        prune: _,
         notices: _,
     } = scenario;
     let mut key = KeyText::default();
@@ -130,24 +127,12 @@ pub fn training_key(
         path: _,
         episodes: _,
         recording_id: _,
-        first_tab: _,
         // Kinds that sample training rollouts write these.
         sample_every: _,
         sample_rollouts: _,
     } = record;
     key.set("record.saliency_every", saliency_every);
-    let AnalysisConfig {
-        saliency_cutoff,
-        // The path classifier reads evaluation paths only.
-        wall_band: _,
-        wall_fraction: _,
-        corridor: _,
-        left_wall_x: _,
-        top_wall_y: _,
-        strategy_within: _,
-        path_rule: _,
-        route_obstacle: _,
-    } = analysis;
+    let AnalysisConfig { saliency_cutoff } = analysis;
     // It shapes the stored effective-dimension curve.
     key.set("analysis.saliency_cutoff", saliency_cutoff);
     kind_section(&mut key);

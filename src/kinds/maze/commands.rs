@@ -39,29 +39,20 @@ fn network(
 /// suite, one line per episode and a summary line; `greedy` evaluates the mean command
 /// once per maze whatever the scenario says.
 pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> Result<String> {
-    let mut s = scenario.clone();
+    let (mut cfg, arch) = network(scenario, params, "the turn commands")?;
     if greedy {
-        s.evaluate.actions = EvalActions::Greedy;
-        s.evaluate.episodes_per_maze = 1;
+        cfg.evaluate.actions = EvalActions::Greedy;
+        cfg.evaluate.episodes_per_maze = 1;
     }
-    let (cfg, arch) = network(&s, params, "the turn commands")?;
-    let Some(suite) = s.suites.iter().find(|x| x.name == "testing") else {
+    let s = scenario;
+    let Some(suite) = cfg.suites.iter().find(|x| x.name == "testing") else {
         return Err(Error::Usage(format!(
             "{} has no `testing` suite",
             s.source.display()
         )));
     };
     let sets = MazeSets::new(&cfg);
-    let run = evaluate(
-        &s,
-        &cfg,
-        suite,
-        sets.get(suite.mazes),
-        &arch,
-        params,
-        0,
-        seed,
-    );
+    let run = evaluate(&cfg, suite, sets.get(suite.mazes), &arch, params, 0, seed);
     let limit = cfg.robot.command_limit;
     let mut out = String::new();
     for (i, e) in run.episodes.iter().enumerate() {
@@ -162,7 +153,7 @@ fn visited_gradient(
 ) -> Result<(Vec<f64>, usize)> {
     use crate::env::Env;
     use crate::train::{rollout, Actions, Rollouts};
-    let Some(suite) = scenario.suites.iter().find(|x| x.name == "testing") else {
+    let Some(suite) = cfg.suites.iter().find(|x| x.name == "testing") else {
         return Err(Error::Usage(format!(
             "{} has no `testing` suite",
             scenario.source.display()

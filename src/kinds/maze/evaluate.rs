@@ -12,7 +12,7 @@ use crate::env::sensor::RayReading;
 use crate::env::Env;
 use crate::policy::paper::maze_head;
 use crate::policy::{Architecture, Tape};
-use crate::scenario::{EvalActions, MazeConfig, PathRuleKind, Scenario, SuiteConfig};
+use crate::scenario::{EvalActions, MazeConfig, PathRuleKind, SuiteConfig};
 use crate::train::checkpoint;
 use crate::train::{rollout, Actions, Rollouts};
 use rand::rngs::StdRng;
@@ -36,7 +36,6 @@ pub fn sampling_seed(cfg: &MazeConfig, suite: &SuiteConfig, seed: u64) -> u64 {
 /// (mean command) once, or `[evaluate] samples` times with sampled commands.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
-    scenario: &Scenario,
     cfg: &MazeConfig,
     suite: &SuiteConfig,
     (placements, worlds): (&[Placement], &[World]),
@@ -45,7 +44,7 @@ pub fn evaluate(
     detailed: usize,
     seed: u64,
 ) -> SuiteRun {
-    let n = worlds.len() * scenario.evaluate.episodes_per_maze;
+    let n = worlds.len() * cfg.evaluate.episodes_per_maze;
     let mut env = MazeBatch::new(
         cfg,
         worlds,
@@ -58,7 +57,7 @@ pub fn evaluate(
     let k = detailed.min(n);
     let mut rays: Vec<Vec<Vec<RayReading>>> = vec![Vec::new(); k];
     let mut rng = StdRng::seed_from_u64(sampling_seed(cfg, suite, seed));
-    let actions = match scenario.evaluate.actions {
+    let actions = match cfg.evaluate.actions {
         EvalActions::Greedy => Actions::<StdRng, f64>::Greedy,
         EvalActions::Sampled => Actions::Sample(&mut rng),
     };
@@ -77,7 +76,7 @@ pub fn evaluate(
             }
         },
     );
-    let a = &scenario.analysis;
+    let a = &cfg.routes;
     let rule = PathRule {
         left_x: a.left_wall_x,
         top_y: a.top_wall_y,

@@ -83,12 +83,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
         let wm = &trained.checkpoint.params[arch.memory_weights()];
         let sal = saliency(wm, arch.memory_inputs());
         let evaluate_all = |arch: &Architecture, params: &[f32]| -> Vec<_> {
-            scenario
-                .suites
+            cfg.suites
                 .iter()
                 .map(|s| {
                     evaluate::evaluate(
-                        scenario,
                         cfg,
                         s,
                         sets.get(s.mazes),
@@ -175,16 +173,20 @@ impl super::Kind for Maze {
     }
 
     fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Maze(cfg) = &scenario.env else {
-            unreachable!("the maze kind runs [maze] scenarios only")
-        };
+        let cfg = config(scenario);
         training_key(scenario, cfg, method)
     }
 
     fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Maze(cfg) = &scenario.env else {
-            unreachable!("the maze kind runs [maze] scenarios only")
-        };
+        let cfg = config(scenario);
         legacy_key::training_key(scenario, cfg, method)
     }
+}
+
+/// The [maze] section of a scenario this kind runs.
+pub fn config(scenario: &Scenario) -> &crate::scenario::MazeConfig {
+    let EnvConfig::Maze(cfg) = &scenario.env else {
+        unreachable!("the maze kind runs [maze] scenarios only")
+    };
+    cfg
 }

@@ -27,7 +27,7 @@ pub fn record(
     live: Option<&crate::record::live::Live>,
 ) -> Result<std::path::PathBuf> {
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
-    let suites: Vec<&str> = scenario.suites.iter().map(|s| s.name.as_str()).collect();
+    let suites: Vec<&str> = cfg.suites.iter().map(|s| s.name.as_str()).collect();
     // The first seed's reduced policies get columns of their own in the suite tabs.
     let mut reduced = Vec::new();
     for o in outcomes.iter().filter(|o| o.job.seed == seeds[0]) {
@@ -54,7 +54,7 @@ pub fn record(
             suites: &suites,
             curves: &CURVES,
             reduced: &reduced,
-            first: scenario.record.first_tab.as_deref(),
+            first: cfg.first_tab.as_deref(),
         }),
         live,
     )?;
@@ -74,7 +74,7 @@ pub fn record(
         false,
     )?;
     let k = scenario.record.episodes;
-    for s in &scenario.suites {
+    for s in &cfg.suites {
         let (placements, _) = sets.get(s.mazes);
         for (i, l) in placements.iter().take(k).enumerate() {
             record_map(

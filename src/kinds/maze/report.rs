@@ -58,10 +58,10 @@ pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
     if scenario.train.logprob_after_end {
         out.push("log-probabilities after the end count".into());
     }
-    if scenario.evaluate.actions == EvalActions::Sampled {
+    if cfg.evaluate.actions == EvalActions::Sampled {
         out.push(format!(
             "evaluation samples actions ({} episode(s) per maze)",
-            scenario.evaluate.episodes_per_maze
+            cfg.evaluate.episodes_per_maze
         ));
     }
     out
@@ -73,11 +73,12 @@ pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
 pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
     let seeds = crate::run::untrained::seed_count(outcomes);
-    let policy = match scenario.evaluate.actions {
+    let cfg = super::config(scenario);
+    let policy = match cfg.evaluate.actions {
         EvalActions::Greedy => "greedy policy".to_owned(),
         EvalActions::Sampled => format!(
             "sampled actions, {} episode(s) per maze",
-            scenario.evaluate.episodes_per_maze
+            cfg.evaluate.episodes_per_maze
         ),
     };
     let _ = writeln!(
@@ -90,7 +91,7 @@ pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
         "{:<16} {:<7} {:>15} {:>13} {:>8} {:>6} {:>14}   paper cost / dist",
         "suite", "method", "cost", "final dist", "success", "coll.", "wall/diag/other"
     );
-    for (si, suite) in scenario.suites.iter().enumerate() {
+    for (si, suite) in cfg.suites.iter().enumerate() {
         for &m in &scenario.train.methods {
             let runs: Vec<_> = of_method(outcomes, m)
                 .into_iter()
@@ -173,7 +174,7 @@ pub fn markdown(
 
 /// The suite a verdict speaks about: `testing` if present, else the first.
 pub fn verdict_suite(scenario: &Scenario) -> usize {
-    scenario
+    super::config(scenario)
         .suites
         .iter()
         .position(|s| s.name == "testing")
@@ -205,7 +206,7 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
                 m.label(),
                 count(PathClass::WallFollowing),
                 count(PathClass::Diagonal),
-                scenario.suites[si].name,
+                super::config(scenario).suites[si].name,
                 dims[dims.len() / 2],
                 arch.memory_dim,
                 late.join(", "),
@@ -216,12 +217,12 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
         .collect()
 }
 
-/// The hard reduction, when `[prune]` is on: per pruned job, the memory and parameter
-/// footprint before and after, and per suite the cost of both networks (within
-/// `[prune] cost_tolerance` or not) with the largest command and cost differences.
-/// Empty when nothing was pruned.
+/// The hard reduction, when `[maze.prune]` is on: per pruned job, the memory and
+/// parameter footprint before and after, and per suite the cost of both networks
+/// (within `[maze.prune] cost_tolerance` or not) with the largest command and cost
+/// differences. Empty when nothing was pruned.
 pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
-    let tolerance = scenario.prune.cost_tolerance;
+    let tolerance = super::config(scenario).prune.cost_tolerance;
     let within = format!("within {}%", 100.0 * tolerance);
     let mut t = String::new();
     for o in outcomes {

@@ -8,7 +8,7 @@ use crate::env::vision::{draw_starts, offset_start, Pose, VisionBatch, VisionWor
 use crate::env::Env;
 use crate::policy::saliency::frame_gradient;
 use crate::policy::{Architecture, Tape};
-use crate::scenario::{EvalActions, Scenario, SuiteStarts, VisionConfig, VisionSuite};
+use crate::scenario::{EvalActions, SuiteStarts, VisionConfig, VisionSuite};
 use crate::train::checkpoint;
 use crate::train::{rollout, Actions, Rollouts};
 use rand::rngs::StdRng;
@@ -33,7 +33,6 @@ fn sampling_seed(suite: &VisionSuite, seed: u64) -> u64 {
 /// Runs the policy of training seed `seed` once from every start of the suite.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
-    scenario: &Scenario,
     cfg: &VisionConfig,
     suite: &VisionSuite,
     world: &VisionWorld,
@@ -53,7 +52,7 @@ pub fn evaluate(
     // The raw frame each recorded episode's policy saw at every step.
     let mut frames: Vec<Vec<Vec<f32>>> = vec![Vec::new(); k];
     let mut rng = StdRng::seed_from_u64(sampling_seed(suite, seed));
-    let actions = match scenario.evaluate.actions {
+    let actions = match cfg.evaluate.actions {
         EvalActions::Greedy => Actions::<StdRng, [f64; 2]>::Greedy,
         EvalActions::Sampled => Actions::Sample(&mut rng),
     };

@@ -34,6 +34,8 @@ fn section(k: &mut KeyText, cfg: &VisionConfig) {
         field_cell,
         // Evaluation only.
         suites: _,
+        evaluate: _,
+        prune: _,
     } = cfg;
     k.set("vision.goal", goal);
     k.set("vision.goal_radius", goal_radius);

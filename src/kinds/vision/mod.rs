@@ -145,7 +145,6 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
                 .zip(&suite_worlds)
                 .map(|(s, w)| {
                     evaluate::evaluate(
-                        scenario,
                         cfg,
                         s,
                         w.as_ref().unwrap_or(&train_world),
@@ -230,16 +229,20 @@ impl super::Kind for Vision {
     }
 
     fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Vision(cfg) = &scenario.env else {
-            unreachable!("the vision kind runs [vision] scenarios only")
-        };
+        let cfg = config(scenario);
         training_key(scenario, cfg, method)
     }
 
     fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Vision(cfg) = &scenario.env else {
-            unreachable!("the vision kind runs [vision] scenarios only")
-        };
+        let cfg = config(scenario);
         legacy_key::training_key(scenario, cfg, method)
     }
+}
+
+/// The [vision] section of a scenario this kind runs.
+pub fn config(scenario: &Scenario) -> &crate::scenario::VisionConfig {
+    let EnvConfig::Vision(cfg) = &scenario.env else {
+        unreachable!("the vision kind runs [vision] scenarios only")
+    };
+    cfg
 }

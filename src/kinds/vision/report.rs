@@ -29,7 +29,7 @@ fn paper(suite: &str, m: Method) -> String {
 /// distance, path length, SPL; the paper's numbers beside.
 pub fn table(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String]) -> String {
     let mut t = String::new();
-    let policy = match scenario.evaluate.actions {
+    let policy = match super::config(scenario).evaluate.actions {
         EvalActions::Greedy => "greedy policy (mean command)",
         EvalActions::Sampled => "sampled commands",
     };
@@ -177,13 +177,13 @@ pub fn markdown(
     md
 }
 
-/// The hard reductions, when `[prune]` is on: per pruned job the memory and parameter
-/// footprint before and after, and per suite the return, success and contacts of both
-/// networks (the return within `[prune] cost_tolerance` of the full one's or not: the
-/// return is the negative cost), with the largest command and return differences.
-/// Empty when nothing was pruned.
+/// The hard reductions, when `[vision.prune]` is on: per pruned job the memory and
+/// parameter footprint before and after, and per suite the return, success and
+/// contacts of both networks (the return within `[vision.prune] cost_tolerance` of the
+/// full one's or not: the return is the negative cost), with the largest command and
+/// return differences. Empty when nothing was pruned.
 pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
-    let tolerance = scenario.prune.cost_tolerance;
+    let tolerance = super::config(scenario).prune.cost_tolerance;
     let within = format!("within {}%", 100.0 * tolerance);
     let mut t = String::new();
     for o in outcomes {

@@ -1,5 +1,6 @@
-//! Validation of the maze section and its evaluation suites: every default filled,
-//! every value checked, the geometry fitted to the arena before any work.
+//! Validation of the maze section: every default filled, every value checked, the
+//! geometry fitted to the arena before any work (the suites and the path classifier:
+//! [`super::suites`]).
 
 use super::raw::*;
 use super::*;
@@ -9,7 +10,7 @@ use crate::scenario::check::Checker;
 /// Every default of the maze section: the paper's appendix (robot, ray fan, mazes),
 /// and for the camera row the authors' code (`Robot.py`, `Husky.sensor` with `w = 17,
 /// h = 15`) and TinyRenderer's lighting.
-struct Defaults;
+pub(super) struct Defaults;
 
 impl Defaults {
     const RADIUS: f64 = 0.3;
@@ -42,10 +43,16 @@ impl Defaults {
     const CAMERA_DEPTH: CameraDepth = CameraDepth::Buffer;
     const GROUND: bool = true;
     const CLEAR_COLOR: Color = [1.0, 1.0, 1.0];
+    pub(super) const WALL_BAND: f64 = 1.2;
+    pub(super) const WALL_FRACTION: f64 = 0.5;
+    pub(super) const CORRIDOR: [f64; 4] = [-1.2, 1.4, 1.5, 8.5];
+    pub(super) const LEFT_WALL_X: f64 = -4.9;
+    pub(super) const TOP_WALL_Y: f64 = 9.9;
+    pub(super) const STRATEGY_WITHIN: f64 = 0.5;
 }
 
 impl Checker<'_> {
-    fn color(&self, key: &str, c: Color) -> Result<Color> {
+    pub(super) fn color(&self, key: &str, c: Color) -> Result<Color> {
         if c.iter().all(|v| (0.0..=1.0).contains(v)) {
             Ok(c)
         } else {
@@ -53,7 +60,7 @@ impl Checker<'_> {
         }
     }
 
-    fn range(&self, key: &str, r: Range) -> Result<Range> {
+    pub(super) fn range(&self, key: &str, r: Range) -> Result<Range> {
         if r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] {
             Ok(r)
         } else {
@@ -69,7 +76,7 @@ impl Checker<'_> {
         }
     }
 
-    fn start(&self, key: &str, s: RawStart) -> Result<StartConfig> {
+    pub(super) fn start(&self, key: &str, s: RawStart) -> Result<StartConfig> {
         Ok(StartConfig {
             x: self.range(&format!("{key}.x"), s.x)?,
             y: self.range(&format!("{key}.y"), s.y)?,
@@ -79,7 +86,7 @@ impl Checker<'_> {
 
     /// A start region (its rectangle widened by the robot's radius) must lie inside the
     /// arena and clear of every fixed wall: a robot starting in a wall collides at once.
-    fn start_clear(
+    pub(super) fn start_clear(
         &self,
         key: &str,
         s: &StartConfig,
@@ -259,7 +266,8 @@ impl Checker<'_> {
                 );
             }
         }
-        Ok(MazeConfig {
+        let routes = self.routes(m.routes, &obstacles)?;
+        let mut maze = MazeConfig {
             horizon: self.at_least("maze.horizon", m.horizon.unwrap_or(Defaults::HORIZON), 1)?,
             training_mazes: self.at_least(
                 "maze.training_mazes",
@@ -288,7 +296,16 @@ impl Checker<'_> {
             robot,
             sensor,
             contact_timing: m.contact_timing.unwrap_or(Defaults::CONTACT_TIMING),
-        })
+            suites: Vec::new(),
+            evaluate: self.evaluate("maze", m.evaluate)?,
+            prune: self.prune("maze", m.prune)?,
+            routes,
+            first_tab: None,
+        };
+        // The suites' colours and starts are checked against the walls and obstacles.
+        maze.suites = self.suites(&maze, m.suites)?;
+        maze.first_tab = self.first_tab(m.first_tab, &maze.suites)?;
+        Ok(maze)
     }
 
     /// The camera's settings.
@@ -338,73 +355,6 @@ impl Checker<'_> {
                 c.clear_color.unwrap_or(Defaults::CLEAR_COLOR),
             )?,
         })
-    }
-
-    pub(in crate::scenario) fn suites(
-        &self,
-        maze: &MazeConfig,
-        raw: Vec<RawSuite>,
-    ) -> Result<Vec<SuiteConfig>> {
-        let surfaces: Vec<&str> = maze
-            .walls
-            .iter()
-            .map(|w| w.name.as_str())
-            .chain(maze.obstacles.iter().map(|o| o.name.as_str()))
-            .chain(["goal"])
-            .collect();
-        let mut out: Vec<SuiteConfig> = Vec::new();
-        for (i, s) in raw.into_iter().enumerate() {
-            let key = format!("suites[{i}]");
-            let ok_name = !s.name.is_empty()
-                && s.name
-                    .chars()
-                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
-            if !ok_name {
-                return self.fail(
-                    &format!("{key}.name"),
-                    format!(
-                        "`{}`: use lowercase letters, digits, - and _ (it becomes an entity path)",
-                        s.name
-                    ),
-                );
-            }
-            if out.iter().any(|o| o.name == s.name) {
-                return self.fail(
-                    &format!("{key}.name"),
-                    format!("suite `{}` is defined twice", s.name),
-                );
-            }
-            for (surface, &c) in &s.colors {
-                if !surfaces.contains(&surface.as_str()) {
-                    return self.fail(
-                        &format!("{key}.colors.{surface}"),
-                        format!("no such surface; allowed: {}", surfaces.join(", ")),
-                    );
-                }
-                self.color(&format!("{key}.colors.{surface}"), c)?;
-            }
-            let start = match s.start {
-                Some(st) => {
-                    let st = self.start(&format!("{key}.start"), st)?;
-                    self.start_clear(&format!("{key}.start"), &st, &maze.walls, maze.robot.radius)?;
-                    Some(st)
-                }
-                None => None,
-            };
-            out.push(SuiteConfig {
-                start,
-                name: s.name,
-                mazes: s.mazes,
-                colors: s.colors,
-            });
-        }
-        if out.is_empty() {
-            return self.fail(
-                "suites",
-                "a maze scenario needs at least one [[suites]] entry",
-            );
-        }
-        Ok(out)
     }
 }
 

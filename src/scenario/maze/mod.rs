@@ -1,10 +1,13 @@
 //! The maze section of a scenario file: arena, obstacles, goal, starts, robot,
-//! sensor, and the evaluation suites.
+//! sensor, and what follows training: the evaluation suites, evaluation, pruning and
+//! the path classifier.
 
 mod check;
 mod raw;
+mod suites;
 
-pub(super) use raw::{RawMaze, RawSuite};
+use super::{EvaluateConfig, PruneConfig};
+pub(super) use raw::RawMaze;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -214,6 +217,54 @@ pub struct MazeConfig {
     pub sensor: SensorConfig,
     /// When contacts and the goal are tested.
     pub contact_timing: ContactTiming,
+    // What evaluation, pruning and the recording do after training. The training key
+    // serialises this struct whole; none of these shapes training, so they are skipped.
+    /// The evaluation suites (`[[maze.suites]]`).
+    #[serde(skip)]
+    pub suites: Vec<SuiteConfig>,
+    /// How trained policies are evaluated (`[maze.evaluate]`).
+    #[serde(skip)]
+    pub evaluate: EvaluateConfig,
+    /// Hard memory reduction (`[maze.prune]`).
+    #[serde(skip)]
+    pub prune: PruneConfig,
+    /// The path classifier (`[maze.routes]`).
+    #[serde(skip)]
+    pub routes: RoutesConfig,
+    /// The suite whose tab the recording opens on (`maze.first_tab`); none: the overview.
+    #[serde(skip)]
+    pub first_tab: Option<String>,
+}
+
+/// The path classifier: which route an evaluation path took (`[maze.routes]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoutesConfig {
+    /// A point is "along the wall" within this many metres of the left or top wall.
+    pub wall_band: f64,
+    /// A path is wall-following when at least this fraction of it runs along the wall.
+    pub wall_fraction: f64,
+    /// The corridor between the obstacles, `[x_lo, x_hi, y_lo, y_hi]` in metres.
+    pub corridor: [f64; 4],
+    /// x of the left wall's inner face.
+    pub left_wall_x: f64,
+    /// y of the top wall's inner face.
+    pub top_wall_y: f64,
+    /// Only paths ending within this normalised distance get a strategy.
+    pub strategy_within: f64,
+    /// Which rule gives a path its class (`wall_following`, `diagonal`, `other`).
+    pub path_rule: PathRuleKind,
+    /// Index (in `[[maze.obstacles]]`) of the obstacle whose side decides the route.
+    pub route_obstacle: usize,
+}
+
+/// The rule behind a maze path's class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PathRuleKind {
+    /// Share of the path within a band along the left and top walls, else the corridor.
+    Bands,
+    /// The side of the route obstacle on which the path goes north.
+    Sides,
 }
 
 impl MazeConfig {

@@ -2,8 +2,10 @@
 //! keys rejected by serde.
 
 use super::{
-    CameraDepth, Color, ColumnAngles, ContactTiming, MazeSet, PixelSample, Range, SensorModel,
+    CameraDepth, Color, ColumnAngles, ContactTiming, MazeSet, PathRuleKind, PixelSample, Range,
+    SensorModel,
 };
+use crate::scenario::evaluation::{RawEvaluate, RawPrune};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -93,6 +95,26 @@ pub(in crate::scenario) struct RawMaze {
     #[serde(default)]
     pub(super) sensor: RawSensor,
     pub(super) contact_timing: Option<ContactTiming>,
+    #[serde(default)]
+    pub(super) suites: Vec<RawSuite>,
+    pub(super) evaluate: Option<RawEvaluate>,
+    pub(super) prune: Option<RawPrune>,
+    #[serde(default)]
+    pub(super) routes: RawRoutes,
+    pub(super) first_tab: Option<String>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(in crate::scenario) struct RawRoutes {
+    pub(super) wall_band: Option<f64>,
+    pub(super) wall_fraction: Option<f64>,
+    pub(super) corridor: Option<[f64; 4]>,
+    pub(super) left_wall_x: Option<f64>,
+    pub(super) top_wall_y: Option<f64>,
+    pub(super) strategy_within: Option<f64>,
+    pub(super) path_rule: Option<PathRuleKind>,
+    pub(super) route_obstacle: Option<String>,
 }
 
 #[derive(Deserialize)]

@@ -313,6 +313,8 @@ impl Checker<'_> {
                 v.field_cell.unwrap_or(Defaults::FIELD_CELL),
             )?,
             suites,
+            evaluate: self.evaluate("vision", v.evaluate)?,
+            prune: self.prune("vision", v.prune)?,
         })
     }
 

@@ -131,7 +131,7 @@ impl std::fmt::Debug for VisionHead {
 }
 
 /// The vision section, validated.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct VisionConfig {
     /// The apartment.
     pub apartment: Apartment,
@@ -159,6 +159,33 @@ pub struct VisionConfig {
     pub field_cell: f64,
     /// Evaluation suites.
     pub suites: Vec<VisionSuite>,
+    /// How trained policies are evaluated (`[vision.evaluate]`).
+    pub evaluate: super::EvaluateConfig,
+    /// Hard memory reduction (`[vision.prune]`).
+    pub prune: super::PruneConfig,
+}
+
+// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
+// and must print what it printed when the checkpoints it finds were saved; what
+// evaluation and pruning do afterwards came later and stays out.
+impl std::fmt::Debug for VisionConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VisionConfig")
+            .field("apartment", &self.apartment)
+            .field("camera", &self.camera)
+            .field("goal", &self.goal)
+            .field("goal_radius", &self.goal_radius)
+            .field("robot_radius", &self.robot_radius)
+            .field("horizon", &self.horizon)
+            .field("origin", &self.origin)
+            .field("start", &self.start)
+            .field("drive", &self.drive)
+            .field("reward", &self.reward)
+            .field("head", &self.head)
+            .field("field_cell", &self.field_cell)
+            .field("suites", &self.suites)
+            .finish()
+    }
 }
 
 impl VisionConfig {

@@ -1,6 +1,7 @@
 //! The vision section as written: every key optional where a default exists, unknown
 //! keys rejected by serde.
 
+use crate::scenario::evaluation::{RawEvaluate, RawPrune};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -26,6 +27,8 @@ pub(in crate::scenario) struct RawVision {
     pub(super) apartment: Option<RawApartment>,
     #[serde(default)]
     pub(super) suites: Vec<RawSuite>,
+    pub(super) evaluate: Option<RawEvaluate>,
+    pub(super) prune: Option<RawPrune>,
 }
 
 #[derive(Deserialize, Default)]
