@@ -15,7 +15,7 @@ use crate::scenario::check::Checker;
 #[allow(clippy::approx_constant)]
 const AUTHORS_YAW0_RAD: f64 = 3.14;
 
-struct Defaults;
+pub(super) struct Defaults;
 
 impl Defaults {
     const HORIZON: usize = 200;
@@ -42,15 +42,12 @@ impl Defaults {
     const MIN_VARIANCE: f64 = 0.01;
     /// The authors' clip of the squashed head's log-std.
     const LOG_STD_RANGE: [f64; 2] = [-20.0, 2.0];
-    const SUITE_EPISODES: usize = 20;
-    const SUITE_SEED: u64 = 1;
+    pub(super) const SUITE_EPISODES: usize = 20;
+    pub(super) const SUITE_SEED: u64 = 1;
 }
 
-/// The names `starts` may take.
-const STARTS: [&str; 3] = ["training", "authors-testing", "authors-widened"];
-
 impl Checker<'_> {
-    fn unit_color(&self, key: &str, c: [f64; 3]) -> Result<[f32; 3]> {
+    pub(super) fn unit_color(&self, key: &str, c: [f64; 3]) -> Result<[f32; 3]> {
         if c.iter().all(|v| (0.0..=1.0).contains(v)) {
             Ok(c.map(|v| v as f32))
         } else {
@@ -404,99 +401,4 @@ impl Checker<'_> {
             },
         })
     }
-
-    fn vision_suites(&self, raw: Vec<RawSuite>, apartment: &Apartment) -> Result<Vec<VisionSuite>> {
-        if raw.is_empty() {
-            return Ok(vec![
-                VisionSuite {
-                    name: "training".into(),
-                    starts: SuiteStarts::Training {
-                        episodes: Defaults::SUITE_EPISODES,
-                        seed: Defaults::SUITE_SEED,
-                    },
-                    colors: Default::default(),
-                },
-                VisionSuite {
-                    name: "testing".into(),
-                    starts: testing_offsets(),
-                    colors: Default::default(),
-                },
-            ]);
-        }
-        let objects: Vec<&str> = ["floor", "ceiling"]
-            .into_iter()
-            .chain(apartment.rooms.iter().map(|r| r.name.as_str()))
-            .chain(apartment.furniture.iter().map(|f| f.name.as_str()))
-            .collect();
-        let mut out: Vec<VisionSuite> = Vec::new();
-        for (i, s) in raw.into_iter().enumerate() {
-            let key = format!("vision.suites[{i}]");
-            if out.iter().any(|o| o.name == s.name) || s.name.trim().is_empty() {
-                return self.fail(
-                    &format!("{key}.name"),
-                    format!("suite names must be unique and not empty, got {:?}", s.name),
-                );
-            }
-            let starts = match (s.starts.as_deref(), s.offsets) {
-                (Some("training"), None) => SuiteStarts::Training {
-                    episodes: self.at_least(
-                        &format!("{key}.episodes"),
-                        s.episodes.unwrap_or(Defaults::SUITE_EPISODES),
-                        1,
-                    )?,
-                    seed: s.seed.unwrap_or(Defaults::SUITE_SEED),
-                },
-                (Some("authors-testing"), None) => testing_offsets(),
-                (Some("authors-widened"), None) => SuiteStarts::Offsets(
-                    AUTHORS_WIDENED
-                        .iter()
-                        .map(|o| [o[0], o[1], o[2].to_degrees()])
-                        .collect(),
-                ),
-                (None, Some(offsets)) if !offsets.is_empty() => SuiteStarts::Offsets(offsets),
-                (Some(other), None) => {
-                    return self.fail(
-                        &format!("{key}.starts"),
-                        format!("unknown starts {other:?}; allowed: {STARTS:?}, or offsets = [[dx, dy, dyaw_deg], ...]"),
-                    )
-                }
-                _ => {
-                    return self.fail(
-                        &key,
-                        format!("give exactly one of starts (one of {STARTS:?}) or a non-empty offsets list"),
-                    )
-                }
-            };
-            if s.episodes.is_some() && !matches!(starts, SuiteStarts::Training { .. }) {
-                return self.fail(
-                    &format!("{key}.episodes"),
-                    "counts drawn episodes: only for starts = \"training\"",
-                );
-            }
-            for (name, c) in &s.colors {
-                if !objects.contains(&name.as_str()) {
-                    return self.fail(
-                        &format!("{key}.colors"),
-                        format!("no object named {name:?}; allowed: {objects:?}"),
-                    );
-                }
-                self.unit_color(&format!("{key}.colors.{name}"), *c)?;
-            }
-            out.push(VisionSuite {
-                name: s.name,
-                starts,
-                colors: s.colors,
-            });
-        }
-        Ok(out)
-    }
-}
-
-fn testing_offsets() -> SuiteStarts {
-    SuiteStarts::Offsets(
-        AUTHORS_TESTING_DX
-            .iter()
-            .map(|&dx| [dx, 0.0, 0.0])
-            .collect(),
-    )
 }

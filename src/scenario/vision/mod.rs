@@ -4,6 +4,7 @@
 mod check;
 mod proposed;
 mod raw;
+mod suites;
 pub mod world;
 
 pub(super) use raw::RawVision;
