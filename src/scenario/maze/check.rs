@@ -8,8 +8,8 @@ use crate::error::Result;
 use crate::scenario::check::Checker;
 
 /// Every default of the maze section: the paper's appendix (robot, ray fan, mazes, the
-/// path classifier's arena), and for the camera row the authors' code (`Robot.py`, `Husky.sensor` with `w = 17,
-/// h = 15`) and TinyRenderer's lighting.
+/// path classifier's arena), and for the camera row the authors' code (`Robot.py`,
+/// `Husky.sensor` with `w = 17, h = 15`) and TinyRenderer's lighting.
 pub(super) struct Defaults;
 
 impl Defaults {
