@@ -656,3 +656,65 @@ fn the_keys_reference_is_the_schema() {
         }
     }
 }
+
+/// Sections written at their old top-level place merge exactly as the new place would:
+/// over a base in either layout, under flags given in either, and a file that writes
+/// both places is refused naming both.
+#[test]
+fn old_places_of_kind_sections_merge_like_the_new_ones() {
+    let dir = TempDir::new("old-places");
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maze-quick.toml");
+    let write = |name: &str, body: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    write(
+        "old.toml",
+        &format!(
+            "base = {:?}\n[prune]\nfine_tune_epochs = 2\n[[suites]]\nname = \"only\"\nmazes = \"test\"\n",
+            quick.display().to_string()
+        ),
+    );
+    let new = write(
+        "new.toml",
+        "base = \"old.toml\"\n[maze.prune]\nmethods = [\"pg\", \"amr\"]\n",
+    );
+    let s = scenario::load(&new).unwrap();
+    let p = s.env.prune().unwrap();
+    assert!(p.enabled);
+    assert_eq!(p.fine_tune_epochs, 2, "the base's, moved");
+    assert_eq!(p.methods, vec![scenario::Method::Pg, scenario::Method::Amr]);
+    let suites = &amr::kinds::maze::config(&s).suites;
+    assert_eq!(
+        suites.iter().map(|x| x.name.as_str()).collect::<Vec<_>>(),
+        ["only"],
+        "the base's [[suites]] replace maze-quick's as they always did"
+    );
+    assert_eq!(s.notices.len(), 2, "{:?}", s.notices);
+    assert!(
+        s.notices.iter().all(|n| n.contains("old.toml")),
+        "{:?}",
+        s.notices
+    );
+    // A flag in the old place merges over the file's section, key by key.
+    let o = scenario::Overrides::new().set("prune.cost_tolerance", 0.1);
+    let s = scenario::load_with(&new, &o).unwrap();
+    let p = s.env.prune().unwrap();
+    assert_eq!((p.cost_tolerance, p.fine_tune_epochs), (0.1, 2));
+    assert!(
+        s.notices.iter().any(|n| n.contains("given beside")),
+        "{:?}",
+        s.notices
+    );
+    // Both places in one file.
+    let both = write(
+        "both.toml",
+        &format!(
+            "base = {:?}\n[prune]\nfine_tune_epochs = 2\n[maze.prune]\nkeep = \"nonzero\"\n",
+            quick.display().to_string()
+        ),
+    );
+    let e = scenario::load(&both).unwrap_err().to_string();
+    assert_mentions(&e, &["both.toml", "[prune]", "[maze.prune]"]);
+}

@@ -65,9 +65,6 @@ pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scenario> {
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse_error(path, e))?;
     let mut notices = super::renamed::upgrade(&mut table, path);
     if !table.contains_key("base") && overrides.is_empty() && notices.is_empty() {
-        notices = own_moves(&mut table, path, None)?;
-    }
-    if !table.contains_key("base") && overrides.is_empty() && notices.is_empty() {
         // Straight from the text: the parser's messages then carry line and column.
         return parse(&text, path);
     }

@@ -44,11 +44,10 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
         cfg.evaluate.actions = EvalActions::Greedy;
         cfg.evaluate.episodes_per_maze = 1;
     }
-    let s = scenario;
     let Some(suite) = cfg.suites.iter().find(|x| x.name == "testing") else {
         return Err(Error::Usage(format!(
             "{} has no `testing` suite",
-            s.source.display()
+            scenario.source.display()
         )));
     };
     let sets = MazeSets::new(&cfg);
