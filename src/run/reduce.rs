@@ -49,7 +49,7 @@ pub fn kept(prune: &PruneConfig, analysis_cutoff: f64, saliency: &[f64]) -> Vec<
 pub struct Reduced {
     /// The pruned network, parameters exactly as the trained policy had them.
     pub pruned: Pruned,
-    /// The pruned network after `[prune] fine_tune_epochs` epochs of PG (no penalty),
+    /// The pruned network after `[<kind>.prune] fine_tune_epochs` epochs of PG (no penalty),
     /// with its fine-tuning curves; `None` without fine-tuning.
     pub tuned: Option<Checkpoint>,
     /// Where the reduced network was saved (the tuned one if there is one).
@@ -123,7 +123,7 @@ pub fn reduce<K: Trainable>(
     })
 }
 
-/// Trains the pruned network with plain PG (lambda 0) for `[prune] fine_tune_epochs`
+/// Trains the pruned network with plain PG (lambda 0) for `[<kind>.prune] fine_tune_epochs`
 /// epochs at the training settings (rollouts, step size, gradient), from fresh Adam
 /// moments. Not resumable mid-way: a stop loses the fine-tuning, not the training.
 fn fine_tune<K: Trainable>(
@@ -209,7 +209,7 @@ impl<S> PrunedOutcome<S> {
     }
 }
 
-/// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
+/// The pruned network after `[<kind>.prune] fine_tune_epochs` epochs of PG.
 #[derive(Clone, Debug)]
 pub struct TunedOutcome<S> {
     /// Its parameters and fine-tuning curves.
@@ -262,7 +262,7 @@ impl<S: Compare> PrunedOutcome<S> {
     }
 }
 
-/// Where `[prune]` asks for it (none otherwise), reduces the job's trained policy and
+/// Where `[<kind>.prune]` asks for it (none otherwise), reduces the job's trained policy and
 /// evaluates the smaller network (and its fine-tuned version) on every suite with
 /// `evaluate_all`, beside the full policy's `full` evaluation.
 #[allow(clippy::too_many_arguments)]

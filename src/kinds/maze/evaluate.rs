@@ -1,5 +1,5 @@
 //! Evaluating a trained maze policy on a suite: the greedy policy (mean command) once
-//! in every maze of the suite's set, or `[evaluate] samples` episodes per maze with
+//! in every maze of the suite's set, or `[maze.evaluate] episodes_per_maze` episodes per maze with
 //! sampled commands; each path classified, the first few episodes kept step by step
 //! for the recording.
 
@@ -33,7 +33,7 @@ pub fn sampling_seed(cfg: &MazeConfig, suite: &SuiteConfig, seed: u64) -> u64 {
 }
 
 /// Runs the policy of training seed `seed` in every maze of the suite: greedily
-/// (mean command) once, or `[evaluate] samples` times with sampled commands.
+/// (mean command) once, or `[maze.evaluate] episodes_per_maze` times with sampled commands.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     cfg: &MazeConfig,

@@ -1,5 +1,5 @@
 //! The maze kind's part of the training key: the whole `[maze]` section (its suites
-//! are `[[suites]]`, evaluation only; the camera's settings only when the sensor is
+//! are `[[maze.suites]]`, evaluation only; the camera's settings only when the sensor is
 //! the camera) and the sampling of training rollouts, whose
 //! paths a checkpoint stores.
 

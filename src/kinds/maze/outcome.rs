@@ -42,7 +42,7 @@ pub struct Episode {
     pub success: bool,
     /// Stopped by a collision.
     pub collided: bool,
-    /// Strategy label, by the scenario's `[analysis] path_rule`.
+    /// Strategy label, by the scenario's `[maze.routes] path_rule`.
     pub class: PathClass,
     /// Strategy label by the side of the route obstacle, whatever the rule.
     pub route: PathClass,
@@ -53,7 +53,7 @@ pub struct Episode {
 /// The AMR-PG policy with its cut memory dimensions removed, evaluated again.
 pub type PrunedOutcome = reduce::PrunedOutcome<SuiteRun>;
 
-/// The pruned network after `[prune] fine_tune_epochs` epochs of PG.
+/// The pruned network after `[maze.prune] fine_tune_epochs` epochs of PG.
 pub type TunedOutcome = reduce::TunedOutcome<SuiteRun>;
 
 impl reduce::Compare for SuiteRun {
@@ -126,7 +126,7 @@ pub struct JobOutcome {
     pub effective_dims: usize,
     /// One evaluation per suite, in scenario order.
     pub suites: Vec<SuiteRun>,
-    /// The hard-reduced policy (AMR-PG with `[prune] enabled`).
+    /// The hard-reduced policy (AMR-PG with `[maze.prune] enabled`).
     pub pruned: Option<PrunedOutcome>,
 }
 

@@ -282,7 +282,7 @@ pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
             if worst.0.abs() <= tolerance {
                 format!("every suite {within}")
             } else {
-                format!("NOT {within} ([prune] cost_tolerance)")
+                format!("NOT {within} ([maze.prune] cost_tolerance)")
             }
         );
     }

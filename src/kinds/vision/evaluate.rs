@@ -1,5 +1,5 @@
 //! Evaluating a trained vision policy on a suite: one episode per start, greedy (the
-//! mean command) unless `[evaluate] actions = "sampled"`; the first few episodes
+//! mean command) unless `[vision.evaluate] actions = "sampled"`; the first few episodes
 //! kept step by step (camera, depth, input saliency, memory) for the recording.
 
 use super::outcome::{Episode, EpisodeDetail, SuiteRun};

@@ -125,7 +125,7 @@ pub struct JobOutcome {
     pub effective_dims: usize,
     /// One evaluation per suite, in scenario order.
     pub suites: Vec<SuiteRun>,
-    /// The hard-reduced policy (AMR-PG with `[prune] enabled`).
+    /// The hard-reduced policy (AMR-PG with `[vision.prune] enabled`).
     pub pruned: Option<PrunedOutcome>,
 }
 
