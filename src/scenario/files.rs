@@ -212,7 +212,8 @@ fn with_base(
     Ok(merged)
 }
 
-fn merge(into: &mut toml::Table, from: toml::Table) {
+/// Merges `from` over `into`: tables key by key, anything else replaced.
+pub(super) fn merge(into: &mut toml::Table, from: toml::Table) {
     for (k, v) in from {
         match (into.get_mut(&k), v) {
             (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),

@@ -188,24 +188,15 @@ pub(super) fn move_into_kind(
             key: to_parent.to_owned(),
             message: "must be a table".into(),
         })?;
-        match (dest.get_mut(to_key), value) {
-            (None, value) => {
-                dest.insert(to_key.to_owned(), value);
-            }
-            (Some(_), _) if !merge => {
-                return Err(Error::Invalid {
-                    path: path.to_owned(),
-                    key: m.from.to_owned(),
-                    message: format!("is written both as {old} and as {new}: keep {new}"),
-                })
-            }
-            (Some(toml::Value::Table(into)), toml::Value::Table(from)) => {
-                for (k, v) in from {
-                    into.insert(k, v);
-                }
-            }
-            (Some(slot), value) => *slot = value,
+        if dest.contains_key(to_key) && !merge {
+            return Err(Error::Invalid {
+                path: path.to_owned(),
+                key: m.from.to_owned(),
+                message: format!("is written both as {old} and as {new}: keep {new}"),
+            });
         }
+        // As a file merges over its base: tables key by key, anything else replaced.
+        super::files::merge(dest, toml::Table::from_iter([(to_key.to_owned(), value)]));
         notices.push(format!(
             "{source}: {old} is now {new} (read as it; move it there)"
         ));
