@@ -415,13 +415,14 @@ fn slurm_scripts_are_an_array_over_the_plan_and_a_collect_job_after_it() {
     assert!(submit.contains("--dependency=afterok:"), "{submit}");
 }
 
-/// The decisive pair of the camera taken apart ships: seed 0 with the whole camera row
-/// (`maze-sensor.toml` job 5, the wall route) and without its ground plane
-/// (`maze-camera-parts.toml` job 12, the diagonal). Each job, run from a clone, loads
-/// its policy instead of training and gives the per-seed rows its sweep's CSV holds, so
-/// `amr compare` can put the two side by side in seconds.
+/// The decisive policies of the camera taken apart ship, all seed 0: with the whole
+/// camera row (`maze-sensor.toml` job 5, the wall route), without its ground plane
+/// (`maze-camera-parts.toml` job 12, the diagonal) and without it with a black clear
+/// colour (job 16, the wall route). Each job, run from a clone, loads its policy
+/// instead of training and gives the per-seed rows its sweep's CSV holds, so
+/// `amr compare` can put any two side by side in seconds.
 #[test]
-fn the_shipped_camera_pair_evaluates_to_its_committed_rows() {
+fn the_shipped_camera_policies_evaluate_to_their_committed_rows() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = TempDir::new("camera-pair");
     let options = RunOptions {
@@ -432,6 +433,7 @@ fn the_shipped_camera_pair_evaluates_to_its_committed_rows() {
     for (file, job, csv) in [
         ("maze-sensor.toml", 5, "maze-sensor.csv"),
         ("maze-camera-parts.toml", 12, "maze-camera-parts.csv"),
+        ("maze-camera-parts.toml", 16, "maze-camera-parts.csv"),
     ] {
         let s = sweep::load(&root.join("scenarios/sweeps").join(file)).unwrap();
         let j = &s.jobs()[job];
