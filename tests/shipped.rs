@@ -39,6 +39,7 @@ const SHIPPED: &[&str] = &[
     "sweeps/grid-lambda.toml",
     "sweeps/maze-authors-factorial.toml",
     "sweeps/maze-authors-sensor.toml",
+    "sweeps/maze-camera-parts-added.toml",
     "sweeps/maze-camera-parts.toml",
     "sweeps/maze-quick-lambda.toml",
     "sweeps/maze-quick-proximal-averaged-lambda.toml",
