@@ -208,20 +208,8 @@ fn with_base(
         path,
         super::renamed::kind_of(&merged),
     )?);
-    merge(&mut merged, table);
+    super::table::merge(&mut merged, table);
     Ok(merged)
-}
-
-/// Merges `from` over `into`: tables key by key, anything else replaced.
-pub(super) fn merge(into: &mut toml::Table, from: toml::Table) {
-    for (k, v) in from {
-        match (into.get_mut(&k), v) {
-            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
-            (_, v) => {
-                into.insert(k, v);
-            }
-        }
-    }
 }
 
 /// Parses and validates scenario text; `path` is used in messages and to resolve nothing else.

@@ -10,6 +10,7 @@ mod maze;
 mod policy;
 mod raw;
 mod renamed;
+mod table;
 mod vision;
 
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};

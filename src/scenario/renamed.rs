@@ -196,7 +196,7 @@ pub(super) fn move_into_kind(
             });
         }
         // As a file merges over its base: tables key by key, anything else replaced.
-        super::files::merge(dest, toml::Table::from_iter([(to_key.to_owned(), value)]));
+        super::table::merge(dest, toml::Table::from_iter([(to_key.to_owned(), value)]));
         notices.push(format!(
             "{source}: {old} is now {new} (read as it; move it there)"
         ));
