@@ -23,6 +23,7 @@ const SHIPPED: &[&str] = &[
     "experiments/maze-proximal.toml",
     "experiments/maze-quick-proximal.toml",
     "experiments/maze-time-varying-quick.toml",
+    "experiments/vision-proximal-averaged.toml",
     "experiments/vision-sqrt-weight.toml",
     "grid.toml",
     "maze-new-colours.toml",
