@@ -107,12 +107,14 @@ pub fn verdicts(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String])
     let d = scenario.policy.memory_dim;
     if scenario.train.methods.len() == 2 {
         let (pg, amr) = (mean_dims(Method::Pg), mean_dims(Method::Amr));
+        // The size of the cut, not just its sign: one row dropped in one seed of five
+        // is not the paper's 100 -> 34.
         v.push(format!(
             "memory: AMR-PG keeps {amr:.1} of {d} dimensions on average, PG {pg:.1} ({})",
             if amr < pg {
-                "AMR-PG reduces the memory"
+                format!("{:.1} fewer by the 100x rule", pg - amr)
             } else {
-                "no reduction by the 100x rule"
+                "no reduction by the 100x rule".to_string()
             }
         ));
         let suite_mean = |name: &str, m, f: &dyn Fn(&super::outcome::Episode) -> f64| {
