@@ -97,6 +97,17 @@ pub fn table(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String]) ->
     t
 }
 
+/// How many fewer dimensions AMR-PG keeps than PG on average, by the 100x rule.
+// The size of the cut, not just its sign: one row dropped in one seed of five is not
+// the paper's 100 -> 34.
+fn memory_cut(pg: f64, amr: f64) -> String {
+    if amr < pg {
+        format!("{:.1} fewer by the 100x rule", pg - amr)
+    } else {
+        "no reduction by the 100x rule".to_string()
+    }
+}
+
 /// What this run shows about the paper's claims, one line each (at this budget).
 pub fn verdicts(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String]) -> Vec<String> {
     let mut v = Vec::new();
@@ -107,15 +118,9 @@ pub fn verdicts(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String])
     let d = scenario.policy.memory_dim;
     if scenario.train.methods.len() == 2 {
         let (pg, amr) = (mean_dims(Method::Pg), mean_dims(Method::Amr));
-        // The size of the cut, not just its sign: one row dropped in one seed of five
-        // is not the paper's 100 -> 34.
         v.push(format!(
             "memory: AMR-PG keeps {amr:.1} of {d} dimensions on average, PG {pg:.1} ({})",
-            if amr < pg {
-                format!("{:.1} fewer by the 100x rule", pg - amr)
-            } else {
-                "no reduction by the 100x rule".to_string()
-            }
+            memory_cut(pg, amr)
         ));
         let suite_mean = |name: &str, m, f: &dyn Fn(&super::outcome::Episode) -> f64| {
             let si = suites.iter().position(|s| s == name)?;
@@ -230,4 +235,17 @@ pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
         }
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::memory_cut;
+
+    #[test]
+    fn the_memory_verdict_states_the_size_of_the_cut() {
+        assert_eq!(memory_cut(100.0, 99.8), "0.2 fewer by the 100x rule");
+        assert_eq!(memory_cut(100.0, 34.0), "66.0 fewer by the 100x rule");
+        assert_eq!(memory_cut(100.0, 100.0), "no reduction by the 100x rule");
+        assert_eq!(memory_cut(99.0, 100.0), "no reduction by the 100x rule");
+    }
 }
