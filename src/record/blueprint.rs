@@ -309,7 +309,7 @@ pub fn vision_layout(spec: &VisionLayoutSpec) -> Blueprint {
                             })),
                         )
                         .into(),
-                    TensorView::new(format!("{who}: memory activation (step x dim)"))
+                    TensorView::new(format!("{who}: memory activation (dim x step)"))
                         .with_origin(paths::vision_memory(suite, 0, m.key(), seed))
                         .into(),
                 ];
@@ -490,7 +490,7 @@ pub fn compare_layout(
             ));
             if let Some(a) = &c.activation {
                 rows.push((
-                    TensorView::new(format!("{}: memory activation (step x dim)", c.title))
+                    TensorView::new(format!("{}: memory activation", c.title))
                         .with_origin(a.clone())
                         .into(),
                     1.0,

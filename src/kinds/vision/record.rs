@@ -149,7 +149,7 @@ pub fn record(
     rec.finish()
 }
 
-/// An episode's memory activations as a heat map (step x dimension).
+/// An episode's memory activations as a heat map (dimension x step).
 fn record_memory(
     rec: &Recorder,
     suite: &str,
@@ -159,14 +159,24 @@ fn record_memory(
     dims: usize,
     memory: &[f32],
 ) -> Result<()> {
+    // Time runs left to right: 200 steps of 100 dimensions stored step by step would
+    // stand as a narrow column in the wide panel the viewer gives it.
+    let steps = memory.len() / dims.max(1);
     rec.static_heatmap(
         &paths::vision_memory(suite, episode, policy, seed),
-        memory.len() / dims.max(1),
         dims,
-        memory,
-        ["step", "memory dim"],
+        steps,
+        &transpose(memory, steps, dims),
+        ["memory dim", "step"],
         [-1.0, 1.0],
     )
+}
+
+/// The `cols x rows` transpose of a row-major `rows x cols` matrix.
+fn transpose(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
+    (0..cols)
+        .flat_map(|c| (0..rows).map(move |r| m[r * cols + c]))
+        .collect()
 }
 
 /// The camera image, greyed, under a hot overlay of the input saliency: red-yellow
@@ -243,4 +253,16 @@ fn draw_apartment(
         goal_radius as f32,
         &["goal"],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::transpose;
+
+    #[test]
+    fn transpose_puts_each_column_in_a_row() {
+        // Two steps of three dimensions become three dimensions of two steps.
+        let m = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        assert_eq!(transpose(&m, 2, 3), vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]);
+    }
 }
