@@ -17,6 +17,7 @@ const SHIPPED: &[&str] = &[
     "authors/grid-one-step.toml",
     "authors/maze-authors-quick.toml",
     "authors/maze-authors.toml",
+    "authors/vision-authors-widened-starts.toml",
     "authors/vision-authors.toml",
     "experiments/grid-time-varying.toml",
     "experiments/maze-proximal-averaged.toml",
