@@ -47,6 +47,7 @@ const SHIPPED: &[&str] = &[
     "sweeps/maze-quick-proximal-averaged-lambda.toml",
     "sweeps/maze-quick-proximal-lambda.toml",
     "sweeps/maze-sensor.toml",
+    "sweeps/vision-authors-penalty.toml",
     "sweeps/vision-authors-seeds.toml",
     "sweeps/vision-quick-lambda.toml",
     "sweeps/vision-seeds.toml",
