@@ -474,3 +474,30 @@ fn the_shipped_camera_policies_evaluate_to_their_committed_rows() {
         }
     }
 }
+
+/// `vision-authors-penalty.toml` repeats `authors/vision-authors.toml`'s keys (its
+/// trajectory cells cannot inherit that file's `train.discount`), and docs/vision.md
+/// reads its first cell as the authors' setup itself: the two must train the same
+/// policy but for the epochs, or the copy has drifted.
+#[test]
+fn the_penalty_sweeps_first_cell_is_the_authors_vision_setup() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let s = sweep::load(&root.join("sweeps/vision-authors-penalty.toml")).unwrap();
+    let first = &s.cells[0].scenario;
+    let mut authors = amr::scenario::load(&root.join("authors/vision-authors.toml")).unwrap();
+    authors.train.epochs = first.train.epochs;
+    let m = amr::scenario::Method::Amr;
+    assert_eq!(
+        amr::kinds::training_key(first, m),
+        amr::kinds::training_key(&authors, m)
+    );
+    // And every other cell differs from it (the axes change what is trained).
+    for c in &s.cells[1..] {
+        assert_ne!(
+            amr::kinds::training_key(&c.scenario, m),
+            amr::kinds::training_key(first, m),
+            "{}",
+            c.name
+        );
+    }
+}
