@@ -118,6 +118,16 @@ pub fn result(method: Method, suite: Option<&str>, metric: &str) -> String {
     }
 }
 
+/// Whether an entity-path part names one recorded episode of a suite: a maze's
+/// `maze_03` or a vision episode's `episode_00` (what [`suite_map`] and
+/// [`vision_episode`] write).
+pub fn is_episode(part: &str) -> bool {
+    ["maze_", "episode_"].iter().any(|p| {
+        part.strip_prefix(p)
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+    })
+}
+
 /// One evaluation maze's static map in a suite's colours: `world/testing/maze_03/map`.
 pub fn suite_map(suite: &str, maze: usize) -> String {
     format!("{WORLD}/{suite}/maze_{maze:02}/map")
