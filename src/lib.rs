@@ -6,9 +6,10 @@
 //!
 //! Data flows `scenario -> kinds -> {env, policy, train} -> analysis -> report + record`:
 //! [`scenario`] parses a TOML file into a typed [`scenario::Scenario`];
-//! [`kinds::run_scenario`] hands it to its [`kinds::Kind`] (one folder per kind,
-//! [`kinds::grid`], [`kinds::maze`]: driver, job outcome, report, recording), which
-//! makes one deterministic job per (method, seed) with [`run`]'s machinery and trains
+//! [`kinds::run_scenario`] finds its kind ([`kinds::dispatch`]: one folder per kind,
+//! [`kinds::grid`], [`kinds::maze`], [`kinds::vision`], each a
+//! [`run::driver::ScenarioKind`]) and hands both to the one scenario driver
+//! [`run::driver`], which makes one deterministic job per (method, seed) and trains
 //! each through the one job driver [`train::job`] (seeded generator, named curves,
 //! checkpoints, resume); [`train::fit`] runs Algorithm 1 ([`train::amr_pg`]) on an
 //! [`env::Env`] batch with a [`policy`] network; [`analysis`] reads saliency, Moore
@@ -41,6 +42,7 @@ pub mod memory_search;
 pub mod method;
 pub mod policy;
 pub mod record;
+pub mod rekey;
 pub mod results;
 pub mod run;
 pub mod scenario;

@@ -242,7 +242,7 @@ fn a_pruned_maze_policy_with_exact_zero_rows_acts_as_the_full_one_on_every_suite
     };
     run_scenario(&s, &options).unwrap();
     let rows = amr::results::read(&s.record.path).unwrap();
-    assert_eq!(rows.len(), amr::kinds::maze::config(&s).suites.len());
+    assert_eq!(rows.len(), crate::common::maze_config(&s).suites.len());
     for r in rows {
         let m = |k: &str| r.metrics[k];
         assert!(

@@ -202,3 +202,42 @@ pub fn run_amr(args: &[&str], cwd: &Path) -> (i32, String, String) {
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     (out.status.code().unwrap_or(-1), stdout, stderr)
 }
+
+/// The `[maze]` section of a maze scenario.
+pub fn maze_config(s: &amr::scenario::Scenario) -> &amr::scenario::MazeConfig {
+    match &s.env {
+        amr::scenario::EnvConfig::Maze(cfg) => cfg,
+        _ => panic!("{} is not a maze scenario", s.source.display()),
+    }
+}
+
+/// A scenario at a smoke-test budget: one seed, two epochs, short episodes and
+/// evaluation suites of two episodes each. What a run writes (its tables' rows, its
+/// recording's entities, one per suite, method and seed) keeps its shape; only the
+/// numbers shrink, which is what the tests that run every shipped file ask of it.
+pub fn at_a_tiny_budget(s: &mut amr::scenario::Scenario) {
+    use amr::scenario::{EnvConfig, Seeds, SuiteStarts};
+    s.seeds = Seeds { start: 0, count: 1 };
+    s.train.epochs = 2;
+    s.record.episodes = s.record.episodes.min(1);
+    if let Some(p) = s.env.prune_mut() {
+        p.fine_tune_epochs = p.fine_tune_epochs.min(2);
+    }
+    match &mut s.env {
+        EnvConfig::Grid(_) => {}
+        EnvConfig::Maze(m) => {
+            m.horizon = m.horizon.min(30);
+            m.training_mazes = m.training_mazes.min(2);
+            m.test_mazes = m.test_mazes.min(2);
+        }
+        EnvConfig::Vision(v) => {
+            v.horizon = v.horizon.min(20);
+            for suite in &mut v.suites {
+                match &mut suite.starts {
+                    SuiteStarts::Training { episodes, .. } => *episodes = (*episodes).min(2),
+                    SuiteStarts::Offsets(offsets) => offsets.truncate(2),
+                }
+            }
+        }
+    }
+}

@@ -74,7 +74,7 @@ fn on_maze_quick(dir: &TempDir, body: &str) -> Result<scenario::Scenario, String
 fn path_rule_keys_name_the_allowed_values_and_the_obstacles() {
     let dir = TempDir::new("path-rule-keys");
     let maze = |extra: &str| on_maze_quick(&dir, &format!("[maze.routes]\n{extra}"));
-    let routes = |s: &scenario::Scenario| amr::kinds::maze::config(s).routes.clone();
+    let routes = |s: &scenario::Scenario| crate::common::maze_config(s).routes.clone();
     let ok = maze("path_rule = \"sides\"\nroute_obstacle = \"obstacle2\"\n").unwrap();
     assert_eq!(routes(&ok).path_rule, scenario::PathRuleKind::Sides);
     assert_eq!(routes(&ok).route_obstacle, 1);
@@ -192,7 +192,7 @@ fn first_tab_names_a_suite_of_the_maze() {
             &format!("name = \"t\"\n[maze]\nfirst_tab = \"{tab}\"\n"),
         )
     };
-    let first_tab = |s: &scenario::Scenario| amr::kinds::maze::config(s).first_tab.clone();
+    let first_tab = |s: &scenario::Scenario| crate::common::maze_config(s).first_tab.clone();
     assert_eq!(
         first_tab(&maze("testing").unwrap()).as_deref(),
         Some("testing")
@@ -422,8 +422,8 @@ fn overrides_are_merged_before_validation_so_derived_defaults_follow() {
     // Everything else is the file's.
     assert_eq!(s.train.rollouts, plain.train.rollouts);
     assert_eq!(
-        amr::kinds::maze::config(&s).suites,
-        amr::kinds::maze::config(&plain).suites
+        crate::common::maze_config(&s).suites,
+        crate::common::maze_config(&plain).suites
     );
     // An override is validated like the file: a bad value names the key.
     let e = scenario::load_with(&maze, &scenario::Overrides::new().set("train.epochs", 0))
@@ -685,7 +685,7 @@ fn old_places_of_kind_sections_merge_like_the_new_ones() {
     assert!(p.enabled);
     assert_eq!(p.fine_tune_epochs, 2, "the base's, moved");
     assert_eq!(p.methods, vec![scenario::Method::Pg, scenario::Method::Amr]);
-    let suites = &amr::kinds::maze::config(&s).suites;
+    let suites = &crate::common::maze_config(&s).suites;
     assert_eq!(
         suites.iter().map(|x| x.name.as_str()).collect::<Vec<_>>(),
         ["only"],

@@ -190,7 +190,7 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
     s.seeds = amr::scenario::Seeds { start: 0, count: 2 };
     s.train.methods = vec![Method::Amr];
     let (legacy, canonical) = (
-        amr::kinds::legacy_key(&s, Method::Amr),
+        amr::rekey::legacy_key(&s, Method::Amr).unwrap(),
         key(&s, Method::Amr),
     );
     assert_ne!(legacy, canonical);
@@ -234,7 +234,7 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
     let old_progress = Progress::path(&checkpoint::path(dir.path(), &legacy, Method::Amr, 1));
     progress.save(&old_progress).unwrap();
 
-    let moved = amr::kinds::rekey(&s).unwrap();
+    let moved = amr::rekey::rekey(&s).unwrap();
     assert_eq!(moved.len(), 3, "{moved:?}");
     let new = checkpoint::path(dir.path(), &canonical, Method::Amr, 0);
     let c = Checkpoint::load(&new).unwrap();
@@ -274,7 +274,7 @@ fn checkpoints_saved_under_the_legacy_key_move_to_the_canonical_folder_unchanged
         canonical
     );
     // Nothing is left to move, and a second pass changes nothing.
-    assert!(amr::kinds::rekey(&s).unwrap().is_empty());
+    assert!(amr::rekey::rekey(&s).unwrap().is_empty());
 }
 
 /// The legacy keys still name the folders the shipped checkpoints had before the
@@ -299,7 +299,7 @@ fn the_legacy_keys_name_the_folders_checkpoints_had_before_the_canonical_key() {
         ("authors/grid-authors.toml", Method::Amr, "55114768035f138f"),
     ] {
         let s = amr::scenario::load(&root.join(file)).unwrap();
-        let legacy = amr::kinds::legacy_key(&s, method);
+        let legacy = amr::rekey::legacy_key(&s, method).unwrap();
         let hash = format!("{:016x}", amr::train::checkpoint::stable_hash(&legacy));
         assert_eq!(hash, folder, "{file} {method:?}:\n{legacy}");
     }
@@ -402,7 +402,7 @@ fn old_spellings_are_read_with_a_notice_and_key_as_the_new_ones() {
     for m in Method::ALL {
         assert_eq!(key(&old, m), key(&new, m));
         // The frozen key of the time still names the variant as it was then.
-        let legacy = amr::kinds::legacy_key(&old, m);
+        let legacy = amr::rekey::legacy_key(&old, m).unwrap();
         assert!(legacy.contains("pixel_sample: Centre"), "{legacy}");
     }
     // Both spellings at once: the old one is refused by name.

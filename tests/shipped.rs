@@ -6,7 +6,7 @@ use crate::common::TempDir;
 use amr::kinds::run_scenario;
 use amr::record::reader::entities;
 use amr::run::RunOptions;
-use amr::scenario::{self, EnvConfig, Scenario, Seeds};
+use amr::scenario::{self, EnvConfig, Scenario};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -305,11 +305,7 @@ fn every_shipped_scenario_runs_from_a_clean_state_and_records_its_layout() {
     for (f, mut s) in all {
         // A clean state per scenario: the evaluation-only ones must train what they miss.
         let dir = TempDir::new("shipped");
-        s.seeds = Seeds { start: 0, count: 1 };
-        s.train.epochs = 2;
-        if let Some(p) = s.env.prune_mut() {
-            p.fine_tune_epochs = p.fine_tune_epochs.min(2);
-        }
+        crate::common::at_a_tiny_budget(&mut s);
         s.checkpoints = dir.path().join("checkpoints");
         s.record.path = dir.path().join("brief.rrd");
         let options = RunOptions {

@@ -256,8 +256,7 @@ fn every_shipped_sweep_runs_each_cell_at_a_tiny_budget() {
         found += 1;
         let mut s = sweep::load(&p).unwrap_or_else(|e| panic!("{e}"));
         for c in &mut s.cells {
-            c.scenario.train.epochs = 2;
-            c.scenario.seeds = Seeds { start: 0, count: 1 };
+            crate::common::at_a_tiny_budget(&mut c.scenario);
             c.scenario.checkpoints = dir.path().join("checkpoints");
         }
         let options = RunOptions {

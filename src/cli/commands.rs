@@ -552,14 +552,14 @@ pub fn rekey(a: RekeyArgs) -> Result<()> {
             if a.show {
                 show_keys(s);
             } else {
-                report_moves(file, crate::kinds::rekey(s)?);
+                report_moves(file, crate::rekey::rekey(s)?);
             }
         }
     }
     Ok(())
 }
 
-fn report_moves(file: &Path, moved: Vec<crate::train::rekey::Moved>) {
+fn report_moves(file: &Path, moved: Vec<crate::rekey::Moved>) {
     if moved.is_empty() {
         println!("{}: nothing saved under an earlier key", file.display());
     }

@@ -1,78 +1,47 @@
-//! Scenario kinds: one folder each (its driver, outcome, report and recording), all
-//! behind [`Kind`] and listed once in [`KINDS`]. What every kind shares (the job
-//! driver, checkpoints, resume, the training loop) is in [`crate::train::job`] and
-//! [`crate::run`]; a kind brings its world, network, evaluation and recording.
+//! Scenario kinds: one folder each (its training, analysis, report and recording),
+//! every one a [`ScenarioKind`] run by the one driver ([`crate::run::driver`]), and
+//! found from its section by [`dispatch`], the registry. What every kind shares (the
+//! job driver, checkpoints, resume, the training loop) is in [`crate::train::job`] and
+//! [`crate::run`].
 
 pub mod grid;
 pub mod maze;
 pub mod vision;
 
 use crate::error::Result;
+use crate::run::driver::{self, ScenarioKind};
 use crate::run::{RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Method, Scenario};
 
-/// A kind of scenario: the section of a scenario file that selects it, and how it
-/// runs a validated scenario end to end.
-pub trait Kind: Sync {
-    /// The scenario file's section that selects this kind (`grid` for `[grid]`).
-    fn section(&self) -> &'static str;
-    /// One line on what it is (the paper's example it reproduces).
-    fn about(&self) -> &'static str;
-    /// Whether `env` is this kind's section.
-    fn owns(&self, env: &EnvConfig) -> bool {
-        env.section() == self.section()
-    }
-    /// Trains (or loads), evaluates, reports and records a scenario of this kind.
-    fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary>;
-    /// The text whose hash names the checkpoint folder of `method`'s jobs.
-    fn training_key(&self, scenario: &Scenario, method: Method) -> String;
-    /// The key the same jobs had before the canonical one, under which checkpoints
-    /// saved then are found ([`crate::train::rekey`]).
-    fn legacy_key(&self, scenario: &Scenario, method: Method) -> String;
+/// Something done with a scenario's kind and the kind's own typed section: what
+/// [`dispatch`] hands each kind.
+pub trait OnKind {
+    /// What it gives back.
+    type Out;
+    /// Does it with `kind`, whose section of the scenario is `cfg`.
+    fn on<K: ScenarioKind>(self, kind: &K, cfg: &K::Config) -> Self::Out;
 }
 
-/// Every kind, in the order `amr list` and messages name them.
-pub static KINDS: [&dyn Kind; 3] = [&grid::Grid, &maze::Maze, &vision::Vision];
-
-/// The kind of a validated scenario.
-pub fn of(scenario: &Scenario) -> &'static dyn Kind {
-    KINDS
-        .iter()
-        .copied()
-        .find(|k| k.owns(&scenario.env))
-        .expect("every environment section belongs to a registered kind")
+/// The registry: the one place a scenario's section becomes its kind. A new kind adds
+/// its arm here and its variant to [`EnvConfig`].
+pub fn dispatch<F: OnKind>(env: &EnvConfig, f: F) -> F::Out {
+    match env {
+        EnvConfig::Grid(cfg) => f.on(&grid::Grid, cfg),
+        EnvConfig::Maze(cfg) => f.on(&maze::Maze, cfg),
+        EnvConfig::Vision(cfg) => f.on(&vision::Vision, cfg),
+    }
 }
 
 /// The training key of `method`'s jobs in a validated scenario.
 pub fn training_key(scenario: &Scenario, method: Method) -> String {
-    of(scenario).training_key(scenario, method)
-}
-
-/// The legacy training key of `method`'s jobs in a validated scenario.
-pub fn legacy_key(scenario: &Scenario, method: Method) -> String {
-    of(scenario).legacy_key(scenario, method)
-}
-
-/// Moves the checkpoints of the scenario's jobs saved under their legacy key to their
-/// canonical folder; what moved, one entry per file.
-pub fn rekey(scenario: &Scenario) -> Result<Vec<crate::train::rekey::Moved>> {
-    let Some(dir) = scenario.saved_checkpoints() else {
-        return Ok(Vec::new());
-    };
-    let kind = of(scenario);
-    let mut moved = Vec::new();
-    for &method in &scenario.train.methods {
-        let (legacy, canonical) = (
-            kind.legacy_key(scenario, method),
-            kind.training_key(scenario, method),
-        );
-        for seed in scenario.seeds.iter() {
-            moved.extend(crate::train::rekey::rekey(
-                dir, &legacy, &canonical, method, seed,
-            )?);
+    struct Key<'a>(&'a Scenario, Method);
+    impl OnKind for Key<'_> {
+        type Out = String;
+        fn on<K: ScenarioKind>(self, kind: &K, cfg: &K::Config) -> String {
+            kind.training_key(self.0, cfg, self.1)
         }
     }
-    Ok(moved)
+    dispatch(&scenario.env, Key(scenario, method))
 }
 
 /// What a run would only find out at the end, checked before any work: where the
@@ -98,16 +67,12 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<RunSumm
             eprintln!("notice: {n}");
         }
     }
-    if !options.retrain {
-        for m in rekey(scenario)? {
-            if !options.quiet() {
-                eprintln!(
-                    "{}: saved under its earlier training key, moved to {}",
-                    m.from.display(),
-                    m.to.display()
-                );
-            }
+    struct Run<'a>(&'a Scenario, &'a RunOptions);
+    impl OnKind for Run<'_> {
+        type Out = Result<RunSummary>;
+        fn on<K: ScenarioKind>(self, kind: &K, cfg: &K::Config) -> Result<RunSummary> {
+            driver::run(kind, self.0, cfg, self.1)
         }
     }
-    of(scenario).run(scenario, options)
+    dispatch(&scenario.env, Run(scenario, options))
 }

@@ -78,14 +78,6 @@ impl Truncation {
         }
     }
 
-    /// The name the legacy training keys printed (`Debug` of the type's former name).
-    pub fn legacy_name(self) -> &'static str {
-        match self {
-            Truncation::Full => "FullBptt",
-            Truncation::OneStep => "OneStep",
-        }
-    }
-
     /// The setting named `key` (see [`Truncation::key`]).
     pub fn from_key(key: &str) -> Option<Truncation> {
         Truncation::ALL.into_iter().find(|g| g.key() == key)

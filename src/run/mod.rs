@@ -1,6 +1,7 @@
 //! Running a scenario: one independent, deterministic job per (method, seed), spread
 //! over worker threads, then reported and recorded.
 
+pub mod driver;
 pub mod reduce;
 pub mod summary;
 pub mod untrained;

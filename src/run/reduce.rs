@@ -45,6 +45,24 @@ pub fn kept(prune: &PruneConfig, analysis_cutoff: f64, saliency: &[f64]) -> Vec<
     kept
 }
 
+/// One job's trained policy, as a reduction reads it.
+pub struct TrainedJob<'a, K> {
+    /// The scenario the job belongs to.
+    pub scenario: &'a Scenario,
+    /// The kind's training (fine-tuning trains with it).
+    pub training: &'a K,
+    /// How the job driver saw the job.
+    pub spec: JobSpec<'a>,
+    /// Its network.
+    pub arch: &'a Architecture,
+    /// Its trained policy.
+    pub trained: &'a Checkpoint,
+    /// Row shards of the fine-tuning passes.
+    pub shards: usize,
+    /// How the run was asked for.
+    pub options: &'a RunOptions,
+}
+
 /// A trained policy with its cut memory dimensions removed.
 pub struct Reduced {
     /// The pruned network, parameters exactly as the trained policy had them.
@@ -68,20 +86,11 @@ pub fn path(dir: &Path, trained: &Checkpoint, reduction: &str) -> PathBuf {
     checkpoint::pruned_path(dir, &trained.key, trained.method, trained.seed, reduction)
 }
 
-/// Removes every dimension not in `kept` from the trained policy of `spec`'s job (the
-/// kind's network `arch`), fine-tunes the smaller network if the scenario asks for
+/// Removes every dimension not in `kept` from the job's trained policy, fine-tunes the smaller network if the scenario asks for
 /// it, and saves it (or loads it, when a previous run saved the same reduction).
-#[allow(clippy::too_many_arguments)]
-pub fn reduce<K: Trainable>(
-    scenario: &Scenario,
-    kind: &K,
-    spec: JobSpec,
-    arch: &Architecture,
-    trained: &Checkpoint,
-    kept: &[usize],
-    shards: usize,
-    options: &RunOptions,
-) -> Result<Reduced> {
+pub fn reduce<K: Trainable>(job: &TrainedJob<'_, K>, kept: &[usize]) -> Result<Reduced> {
+    let (scenario, trained, options) = (job.scenario, job.trained, job.options);
+    let arch = job.arch;
     let pruned = prune(arch, &trained.params, kept);
     let epochs = fine_tune_epochs(scenario);
     let key = reduction_key(&trained.key, kept, epochs);
@@ -102,7 +111,7 @@ pub fn reduce<K: Trainable>(
         });
     }
     let saved = if epochs > 0 {
-        fine_tune(scenario, kind, spec, &pruned, &key, shards, options)?
+        fine_tune(job, &pruned, &key)?
     } else {
         Checkpoint {
             key: key.clone(),
@@ -127,14 +136,11 @@ pub fn reduce<K: Trainable>(
 /// epochs at the training settings (rollouts, step size, gradient), from fresh Adam
 /// moments. Not resumable mid-way: a stop loses the fine-tuning, not the training.
 fn fine_tune<K: Trainable>(
-    scenario: &Scenario,
-    kind: &K,
-    spec: JobSpec,
+    job: &TrainedJob<'_, K>,
     pruned: &Pruned,
     key: &str,
-    shards: usize,
-    options: &RunOptions,
 ) -> Result<Checkpoint> {
+    let (scenario, spec, options) = (job.scenario, job.spec.clone(), job.options);
     let epochs = fine_tune_epochs(scenario);
     let label = format!("{} (pruned, fine-tuning)", spec.label);
     let spec = JobSpec {
@@ -149,13 +155,13 @@ fn fine_tune<K: Trainable>(
         retrain: true,
         stop: &options.stop,
         resume: &options.command,
-        shards,
+        shards: job.shards,
         on_epoch: &|| (),
         say: &|_| (),
         live: None,
     };
     let arch = pruned.arch.clone();
-    job::train(kind, &spec, arch, Some(pruned.params.clone()), None, &ctl).map_err(|e| match e {
+    job::train(job.training, &spec, arch, Some(pruned.params.clone()), None, &ctl).map_err(|e| match e {
         Error::Interrupted { signal, resume, .. } => Error::Interrupted {
             signal,
             saved: vec![format!(
@@ -262,27 +268,21 @@ impl<S: Compare> PrunedOutcome<S> {
     }
 }
 
-/// Where `[<kind>.prune]` asks for it (none otherwise), reduces the job's trained policy and
-/// evaluates the smaller network (and its fine-tuned version) on every suite with
+/// Where `[<kind>.prune]` asks for it (none otherwise), reduces the job's trained policy
+/// (its saliency `saliency`) and evaluates the smaller network (and its fine-tuned version) on every suite with
 /// `evaluate_all`, beside the full policy's `full` evaluation.
-#[allow(clippy::too_many_arguments)]
 pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
-    scenario: &Scenario,
-    kind: &K,
-    spec: JobSpec,
-    arch: &Architecture,
-    trained: &Checkpoint,
+    job: &TrainedJob<'_, K>,
     saliency: &[f64],
     full: &[S],
-    shards: usize,
-    options: &RunOptions,
     evaluate_all: impl Fn(&Architecture, &[f32]) -> Vec<S>,
 ) -> Result<Option<PrunedOutcome<S>>> {
-    let Some(prune) = wanted(scenario, spec.method) else {
+    let Some(prune) = wanted(job.scenario, job.spec.method) else {
         return Ok(None);
     };
-    let kept = kept(prune, scenario.analysis.saliency_cutoff, saliency);
-    let r = reduce(scenario, kind, spec, arch, trained, &kept, shards, options)?;
+    let kept = kept(prune, job.scenario.analysis.saliency_cutoff, saliency);
+    let r = reduce(job, &kept)?;
+    let arch = job.arch;
     let small = &r.pruned;
     let small_saliency = |params: &[f32]| {
         crate::analysis::saliency(

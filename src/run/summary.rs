@@ -71,32 +71,29 @@ impl RunSummary {
     }
 }
 
-/// Writes the recording with `write` (timed), assembles the summary and prints it
-/// (only the results under `quiet`, nothing when `silent`): the last step of every
-/// scenario driver.
-#[allow(clippy::too_many_arguments)]
+/// Writes the recording with `write` (timed), assembles the summary and prints the
+/// kind's `report` (only the results under `--quiet`, nothing when silent): the last
+/// step of the scenario driver.
 pub fn finish(
     started: std::time::Instant,
     train_seconds: f64,
     results: Vec<SeedResult>,
-    verdicts: Vec<String>,
-    tables: &[String],
-    quiet: bool,
-    silent: bool,
+    report: super::driver::Report,
+    options: &super::RunOptions,
     write: impl FnOnce(&[SeedResult]) -> Result<PathBuf>,
 ) -> Result<RunSummary> {
     let record_started = std::time::Instant::now();
     let recording = write(&results)?;
     let summary = RunSummary {
         results,
-        verdicts,
+        verdicts: report.verdicts,
         recording,
         elapsed: started.elapsed(),
         recording_time: record_started.elapsed(),
         train_seconds,
     };
-    if !silent {
-        summary.print(tables, quiet);
+    if !options.silent() {
+        summary.print(&report.tables, options.quiet());
     }
     Ok(summary)
 }

@@ -169,7 +169,7 @@ pub enum Mode {
 }
 
 /// Network shape.
-#[derive(Clone, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PolicyConfig {
     /// Memory width D (rows of `W_m`).
     pub memory_dim: usize,
@@ -200,28 +200,8 @@ pub enum InitScheme {
     Glorot,
 }
 
-// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
-// and must print what it printed when the checkpoints it finds were saved.
-impl std::fmt::Debug for PolicyConfig {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("PolicyConfig");
-        d.field("memory_dim", &self.memory_dim)
-            .field("beta", &self.beta)
-            .field("hidden", &self.hidden)
-            .field("time_varying", &self.time_varying)
-            .field("encoder", &self.encoder);
-        if !self.readout.is_empty() {
-            d.field("readout", &self.readout);
-        }
-        if self.init != InitScheme::FanIn {
-            d.field("init", &self.init);
-        }
-        d.finish()
-    }
-}
-
 /// A convolutional encoder as `[policy.encoder]` describes it.
-#[derive(Clone, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EncoderConfig {
     /// Each convolution as `[filters, kernel, stride]`.
     pub convs: Vec<[usize; 3]>,
@@ -231,20 +211,6 @@ pub struct EncoderConfig {
     pub towers: Towers,
     /// Width of each tower's dense ReLU layer (`towers = "rgb-depth"`).
     pub tower_features: usize,
-}
-
-// By hand and frozen, for the legacy vision key, as `PolicyConfig`'s.
-impl std::fmt::Debug for EncoderConfig {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("EncoderConfig");
-        d.field("convs", &self.convs)
-            .field("features", &self.features);
-        if self.towers != Towers::One {
-            d.field("towers", &self.towers)
-                .field("tower_features", &self.tower_features);
-        }
-        d.finish()
-    }
 }
 
 /// How the encoder splits the camera's channels (`[policy.encoder] towers`).

@@ -63,19 +63,35 @@ fn checkpoint_folder(job_scenario: &Scenario, job: &SweepJob) -> String {
     format!("{:016x}", crate::train::checkpoint::stable_hash(&key))
 }
 
-/// The folder the same policy had under its legacy key: a shard sealed with it
-/// evaluated the same policy (see [`crate::train::rekey`]).
-fn legacy_folder(job_scenario: &Scenario, job: &SweepJob) -> String {
-    let key = crate::kinds::legacy_key(job_scenario, job.method);
-    format!("{:016x}", crate::train::checkpoint::stable_hash(&key))
-}
-
 /// Moves the checkpoints of every job of the sweep saved under their legacy key to
-/// their canonical folder ([`crate::kinds::rekey`]).
-pub fn rekey(sweep: &Sweep, out: &Path) -> Result<Vec<crate::train::rekey::Moved>> {
+/// their canonical folder ([`crate::rekey`]), and reseals the shards that were sealed
+/// with the legacy folder (they evaluated the same policy) with the canonical one.
+pub fn rekey(sweep: &Sweep, out: &Path) -> Result<Vec<crate::rekey::Moved>> {
     let mut moved = Vec::new();
     for job in sweep.jobs() {
-        moved.extend(crate::kinds::rekey(&job_scenario(sweep, out, &job))?);
+        let s = job_scenario(sweep, out, &job);
+        moved.extend(crate::rekey::rekey(&s)?);
+        let shard = shard_path(sweep, out, &job);
+        let Ok(stored) = std::fs::read_to_string(checksum_path(&shard)) else {
+            continue;
+        };
+        let made = stored.lines().find_map(|l| l.strip_prefix("key "));
+        let legacy = crate::rekey::legacy_folder(&s, job.method);
+        let Some(legacy) = legacy.filter(|l| made.is_some_and(|m| m.trim() == l)) else {
+            continue;
+        };
+        let folder = checkpoint_folder(&s, &job);
+        let sum = stored.lines().next().unwrap_or_default().trim();
+        let text = format!("{sum}\nkey {folder}\n");
+        let path = checksum_path(&shard);
+        crate::store::write_atomically(&path, text.as_bytes()).map_err(|source| Error::Write {
+            path: path.clone(),
+            source,
+        })?;
+        moved.push(crate::rekey::Moved {
+            from: PathBuf::from(format!("{}: key {legacy}", path.display())),
+            to: PathBuf::from(format!("key {folder}")),
+        });
     }
     Ok(moved)
 }
@@ -142,12 +158,13 @@ pub fn verify(sweep: &Sweep, out: &Path, job: &SweepJob) -> Result<()> {
     if let Some(made) = lines.find_map(|l| l.strip_prefix("key ")) {
         let s = job_scenario(sweep, out, job);
         let now = checkpoint_folder(&s, job);
-        if made.trim() != now && made.trim() != legacy_folder(&s, job) {
+        if made.trim() != now {
             return Err(Error::Usage(format!(
-                "{}: the shard evaluated the policy of checkpoints/{} but job {} now trains checkpoints/{now}: the scenario changed since the shard was made; {again}",
+                "{}: the shard evaluated the policy of checkpoints/{} but job {} now trains checkpoints/{now}: the scenario changed since the shard was made (or the shard is older than the canonical key: `amr rekey {}` reseals it); {again}",
                 shard.display(),
                 made.trim(),
-                job.index
+                job.index,
+                sweep.source.display()
             )));
         }
     }

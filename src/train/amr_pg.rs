@@ -24,7 +24,7 @@ use rand::Rng;
 use std::time::{Duration, Instant};
 
 /// Settings of one learner (one method, one seed).
-#[derive(Clone)]
+#[derive(Clone, Debug)]
 pub struct LearnerConfig {
     /// Adam's step size.
     pub learning_rate: f64,
@@ -44,27 +44,6 @@ pub struct LearnerConfig {
     pub group_weight: group_lasso::GroupWeight,
     /// What weighs each step's log-probability.
     pub returns: Returns,
-}
-
-// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
-// and must print what it printed when the checkpoints it finds were saved.
-impl std::fmt::Debug for LearnerConfig {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut s = f.debug_struct("LearnerConfig");
-        s.field("learning_rate", &self.learning_rate)
-            .field("lambda", &self.lambda)
-            .field("gradient", &format_args!("{}", self.gradient.legacy_name()))
-            .field("logprob_after_end", &self.logprob_after_end)
-            .field(
-                "zero_first_memory",
-                &(self.update_first_memory == crate::scenario::FirstMemory::Zero),
-            )
-            .field("penalty", &self.penalty);
-        if self.group_weight != group_lasso::GroupWeight::default() {
-            s.field("group_weight", &self.group_weight);
-        }
-        s.field("returns", &self.returns).finish()
-    }
 }
 
 /// What weighs a step's log-probability in the surrogate loss.

@@ -45,7 +45,6 @@ pub enum Fitted {
 /// Runs the epochs `epochs` of Algorithm 1 for the job named `job`, every random draw
 /// from `rng`, checking `stop` after each. Fails with [`Error::NonFinite`] as soon as
 /// the gradient or the parameters stop being finite.
-#[allow(clippy::too_many_arguments)]
 pub fn fit<E, R, H, G, O>(
     learner: &mut Learner<R, H>,
     env: &mut E,

@@ -81,20 +81,27 @@ pub trait Trainable {
         _rng: &mut impl Rng,
     ) {
     }
-    /// After epoch `epoch` of `epochs`: one value per curve of [`Trainable::curves`],
-    /// in that order (`dims` is the effective dimension the driver measured), and
+    /// After an epoch: one value per curve of [`Trainable::curves`], in that order, and
     /// anything sampled, into `log`.
-    #[allow(clippy::too_many_arguments)]
     fn after_epoch(
         &self,
-        epoch: usize,
-        epochs: usize,
-        stats: &EpochStats,
+        end: &EpochEnd,
         learner: &Learner<f32, Self::Head>,
         env: &mut Self::Batch,
-        dims: usize,
         log: &mut Checkpoint,
     );
+}
+
+/// One epoch just run, as a kind logs it.
+pub struct EpochEnd<'a> {
+    /// Its index.
+    pub epoch: usize,
+    /// The job's epochs.
+    pub epochs: usize,
+    /// What it did.
+    pub stats: &'a EpochStats,
+    /// The effective dimension the driver measured after it.
+    pub dims: usize,
 }
 
 /// One job as the driver trains it.
@@ -180,6 +187,37 @@ struct Log<'a, K> {
     live: Option<&'a crate::record::live::Live>,
 }
 
+impl<'a, K: Trainable> Log<'a, K> {
+    /// An empty log of `spec`'s job: its checkpoint without parameters, one empty curve
+    /// per curve the kind draws.
+    fn new(kind: &'a K, spec: &JobSpec, ctl: &Control<'a>) -> Self {
+        Log {
+            kind,
+            epochs: spec.epochs,
+            saliency_every: spec.saliency_every,
+            cutoff: spec.saliency_cutoff,
+            checkpoint: Checkpoint {
+                key: spec.key.clone(),
+                method: spec.method,
+                seed: spec.seed,
+                gradient: spec.train.gradient,
+                params: Vec::new(),
+                curves: kind
+                    .curves()
+                    .iter()
+                    .map(|(k, _)| (k.to_string(), Vec::with_capacity(spec.epochs)))
+                    .collect(),
+                saliency_epochs: Vec::new(),
+                saliency: Vec::new(),
+                training_paths: Vec::new(),
+                train_seconds: 0.0,
+            },
+            on_epoch: ctl.on_epoch,
+            live: ctl.live,
+        }
+    }
+}
+
 impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
     fn before_epoch(&mut self, epoch: usize, env: &mut K::Batch, rng: &mut impl Rng) {
         self.kind.before_epoch(epoch, self.epochs, env, rng);
@@ -195,8 +233,13 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
         let sal = saliency(learner.memory_weights(), learner.arch.memory_inputs());
         let dims = effective_dimension(&sal, self.cutoff);
         let c = &mut self.checkpoint;
-        self.kind
-            .after_epoch(epoch, self.epochs, stats, learner, env, dims, c);
+        let end = EpochEnd {
+            epoch,
+            epochs: self.epochs,
+            stats,
+            dims,
+        };
+        self.kind.after_epoch(&end, learner, env, c);
         if epoch.is_multiple_of(self.saliency_every) || epoch + 1 == self.epochs {
             c.saliency_epochs.push(epoch as i64);
             c.saliency.push(sal);
@@ -271,30 +314,7 @@ pub fn train<K: Trainable>(
         env.horizon(),
     )
     .with_shards(ctl.shards);
-    let mut log = Log {
-        kind,
-        epochs,
-        saliency_every: spec.saliency_every,
-        cutoff: spec.saliency_cutoff,
-        checkpoint: Checkpoint {
-            key: spec.key.clone(),
-            method: spec.method,
-            seed: spec.seed,
-            gradient: tc.gradient,
-            params: Vec::new(),
-            curves: kind
-                .curves()
-                .iter()
-                .map(|(k, _)| (k.to_string(), Vec::with_capacity(epochs)))
-                .collect(),
-            saliency_epochs: Vec::new(),
-            saliency: Vec::new(),
-            training_paths: Vec::new(),
-            train_seconds: 0.0,
-        },
-        on_epoch: ctl.on_epoch,
-        live: ctl.live,
-    };
+    let mut log = Log::new(kind, spec, ctl);
     let mut next = 0;
     let mut seconds_before = 0.0;
     if let Some(path) = progress.filter(|p| p.exists() && !ctl.retrain) {
@@ -304,21 +324,7 @@ pub fn train<K: Trainable>(
             "{label}: resuming at epoch {} of {epochs}",
             p.epoch
         ));
-        learner.params.copy_from_slice(&p.checkpoint.params);
-        let (m, v, steps) = p.adam;
-        learner.adam.restore(m, v, steps);
-        match (&mut learner.dead_rows, p.dead_rows) {
-            (None, None) => {}
-            (Some(dead), Some((sum, count))) => dead
-                .restore(sum, count)
-                .map_err(|message| retrain_hint(path, message))?,
-            _ => {
-                return Err(retrain_hint(
-                    path,
-                    "its dead-row sums do not match the scenario's penalty".into(),
-                ))
-            }
-        }
+        restore(&mut learner, &p, path)?;
         rng = p.rng.restore();
         next = p.epoch;
         seconds_before = p.checkpoint.train_seconds;
@@ -328,30 +334,17 @@ pub fn train<K: Trainable>(
             live.history(spec.method, spec.seed, &so_far(&log.checkpoint));
         }
     }
-    let every = match tc.checkpoint_every {
-        0 => epochs,
-        n => n,
-    };
+    let seconds = || seconds_before + started.elapsed().as_secs_f64();
     let save = |log: &Log<K>, learner: &Learner<f32, K::Head>, rng: &JobRng, epoch| {
         let Some(path) = progress else {
             return Ok(None);
         };
-        let (m, v, steps) = learner.adam.state();
-        let mut checkpoint = log.checkpoint.clone();
-        checkpoint.params = learner.params.clone();
-        checkpoint.train_seconds = seconds_before + started.elapsed().as_secs_f64();
-        Progress {
-            checkpoint,
-            epoch,
-            adam: (m.to_vec(), v.to_vec(), steps),
-            rng: RngState::of(rng),
-            dead_rows: learner.dead_rows.as_ref().map(|d| {
-                let (sum, count) = d.state();
-                (sum.to_vec(), count.to_vec())
-            }),
-        }
-        .save(path)?;
+        snapshot(&log.checkpoint, learner, rng, epoch, seconds()).save(path)?;
         Ok::<_, Error>(Some(path.to_owned()))
+    };
+    let every = match tc.checkpoint_every {
+        0 => epochs,
+        n => n,
     };
     while next < epochs {
         let end = (next + every).min(epochs);
@@ -387,8 +380,51 @@ pub fn train<K: Trainable>(
     }
     let mut checkpoint = log.checkpoint;
     checkpoint.params = learner.params;
-    checkpoint.train_seconds = seconds_before + started.elapsed().as_secs_f64();
+    checkpoint.train_seconds = seconds();
     Ok(checkpoint)
+}
+
+/// Puts a progress file's parameters and optimiser state (Adam's moments, the dead
+/// rows' sums) into a fresh learner.
+fn restore<H: ActionHead>(learner: &mut Learner<f32, H>, p: &Progress, path: &Path) -> Result<()> {
+    learner.params.copy_from_slice(&p.checkpoint.params);
+    let (m, v, steps) = p.adam.clone();
+    learner.adam.restore(m, v, steps);
+    match (&mut learner.dead_rows, &p.dead_rows) {
+        (None, None) => Ok(()),
+        (Some(dead), Some((sum, count))) => dead
+            .restore(sum.clone(), count.clone())
+            .map_err(|message| retrain_hint(path, message)),
+        _ => Err(retrain_hint(
+            path,
+            "its dead-row sums do not match the scenario's penalty".into(),
+        )),
+    }
+}
+
+/// Where a job stands before epoch `epoch`, `seconds` into its training: what a
+/// progress file holds.
+fn snapshot<H: ActionHead>(
+    log: &Checkpoint,
+    learner: &Learner<f32, H>,
+    rng: &JobRng,
+    epoch: usize,
+    seconds: f64,
+) -> Progress {
+    let (m, v, steps) = learner.adam.state();
+    let mut checkpoint = log.clone();
+    checkpoint.params = learner.params.clone();
+    checkpoint.train_seconds = seconds;
+    Progress {
+        checkpoint,
+        epoch,
+        adam: (m.to_vec(), v.to_vec(), steps),
+        rng: RngState::of(rng),
+        dead_rows: learner.dead_rows.as_ref().map(|d| {
+            let (sum, count) = d.state();
+            (sum.to_vec(), count.to_vec())
+        }),
+    }
 }
 
 /// Loads the job's checkpoint from `dir` (named by its training key), or trains it

@@ -7,7 +7,6 @@ pub mod fit;
 pub mod group_lasso;
 pub mod job;
 pub mod key;
-pub mod rekey;
 pub mod rollout;
 pub mod stop;
 

@@ -2,7 +2,6 @@
 //! each policy's Moore machine, print the tables and write the recording.
 
 mod key;
-mod legacy_key;
 pub mod outcome;
 pub mod record;
 pub mod report;
@@ -15,18 +14,20 @@ use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::error::Result;
 use crate::policy::paper::{grid_initial_memory, grid_network_over};
 use crate::policy::{Architecture, Categorical};
-use crate::run::{jobs, progress, run_jobs, Job, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, GridConfig, Scenario};
+use crate::run::driver::{JobRun, Report, Run, ScenarioKind};
+use crate::run::{Job, SeedResult};
+use crate::scenario::{GridConfig, Method, Scenario};
 use crate::train::checkpoint::Checkpoint;
-use crate::train::job::{self, Control, JobRng, JobSpec, Trainable};
-use crate::train::{EpochStats, Learner};
-use std::time::Instant;
+use crate::train::job::{EpochEnd, JobRng, JobSpec, Trainable, Trained};
+use crate::train::Learner;
+use std::time::Duration;
 
 /// The grid's network for a scenario (section 5.1).
-pub fn architecture(scenario: &Scenario) -> Architecture {
-    let steps = match (&scenario.env, scenario.policy.time_varying) {
-        (EnvConfig::Grid(g), true) => g.horizon,
-        _ => 1,
+pub fn architecture(scenario: &Scenario, grid: &GridConfig) -> Architecture {
+    let steps = if scenario.policy.time_varying {
+        grid.horizon
+    } else {
+        1
     };
     grid_network_over(
         OBS_DIM,
@@ -63,7 +64,7 @@ impl Trainable for GridTraining<'_> {
     type Head = Categorical;
 
     fn architecture(&self) -> Architecture {
-        architecture(self.scenario)
+        architecture(self.scenario, self.grid)
     }
 
     fn head(&self) -> Categorical {
@@ -86,21 +87,18 @@ impl Trainable for GridTraining<'_> {
 
     fn after_epoch(
         &self,
-        _epoch: usize,
-        _epochs: usize,
-        stats: &EpochStats,
+        end: &EpochEnd,
         learner: &Learner<f32, Categorical>,
         _env: &mut GridBatch,
-        dims: usize,
         log: &mut Checkpoint,
     ) {
         let arch = &learner.arch;
         let initial = grid_initial_memory(arch.memory_dim);
         let greedy = greedy_episode(self.grid, arch, &learner.params, &initial);
         let values = [
-            stats.mean_cost,
-            stats.group_lasso,
-            dims as f64,
+            end.stats.mean_cost,
+            end.stats.group_lasso,
+            end.dims as f64,
             greedy.machine.memory_states() as f64,
         ];
         for (curve, v) in log.curves.iter_mut().zip(values) {
@@ -109,133 +107,99 @@ impl Trainable for GridTraining<'_> {
     }
 }
 
-/// Trains (or, with `train.save_checkpoints`, loads) one method on one seed, then
-/// reads its greedy episode and Moore machine off the trained network.
-pub fn train_one(
-    scenario: &Scenario,
-    job: &Job,
-    options: &RunOptions,
-    on_epoch: &(dyn Fn() + Sync),
-) -> Result<JobOutcome> {
-    let EnvConfig::Grid(grid) = &scenario.env else {
-        unreachable!("grid jobs run grid scenarios");
-    };
-    let kind = GridTraining { scenario, grid };
-    let spec = kind.spec(job);
-    let ctl = Control {
-        retrain: options.retrain,
-        stop: &options.stop,
-        resume: &options.command,
-        // The grid's network is too small for row shards to pay: job workers only.
-        shards: 1,
-        on_epoch,
-        say: &|line| {
-            if !options.quiet() {
-                eprintln!("{line}")
-            }
-        },
-        live: options.live.as_deref(),
-    };
-    let dir = scenario.saved_checkpoints();
-    let trained = job::obtain_or_train(&kind, &spec, dir, &ctl)?;
-    let arch = kind.architecture();
-    let params = &trained.checkpoint.params;
-    let initial = grid_initial_memory(arch.memory_dim);
-    let sal = saliency(&params[arch.memory_weights()], arch.memory_inputs());
-    let greedy = greedy_episode(grid, &arch, params, &initial);
-    let minimal = greedy.machine.minimise();
-    let fidelity = machine_fidelity(
-        grid,
-        &arch,
-        params,
-        &initial,
-        &minimal,
-        FIDELITY_EPISODES,
-        job.seed,
-    );
-    Ok(JobOutcome {
-        job: *job,
-        effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
-        saliency: sal,
-        greedy,
-        minimal,
-        fidelity,
-        trained,
-    })
-}
-
-/// Trains, reports and records the grid scenario.
-pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
-    let started = Instant::now();
-    let EnvConfig::Grid(grid) = &scenario.env else {
-        unreachable!("run_scenario dispatches on the environment");
-    };
-    let jobs = jobs(scenario);
-    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet());
-    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
-    let tick = || bar.inc(1);
-    let (workers, _) = crate::run::thread_split(options.threads, jobs.len());
-    let outcomes = run_jobs(&jobs, workers, |job| {
-        train_one(scenario, job, options, &tick)
-    })?;
-    bar.finish_and_clear();
-
-    let results = outcomes.iter().map(JobOutcome::seed_result).collect();
-    let verdicts = report::verdicts(scenario, &outcomes);
-    let tables = report::tables(scenario, &outcomes);
-    let summary_md = report::markdown(scenario, &tables, &verdicts, started.elapsed());
-    let train_seconds = outcomes
-        .iter()
-        .map(|o| o.trained.checkpoint.train_seconds)
-        .sum();
-    crate::run::summary::finish(
-        started,
-        train_seconds,
-        results,
-        verdicts,
-        &tables,
-        options.quiet(),
-        options.silent(),
-        |r| {
-            record::record(
-                scenario,
-                grid,
-                &outcomes,
-                r,
-                &summary_md,
-                options.live.as_deref(),
-            )
-        },
-    )
-}
-
 /// The grid kind (paper section 5.1).
 pub struct Grid;
 
-impl super::Kind for Grid {
-    fn section(&self) -> &'static str {
-        "grid"
-    }
+impl ScenarioKind for Grid {
+    type Config = GridConfig;
+    type World = ();
+    type Training<'a> = GridTraining<'a>;
+    type Outcome = JobOutcome;
 
-    fn about(&self) -> &'static str {
-        "discrete navigation on a grid, the memory a softmax over states (paper 5.1)"
-    }
-
-    fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
-        run(scenario, options)
-    }
-
-    fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Grid(cfg) = &scenario.env else {
-            unreachable!("the grid kind runs [grid] scenarios only")
-        };
+    fn training_key(&self, scenario: &Scenario, cfg: &GridConfig, method: Method) -> String {
         key::training_key(scenario, cfg, method)
     }
 
-    fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let crate::scenario::EnvConfig::Grid(cfg) = &scenario.env else {
-            unreachable!("the grid kind runs [grid] scenarios only")
-        };
-        legacy_key::training_key(scenario, cfg, method)
+    fn world(&self, _scenario: &Scenario, _cfg: &GridConfig) -> Result<()> {
+        Ok(())
+    }
+
+    fn architecture(&self, scenario: &Scenario, cfg: &GridConfig) -> Architecture {
+        architecture(scenario, cfg)
+    }
+
+    fn training<'a>(
+        &'a self,
+        scenario: &'a Scenario,
+        grid: &'a GridConfig,
+        _world: &'a (),
+    ) -> GridTraining<'a> {
+        GridTraining { scenario, grid }
+    }
+
+    /// The grid's network is too small for row shards to pay: job workers only.
+    fn shards(&self, _available: usize) -> usize {
+        1
+    }
+
+    /// Its analysis takes milliseconds: a run whose jobs all finished reports.
+    fn stops_after_training(&self) -> bool {
+        false
+    }
+
+    /// Reads the greedy episode and the Moore machine off the trained network.
+    fn analyse(
+        &self,
+        run: &Run<'_, Self>,
+        job: &JobRun<'_, '_, Self>,
+        trained: Trained,
+    ) -> Result<JobOutcome> {
+        let (grid, arch) = (run.cfg, run.arch);
+        let params = &trained.checkpoint.params;
+        let initial = grid_initial_memory(arch.memory_dim);
+        let sal = saliency(&params[arch.memory_weights()], arch.memory_inputs());
+        let greedy = greedy_episode(grid, arch, params, &initial);
+        let minimal = greedy.machine.minimise();
+        let fidelity = machine_fidelity(
+            grid,
+            arch,
+            params,
+            &initial,
+            &minimal,
+            FIDELITY_EPISODES,
+            job.job.seed,
+        );
+        Ok(JobOutcome {
+            job: *job.job,
+            effective_dims: effective_dimension(&sal, run.scenario.analysis.saliency_cutoff),
+            saliency: sal,
+            greedy,
+            minimal,
+            fidelity,
+            trained,
+        })
+    }
+
+    fn report(&self, run: &Run<'_, Self>, outcomes: &[JobOutcome], elapsed: Duration) -> Report {
+        let scenario = run.scenario;
+        let verdicts = report::verdicts(scenario, outcomes);
+        let tables = report::tables(scenario, outcomes);
+        let markdown = report::markdown(scenario, &tables, &verdicts, elapsed);
+        Report {
+            tables,
+            verdicts,
+            markdown,
+        }
+    }
+
+    fn record(
+        &self,
+        run: &Run<'_, Self>,
+        outcomes: &[JobOutcome],
+        results: &[SeedResult],
+        summary_md: &str,
+    ) -> Result<std::path::PathBuf> {
+        let live = run.options.live.as_deref();
+        record::record(run.scenario, run.cfg, outcomes, results, summary_md, live)
     }
 }

@@ -54,9 +54,15 @@ impl JobOutcome {
             .curve(name)
             .unwrap_or_else(|| panic!("a grid job records the curve {name}"))
     }
+}
+
+impl crate::run::driver::Outcome for JobOutcome {
+    fn trained(&self) -> &Trained {
+        &self.trained
+    }
 
     /// The per-seed metrics recorded under `results/{method}/`.
-    pub fn seed_result(&self) -> SeedResult {
+    fn seed_result(&self) -> SeedResult {
         let dims = self.curve("effective_dims");
         let (late_median, late_min, late_max) = crate::analysis::stats::last_tenth(dims);
         SeedResult {

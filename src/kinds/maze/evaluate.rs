@@ -34,7 +34,6 @@ pub fn sampling_seed(cfg: &MazeConfig, suite: &SuiteConfig, seed: u64) -> u64 {
 
 /// Runs the policy of training seed `seed` in every maze of the suite: greedily
 /// (mean command) once, or `[maze.evaluate] episodes_per_maze` times with sampled commands.
-#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     cfg: &MazeConfig,
     suite: &SuiteConfig,

@@ -130,9 +130,13 @@ pub struct JobOutcome {
     pub pruned: Option<PrunedOutcome>,
 }
 
-impl JobOutcome {
+impl crate::run::driver::Outcome for JobOutcome {
+    fn trained(&self) -> &Trained {
+        &self.trained
+    }
+
     /// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.
-    pub fn seed_result(&self) -> SeedResult {
+    fn seed_result(&self) -> SeedResult {
         let o = self;
         let mut metrics = Vec::new();
         // Training-curve figures: the same for every suite, computed once.

@@ -3,29 +3,26 @@
 //! memory heat map, the most salient dimensions).
 
 use super::outcome::{JobOutcome, CURVES};
-use crate::env::maze::{palette, MazeSets, Placement};
+use crate::env::maze::{palette, Placement};
 use crate::env::robot::Pose;
 use crate::error::Result;
-use crate::policy::Architecture;
 use crate::record::blueprint::{maze_layout, MazeLayoutSpec};
 use crate::record::style::{display, method_color, PRUNED_COLOR, SALIENT_COLORS, TUNED_COLOR};
 use crate::record::{paths, Recorder, Segment, SeriesStyle};
+use crate::run::driver::Run;
 use crate::run::summary::{record_results, record_training};
 use crate::run::SeedResult;
-use crate::scenario::{MazeConfig, Scenario};
+use crate::scenario::MazeConfig;
 
 /// Writes the whole recording and moves it to its final name.
-#[allow(clippy::too_many_arguments)]
 pub fn record(
-    scenario: &Scenario,
-    cfg: &MazeConfig,
-    sets: &MazeSets,
-    arch: &Architecture,
+    run: &Run<'_, super::Maze>,
     outcomes: &[JobOutcome],
     results: &[SeedResult],
     summary_md: &str,
-    live: Option<&crate::record::live::Live>,
 ) -> Result<std::path::PathBuf> {
+    let (scenario, cfg, sets, arch) = (run.scenario, run.cfg, run.world, run.arch);
+    let live = run.options.live.as_deref();
     let seeds: Vec<u64> = scenario.seeds.iter().collect();
     let suites: Vec<&str> = cfg.suites.iter().map(|s| s.name.as_str()).collect();
     // The first seed's reduced policies get columns of their own in the suite tabs.

@@ -7,7 +7,7 @@ use crate::analysis::stats::mean_std;
 use crate::policy::Architecture;
 use crate::run::of_method;
 use crate::run::summary::header;
-use crate::scenario::{ContactTiming, EnvConfig, EvalActions, Method, Scenario, SensorModel};
+use crate::scenario::{ContactTiming, EvalActions, MazeConfig, Method, Scenario, SensorModel};
 use std::fmt::Write;
 use std::time::Duration;
 
@@ -33,10 +33,7 @@ pub const PAPER_TABLE1: [(&str, [&str; 4]); 4] = [
 
 /// The settings of the authors' code that this scenario switches on (empty for ours),
 /// so a recording says what produced it.
-pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
-    let EnvConfig::Maze(cfg) = &scenario.env else {
-        return Vec::new();
-    };
+pub fn settings_beyond_ours(scenario: &Scenario, cfg: &MazeConfig) -> Vec<String> {
     let mut out = Vec::new();
     if cfg.sensor.model == SensorModel::Camera {
         let c = &cfg.sensor.camera;
@@ -70,10 +67,9 @@ pub fn settings_beyond_ours(scenario: &Scenario) -> Vec<String> {
 /// Table 1 as text: per suite and method, cost and final distance (mean ± std over
 /// every episode of every seed), success rate, collisions, path classes; the paper's
 /// numbers beside.
-pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
+pub fn table(scenario: &Scenario, cfg: &MazeConfig, outcomes: &[JobOutcome]) -> String {
     let mut t = String::new();
     let seeds = crate::run::untrained::seed_count(outcomes);
-    let cfg = super::config(scenario);
     let policy = match cfg.evaluate.actions {
         EvalActions::Greedy => "greedy policy".to_owned(),
         EvalActions::Sampled => format!(
@@ -137,6 +133,7 @@ pub fn table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
 /// The maze recording's summary.
 pub fn markdown(
     scenario: &Scenario,
+    cfg: &MazeConfig,
     table: &str,
     verdicts: &[String],
     outcomes: &[JobOutcome],
@@ -148,7 +145,7 @@ pub fn markdown(
         verdicts,
         "(5 seeds) PG diagonal in 4/5, AMR-PG wall-following in 5/5 with at most 4 of 300 dims",
     );
-    let choices = settings_beyond_ours(scenario);
+    let choices = settings_beyond_ours(scenario, cfg);
     if !choices.is_empty() {
         let _ = writeln!(md, "Differs from our defaults: {}.\n", choices.join("; "));
     }
@@ -173,17 +170,21 @@ pub fn markdown(
 }
 
 /// The suite a verdict speaks about: `testing` if present, else the first.
-pub fn verdict_suite(scenario: &Scenario) -> usize {
-    super::config(scenario)
-        .suites
+pub fn verdict_suite(cfg: &MazeConfig) -> usize {
+    cfg.suites
         .iter()
         .position(|s| s.name == "testing")
         .unwrap_or(0)
 }
 
 /// e.g. `AMR-PG: wall-following in 5/5 seeds (testing), 3 of 300 dims (median; per seed 3 4 3 2 3)`.
-pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome]) -> Vec<String> {
-    let si = verdict_suite(scenario);
+pub fn verdicts(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    arch: &Architecture,
+    outcomes: &[JobOutcome],
+) -> Vec<String> {
+    let si = verdict_suite(cfg);
     scenario
         .train
         .methods
@@ -206,7 +207,7 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
                 m.label(),
                 count(PathClass::WallFollowing),
                 count(PathClass::Diagonal),
-                super::config(scenario).suites[si].name,
+                cfg.suites[si].name,
                 dims[dims.len() / 2],
                 arch.memory_dim,
                 late.join(", "),
@@ -221,8 +222,8 @@ pub fn verdicts(scenario: &Scenario, arch: &Architecture, outcomes: &[JobOutcome
 /// parameter footprint before and after, and per suite the cost of both networks
 /// (within `[maze.prune] cost_tolerance` or not) with the largest command and cost
 /// differences. Empty when nothing was pruned.
-pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
-    let tolerance = super::config(scenario).prune.cost_tolerance;
+pub fn pruned_table(cfg: &MazeConfig, outcomes: &[JobOutcome]) -> String {
+    let tolerance = cfg.prune.cost_tolerance;
     let within = format!("within {}%", 100.0 * tolerance);
     let mut t = String::new();
     for o in outcomes {

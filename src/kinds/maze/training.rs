@@ -12,8 +12,8 @@ use crate::policy::{Architecture, Gaussian};
 use crate::run::Job;
 use crate::scenario::{MazeConfig, Scenario};
 use crate::train::checkpoint::Checkpoint;
-use crate::train::job::{JobRng, JobSpec, Trainable};
-use crate::train::{EpochStats, Learner};
+use crate::train::job::{EpochEnd, JobRng, JobSpec, Trainable};
+use crate::train::Learner;
 use rand::Rng;
 
 /// The appendix's network for a maze scenario.
@@ -102,12 +102,9 @@ impl<'a> Trainable for MazeTraining<'a> {
 
     fn after_epoch(
         &self,
-        epoch: usize,
-        epochs: usize,
-        stats: &EpochStats,
+        end: &EpochEnd,
         _learner: &Learner<f32, Gaussian>,
         env: &mut MazeBatch<'a>,
-        dims: usize,
         log: &mut Checkpoint,
     ) {
         let n = env.batch();
@@ -116,19 +113,19 @@ impl<'a> Trainable for MazeTraining<'a> {
             .sum::<f64>()
             / n as f64;
         let values = [
-            stats.mean_cost,
+            end.stats.mean_cost,
             final_distance,
-            stats.success,
-            stats.group_lasso,
-            dims as f64,
+            end.stats.success,
+            end.stats.group_lasso,
+            end.dims as f64,
         ];
         for (curve, v) in log.curves.iter_mut().zip(values) {
             curve.1.push(v);
         }
-        if self.draws_paths(epoch, epochs) {
+        if self.draws_paths(end.epoch, end.epochs) {
             let paths = env.traces().iter();
             let paths = paths.map(|p| p.iter().map(Pose::xy).collect()).collect();
-            log.training_paths.push((epoch as i64, paths));
+            log.training_paths.push((end.epoch as i64, paths));
             env.trace(0);
         }
     }

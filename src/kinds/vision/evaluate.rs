@@ -31,7 +31,6 @@ fn sampling_seed(suite: &VisionSuite, seed: u64) -> u64 {
 }
 
 /// Runs the policy of training seed `seed` once from every start of the suite.
-#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     cfg: &VisionConfig,
     suite: &VisionSuite,

@@ -4,7 +4,6 @@
 
 pub mod evaluate;
 mod key;
-mod legacy_key;
 pub mod outcome;
 pub mod record;
 pub mod report;
@@ -14,15 +13,15 @@ pub use key::training_key;
 pub use outcome::{JobOutcome, CURVES};
 pub use training::{architecture, VisionTraining};
 
-use crate::analysis::{effective_dimension, saliency};
 use crate::env::vision::{VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::policy::cnn::Cnn;
 use crate::policy::Architecture;
-use crate::run::{jobs, progress, reduce, run_jobs, untrained, RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Mode, Scenario, VisionConfig};
-use crate::train::job::{self, Control};
-use std::time::Instant;
+use crate::run::driver::{self, JobRun, Report, Run, ScenarioKind};
+use crate::run::SeedResult;
+use crate::scenario::{Method, Scenario, VisionConfig};
+use crate::train::job::Trained;
+use std::time::Duration;
 
 fn invalid(scenario: &Scenario, key: &str, message: String) -> Error {
     Error::Invalid {
@@ -81,168 +80,124 @@ pub fn preflight(scenario: &Scenario, cfg: &VisionConfig, world: &VisionWorld) -
     Ok(())
 }
 
-/// Trains (or loads), evaluates, reports and records the vision scenario.
-pub fn run(scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
-    let started = Instant::now();
-    let EnvConfig::Vision(cfg) = &scenario.env else {
-        unreachable!("run_scenario dispatches on the environment");
-    };
-    let train_world = world(scenario, cfg, &Default::default())?;
-    preflight(scenario, cfg, &train_world)?;
-    let suite_worlds: Vec<Option<VisionWorld>> = cfg
-        .suites
-        .iter()
-        .map(|s| {
-            (!s.colors.is_empty())
-                .then(|| world(scenario, cfg, &s.colors))
-                .transpose()
-        })
-        .collect::<Result<_>>()?;
-    let arch = architecture(scenario, cfg);
-    let key_of = |m| training_key(scenario, cfg, m);
-    let jobs = untrained::settle(scenario, jobs(scenario), key_of, options, || {
-        let kind = VisionTraining {
-            scenario,
-            cfg,
-            world: &train_world,
-        };
-        job::seconds_per_epoch(&kind, &kind.spec(&untrained::probe_job(scenario)))
-    })?;
-    let narrowed = untrained::narrowed(scenario, &jobs);
-    let scenario = narrowed.as_ref().unwrap_or(scenario);
-    let (workers, shards) = crate::run::thread_split(options.threads, jobs.len());
-    let bar = progress((jobs.len() * scenario.train.epochs) as u64, options.quiet());
-    bar.set_message(format!("{}: {} jobs", scenario.name, jobs.len()));
-    let tick = || bar.inc(1);
-    let say = |line: String| match (options.quiet(), bar.is_hidden()) {
-        (true, _) => {}
-        (false, true) => eprintln!("{line}"),
-        (false, false) => bar.println(line),
-    };
-    let kind = VisionTraining {
-        scenario,
-        cfg,
-        world: &train_world,
-    };
-    let retrain = options.retrain && scenario.mode == Mode::Train;
-    let outcomes = run_jobs(&jobs, workers, |j| {
-        let ctl = Control {
-            retrain,
-            stop: &options.stop,
-            resume: &options.command,
-            shards,
-            on_epoch: &tick,
-            say: &say,
-            live: options.live.as_deref(),
-        };
-        let trained =
-            job::obtain_or_train(&kind, &kind.spec(j), scenario.saved_checkpoints(), &ctl)?;
-        let params = &trained.checkpoint.params;
-        let sal = saliency(&params[arch.memory_weights()], arch.memory_inputs());
-        let evaluate_all = |arch: &Architecture, params: &[f32]| -> Vec<_> {
-            cfg.suites
-                .iter()
-                .zip(&suite_worlds)
-                .map(|(s, w)| {
-                    evaluate::evaluate(
-                        cfg,
-                        s,
-                        w.as_ref().unwrap_or(&train_world),
-                        arch,
-                        params,
-                        scenario.record.episodes,
-                        j.seed,
-                    )
-                })
-                .collect()
-        };
-        let suites = evaluate_all(&arch, params);
-        let pruned = reduce::reduce_and_evaluate(
-            scenario,
-            &kind,
-            kind.spec(j),
-            &arch,
-            &trained.checkpoint,
-            &sal,
-            &suites,
-            shards,
-            options,
-            evaluate_all,
-        )?;
-        Ok(JobOutcome {
-            job: *j,
-            effective_dims: effective_dimension(&sal, scenario.analysis.saliency_cutoff),
-            saliency: sal,
-            trained,
-            suites,
-            pruned,
-        })
-    })?;
-    bar.finish_and_clear();
-    crate::run::stopped_after_training(scenario, options)?;
-    let names: Vec<String> = cfg.suites.iter().map(|s| s.name.clone()).collect();
-    let results = outcomes.iter().map(JobOutcome::seed_result).collect();
-    let verdicts = report::verdicts(scenario, &outcomes, &names);
-    let mut table = report::table(scenario, &outcomes, &names);
-    table += &report::pruned_table(scenario, &outcomes);
-    let summary_md = report::markdown(scenario, &table, &verdicts, started.elapsed());
-    let train_seconds = outcomes
-        .iter()
-        .map(|o| o.trained.checkpoint.train_seconds)
-        .sum();
-    crate::run::summary::finish(
-        started,
-        train_seconds,
-        results,
-        verdicts,
-        std::slice::from_ref(&table),
-        options.quiet(),
-        options.silent(),
-        |r| {
-            record::record(
-                scenario,
-                cfg,
-                &train_world,
-                &outcomes,
-                r,
-                &summary_md,
-                options.live.as_deref(),
-            )
-        },
-    )
+/// The training world and each suite's own (`None`: the suite drives in the training
+/// colours), built once per run.
+pub struct Worlds {
+    /// The training colours' world.
+    pub train: VisionWorld,
+    /// Per suite, the world of its own colours.
+    pub suites: Vec<Option<VisionWorld>>,
 }
 
 /// The vision kind (paper section 5.3).
 pub struct Vision;
 
-impl super::Kind for Vision {
-    fn section(&self) -> &'static str {
-        "vision"
-    }
+impl ScenarioKind for Vision {
+    type Config = VisionConfig;
+    type World = Worlds;
+    type Training<'a> = VisionTraining<'a>;
+    type Outcome = JobOutcome;
 
-    fn about(&self) -> &'static str {
-        "a TurtleBot-sized robot in an apartment on a first-person RGB-D camera and a CNN (paper 5.3)"
-    }
-
-    fn run(&self, scenario: &Scenario, options: &RunOptions) -> Result<RunSummary> {
-        run(scenario, options)
-    }
-
-    fn training_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let cfg = config(scenario);
+    fn training_key(&self, scenario: &Scenario, cfg: &VisionConfig, method: Method) -> String {
         training_key(scenario, cfg, method)
     }
 
-    fn legacy_key(&self, scenario: &Scenario, method: crate::scenario::Method) -> String {
-        let cfg = config(scenario);
-        legacy_key::training_key(scenario, cfg, method)
+    fn world(&self, scenario: &Scenario, cfg: &VisionConfig) -> Result<Worlds> {
+        let train = world(scenario, cfg, &Default::default())?;
+        preflight(scenario, cfg, &train)?;
+        let suites = cfg
+            .suites
+            .iter()
+            .map(|s| {
+                (!s.colors.is_empty())
+                    .then(|| world(scenario, cfg, &s.colors))
+                    .transpose()
+            })
+            .collect::<Result<_>>()?;
+        Ok(Worlds { train, suites })
     }
-}
 
-/// The [vision] section of a scenario this kind runs.
-pub fn config(scenario: &Scenario) -> &crate::scenario::VisionConfig {
-    let EnvConfig::Vision(cfg) = &scenario.env else {
-        unreachable!("the vision kind runs [vision] scenarios only")
-    };
-    cfg
+    fn architecture(&self, scenario: &Scenario, cfg: &VisionConfig) -> Architecture {
+        architecture(scenario, cfg)
+    }
+
+    fn training<'a>(
+        &'a self,
+        scenario: &'a Scenario,
+        cfg: &'a VisionConfig,
+        worlds: &'a Worlds,
+    ) -> VisionTraining<'a> {
+        VisionTraining {
+            scenario,
+            cfg,
+            world: &worlds.train,
+        }
+    }
+
+    /// Evaluates every suite, reduces the memory where `[vision.prune]` asks for it.
+    fn analyse(
+        &self,
+        run: &Run<'_, Self>,
+        job: &JobRun<'_, '_, Self>,
+        trained: Trained,
+    ) -> Result<JobOutcome> {
+        let (cfg, worlds) = (run.cfg, run.world);
+        let e = driver::evaluate_and_reduce(run, job, &trained, |arch, params| {
+            cfg.suites
+                .iter()
+                .zip(&worlds.suites)
+                .map(|(s, w)| {
+                    evaluate::evaluate(
+                        cfg,
+                        s,
+                        w.as_ref().unwrap_or(&worlds.train),
+                        arch,
+                        params,
+                        run.scenario.record.episodes,
+                        job.job.seed,
+                    )
+                })
+                .collect()
+        })?;
+        Ok(JobOutcome {
+            job: *job.job,
+            trained,
+            saliency: e.saliency,
+            effective_dims: e.effective_dims,
+            suites: e.suites,
+            pruned: e.pruned,
+        })
+    }
+
+    fn report(&self, run: &Run<'_, Self>, outcomes: &[JobOutcome], elapsed: Duration) -> Report {
+        let (scenario, cfg) = (run.scenario, run.cfg);
+        let names: Vec<String> = cfg.suites.iter().map(|s| s.name.clone()).collect();
+        let verdicts = report::verdicts(scenario, outcomes, &names);
+        let mut table = report::table(scenario, cfg, outcomes, &names);
+        table += &report::pruned_table(cfg, outcomes);
+        let markdown = report::markdown(scenario, cfg, &table, &verdicts, elapsed);
+        Report {
+            tables: vec![table],
+            verdicts,
+            markdown,
+        }
+    }
+
+    fn record(
+        &self,
+        run: &Run<'_, Self>,
+        outcomes: &[JobOutcome],
+        results: &[SeedResult],
+        summary_md: &str,
+    ) -> Result<std::path::PathBuf> {
+        record::record(
+            run.scenario,
+            run.cfg,
+            &run.world.train,
+            outcomes,
+            results,
+            summary_md,
+            run.options.live.as_deref(),
+        )
+    }
 }

@@ -135,9 +135,13 @@ impl AsRef<Job> for JobOutcome {
     }
 }
 
-impl JobOutcome {
+impl crate::run::driver::Outcome for JobOutcome {
+    fn trained(&self) -> &Trained {
+        &self.trained
+    }
+
     /// Per-seed metrics: `{suite}/{metric}` names, recorded under `results/{method}/`.
-    pub fn seed_result(&self) -> SeedResult {
+    fn seed_result(&self) -> SeedResult {
         let o = self;
         let mut metrics = Vec::new();
         let (median, min, max) = late_effective_dims(&o.trained.checkpoint);

@@ -6,7 +6,7 @@ use crate::analysis::stats::late_effective_dims;
 use crate::analysis::stats::mean_std;
 use crate::run::of_method;
 use crate::run::summary::header;
-use crate::scenario::{EvalActions, Method, Scenario};
+use crate::scenario::{EvalActions, Method, Scenario, VisionConfig};
 use std::fmt::Write;
 use std::time::Duration;
 
@@ -27,9 +27,14 @@ fn paper(suite: &str, m: Method) -> String {
 /// The table as text: per suite and method, return (mean ± std over every episode of
 /// every seed), success, episodes with a contact, contact steps, final geodesic
 /// distance, path length, SPL; the paper's numbers beside.
-pub fn table(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String]) -> String {
+pub fn table(
+    scenario: &Scenario,
+    cfg: &VisionConfig,
+    outcomes: &[JobOutcome],
+    suites: &[String],
+) -> String {
     let mut t = String::new();
-    let policy = match super::config(scenario).evaluate.actions {
+    let policy = match cfg.evaluate.actions {
         EvalActions::Greedy => "greedy policy (mean command)",
         EvalActions::Sampled => "sampled commands",
     };
@@ -159,17 +164,15 @@ pub fn verdicts(scenario: &Scenario, outcomes: &[JobOutcome], suites: &[String])
 /// The recording's summary: header, table, verdicts.
 pub fn markdown(
     scenario: &Scenario,
+    cfg: &VisionConfig,
     table: &str,
     verdicts: &[String],
     elapsed: Duration,
 ) -> String {
-    let cfg_line = match &scenario.env {
-        crate::scenario::EnvConfig::Vision(c) => format!(
-            "camera {}x{}, horizon {}",
-            c.camera.resolution[0], c.camera.resolution[1], c.horizon
-        ),
-        _ => String::new(),
-    };
+    let cfg_line = format!(
+        "camera {}x{}, horizon {}",
+        cfg.camera.resolution[0], cfg.camera.resolution[1], cfg.horizon
+    );
     let mut md = header(
         scenario,
         &cfg_line,
@@ -189,8 +192,8 @@ pub fn markdown(
 /// contacts of both networks (the return within `[vision.prune] cost_tolerance` of the
 /// full one's or not: the return is the negative cost), with the largest command and
 /// return differences. Empty when nothing was pruned.
-pub fn pruned_table(scenario: &Scenario, outcomes: &[JobOutcome]) -> String {
-    let tolerance = super::config(scenario).prune.cost_tolerance;
+pub fn pruned_table(cfg: &VisionConfig, outcomes: &[JobOutcome]) -> String {
+    let tolerance = cfg.prune.cost_tolerance;
     let within = format!("within {}%", 100.0 * tolerance);
     let mut t = String::new();
     for o in outcomes {

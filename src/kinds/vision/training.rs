@@ -11,8 +11,8 @@ use crate::policy::{Activation, Architecture, GaussianPair, Init};
 use crate::run::Job;
 use crate::scenario::{EncoderConfig, InitScheme, Scenario, Towers, VisionConfig};
 use crate::train::checkpoint::Checkpoint;
-use crate::train::job::{JobRng, JobSpec, Trainable};
-use crate::train::{EpochStats, Learner};
+use crate::train::job::{EpochEnd, JobRng, JobSpec, Trainable};
+use crate::train::Learner;
 use rand::Rng;
 
 /// The network of a vision scenario: `[policy.encoder]`'s convolutions (ReLU) and
@@ -170,30 +170,27 @@ impl<'a> Trainable for VisionTraining<'a> {
 
     fn after_epoch(
         &self,
-        epoch: usize,
-        epochs: usize,
-        stats: &EpochStats,
+        end: &EpochEnd,
         _learner: &Learner<f32, GaussianPair>,
         env: &mut VisionBatch<'a>,
-        dims: usize,
         log: &mut Checkpoint,
     ) {
         let n = env.batch();
         let contact = (0..n).filter(|&i| env.log(i).contact_steps > 0).count() as f64 / n as f64;
         let values = [
-            -stats.mean_cost,
-            stats.success,
+            -end.stats.mean_cost,
+            end.stats.success,
             contact,
-            stats.group_lasso,
-            dims as f64,
+            end.stats.group_lasso,
+            end.dims as f64,
         ];
         for (curve, v) in log.curves.iter_mut().zip(values) {
             curve.1.push(v);
         }
-        if self.draws_paths(epoch, epochs) {
+        if self.draws_paths(end.epoch, end.epochs) {
             let paths = env.traces().iter();
             let paths = paths.map(|p| p.iter().map(Pose::xy).collect()).collect();
-            log.training_paths.push((epoch as i64, paths));
+            log.training_paths.push((end.epoch as i64, paths));
             env.trace(0);
         }
     }

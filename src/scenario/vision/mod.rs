@@ -99,7 +99,7 @@ pub struct VisionCamera {
 }
 
 /// The action head.
-#[derive(Clone, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct VisionHead {
     /// Factor from the network output to each command's mean.
     pub mean_scale: f64,
@@ -115,24 +115,8 @@ pub struct VisionHead {
     pub squashed: Option<[f64; 2]>,
 }
 
-// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
-// and must print what it printed when the checkpoints it finds were saved.
-impl std::fmt::Debug for VisionHead {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("VisionHead");
-        d.field("mean_scale", &self.mean_scale)
-            .field("min_variance", &self.min_variance)
-            .field("tanh_mean", &self.tanh_mean)
-            .field("initial_variance", &self.initial_variance);
-        if let Some(range) = &self.squashed {
-            d.field("squashed", range);
-        }
-        d.finish()
-    }
-}
-
 /// The vision section, validated.
-#[derive(Clone, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct VisionConfig {
     /// The apartment.
     pub apartment: Apartment,
@@ -164,29 +148,6 @@ pub struct VisionConfig {
     pub evaluate: super::EvaluateConfig,
     /// Hard memory reduction (`[vision.prune]`).
     pub prune: super::PruneConfig,
-}
-
-// By hand and frozen: the legacy vision key (kinds/vision/legacy_key.rs) prints this,
-// and must print what it printed when the checkpoints it finds were saved; what
-// evaluation and pruning do afterwards came later and stays out.
-impl std::fmt::Debug for VisionConfig {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("VisionConfig")
-            .field("apartment", &self.apartment)
-            .field("camera", &self.camera)
-            .field("goal", &self.goal)
-            .field("goal_radius", &self.goal_radius)
-            .field("robot_radius", &self.robot_radius)
-            .field("horizon", &self.horizon)
-            .field("origin", &self.origin)
-            .field("start", &self.start)
-            .field("drive", &self.drive)
-            .field("reward", &self.reward)
-            .field("head", &self.head)
-            .field("field_cell", &self.field_cell)
-            .field("suites", &self.suites)
-            .finish()
-    }
 }
 
 impl VisionConfig {

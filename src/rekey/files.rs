@@ -1,8 +1,7 @@
 //! Checkpoints saved before the canonical training key (format 3): found under the
 //! key their folder was named by then and moved to the canonical folder, holding the
 //! canonical key and nothing else changed (parameters, curves, snapshots, progress
-//! bit for bit). A run does this for its own jobs before it looks for checkpoints;
-//! `amr rekey` does it for a scenario's jobs without running them.
+//! bit for bit). `amr rekey` does it for a scenario's (or a sweep's) jobs.
 
 use crate::error::{Error, Result};
 use crate::scenario::Method;

@@ -1,5 +1,5 @@
 //! The maze training key as it was before the canonical one (`crate::train::key`):
-//! checkpoints saved then are named by its hash, and a run (or `amr rekey`) finds them
+//! checkpoints saved then are named by its hash, and `amr rekey` finds them
 //! through it and moves them to their canonical folder. Frozen: nothing new goes here.
 //!
 //! As it was described then: the training key: the text whose hash names a maze job's
@@ -171,7 +171,7 @@ pub fn training_key(scenario: &Scenario, cfg: &MazeConfig, method: Method) -> St
         t.epochs,
         t.rollouts,
         t.learning_rate,
-        t.gradient.legacy_name()
+        super::gradient_name(t.gradient)
     );
     let limit = cfg.robot.command_limit;
     if cfg.robot.command_limits != [-limit, limit] {

@@ -1,5 +1,5 @@
 //! The grid training key as it was before the canonical one (`crate::train::key`):
-//! checkpoints saved then are named by its hash, and a run (or `amr rekey`) finds them
+//! checkpoints saved then are named by its hash, and `amr rekey` finds them
 //! through it and moves them to their canonical folder. Frozen: nothing new goes here.
 //!
 //! As it was described then: the grid's training key: the text whose hash names a grid
