@@ -93,47 +93,8 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
         f_fwd / 1e9,
         f_bwd / 1e9
     );
-    let first = &arch.layers[0];
-    let (k, n) = (first.inputs, first.outputs);
-    let kernel = match crate::linalg::packed::kernel() {
-        Some(crate::linalg::packed::Kernel::Avx512) => "our AVX-512 kernel",
-        Some(crate::linalg::packed::Kernel::Avx2) => "our AVX2 + FMA kernel",
-        None => "no AVX-512 or AVX2: the GEMM on a plain copy",
-    };
-    // The live blocks shrink as episodes end, and the packed operand pays off there.
-    println!(
-        "f32 product rates, one thread, {k}x{n} right operand, best of 10 trials: matrixmultiply's GEMM (packs both operands per call) and the product with the right operand packed once ({kernel})"
-    );
-    let mut peaks = (0.0f64, 0.0f64);
-    for m in [batch, batch * 2 / 5, batch / 8] {
-        let g = gemm_peak(Product::Gemm, m, k, n, 1, options.reps);
-        let p = gemm_peak(Product::Packed, m, k, n, 1, options.reps);
-        println!(
-            "  {m:>3} rows: GEMM {g:>5.1} GFLOP/s, packed once {p:>5.1} GFLOP/s ({:.2}x)",
-            p / g
-        );
-        if m == batch {
-            peaks = (g, p);
-        }
-    }
-    // The network part runs both: the packed product for the forward pass and BPTT,
-    // the GEMM for the weight gradients.
-    let (product, peak) = match peaks.1 > peaks.0 {
-        true => (Product::Packed, peaks.1),
-        false => (Product::Gemm, peaks.0),
-    };
-    println!("one-thread peak: {peak:.1} GFLOP/s (the faster of the two at {batch} rows)");
+    let (peak, peak_all) = product_peaks(&arch, batch, options);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let peak_all = if cores > 1 {
-        let p = gemm_peak(product, batch, k, n, cores, options.reps);
-        println!(
-            "peak, {cores} threads at once (same product): {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
-            p / peak
-        );
-        p
-    } else {
-        peak
-    };
 
     let sets = MazeSets::new(cfg);
     let rss_before = status_mb("VmHWM:");
@@ -244,7 +205,87 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
         }
     }
 
-    // The full grid run, with and without its recording.
+    grid_run(options)?;
+
+    if options.no_torch {
+        return Ok(());
+    }
+    let reps = options.reps.min(3);
+    let mut time_ours = || -> Result<f64> {
+        let timed = time_epochs(&s, cfg, &arch, &sets, cores, true, reps)?;
+        Ok(summary(timed.totals).0)
+    };
+    torch_reference(
+        &options.python,
+        Path::new("benches/reference/torch_update.py"),
+        batch,
+        horizon,
+        &s,
+        Ours {
+            epoch: med,
+            dense_epoch: dense_median,
+            flops: skipped_flops,
+            peak_all_cores: peak_all,
+        },
+        &mut time_ours,
+    )
+}
+
+/// The one-thread f32 product rate at the network's first layer (the GEMM's and the
+/// packed product's, the faster one kept) and the rate of that product on every core
+/// at once: the peaks the network part is measured against.
+fn product_peaks(
+    arch: &crate::policy::Architecture,
+    batch: usize,
+    options: &BenchOptions,
+) -> (f64, f64) {
+    let first = &arch.layers[0];
+    let (k, n) = (first.inputs, first.outputs);
+    let kernel = match crate::linalg::packed::kernel() {
+        Some(crate::linalg::packed::Kernel::Avx512) => "our AVX-512 kernel",
+        Some(crate::linalg::packed::Kernel::Avx2) => "our AVX2 + FMA kernel",
+        None => "no AVX-512 or AVX2: the GEMM on a plain copy",
+    };
+    // The live blocks shrink as episodes end, and the packed operand pays off there.
+    println!(
+        "f32 product rates, one thread, {k}x{n} right operand, best of 10 trials: matrixmultiply's GEMM (packs both operands per call) and the product with the right operand packed once ({kernel})"
+    );
+    let mut peaks = (0.0f64, 0.0f64);
+    for m in [batch, batch * 2 / 5, batch / 8] {
+        let g = gemm_peak(Product::Gemm, m, k, n, 1, options.reps);
+        let p = gemm_peak(Product::Packed, m, k, n, 1, options.reps);
+        println!(
+            "  {m:>3} rows: GEMM {g:>5.1} GFLOP/s, packed once {p:>5.1} GFLOP/s ({:.2}x)",
+            p / g
+        );
+        if m == batch {
+            peaks = (g, p);
+        }
+    }
+    // The network part runs both: the packed product for the forward pass and BPTT,
+    // the GEMM for the weight gradients.
+    let (product, peak) = match peaks.1 > peaks.0 {
+        true => (Product::Packed, peaks.1),
+        false => (Product::Gemm, peaks.0),
+    };
+    println!("one-thread peak: {peak:.1} GFLOP/s (the faster of the two at {batch} rows)");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let peak_all = if cores > 1 {
+        let p = gemm_peak(product, batch, k, n, cores, options.reps);
+        println!(
+            "peak, {cores} threads at once (same product): {p:.1} GFLOP/s ({:.2}x the one-thread peak)",
+            p / peak
+        );
+        p
+    } else {
+        peak
+    };
+
+    (peak, peak_all)
+}
+
+/// The full grid run, with its recording, timed `options.reps` times.
+fn grid_run(options: &BenchOptions) -> Result<()> {
     let grid_path = options.scenarios.join("grid.toml");
     let mut g = scenario::load(&grid_path)?;
     let dir = std::env::temp_dir().join(format!("amr-bench-{}", std::process::id()));
@@ -278,26 +319,5 @@ fn maze_and_grid(options: &BenchOptions) -> Result<()> {
     );
     let _ = std::fs::remove_dir_all(&dir);
 
-    if options.no_torch {
-        return Ok(());
-    }
-    let reps = options.reps.min(3);
-    let mut time_ours = || -> Result<f64> {
-        let timed = time_epochs(&s, cfg, &arch, &sets, cores, true, reps)?;
-        Ok(summary(timed.totals).0)
-    };
-    torch_reference(
-        &options.python,
-        Path::new("benches/reference/torch_update.py"),
-        batch,
-        horizon,
-        &s,
-        Ours {
-            epoch: med,
-            dense_epoch: dense_median,
-            flops: skipped_flops,
-            peak_all_cores: peak_all,
-        },
-        &mut time_ours,
-    )
+    Ok(())
 }

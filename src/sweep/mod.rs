@@ -158,7 +158,7 @@ fn invalid(path: &Path, key: &str, message: impl Into<String>) -> Error {
 pub const BASE_CELL: &str = "base";
 
 /// `[sweep] cells`: each a table of dotted keys and their values (`{}`: the base).
-fn list_cells(path: &Path, list: Vec<toml::Value>) -> Result<Vec<Vec<(String, toml::Value)>>> {
+fn list_cells(path: &Path, list: Vec<toml::Value>) -> Result<Vec<Pick>> {
     if list.is_empty() {
         return Err(invalid(path, "sweep.cells", "has no cells"));
     }
@@ -177,7 +177,7 @@ fn list_cells(path: &Path, list: Vec<toml::Value>) -> Result<Vec<Vec<(String, to
 
 /// The columns of listed cells: every key any cell sets, in order of first
 /// appearance, with the values it takes.
-fn columns(cells: &[Vec<(String, toml::Value)>]) -> Vec<Axis> {
+fn columns(cells: &[Pick]) -> Vec<Axis> {
     let mut axes: Vec<Axis> = Vec::new();
     for (k, v) in cells.iter().flatten() {
         match axes.iter_mut().find(|a| a.key == *k) {
@@ -216,16 +216,54 @@ pub fn load(path: &Path) -> Result<Sweep> {
             "a sweep file needs a [sweep] table with `axes`",
         ));
     };
-    let name = table
-        .get("name")
-        .and_then(toml::Value::as_str)
-        .unwrap_or_default()
-        .to_owned();
-    let description = table
-        .get("description")
-        .and_then(toml::Value::as_str)
-        .unwrap_or_default()
-        .to_owned();
+    let text = |key: &str| {
+        table
+            .get(key)
+            .and_then(toml::Value::as_str)
+            .unwrap_or_default()
+            .to_owned()
+    };
+    let (name, description) = (text("name"), text("description"));
+    let section = section(path, sweep)?;
+    let listed_form = section.cells.is_some();
+    let (axes, picks) = picks(path, section.axes, section.cells)?;
+    let mut cells: Vec<Cell> = Vec::new();
+    for pick in picks {
+        let c = cell(path, &table, &axes, pick, listed_form, section.seeds)?;
+        if cells.iter().any(|other| other.name == c.name) {
+            return Err(invalid(
+                path,
+                "sweep.cells",
+                format!("two cells are both {}", c.name),
+            ));
+        }
+        cells.push(c);
+    }
+    let reference = reference_index(path, section.reference, &cells)?;
+    Ok(Sweep {
+        name,
+        description,
+        source: path.to_owned(),
+        axes,
+        cells,
+        reference,
+        notices,
+    })
+}
+
+/// One cell as the dotted keys it sets, with their values, in order.
+type Pick = Vec<(String, toml::Value)>;
+
+/// The `[sweep]` table as written: its seeds, axes, listed cells and reference.
+struct Section {
+    seeds: Option<u64>,
+    axes: Vec<Axis>,
+    cells: Option<Vec<Pick>>,
+    reference: Option<String>,
+}
+
+/// Reads the `[sweep]` table, refusing an unknown key or a value of the wrong form.
+fn section(path: &Path, sweep: toml::Table) -> Result<Section> {
     let mut seeds = None;
     let mut axes = Vec::new();
     let mut listed = None;
@@ -291,9 +329,22 @@ pub fn load(path: &Path) -> Result<Sweep> {
             }
         }
     }
-    let listed_form = listed.is_some();
-    // Each cell as the dotted keys it sets (in order), the keys of the CSV's columns.
-    let picks: Vec<Vec<(String, toml::Value)>> = match listed {
+    Ok(Section {
+        seeds,
+        axes,
+        cells: listed,
+        reference,
+    })
+}
+
+/// The axes (the columns of the CSV) and every cell as the dotted keys it sets, in
+/// order: every combination of `axes`, or the `listed` cells.
+fn picks(
+    path: &Path,
+    mut axes: Vec<Axis>,
+    listed: Option<Vec<Pick>>,
+) -> Result<(Vec<Axis>, Vec<Pick>)> {
+    let picks = match listed {
         Some(_) if !axes.is_empty() => {
             return Err(invalid(
                 path,
@@ -325,64 +376,75 @@ pub fn load(path: &Path) -> Result<Sweep> {
                 .collect()
         }
     };
-    let mut cells: Vec<Cell> = Vec::new();
-    for pick in picks {
-        let mut t = table.clone();
-        let mut set = Vec::new();
-        for (k, v) in &pick {
-            let key = match listed_form {
-                true => format!("sweep.cells (\"{k}\")"),
-                false => format!("sweep.axes.\"{k}\""),
-            };
-            scenario::set_key(&mut t, k, v.clone()).map_err(|m| invalid(path, &key, m))?;
-            set.push((k.clone(), value_text(v)));
-        }
-        let cell = if set.is_empty() {
-            BASE_CELL.to_owned()
-        } else {
-            cell_name(&set)
+    Ok((axes, picks))
+}
+
+/// One cell: the base `table` with the keys of `pick` set, validated as a scenario,
+/// with its CSV columns (what it sets, else what it inherits).
+fn cell(
+    path: &Path,
+    table: &toml::Table,
+    axes: &[Axis],
+    pick: Pick,
+    listed_form: bool,
+    seeds: Option<u64>,
+) -> Result<Cell> {
+    let mut t = table.clone();
+    let mut set = Vec::new();
+    for (k, v) in &pick {
+        let key = match listed_form {
+            true => format!("sweep.cells (\"{k}\")"),
+            false => format!("sweep.axes.\"{k}\""),
         };
-        if cells.iter().any(|c| c.name == cell) {
-            return Err(invalid(
-                path,
-                "sweep.cells",
-                format!("two cells are both {cell}"),
-            ));
-        }
-        // Every column of the CSV: what the cell sets, else what it inherits.
-        let settings = axes
-            .iter()
-            .map(|a| {
-                let text = pick
-                    .iter()
-                    .find(|(k, _)| *k == a.key)
-                    .map_or_else(|| inherited(&table, &a.key), |(_, v)| value_text(v));
-                (a.key.clone(), text)
-            })
-            .collect();
-        let mut s = scenario::from_table(t, path).map_err(|e| match e {
-            Error::Invalid { key, message, .. } => {
-                invalid(path, &key, format!("{message} (in cell {cell})"))
-            }
-            Error::Parse { message, .. } => Error::Parse {
-                path: path.to_owned(),
-                message: format!("cell {cell}: {message}"),
-            },
-            other => other,
-        })?;
-        if let Some(n) = seeds {
-            s.seeds = Seeds {
-                start: s.seeds.start,
-                count: n,
-            };
-        }
-        cells.push(Cell {
-            name: cell,
-            settings,
-            scenario: s,
-        });
+        scenario::set_key(&mut t, k, v.clone()).map_err(|m| invalid(path, &key, m))?;
+        set.push((k.clone(), value_text(v)));
     }
-    let reference = match reference {
+    let cell = if set.is_empty() {
+        BASE_CELL.to_owned()
+    } else {
+        cell_name(&set)
+    };
+    // Every column of the CSV: what the cell sets, else what it inherits.
+    let settings = axes
+        .iter()
+        .map(|a| {
+            let text = pick
+                .iter()
+                .find(|(k, _)| *k == a.key)
+                .map_or_else(|| inherited(table, &a.key), |(_, v)| value_text(v));
+            (a.key.clone(), text)
+        })
+        .collect();
+    let mut s = scenario::from_table(t, path).map_err(|e| match e {
+        Error::Invalid { key, message, .. } => {
+            invalid(path, &key, format!("{message} (in cell {cell})"))
+        }
+        Error::Parse { message, .. } => Error::Parse {
+            path: path.to_owned(),
+            message: format!("cell {cell}: {message}"),
+        },
+        other => other,
+    })?;
+    if let Some(n) = seeds {
+        s.seeds = Seeds {
+            start: s.seeds.start,
+            count: n,
+        };
+    }
+    Ok(Cell {
+        name: cell,
+        settings,
+        scenario: s,
+    })
+}
+
+/// `[sweep] reference` as the index of the cell it names.
+fn reference_index(
+    path: &Path,
+    reference: Option<String>,
+    cells: &[Cell],
+) -> Result<Option<usize>> {
+    Ok(match reference {
         None => None,
         Some(r) => match cells.iter().position(|c| c.name == r) {
             Some(i) => Some(i),
@@ -395,15 +457,6 @@ pub fn load(path: &Path) -> Result<Sweep> {
                 ));
             }
         },
-    };
-    Ok(Sweep {
-        name,
-        description,
-        source: path.to_owned(),
-        axes,
-        cells,
-        reference,
-        notices,
     })
 }
 

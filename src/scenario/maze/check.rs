@@ -121,151 +121,15 @@ impl Checker<'_> {
     }
 
     pub(in crate::scenario) fn maze(&self, m: RawMaze) -> Result<MazeConfig> {
-        let mut names: Vec<String> = Vec::new();
-        let mut walls = Vec::new();
-        for (i, w) in m.walls.into_iter().enumerate() {
-            let key = format!("maze.walls[{i}]");
-            walls.push(WallConfig {
-                half_extents: self.half_extents(&format!("{key}.half_extents"), w.half_extents)?,
-                color: self.color(&format!("{key}.color"), w.color)?,
-                center: w.center,
-                name: w.name,
-            });
-        }
-        let mut obstacles = Vec::new();
-        for (i, o) in m.obstacles.into_iter().enumerate() {
-            let key = format!("maze.obstacles[{i}]");
-            obstacles.push(ObstacleConfig {
-                x: self.range(&format!("{key}.x"), o.x)?,
-                y: self.range(&format!("{key}.y"), o.y)?,
-                half_extents: self.half_extents(&format!("{key}.half_extents"), o.half_extents)?,
-                color: self.color(&format!("{key}.color"), o.color)?,
-                name: o.name,
-            });
-        }
-        for n in walls
-            .iter()
-            .map(|w| &w.name)
-            .chain(obstacles.iter().map(|o| &o.name))
-        {
-            if n == "goal" || names.contains(n) {
-                return self.fail(
-                    "maze.walls",
-                    format!("surface name `{n}` is used twice (or is the reserved `goal`)"),
-                );
-            }
-            names.push(n.clone());
-        }
-        let r = m.robot;
-        let robot = RobotConfig {
-            radius: self.positive("maze.robot.radius", r.radius.unwrap_or(Defaults::RADIUS))?,
-            speed: self.positive("maze.robot.speed", r.speed.unwrap_or(Defaults::SPEED))?,
-            dt: self.positive("maze.robot.dt", r.dt.unwrap_or(Defaults::DT))?,
-            turn_gain: self.positive(
-                "maze.robot.turn_gain",
-                r.turn_gain.unwrap_or(Defaults::TURN_GAIN),
-            )?,
-            command_limit: self.positive(
-                "maze.robot.command_limit",
-                r.command_limit.unwrap_or(Defaults::COMMAND_LIMIT),
-            )?,
-            mean_scale: self.positive(
-                "maze.robot.mean_scale",
-                r.mean_scale.unwrap_or(Defaults::MEAN_SCALE),
-            )?,
-            command_limits: [0.0; 2],
-        };
-        let limits = r
-            .command_limits
-            .unwrap_or([-robot.command_limit, robot.command_limit]);
-        if limits[0].is_nan() || limits[1].is_nan() || !(limits[0] < 0.0 && limits[1] > 0.0) {
-            return self.fail(
-                "maze.robot.command_limits",
-                format!("must be [lo, hi] with lo < 0 < hi (-inf and inf allowed), got {limits:?}"),
-            );
-        }
-        let robot = RobotConfig {
-            command_limits: limits,
-            ..robot
-        };
-        let s = m.sensor;
-        let sensor = SensorConfig {
-            rays: self.at_least("maze.sensor.rays", s.rays.unwrap_or(Defaults::RAYS), 1)?,
-            fov_deg: self.positive(
-                "maze.sensor.fov_deg",
-                s.fov_deg.unwrap_or(Defaults::FOV_DEG),
-            )?,
-            min_range: self.non_negative(
-                "maze.sensor.min_range",
-                s.min_range.unwrap_or(Defaults::MIN_RANGE),
-            )?,
-            max_range: self.positive(
-                "maze.sensor.max_range",
-                s.max_range.unwrap_or(Defaults::MAX_RANGE),
-            )?,
-            model: s.model.unwrap_or(Defaults::SENSOR_MODEL),
-            camera: self.camera(s.camera)?,
-        };
-        if sensor.fov_deg >= 360.0 {
-            return self.fail(
-                "maze.sensor.fov_deg",
-                format!("must be < 360, got {}", sensor.fov_deg),
-            );
-        }
-        if sensor.min_range >= sensor.max_range {
-            return self.fail(
-                "maze.sensor.min_range",
-                format!(
-                    "must be below max_range = {}, got {}",
-                    sensor.max_range, sensor.min_range
-                ),
-            );
-        }
+        let (walls, obstacles) = self.maze_surfaces(m.walls, m.obstacles)?;
+        let robot = self.maze_robot(m.robot)?;
+        let sensor = self.maze_sensor(m.sensor)?;
         let goal_distance = self.positive(
             "maze.goal_distance",
             m.goal_distance.unwrap_or(Defaults::GOAL_DISTANCE),
         )?;
         let start = self.start("maze.start", m.start)?;
-        if walls.is_empty() {
-            return self.fail(
-                "maze.walls",
-                "needs at least one fixed wall: they bound the arena",
-            );
-        }
-        let a = arena(&walls);
-        let inside = |p: [f64; 2]| p[0] > a[0] && p[0] < a[1] && p[1] > a[2] && p[1] < a[3];
-        if !inside(m.goal) {
-            return self.fail(
-                "maze.goal",
-                format!(
-                    "{:?} lies outside the arena: x in [{}, {}], y in [{}, {}] (the walls' extent)",
-                    m.goal, a[0], a[1], a[2], a[3]
-                ),
-            );
-        }
-        if let Some(w) = walls
-            .iter()
-            .find(|w| overlaps(w.center, w.half_extents, m.goal, m.goal))
-        {
-            return self.fail(
-                "maze.goal",
-                format!("{:?} lies inside the wall `{}`", m.goal, w.name),
-            );
-        }
-        self.start_clear("maze.start", &start, &walls, robot.radius)?;
-        for (i, o) in obstacles.iter().enumerate() {
-            let lo = [o.x[0] - o.half_extents[0], o.y[0] - o.half_extents[1]];
-            let hi = [o.x[1] + o.half_extents[0], o.y[1] + o.half_extents[1]];
-            if !(lo[0] >= a[0] && hi[0] <= a[1] && lo[1] >= a[2] && hi[1] <= a[3]) {
-                return self.fail(
-                    &format!("maze.obstacles[{i}]"),
-                    format!(
-                        "`{}` (centre x in {:?}, y in {:?}, half extents {:?}) reaches outside the arena: x in [{}, {}], y in [{}, {}]",
-                        o.name, o.x, o.y, o.half_extents, a[0], a[1], a[2], a[3]
-                    ),
-                );
-            }
-        }
+        self.maze_layout(&walls, &obstacles, m.goal, &start, robot.radius)?;
         let routes = self.routes(m.routes, &obstacles)?;
         let mut maze = MazeConfig {
             horizon: self.at_least("maze.horizon", m.horizon.unwrap_or(Defaults::HORIZON), 1)?,
@@ -306,6 +170,176 @@ impl Checker<'_> {
         maze.suites = self.suites(&maze, m.suites)?;
         maze.first_tab = self.first_tab(m.first_tab, &maze.suites)?;
         Ok(maze)
+    }
+
+    /// The fixed walls and the obstacles, their surface names distinct.
+    fn maze_surfaces(
+        &self,
+        walls_raw: Vec<RawWall>,
+        obstacles_raw: Vec<RawObstacle>,
+    ) -> Result<(Vec<WallConfig>, Vec<ObstacleConfig>)> {
+        let mut names: Vec<String> = Vec::new();
+        let mut walls = Vec::new();
+        for (i, w) in walls_raw.into_iter().enumerate() {
+            let key = format!("maze.walls[{i}]");
+            walls.push(WallConfig {
+                half_extents: self.half_extents(&format!("{key}.half_extents"), w.half_extents)?,
+                color: self.color(&format!("{key}.color"), w.color)?,
+                center: w.center,
+                name: w.name,
+            });
+        }
+        let mut obstacles = Vec::new();
+        for (i, o) in obstacles_raw.into_iter().enumerate() {
+            let key = format!("maze.obstacles[{i}]");
+            obstacles.push(ObstacleConfig {
+                x: self.range(&format!("{key}.x"), o.x)?,
+                y: self.range(&format!("{key}.y"), o.y)?,
+                half_extents: self.half_extents(&format!("{key}.half_extents"), o.half_extents)?,
+                color: self.color(&format!("{key}.color"), o.color)?,
+                name: o.name,
+            });
+        }
+        for n in walls
+            .iter()
+            .map(|w| &w.name)
+            .chain(obstacles.iter().map(|o| &o.name))
+        {
+            if n == "goal" || names.contains(n) {
+                return self.fail(
+                    "maze.walls",
+                    format!("surface name `{n}` is used twice (or is the reserved `goal`)"),
+                );
+            }
+            names.push(n.clone());
+        }
+        Ok((walls, obstacles))
+    }
+
+    /// `[maze.robot]`.
+    fn maze_robot(&self, r: RawRobot) -> Result<RobotConfig> {
+        let robot = RobotConfig {
+            radius: self.positive("maze.robot.radius", r.radius.unwrap_or(Defaults::RADIUS))?,
+            speed: self.positive("maze.robot.speed", r.speed.unwrap_or(Defaults::SPEED))?,
+            dt: self.positive("maze.robot.dt", r.dt.unwrap_or(Defaults::DT))?,
+            turn_gain: self.positive(
+                "maze.robot.turn_gain",
+                r.turn_gain.unwrap_or(Defaults::TURN_GAIN),
+            )?,
+            command_limit: self.positive(
+                "maze.robot.command_limit",
+                r.command_limit.unwrap_or(Defaults::COMMAND_LIMIT),
+            )?,
+            mean_scale: self.positive(
+                "maze.robot.mean_scale",
+                r.mean_scale.unwrap_or(Defaults::MEAN_SCALE),
+            )?,
+            command_limits: [0.0; 2],
+        };
+        let limits = r
+            .command_limits
+            .unwrap_or([-robot.command_limit, robot.command_limit]);
+        if limits[0].is_nan() || limits[1].is_nan() || !(limits[0] < 0.0 && limits[1] > 0.0) {
+            return self.fail(
+                "maze.robot.command_limits",
+                format!("must be [lo, hi] with lo < 0 < hi (-inf and inf allowed), got {limits:?}"),
+            );
+        }
+        let robot = RobotConfig {
+            command_limits: limits,
+            ..robot
+        };
+        Ok(robot)
+    }
+
+    /// `[maze.sensor]`.
+    fn maze_sensor(&self, s: RawSensor) -> Result<SensorConfig> {
+        let sensor = SensorConfig {
+            rays: self.at_least("maze.sensor.rays", s.rays.unwrap_or(Defaults::RAYS), 1)?,
+            fov_deg: self.positive(
+                "maze.sensor.fov_deg",
+                s.fov_deg.unwrap_or(Defaults::FOV_DEG),
+            )?,
+            min_range: self.non_negative(
+                "maze.sensor.min_range",
+                s.min_range.unwrap_or(Defaults::MIN_RANGE),
+            )?,
+            max_range: self.positive(
+                "maze.sensor.max_range",
+                s.max_range.unwrap_or(Defaults::MAX_RANGE),
+            )?,
+            model: s.model.unwrap_or(Defaults::SENSOR_MODEL),
+            camera: self.camera(s.camera)?,
+        };
+        if sensor.fov_deg >= 360.0 {
+            return self.fail(
+                "maze.sensor.fov_deg",
+                format!("must be < 360, got {}", sensor.fov_deg),
+            );
+        }
+        if sensor.min_range >= sensor.max_range {
+            return self.fail(
+                "maze.sensor.min_range",
+                format!(
+                    "must be below max_range = {}, got {}",
+                    sensor.max_range, sensor.min_range
+                ),
+            );
+        }
+        Ok(sensor)
+    }
+
+    /// The goal and the start inside the arena the walls bound and clear of them, every
+    /// obstacle's range inside it.
+    fn maze_layout(
+        &self,
+        walls: &[WallConfig],
+        obstacles: &[ObstacleConfig],
+        goal: [f64; 2],
+        start: &StartConfig,
+        radius: f64,
+    ) -> Result<()> {
+        if walls.is_empty() {
+            return self.fail(
+                "maze.walls",
+                "needs at least one fixed wall: they bound the arena",
+            );
+        }
+        let a = arena(walls);
+        let inside = |p: [f64; 2]| p[0] > a[0] && p[0] < a[1] && p[1] > a[2] && p[1] < a[3];
+        if !inside(goal) {
+            return self.fail(
+                "maze.goal",
+                format!(
+                    "{:?} lies outside the arena: x in [{}, {}], y in [{}, {}] (the walls' extent)",
+                    goal, a[0], a[1], a[2], a[3]
+                ),
+            );
+        }
+        if let Some(w) = walls
+            .iter()
+            .find(|w| overlaps(w.center, w.half_extents, goal, goal))
+        {
+            return self.fail(
+                "maze.goal",
+                format!("{:?} lies inside the wall `{}`", goal, w.name),
+            );
+        }
+        self.start_clear("maze.start", start, walls, radius)?;
+        for (i, o) in obstacles.iter().enumerate() {
+            let lo = [o.x[0] - o.half_extents[0], o.y[0] - o.half_extents[1]];
+            let hi = [o.x[1] + o.half_extents[0], o.y[1] + o.half_extents[1]];
+            if !(lo[0] >= a[0] && hi[0] <= a[1] && lo[1] >= a[2] && hi[1] <= a[3]) {
+                return self.fail(
+                    &format!("maze.obstacles[{i}]"),
+                    format!(
+                        "`{}` (centre x in {:?}, y in {:?}, half extents {:?}) reaches outside the arena: x in [{}, {}], y in [{}, {}]",
+                        o.name, o.x, o.y, o.half_extents, a[0], a[1], a[2], a[3]
+                    ),
+                );
+            }
+        }
+        Ok(())
     }
 
     /// The camera's settings.

@@ -73,23 +73,70 @@ impl Checker<'_> {
                 format!("must be finite [x0, y0, yaw0_deg], got {origin:?}"),
             );
         }
+        let start = self.vision_start(origin, v.start)?;
+        let camera = self.vision_camera(v.camera)?;
+        let drive = self.vision_drive(v.drive)?;
+        let reward = self.vision_reward(v.reward)?;
+        let head = self.vision_head(&v.head)?;
+        let apartment = match v.apartment {
+            None => Apartment::proposed(),
+            Some(a) => self.apartment(a)?,
+        };
+        if let Err(e) = apartment.check() {
+            return self.fail("vision.apartment", e.to_string());
+        }
+        let suites = self.vision_suites(v.suites, &apartment)?;
+        Ok(VisionConfig {
+            apartment,
+            camera,
+            goal: v.goal.unwrap_or(Defaults::GOAL),
+            goal_radius: self.positive(
+                "vision.goal_radius",
+                v.goal_radius.unwrap_or(Defaults::GOAL_RADIUS),
+            )?,
+            robot_radius: self.positive(
+                "vision.robot_radius",
+                v.robot_radius.unwrap_or(Defaults::ROBOT_RADIUS),
+            )?,
+            horizon: self.at_least("vision.horizon", v.horizon.unwrap_or(Defaults::HORIZON), 1)?,
+            origin,
+            start,
+            drive,
+            reward,
+            head,
+            field_cell: self.positive(
+                "vision.field_cell",
+                v.field_cell.unwrap_or(Defaults::FIELD_CELL),
+            )?,
+            suites,
+            evaluate: self.evaluate("vision", v.evaluate)?,
+            prune: self.prune("vision", v.prune)?,
+        })
+    }
+
+    /// `[vision.start]`, around `origin` by default.
+    fn vision_start(&self, origin: [f64; 3], raw: RawStart) -> Result<VisionStart> {
         let start = VisionStart {
             x: self.span(
                 "vision.start.x",
-                v.start.x.unwrap_or([
+                raw.x.unwrap_or([
                     origin[0] - Defaults::START_HALF_WIDTH,
                     origin[0] + Defaults::START_HALF_WIDTH,
                 ]),
                 false,
             )?,
-            y: self.span("vision.start.y", v.start.y.unwrap_or([origin[1]; 2]), false)?,
+            y: self.span("vision.start.y", raw.y.unwrap_or([origin[1]; 2]), false)?,
             yaw_deg: self.span(
                 "vision.start.yaw_deg",
-                v.start.yaw_deg.unwrap_or([origin[2]; 2]),
+                raw.yaw_deg.unwrap_or([origin[2]; 2]),
                 false,
             )?,
         };
-        let c = v.camera;
+        Ok(start)
+    }
+
+    /// `[vision.camera]`.
+    fn vision_camera(&self, c: RawCamera) -> Result<VisionCamera> {
         let resolution = c.resolution.unwrap_or(Defaults::RESOLUTION);
         if resolution.iter().any(|&r| !(8..=1024).contains(&r)) {
             return self.fail(
@@ -132,7 +179,11 @@ impl Checker<'_> {
             )?,
             depth,
         };
-        let d = v.drive;
+        Ok(camera)
+    }
+
+    /// `[vision.drive]`.
+    fn vision_drive(&self, d: RawDrive) -> Result<DriveConfig> {
         let actions = match d.actions.as_deref() {
             None => ActionModel::Unicycle,
             Some(name) => match ActionModel::from_name(name) {
@@ -170,7 +221,11 @@ impl Checker<'_> {
                 1,
             )?,
         };
-        let r = v.reward;
+        Ok(drive)
+    }
+
+    /// `[vision.reward]`.
+    fn vision_reward(&self, r: RawReward) -> Result<RewardConfig> {
         let finite = |key: &str, x: f64| -> Result<f64> {
             if x.is_finite() {
                 Ok(x)
@@ -188,7 +243,11 @@ impl Checker<'_> {
                 None => None,
             },
         };
-        let h = &v.head;
+        Ok(reward)
+    }
+
+    /// `[vision.head]`.
+    fn vision_head(&self, h: &RawHead) -> Result<VisionHead> {
         let squashed = match h.distribution.as_deref() {
             None | Some("gaussian") => {
                 if h.log_std_range.is_some() {
@@ -279,40 +338,7 @@ impl Checker<'_> {
             min_variance,
             squashed,
         };
-        let apartment = match v.apartment {
-            None => Apartment::proposed(),
-            Some(a) => self.apartment(a)?,
-        };
-        if let Err(e) = apartment.check() {
-            return self.fail("vision.apartment", e.to_string());
-        }
-        let suites = self.vision_suites(v.suites, &apartment)?;
-        Ok(VisionConfig {
-            apartment,
-            camera,
-            goal: v.goal.unwrap_or(Defaults::GOAL),
-            goal_radius: self.positive(
-                "vision.goal_radius",
-                v.goal_radius.unwrap_or(Defaults::GOAL_RADIUS),
-            )?,
-            robot_radius: self.positive(
-                "vision.robot_radius",
-                v.robot_radius.unwrap_or(Defaults::ROBOT_RADIUS),
-            )?,
-            horizon: self.at_least("vision.horizon", v.horizon.unwrap_or(Defaults::HORIZON), 1)?,
-            origin,
-            start,
-            drive,
-            reward,
-            head,
-            field_cell: self.positive(
-                "vision.field_cell",
-                v.field_cell.unwrap_or(Defaults::FIELD_CELL),
-            )?,
-            suites,
-            evaluate: self.evaluate("vision", v.evaluate)?,
-            prune: self.prune("vision", v.prune)?,
-        })
+        Ok(head)
     }
 
     fn apartment(&self, a: RawApartment) -> Result<Apartment> {
