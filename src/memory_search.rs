@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::kinds::run_scenario;
 use crate::run::{RunOptions, RunSummary};
-use crate::scenario::{EnvConfig, Method, Overrides, Scenario};
+use crate::scenario::{Method, Overrides, Scenario};
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -36,20 +36,10 @@ pub struct Search {
     pub amr: (f64, f64, f64),
 }
 
-/// The cost a search compares: the mean over seeds of `cost` (grid) or of the test
-/// suite's cost (the maze's `testing` suite, else its first).
+/// The cost a search compares: the mean over seeds of the result the kind names for
+/// `metric` (`ScenarioKind::search_metric`: the grid's `cost`, the maze's test suite's).
 fn mean_cost(scenario: &Scenario, summary: &RunSummary, method: Method, metric: &str) -> f64 {
-    let key = match &scenario.env {
-        EnvConfig::Grid(_) | EnvConfig::Vision(_) => metric.to_owned(),
-        EnvConfig::Maze(m) => {
-            let suite = m
-                .suites
-                .iter()
-                .find(|s| s.name == "testing")
-                .unwrap_or(&m.suites[0]);
-            format!("{}/{metric}", suite.name)
-        }
-    };
+    let key = crate::kinds::search_metric(scenario, metric).unwrap_or_default();
     let v: Vec<f64> = summary
         .results
         .iter()
@@ -96,11 +86,12 @@ pub fn search(
     options: &RunOptions,
     mut report: impl FnMut(&Probe),
 ) -> Result<Search> {
-    if matches!(scenario.env, EnvConfig::Vision(_)) {
+    if crate::kinds::search_metric(scenario, "cost").is_none() {
+        let section = scenario.env.section();
         return Err(crate::Error::Invalid {
             path: scenario.source.clone(),
-            key: "vision".into(),
-            message: "memory-search bisects on a positive cost (lower is better); a [vision] scenario reports a return (higher is better) and is not supported".into(),
+            key: section.into(),
+            message: format!("memory-search bisects on a positive cost (lower is better); a [{section}] scenario reports no such cost and is not supported"),
         });
     }
     let full = scenario.policy.memory_dim;

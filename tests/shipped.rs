@@ -459,7 +459,7 @@ fn inspect_prints_the_blind_phase_and_turn_commands_of_shipped_policies() {
     for (scenario, words) in [
         (
             "scenarios/grid.toml",
-            "is a maze report; this is a grid scenario",
+            "inspect --inputs has no report for a grid scenario",
         ),
         (
             "scenarios/experiments/maze-time-varying-quick.toml",

@@ -433,6 +433,7 @@ fn resume_command() -> String {
 /// `amr inspect`: a paragraph per checkpoint.
 pub fn inspect(a: InspectArgs) -> Result<()> {
     use crate::analysis::blind::blind_phase;
+    use crate::run::driver::Inspect;
     use crate::train::checkpoint::{Checkpoint, Progress};
     let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
     let inputs = a.inputs.as_deref().map(scenario::load).transpose()?;
@@ -511,13 +512,20 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
         if let Some(s) = &scenario {
             print!(
                 "{}",
-                crate::kinds::maze::commands::report(s, &c.params, c.seed, a.greedy)?
+                crate::kinds::inspect(
+                    s,
+                    &Inspect::Commands {
+                        params: &c.params,
+                        seed: c.seed,
+                        greedy: a.greedy
+                    }
+                )?
             );
         }
         if let Some(s) = &inputs {
             print!(
                 "{}",
-                crate::kinds::maze::commands::input_report(s, &c.params)?
+                crate::kinds::inspect(s, &Inspect::Inputs { params: &c.params })?
             );
         }
     }

@@ -9,7 +9,7 @@ pub mod maze;
 pub mod vision;
 
 use crate::error::Result;
-use crate::run::driver::{self, ScenarioKind};
+use crate::run::driver::{self, Inspect, ScenarioKind};
 use crate::run::{RunOptions, RunSummary};
 use crate::scenario::{EnvConfig, Method, Scenario};
 
@@ -42,6 +42,39 @@ pub fn training_key(scenario: &Scenario, method: Method) -> String {
         }
     }
     dispatch(&scenario.env, Key(scenario, method))
+}
+
+/// The per-seed result `amr memory-search` compares for `metric`, or `None` where the
+/// scenario's kind has no cost to bisect on.
+pub fn search_metric(scenario: &Scenario, metric: &str) -> Option<String> {
+    struct Metric<'a>(&'a str);
+    impl OnKind for Metric<'_> {
+        type Out = Option<String>;
+        fn on<K: ScenarioKind>(self, kind: &K, cfg: &K::Config) -> Option<String> {
+            kind.search_metric(cfg, self.0)
+        }
+    }
+    dispatch(&scenario.env, Metric(metric))
+}
+
+/// The report `ask` of `amr inspect` on `scenario`, refused by name where its kind has
+/// none.
+pub fn inspect(scenario: &Scenario, ask: &Inspect) -> Result<String> {
+    struct Ask<'a>(&'a Scenario, &'a Inspect<'a>);
+    impl OnKind for Ask<'_> {
+        type Out = Option<Result<String>>;
+        fn on<K: ScenarioKind>(self, kind: &K, cfg: &K::Config) -> Option<Result<String>> {
+            kind.inspect(self.0, cfg, self.1)
+        }
+    }
+    dispatch(&scenario.env, Ask(scenario, ask)).unwrap_or_else(|| {
+        Err(crate::error::Error::Usage(format!(
+            "{}: inspect {} has no report for a {} scenario",
+            scenario.source.display(),
+            ask.flag(),
+            scenario.env.section()
+        )))
+    })
 }
 
 /// What a run would only find out at the end, checked before any work: where the

@@ -50,6 +50,21 @@ pub trait ScenarioKind: Sync + Sized {
     fn stops_after_training(&self) -> bool {
         true
     }
+    /// The per-seed result `amr memory-search` compares for `metric` (`cost`), or `None`
+    /// for a kind without a cost to bisect on (lower is better).
+    fn search_metric(&self, _cfg: &Self::Config, metric: &str) -> Option<String> {
+        Some(metric.to_owned())
+    }
+    /// `amr inspect --commands` or `--inputs` on a trained policy, or `None` for a kind
+    /// that has no such report.
+    fn inspect(
+        &self,
+        _scenario: &Scenario,
+        _cfg: &Self::Config,
+        _ask: &Inspect,
+    ) -> Option<Result<String>> {
+        None
+    }
     /// Reads one job's trained policy: its suites, machine, reduction.
     fn analyse(
         &self,
@@ -67,6 +82,36 @@ pub trait ScenarioKind: Sync + Sized {
         results: &[SeedResult],
         summary_md: &str,
     ) -> Result<std::path::PathBuf>;
+}
+
+/// A report `amr inspect` asks of a kind about one trained policy.
+#[derive(Clone, Copy, Debug)]
+pub enum Inspect<'a> {
+    /// `--commands`: what its actions do on the scenario's evaluation episodes
+    /// (`greedy`: the mean action, once per episode).
+    Commands {
+        /// Its parameters.
+        params: &'a [f32],
+        /// Its training seed.
+        seed: u64,
+        /// Evaluate the mean action whatever the scenario says.
+        greedy: bool,
+    },
+    /// `--inputs`: how strongly it reads each part of its observation.
+    Inputs {
+        /// Its parameters.
+        params: &'a [f32],
+    },
+}
+
+impl Inspect<'_> {
+    /// The flag that asks for it.
+    pub fn flag(&self) -> &'static str {
+        match self {
+            Inspect::Commands { .. } => "--commands",
+            Inspect::Inputs { .. } => "--inputs",
+        }
+    }
 }
 
 /// What every kind's job outcome answers.

@@ -6,23 +6,16 @@
 use super::evaluate::evaluate;
 use crate::env::maze::MazeSets;
 use crate::error::{Error, Result};
-use crate::scenario::{EnvConfig, EvalActions, Scenario};
+use crate::scenario::{EvalActions, MazeConfig, Scenario};
 use std::fmt::Write;
 
-/// The maze section and network of `scenario`, refusing another kind of scenario or a
-/// policy `params` of another network; `report` names the report in the message.
+/// The maze section and network of `scenario`, refusing a policy `params` of another
+/// network.
 fn network(
     scenario: &Scenario,
+    cfg: &MazeConfig,
     params: &[f32],
-    report: &str,
-) -> Result<(crate::scenario::MazeConfig, crate::policy::Architecture)> {
-    let EnvConfig::Maze(cfg) = &scenario.env else {
-        return Err(Error::Usage(format!(
-            "{}: {report} is a maze report; this is a {} scenario",
-            scenario.source.display(),
-            scenario.env.section()
-        )));
-    };
+) -> Result<(MazeConfig, crate::policy::Architecture)> {
     let arch = super::architecture(scenario, cfg);
     if params.len() != arch.num_params {
         return Err(Error::Usage(format!(
@@ -38,8 +31,14 @@ fn network(
 /// The report for the policy `params` (of seed `seed`) on `scenario`'s `testing`
 /// suite, one line per episode and a summary line; `greedy` evaluates the mean command
 /// once per maze whatever the scenario says.
-pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> Result<String> {
-    let (mut cfg, arch) = network(scenario, params, "the turn commands")?;
+pub fn report(
+    scenario: &Scenario,
+    cfg: &MazeConfig,
+    params: &[f32],
+    seed: u64,
+    greedy: bool,
+) -> Result<String> {
+    let (mut cfg, arch) = network(scenario, cfg, params)?;
     if greedy {
         cfg.evaluate.actions = EvalActions::Greedy;
         cfg.evaluate.episodes_per_maze = 1;
@@ -88,8 +87,8 @@ pub fn report(scenario: &Scenario, params: &[f32], seed: u64, greedy: bool) -> R
 /// policy visits: the gradient saliency `|d mean_u / d y(c)|` averaged over every
 /// step of its greedy episodes on the `testing` suite (colour columns summed the same
 /// way). One line per ray and a line with the totals.
-pub fn input_report(scenario: &Scenario, params: &[f32]) -> Result<String> {
-    let (cfg, arch) = network(scenario, params, "the input saliency per ray")?;
+pub fn input_report(scenario: &Scenario, cfg: &MazeConfig, params: &[f32]) -> Result<String> {
+    let (cfg, arch) = network(scenario, cfg, params)?;
     let first = &arch.layers[0];
     let w = &params[first.weight_offset..first.weight_offset + first.weight_len()];
     let sal = crate::policy::saliency::column_saliency(w, first.inputs * first.steps, arch.obs_dim);

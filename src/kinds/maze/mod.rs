@@ -16,7 +16,7 @@ pub use training::{architecture, MazeTraining};
 use crate::env::maze::MazeSets;
 use crate::error::Result;
 use crate::policy::Architecture;
-use crate::run::driver::{self, JobRun, Report, Run, ScenarioKind};
+use crate::run::driver::{self, Inspect, JobRun, Report, Run, ScenarioKind};
 use crate::run::SeedResult;
 use crate::scenario::{MazeConfig, Method, Scenario};
 use crate::train::job::Trained;
@@ -54,6 +54,33 @@ impl ScenarioKind for Maze {
             cfg,
             worlds: &sets.train_worlds,
         }
+    }
+
+    /// The `testing` suite's, else the first suite's.
+    fn search_metric(&self, cfg: &MazeConfig, metric: &str) -> Option<String> {
+        let suite = cfg
+            .suites
+            .iter()
+            .find(|s| s.name == "testing")
+            .unwrap_or(&cfg.suites[0]);
+        Some(format!("{}/{metric}", suite.name))
+    }
+
+    /// The turn commands on the test mazes, and the input saliency per ray.
+    fn inspect(
+        &self,
+        scenario: &Scenario,
+        cfg: &MazeConfig,
+        ask: &Inspect,
+    ) -> Option<Result<String>> {
+        Some(match *ask {
+            Inspect::Commands {
+                params,
+                seed,
+                greedy,
+            } => commands::report(scenario, cfg, params, seed, greedy),
+            Inspect::Inputs { params } => commands::input_report(scenario, cfg, params),
+        })
     }
 
     /// Evaluates every suite, reduces the memory where `[maze.prune]` asks for it.

@@ -134,6 +134,11 @@ impl ScenarioKind for Vision {
         }
     }
 
+    /// A vision run reports a return (higher is better): nothing to bisect on.
+    fn search_metric(&self, _cfg: &VisionConfig, _metric: &str) -> Option<String> {
+        None
+    }
+
     /// Evaluates every suite, reduces the memory where `[vision.prune]` asks for it.
     fn analyse(
         &self,
