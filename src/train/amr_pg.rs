@@ -4,13 +4,13 @@
 //! repeat                                                                   Learner::epoch
 //!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> Learner::roll_out
 //!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised) / N   -> Learner::surrogate_gradient
-//!            + lambda grad w ||W_m||_{2,1}   (w = sqrt(g) or 1)          -> group_lasso::add_gradient
+//!            + lambda grad w ||W_m||_{2,1}   (w = sqrt(g) or 1)          -> GroupLasso::add_subgradient
 //!   w <- Adam(w, grad J)                                                   -> Adam::step
 //! until the epoch budget is spent                                          -> train::fit
 //! ```
 //!
 //! With `penalty = "proximal"` the penalty leaves line 3 and follows line 4 as
-//! `W_m <- prox_{lr lambda sqrt(g) ||.||_2,1}(W_m)` (group_lasso::prox), which zeroes
+//! `W_m <- prox_{lr lambda sqrt(g) ||.||_2,1}(W_m)` (GroupLasso::after_step), which zeroes
 //! dead rows exactly; `"proximal-adam"` takes that step in Adam's metric instead
 //! (group_lasso::prox_scaled), and `"proximal-adam-averaged"` lets a dead row come back
 //! only when the mean of its gradients since it died agrees (group_lasso::DeadRows).
@@ -135,9 +135,8 @@ pub struct Learner<R, H: ActionHead> {
     pub initial_memory: Vec<R>,
     /// The optimiser (its state is part of a run's progress).
     pub adam: Adam<R>,
-    /// The dead rows' gradient sums of `penalty = "proximal-adam-averaged"` (part of a
-    /// run's progress too).
-    pub dead_rows: Option<group_lasso::DeadRows>,
+    /// The group-LASSO penalty (its dead rows are part of a run's progress too).
+    pub penalty: group_lasso::GroupLasso,
     tape: Tape<R>,
     ws: Workspace<R>,
     grad: Vec<R>,
@@ -170,11 +169,16 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         tape.set_skip_finished(&arch, !config.logprob_after_end);
         let mut rollouts = Rollouts::new(batch, horizon, arch.raw_obs_dim());
         rollouts.logprob_after_end = config.logprob_after_end;
-        let dead_rows = (config.penalty == group_lasso::Penalty::ProximalAdamAveraged)
-            .then(|| group_lasso::DeadRows::new(arch.memory_dim, arch.memory_inputs()));
+        let penalty = group_lasso::GroupLasso::new(
+            config.lambda,
+            config.penalty,
+            config.group_weight,
+            arch.memory_weights(),
+            (arch.memory_dim, arch.memory_inputs()),
+        );
         Learner {
             adam: Adam::new(arch.num_params, config.learning_rate),
-            dead_rows,
+            penalty,
             tape,
             ws: Workspace::new(&arch, batch, horizon),
             grad: vec![R::ZERO; arch.num_params],
@@ -223,9 +227,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
 
     /// The AMR objective's sampled value: surrogate loss + `lambda w ||W_m||_{2,1}`.
     pub fn objective(&self, surrogate: f64) -> f64 {
-        let cols = self.arch.memory_inputs();
-        let w = self.config.group_weight;
-        surrogate + self.config.lambda * group_lasso::weighted(self.memory_weights(), cols, w)
+        surrogate + self.penalty.value(&self.params)
     }
 
     /// Line 2 of Algorithm 1: roll out one batch of trajectories with the current
@@ -291,16 +293,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             &mut self.ws,
             &mut self.grad,
         );
-        if self.config.penalty == group_lasso::Penalty::Subgradient {
-            let wm = self.arch.memory_weights();
-            group_lasso::add_gradient(
-                &self.params[wm.clone()],
-                self.arch.memory_inputs(),
-                self.config.lambda,
-                self.config.group_weight,
-                &mut self.grad[wm],
-            );
-        }
+        self.penalty.add_subgradient(&self.params, &mut self.grad);
         surrogate
     }
 
@@ -339,29 +332,10 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         }
         // Line 4: the Adam step.
         let clock = Instant::now();
-        let (cols, wm) = (self.arch.memory_inputs(), self.arch.memory_weights());
-        let before = self
-            .dead_rows
-            .as_ref()
-            .map(|_| self.params[wm.clone()].to_vec());
+        let before = self.penalty.before_step(&self.params);
         self.adam.step(&mut self.params, &self.grad);
-        let tau = self.config.lambda * self.config.group_weight.factor(cols);
-        match self.config.penalty {
-            _ if self.config.lambda == 0.0 => {}
-            group_lasso::Penalty::Subgradient => {}
-            group_lasso::Penalty::Proximal => {
-                // The penalty's proximal step with Adam's step size (docs/measures.md).
-                let threshold = self.config.learning_rate * tau;
-                group_lasso::prox(&mut self.params[wm], cols, threshold);
-            }
-            group_lasso::Penalty::ProximalAdam | group_lasso::Penalty::ProximalAdamAveraged => {
-                let d = self.adam.metric(wm.clone());
-                group_lasso::prox_scaled(&mut self.params[wm.clone()], &d, cols, tau);
-                if let (Some(dead), Some(before)) = (&mut self.dead_rows, &before) {
-                    dead.hold(before, &mut self.params[wm.clone()], &self.grad[wm], tau);
-                }
-            }
-        }
+        self.penalty
+            .after_step(&mut self.params, &self.grad, &self.adam, before);
         if !self.params.iter().all(|p| p.is_finite()) {
             return Err(NonFinite::Parameters);
         }

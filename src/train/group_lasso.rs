@@ -5,6 +5,8 @@
 //! vision code and the paper's formula use 1 (`[train] group_weight = "one"`).
 
 use crate::linalg::Real;
+use crate::policy::Adam;
+use std::ops::Range;
 
 pub use crate::scenario::{GroupWeight, Penalty};
 
@@ -214,6 +216,109 @@ pub fn add_gradient<R: Real>(
             let k = R::from_f64(scale / norm);
             for (g, &v) in grow.iter_mut().zip(row) {
                 *g += k * v;
+            }
+        }
+    }
+}
+
+/// The penalty as a learner composes it, on the rows of the memory layer `W_m` (the
+/// parameters `rows` of the flat vector, `cols` wide): a learner adds
+/// [`GroupLasso::add_subgradient`] to its gradient, and brackets its optimiser's step
+/// with [`GroupLasso::before_step`] and [`GroupLasso::after_step`], which take the
+/// proximal step of the proximal variants.
+#[derive(Clone, Debug)]
+pub struct GroupLasso {
+    /// Its weight; 0: no penalty at all.
+    pub lambda: f64,
+    /// In the gradient, or as a proximal step after the optimiser's.
+    pub penalty: Penalty,
+    /// The factor of each row norm besides lambda.
+    pub group_weight: GroupWeight,
+    /// Where `W_m` lies in the flat parameters.
+    pub rows: Range<usize>,
+    /// Its width (the group size g).
+    pub cols: usize,
+    /// The dead rows' gradient sums of `penalty = "proximal-adam-averaged"` (part of a
+    /// run's progress).
+    pub dead_rows: Option<DeadRows>,
+}
+
+impl GroupLasso {
+    /// The penalty `lambda w ||W_m||_{2,1}` on the `memory_dim x cols` matrix at `rows`.
+    pub fn new(
+        lambda: f64,
+        penalty: Penalty,
+        group_weight: GroupWeight,
+        rows: Range<usize>,
+        (memory_dim, cols): (usize, usize),
+    ) -> Self {
+        let dead_rows =
+            (penalty == Penalty::ProximalAdamAveraged).then(|| DeadRows::new(memory_dim, cols));
+        GroupLasso {
+            lambda,
+            penalty,
+            group_weight,
+            rows,
+            cols,
+            dead_rows,
+        }
+    }
+
+    /// `lambda w ||W_m||_{2,1}` at `params`.
+    pub fn value<R: Real>(&self, params: &[R]) -> f64 {
+        self.lambda * weighted(&params[self.rows.clone()], self.cols, self.group_weight)
+    }
+
+    /// With `penalty = "subgradient"`: adds its gradient at `params` to `grad`.
+    pub fn add_subgradient<R: Real>(&self, params: &[R], grad: &mut [R]) {
+        if self.penalty == Penalty::Subgradient {
+            let wm = self.rows.clone();
+            add_gradient(
+                &params[wm.clone()],
+                self.cols,
+                self.lambda,
+                self.group_weight,
+                &mut grad[wm],
+            );
+        }
+    }
+
+    /// What [`GroupLasso::after_step`] needs of the parameters before the optimiser's
+    /// step (`W_m`, where dead rows are kept).
+    pub fn before_step<R: Real>(&self, params: &[R]) -> Option<Vec<R>> {
+        self.dead_rows
+            .as_ref()
+            .map(|_| params[self.rows.clone()].to_vec())
+    }
+
+    /// After Adam's step on `params` (from `before`, with the cost gradient `grad`):
+    /// the proximal step with Adam's step size (`"proximal"`), or in Adam's metric
+    /// (`"proximal-adam"`, and `"proximal-adam-averaged"` holding dead rows at zero
+    /// while the mean of their gradients is within reach); nothing for the
+    /// subgradient, nor when lambda is 0.
+    pub fn after_step<R: Real>(
+        &mut self,
+        params: &mut [R],
+        grad: &[R],
+        adam: &Adam<R>,
+        before: Option<Vec<R>>,
+    ) {
+        let (cols, wm) = (self.cols, self.rows.clone());
+        let tau = self.lambda * self.group_weight.factor(cols);
+        match self.penalty {
+            _ if self.lambda == 0.0 => {}
+            Penalty::Subgradient => {}
+            Penalty::Proximal => {
+                // The penalty's proximal step with Adam's step size (docs/measures.md).
+                let threshold = adam.learning_rate * tau;
+                prox(&mut params[wm], cols, threshold);
+            }
+            Penalty::ProximalAdam | Penalty::ProximalAdamAveraged => {
+                let d = adam.metric(wm.clone());
+                prox_scaled(&mut params[wm.clone()], &d, cols, tau);
+                if let (Some(dead), Some(before)) = (&mut self.dead_rows, &before) {
+                    dead.hold(before, &mut params[wm.clone()], &grad[wm], tau);
+                }
             }
         }
     }

@@ -390,7 +390,7 @@ fn restore<H: ActionHead>(learner: &mut Learner<f32, H>, p: &Progress, path: &Pa
     learner.params.copy_from_slice(&p.checkpoint.params);
     let (m, v, steps) = p.adam.clone();
     learner.adam.restore(m, v, steps);
-    match (&mut learner.dead_rows, &p.dead_rows) {
+    match (&mut learner.penalty.dead_rows, &p.dead_rows) {
         (None, None) => Ok(()),
         (Some(dead), Some((sum, count))) => dead
             .restore(sum.clone(), count.clone())
@@ -420,7 +420,7 @@ fn snapshot<H: ActionHead>(
         epoch,
         adam: (m.to_vec(), v.to_vec(), steps),
         rng: RngState::of(rng),
-        dead_rows: learner.dead_rows.as_ref().map(|d| {
+        dead_rows: learner.penalty.dead_rows.as_ref().map(|d| {
             let (sum, count) = d.state();
             (sum.to_vec(), count.to_vec())
         }),
