@@ -11,7 +11,7 @@
 //! [`run::driver::ScenarioKind`]) and hands both to the one scenario driver
 //! [`run::driver`], which makes one deterministic job per (method, seed) and trains
 //! each through the one job driver [`train::job`] (seeded generator, named curves,
-//! checkpoints, resume); [`train::fit`] runs Algorithm 1 ([`train::amr_pg`]) on an
+//! checkpoints, resume); [`train::fit`] runs a [`train::Learner`] (Algorithm 1: [`train::reinforce`]) on an
 //! [`env::Env`] batch with a [`policy`] network; [`analysis`] reads saliency, Moore
 //! machines and path classes off the result; [`record`] writes the `.rrd` (it is the
 //! only module that knows rerun); [`results`] reads per-seed results back.
@@ -24,7 +24,7 @@
 //! | `pi^w(u_t \| m_t)` | [`policy::ActionHead`] ([`policy::Categorical`], [`policy::Gaussian`]) |
 //! | `c_t`, `sum_t c_t` | [`env::Env::cost`] |
 //! | `\|\|W_m\|\|_{2,1}` (times `sqrt(g)`) | [`train::group_lasso`] |
-//! | Algorithm 1 | [`train::amr_pg`] ([`train::Learner::epoch`], looped by [`train::fit`]) |
+//! | Algorithm 1 | [`train::reinforce`] ([`train::Learner::epoch`] of [`train::Reinforce`], looped by [`train::fit`]) |
 //! | lambda | `train.lambda`, [`train::LearnerConfig::lambda`] |
 //! | memory saliency, 100x rule | [`policy::saliency`] |
 //! | Moore machine from argmax | [`analysis::moore`] |

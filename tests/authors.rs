@@ -359,15 +359,16 @@ fn authors_contact_and_goal_timing_stop_one_step_later() {
 
 /// A grid learner (paper network, one-step gradient) from the one-hot start or zero.
 use amr::scenario::FirstMemory;
+use amr::train::Learner;
 
 fn grid_learner(
     horizon: usize,
     start: Vec<f64>,
     update_first_memory: amr::scenario::FirstMemory,
     params: Vec<f64>,
-) -> amr::train::Learner<f64, amr::policy::Categorical> {
+) -> amr::train::Reinforce<f64, amr::policy::Categorical> {
     let arch = amr::policy::paper::grid_network(5, 10, 100.0, 5);
-    amr::train::Learner::new(
+    amr::train::Reinforce::new(
         arch,
         params,
         amr::policy::Categorical { n: 5 },

@@ -6,9 +6,9 @@ use amr::linalg::Real;
 use amr::policy::{forward_step, Tape};
 use amr::policy::{ActionHead, Activation, Architecture, Categorical, Gaussian, Truncation};
 use amr::scenario::{Border, GridConfig};
-use amr::train::amr_pg::normalised_costs;
 use amr::train::group_lasso::GroupWeight;
-use amr::train::{group_lasso, Actions, Learner, LearnerConfig};
+use amr::train::reinforce::normalised_costs;
+use amr::train::{group_lasso, Actions, Learner, LearnerConfig, Reinforce};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -34,8 +34,8 @@ fn new_learner<R: Real, H: ActionHead>(
     batch: usize,
     horizon: usize,
     logprob_after_end: bool,
-) -> Learner<R, H> {
-    Learner::new(
+) -> Reinforce<R, H> {
+    Reinforce::new(
         arch,
         params,
         head,

@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::policy::paper::maze_head;
 use crate::policy::Gaussian;
 use crate::scenario::Scenario;
-use crate::train::{fit, EpochStats, Learner, Observer, PhaseTimes, StopFlag};
+use crate::train::{fit, EpochStats, Learner, Observer, PhaseTimes, Reinforce, StopFlag};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -50,7 +50,7 @@ impl<'w> Observer<MazeBatch<'w>, f32, Gaussian> for EpochTimer {
         &mut self,
         epoch: usize,
         stats: &EpochStats,
-        learner: &Learner<f32, Gaussian>,
+        learner: &impl Learner<f32, Gaussian>,
         _env: &mut MazeBatch<'w>,
     ) {
         let t = &mut self.timed;
@@ -81,7 +81,7 @@ pub(super) fn time_epochs(
     let (batch, horizon) = (s.train.rollouts, cfg.horizon);
     let mut rng = StdRng::seed_from_u64(0);
     let params = arch.init_params::<f32>(&mut rng);
-    let mut learner = Learner::new(
+    let mut learner = Reinforce::new(
         arch.clone(),
         params,
         maze_head(cfg.robot.mean_scale),

@@ -11,7 +11,7 @@ use crate::kinds::vision::{architecture, training::head};
 use crate::policy::Architecture;
 use crate::scenario::{self, EnvConfig, Scenario, VisionConfig};
 use crate::train::job::{learner_config, JobRng};
-use crate::train::Learner;
+use crate::train::{Learner, Reinforce};
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::time::Instant;
@@ -83,7 +83,7 @@ fn time_epochs(
     // f32, as training runs (an untyped zero memory below would make it f64).
     let params: Vec<f32> = arch.init_params(&mut rng);
     let batch = s.train.rollouts;
-    let mut learner = Learner::new(
+    let mut learner = Reinforce::new(
         arch.clone(),
         params,
         head(cfg),

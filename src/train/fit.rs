@@ -1,8 +1,8 @@
-//! The epoch loop every scenario shares: Algorithm 1's `repeat ... until the epoch
-//! budget is spent`, with the scenario's bookkeeping (curves, snapshots, progress)
+//! The epoch loop every scenario and every learner shares: Algorithm 1's `repeat ...
+//! until the epoch budget is spent`, with the scenario's bookkeeping (curves, snapshots, progress)
 //! kept outside it in an [`Observer`].
 
-use super::amr_pg::{EpochStats, Learner};
+use super::learner::{EpochStats, Learner};
 use super::stop::StopFlag;
 use crate::env::Env;
 use crate::error::{Error, Result};
@@ -12,7 +12,7 @@ use rand::Rng;
 use std::ops::Range;
 
 /// What a scenario watches while a learner trains.
-pub trait Observer<E, R, H: ActionHead> {
+pub trait Observer<E, R: Real, H: ActionHead> {
     /// Before epoch `epoch`: the place to prepare its batch (the maze draws new start
     /// poses from the job's `rng` here, and chooses which rollouts to trace).
     fn before_epoch(&mut self, _epoch: usize, _env: &mut E, _rng: &mut impl Rng) {}
@@ -23,7 +23,7 @@ pub trait Observer<E, R, H: ActionHead> {
         &mut self,
         epoch: usize,
         stats: &EpochStats,
-        learner: &Learner<R, H>,
+        learner: &impl Learner<R, H>,
         env: &mut E,
     );
 }
@@ -42,11 +42,11 @@ pub enum Fitted {
     },
 }
 
-/// Runs the epochs `epochs` of Algorithm 1 for the job named `job`, every random draw
+/// Runs the epochs `epochs` of any learner (Algorithm 1 for REINFORCE) for the job named `job`, every random draw
 /// from `rng`, checking `stop` after each. Fails with [`Error::NonFinite`] as soon as
 /// the gradient or the parameters stop being finite.
-pub fn fit<E, R, H, G, O>(
-    learner: &mut Learner<R, H>,
+pub fn fit<L, E, R, H, G, O>(
+    learner: &mut L,
     env: &mut E,
     rng: &mut G,
     epochs: Range<usize>,
@@ -55,6 +55,7 @@ pub fn fit<E, R, H, G, O>(
     stop: &StopFlag,
 ) -> Result<Fitted>
 where
+    L: Learner<R, H>,
     E: Env<Action = H::Action>,
     R: Real,
     H: ActionHead,

@@ -7,9 +7,10 @@
 //! What differs between kinds (the network, the environment batch, what a curve
 //! measures, what else is sampled) comes in through [`Trainable`].
 
-use super::amr_pg::{EpochStats, Learner, LearnerConfig};
 use super::checkpoint::{self, Checkpoint, Progress, RngState};
 use super::fit::{fit, Fitted, Observer};
+use super::learner::{EpochStats, Learner, OptimiserState};
+use super::reinforce::{LearnerConfig, Reinforce};
 use super::stop::StopFlag;
 use crate::env::Env;
 use crate::error::{Error, Result};
@@ -86,7 +87,7 @@ pub trait Trainable {
     fn after_epoch(
         &self,
         end: &EpochEnd,
-        learner: &Learner<f32, Self::Head>,
+        learner: &impl Learner<f32, Self::Head>,
         env: &mut Self::Batch,
         log: &mut Checkpoint,
     );
@@ -227,10 +228,10 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
         &mut self,
         epoch: usize,
         stats: &EpochStats,
-        learner: &Learner<f32, K::Head>,
+        learner: &impl Learner<f32, K::Head>,
         env: &mut K::Batch,
     ) {
-        let sal = saliency(learner.memory_weights(), learner.arch.memory_inputs());
+        let sal = saliency(learner.memory_weights(), learner.arch().memory_inputs());
         let dims = effective_dimension(&sal, self.cutoff);
         let c = &mut self.checkpoint;
         let end = EpochEnd {
@@ -292,9 +293,6 @@ pub fn train<K: Trainable>(
     ctl: &Control,
 ) -> Result<Checkpoint> {
     let started = Instant::now();
-    let tc = spec.train;
-    let epochs = spec.epochs;
-    let label = &spec.label;
     // The one generator of this job: initial weights, start states, every sampled action.
     let mut rng = JobRng::seed_from_u64(spec.stream);
     let params = params.unwrap_or_else(|| {
@@ -302,24 +300,40 @@ pub fn train<K: Trainable>(
         kind.shape_initial_params(&arch, &mut p);
         p
     });
-    let mut env = kind.batch(&mut rng);
+    let env = kind.batch(&mut rng);
     let initial = kind.initial_memory(&arch);
-    let mut learner = Learner::new(
-        arch.clone(),
+    // The one learner today; `[train] learner` will choose here.
+    let learner = Reinforce::new(
+        arch,
         params,
         kind.head(),
         spec.learner.clone(),
         initial,
-        tc.rollouts,
+        spec.train.rollouts,
         env.horizon(),
     )
     .with_shards(ctl.shards);
+    train_with(kind, spec, learner, (env, rng), progress, ctl, started)
+}
+
+/// The rest of [`train`] for any learner: resume, the epochs between progress files, the
+/// checkpoint.
+fn train_with<K: Trainable, L: Learner<f32, K::Head>>(
+    kind: &K,
+    spec: &JobSpec,
+    mut learner: L,
+    (mut env, mut rng): (K::Batch, JobRng),
+    progress: Option<&Path>,
+    ctl: &Control,
+    started: Instant,
+) -> Result<Checkpoint> {
+    let (tc, epochs, label) = (spec.train, spec.epochs, &spec.label);
     let mut log = Log::new(kind, spec, ctl);
     let mut next = 0;
     let mut seconds_before = 0.0;
     if let Some(path) = progress.filter(|p| p.exists() && !ctl.retrain) {
         let p = Progress::load(path)?;
-        check_progress(path, &p, spec, &arch)?;
+        check_progress(path, &p, spec, learner.arch())?;
         (ctl.say)(format!(
             "{label}: resuming at epoch {} of {epochs}",
             p.epoch
@@ -335,7 +349,7 @@ pub fn train<K: Trainable>(
         }
     }
     let seconds = || seconds_before + started.elapsed().as_secs_f64();
-    let save = |log: &Log<K>, learner: &Learner<f32, K::Head>, rng: &JobRng, epoch| {
+    let save = |log: &Log<K>, learner: &L, rng: &JobRng, epoch| {
         let Some(path) = progress else {
             return Ok(None);
         };
@@ -379,51 +393,46 @@ pub fn train<K: Trainable>(
         }
     }
     let mut checkpoint = log.checkpoint;
-    checkpoint.params = learner.params;
+    checkpoint.params = learner.into_params();
     checkpoint.train_seconds = seconds();
     Ok(checkpoint)
 }
 
 /// Puts a progress file's parameters and optimiser state (Adam's moments, the dead
 /// rows' sums) into a fresh learner.
-fn restore<H: ActionHead>(learner: &mut Learner<f32, H>, p: &Progress, path: &Path) -> Result<()> {
-    learner.params.copy_from_slice(&p.checkpoint.params);
-    let (m, v, steps) = p.adam.clone();
-    learner.adam.restore(m, v, steps);
-    match (&mut learner.penalty.dead_rows, &p.dead_rows) {
-        (None, None) => Ok(()),
-        (Some(dead), Some((sum, count))) => dead
-            .restore(sum.clone(), count.clone())
-            .map_err(|message| retrain_hint(path, message)),
-        _ => Err(retrain_hint(
-            path,
-            "its dead-row sums do not match the scenario's penalty".into(),
-        )),
-    }
+fn restore<H: ActionHead>(
+    learner: &mut impl Learner<f32, H>,
+    p: &Progress,
+    path: &Path,
+) -> Result<()> {
+    let state = OptimiserState {
+        adam: p.adam.clone(),
+        dead_rows: p.dead_rows.clone(),
+    };
+    learner
+        .restore(&p.checkpoint.params, state)
+        .map_err(|message| retrain_hint(path, message))
 }
 
 /// Where a job stands before epoch `epoch`, `seconds` into its training: what a
 /// progress file holds.
 fn snapshot<H: ActionHead>(
     log: &Checkpoint,
-    learner: &Learner<f32, H>,
+    learner: &impl Learner<f32, H>,
     rng: &JobRng,
     epoch: usize,
     seconds: f64,
 ) -> Progress {
-    let (m, v, steps) = learner.adam.state();
+    let OptimiserState { adam, dead_rows } = learner.optimiser_state();
     let mut checkpoint = log.clone();
-    checkpoint.params = learner.params.clone();
+    checkpoint.params = learner.params().to_vec();
     checkpoint.train_seconds = seconds;
     Progress {
         checkpoint,
         epoch,
-        adam: (m.to_vec(), v.to_vec(), steps),
+        adam,
         rng: RngState::of(rng),
-        dead_rows: learner.penalty.dead_rows.as_ref().map(|d| {
-            let (sum, count) = d.state();
-            (sum.to_vec(), count.to_vec())
-        }),
+        dead_rows,
     }
 }
 

@@ -88,13 +88,13 @@ impl Trainable for GridTraining<'_> {
     fn after_epoch(
         &self,
         end: &EpochEnd,
-        learner: &Learner<f32, Categorical>,
+        learner: &impl Learner<f32, Categorical>,
         _env: &mut GridBatch,
         log: &mut Checkpoint,
     ) {
-        let arch = &learner.arch;
+        let arch = learner.arch();
         let initial = grid_initial_memory(arch.memory_dim);
-        let greedy = greedy_episode(self.grid, arch, &learner.params, &initial);
+        let greedy = greedy_episode(self.grid, arch, learner.params(), &initial);
         let values = [
             end.stats.mean_cost,
             end.stats.group_lasso,

@@ -103,7 +103,7 @@ impl<'a> Trainable for MazeTraining<'a> {
     fn after_epoch(
         &self,
         end: &EpochEnd,
-        _learner: &Learner<f32, Gaussian>,
+        _learner: &impl Learner<f32, Gaussian>,
         env: &mut MazeBatch<'a>,
         log: &mut Checkpoint,
     ) {

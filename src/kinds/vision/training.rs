@@ -171,7 +171,7 @@ impl<'a> Trainable for VisionTraining<'a> {
     fn after_epoch(
         &self,
         end: &EpochEnd,
-        _learner: &Learner<f32, GaussianPair>,
+        _learner: &impl Learner<f32, GaussianPair>,
         env: &mut VisionBatch<'a>,
         log: &mut Checkpoint,
     ) {

@@ -1,9 +1,10 @@
-//! AMR-PG, Algorithm 1 of the paper. PG is the same learner with `lambda = 0`.
+//! REINFORCE with the group-LASSO penalty: AMR-PG, Algorithm 1 of the paper. PG is the
+//! same learner with `lambda = 0`.
 //!
 //! ```text
-//! repeat                                                                   Learner::epoch
-//!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> Learner::roll_out
-//!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised) / N   -> Learner::surrogate_gradient
+//! repeat                                                                   Reinforce::epoch
+//!   roll out N trajectories with u_t ~ pi(u_t | q(y_t, m_{t-1}))          -> Reinforce::roll_out
+//!   grad J ~ sum_n (sum_t grad log pi(u_t^n | ..)) (C_n normalised) / N   -> Reinforce::surrogate_gradient
 //!            + lambda grad w ||W_m||_{2,1}   (w = sqrt(g) or 1)          -> GroupLasso::add_subgradient
 //!   w <- Adam(w, grad J)                                                   -> Adam::step
 //! until the epoch budget is spent                                          -> train::fit
@@ -16,12 +17,13 @@
 //! only when the mean of its gradients since it died agrees (group_lasso::DeadRows).
 
 use super::group_lasso;
+use super::learner::{EpochStats, Learner, NonFinite, OptimiserState, PhaseTimes};
 use super::rollout::{rollout, Actions, Rollouts};
 use crate::env::Env;
 use crate::linalg::Real;
 use crate::policy::{backward, ActionHead, Adam, Architecture, Tape, Truncation, Workspace};
 use rand::Rng;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Settings of one learner (one method, one seed).
 #[derive(Clone, Debug)]
@@ -59,54 +61,6 @@ pub enum Returns {
     },
 }
 
-/// The quantity that became NaN or infinite, which stops training.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum NonFinite {
-    /// The surrogate loss or its gradient.
-    Gradient,
-    /// The parameters after the Adam step.
-    Parameters,
-}
-
-impl std::fmt::Display for NonFinite {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            NonFinite::Gradient => "gradient",
-            NonFinite::Parameters => "parameters",
-        })
-    }
-}
-
-/// Where one epoch's time went.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PhaseTimes {
-    /// Environment and sensor.
-    pub simulate: Duration,
-    /// Network forward pass and sampling during the rollout.
-    pub forward: Duration,
-    /// Baseline, head gradient, BPTT and penalty gradient.
-    pub backward: Duration,
-    /// Adam and the finiteness check.
-    pub optimiser: Duration,
-}
-
-/// What one epoch did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct EpochStats {
-    /// Mean trajectory cost `mean_n sum_t c_t` of the sampled rollouts.
-    pub mean_cost: f64,
-    /// Fraction of sampled rollouts that reached the goal.
-    pub success: f64,
-    /// `sqrt(g) ||W_m||_{2,1}` before the update (no lambda, so PG and AMR-PG compare).
-    pub group_lasso: f64,
-    /// The surrogate loss `mean_n sum_t log pi(u_t^n) C_hat_n`.
-    pub surrogate: f64,
-    /// Euclidean norm of the full gradient.
-    pub grad_norm: f64,
-    /// Where the time went.
-    pub times: PhaseTimes,
-}
-
 /// The baseline: `(C_n - mean) / std` over the batch (sample std, as `torch.std`).
 ///
 /// When every rollout costs the same there is nothing to learn from the batch, and
@@ -121,8 +75,8 @@ pub fn normalised_costs(costs: &[f64], out: &mut [f64]) {
     }
 }
 
-/// A policy being trained: parameters, optimiser state and reusable buffers.
-pub struct Learner<R, H: ActionHead> {
+/// A policy trained by REINFORCE: parameters, optimiser state and reusable buffers.
+pub struct Reinforce<R, H: ActionHead> {
     /// Network shape.
     pub arch: Architecture,
     /// Flat parameters `w`.
@@ -149,7 +103,7 @@ pub struct Learner<R, H: ActionHead> {
     batch_memory: Vec<R>,
 }
 
-impl<R: Real, H: ActionHead> Learner<R, H> {
+impl<R: Real, H: ActionHead> Reinforce<R, H> {
     /// A learner for batches of `batch` episodes of `horizon` steps.
     pub fn new(
         arch: Architecture,
@@ -176,7 +130,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
             arch.memory_weights(),
             (arch.memory_dim, arch.memory_inputs()),
         );
-        Learner {
+        Reinforce {
             adam: Adam::new(arch.num_params, config.learning_rate),
             penalty,
             tape,
@@ -210,17 +164,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         self
     }
 
-    /// The memory layer's weights `W_m` (row-major, `memory_dim x inputs`).
-    pub fn memory_weights(&self) -> &[R] {
-        &self.params[self.arch.memory_weights()]
-    }
-
-    /// The last epoch's rollouts.
-    pub fn rollouts(&self) -> &Rollouts<H::Action, R> {
-        &self.rollouts
-    }
-
-    /// The gradient of the objective from the last [`Learner::surrogate_gradient`].
+    /// The gradient of the objective from the last [`Reinforce::surrogate_gradient`].
     pub fn grad(&self) -> &[R] {
         &self.grad
     }
@@ -252,7 +196,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
 
     /// Line 3 of Algorithm 1 on the last rollout: the REINFORCE gradient with the
     /// normalised-cost baseline, by BPTT, plus lambda times the gradient of the
-    /// group-LASSO penalty, left in [`Learner::grad`]. Returns the surrogate loss.
+    /// group-LASSO penalty, left in [`Reinforce::grad`]. Returns the surrogate loss.
     pub fn surrogate_gradient(&mut self) -> f64 {
         if self.config.update_first_memory == crate::scenario::FirstMemory::Zero {
             let zeros = vec![R::ZERO; self.batch_memory.len()];
@@ -298,7 +242,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
     }
 
     /// Lines 2 and 3 together: roll out with `actions` and leave the gradient in
-    /// [`Learner::grad`] (the gradient checks replay fixed actions through this).
+    /// [`Reinforce::grad`] (the gradient checks replay fixed actions through this).
     pub fn gradient<E: Env<Action = H::Action>, G: Rng>(
         &mut self,
         env: &mut E,
@@ -307,9 +251,11 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
         self.roll_out(env, actions);
         self.surrogate_gradient()
     }
+}
 
+impl<R: Real, H: ActionHead> Learner<R, H> for Reinforce<R, H> {
     /// One iteration of Algorithm 1 on `env`, whose batch must match the learner's.
-    pub fn epoch<E: Env<Action = H::Action>>(
+    fn epoch<E: Env<Action = H::Action>>(
         &mut self,
         env: &mut E,
         rng: &mut impl Rng,
@@ -354,6 +300,44 @@ impl<R: Real, H: ActionHead> Learner<R, H> {
                 optimiser: clock.elapsed(),
             },
         })
+    }
+
+    fn arch(&self) -> &Architecture {
+        &self.arch
+    }
+
+    fn params(&self) -> &[R] {
+        &self.params
+    }
+
+    fn rollouts(&self) -> &Rollouts<H::Action, R> {
+        &self.rollouts
+    }
+
+    fn into_params(self) -> Vec<R> {
+        self.params
+    }
+
+    fn optimiser_state(&self) -> OptimiserState<R> {
+        let (m, v, steps) = self.adam.state();
+        OptimiserState {
+            adam: (m.to_vec(), v.to_vec(), steps),
+            dead_rows: self.penalty.dead_rows.as_ref().map(|d| {
+                let (sum, count) = d.state();
+                (sum.to_vec(), count.to_vec())
+            }),
+        }
+    }
+
+    fn restore(&mut self, params: &[R], state: OptimiserState<R>) -> Result<(), String> {
+        self.params.copy_from_slice(params);
+        let (m, v, steps) = state.adam;
+        self.adam.restore(m, v, steps);
+        match (&mut self.penalty.dead_rows, state.dead_rows) {
+            (None, None) => Ok(()),
+            (Some(dead), Some((sum, count))) => dead.restore(sum, count),
+            _ => Err("its dead-row sums do not match the scenario's penalty".into()),
+        }
     }
 }
 
