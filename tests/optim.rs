@@ -161,3 +161,42 @@ fn a_dead_row_revives_only_when_its_mean_gradient_since_death_exceeds_the_thresh
     assert_eq!(other, dead);
     assert!(DeadRows::new(2, 2).restore(sum, count).is_err());
 }
+
+/// The penalty acts on a unit's group wherever its parameters lie: a unit owning two
+/// scattered ranges is shrunk or zeroed as a whole, the same as the row-wise
+/// routines on its gathered row, and the parameters outside every group are left alone.
+#[test]
+fn the_penalty_acts_on_scattered_groups_as_on_their_gathered_rows() {
+    use amr::policy::MemoryGroups;
+    use amr::train::group_lasso::{self, GroupLasso, GroupWeight, Penalty};
+    // Unit 0: parameters 0..2 and 6; unit 1: 2..4 and 7. Parameters 4, 5 and 8 are not grouped.
+    let groups = MemoryGroups::new(vec![vec![0..2, 6..7], vec![2..4, 7..8]]).unwrap();
+    let params: Vec<f64> = vec![0.3, -0.4, 2.0, 1.0, 9.0, 9.0, 0.0, 2.0, 9.0];
+    let mut lasso = GroupLasso::new(0.1, Penalty::Proximal, GroupWeight::One, groups.clone());
+    let mut adam = Adam::new(params.len(), 1.0);
+    let zero = vec![0.0; params.len()];
+    let mut p = params.clone();
+    // A zero gradient leaves Adam's step at zero: only the proximal step moves `p`.
+    adam.step(&mut p, &zero);
+    assert_eq!(p, params);
+    lasso.after_step(&mut p, &zero, &adam, None);
+    // Unit 0's norm is 0.5 > 0.1: shrunk by 1 - 0.1 / 0.5; unit 1's norm 3: by 1 - 0.1 / 3.
+    let mut row = groups.gather(&params);
+    group_lasso::prox(&mut row, 3, 0.1);
+    assert_eq!(groups.gather(&p), row);
+    assert!((p[0] - 0.3 * 0.8).abs() < 1e-12 && (p[7] - 2.0 * (1.0 - 0.1 / 3.0)).abs() < 1e-12);
+    assert_eq!((p[4], p[5], p[8]), (9.0, 9.0, 9.0));
+    // A threshold above unit 0's norm zeroes every one of its parameters, in both ranges.
+    let mut strong = GroupLasso::new(0.6, Penalty::Proximal, GroupWeight::One, groups.clone());
+    let mut q = params.clone();
+    strong.after_step(&mut q, &zero, &adam, None);
+    assert_eq!((q[0], q[1], q[6]), (0.0, 0.0, 0.0));
+    assert!(q[2] != 0.0 && q[7] != 0.0);
+    // The subgradient reaches every range of a group, and only those.
+    let sub = GroupLasso::new(0.1, Penalty::Subgradient, GroupWeight::One, groups);
+    let mut grad = vec![0.0; params.len()];
+    sub.add_subgradient(&params, &mut grad);
+    assert!((grad[0] - 0.1 * 0.3 / 0.5).abs() < 1e-12 && (grad[7] - 0.1 * 2.0 / 3.0).abs() < 1e-12);
+    assert_eq!((grad[4], grad[5], grad[8]), (0.0, 0.0, 0.0));
+    assert!((sub.value(&params) - 0.1 * 3.5).abs() < 1e-12);
+}

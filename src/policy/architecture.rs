@@ -308,6 +308,20 @@ impl Architecture {
         l.weight_offset..l.weight_offset + l.weight_len()
     }
 
+    /// Each memory unit's parameter group, what the penalty and saliency act on: row k
+    /// of `W_m` (every step's matrix side by side) for unit k.
+    pub fn memory_groups(&self) -> super::MemoryGroups {
+        let l = &self.layers[self.memory_layer()];
+        super::MemoryGroups::rows(l.weight_offset, l.outputs, l.inputs * l.steps)
+    }
+
+    /// The saliency of every memory unit of the policy `params` (paper section 4.3):
+    /// the l1 norm of its group.
+    pub fn memory_saliency<R: Real>(&self, params: &[R]) -> Vec<f64> {
+        let groups = self.memory_groups();
+        super::saliency::saliency(&groups.gather(params), groups.size())
+    }
+
     /// Multiply-adds of one forward step for one rollout.
     pub fn macs_per_step(&self) -> usize {
         self.layers

@@ -276,7 +276,7 @@ pub fn evaluate_and_reduce<K: ScenarioKind, S: reduce::Compare>(
 ) -> Result<Evaluated<S>> {
     let (scenario, arch) = (run.scenario, run.arch);
     let params = &trained.checkpoint.params;
-    let saliency = crate::analysis::saliency(&params[arch.memory_weights()], arch.memory_inputs());
+    let saliency = arch.memory_saliency(params);
     let suites = evaluate_all(arch, params);
     let reducing = reduce::TrainedJob {
         scenario,

@@ -284,12 +284,7 @@ pub fn reduce_and_evaluate<K: Trainable, S: Compare>(
     let r = reduce(job, &kept)?;
     let arch = job.arch;
     let small = &r.pruned;
-    let small_saliency = |params: &[f32]| {
-        crate::analysis::saliency(
-            &params[small.arch.memory_weights()],
-            small.arch.memory_inputs(),
-        )
-    };
+    let small_saliency = |params: &[f32]| small.arch.memory_saliency(params);
     let tuned = r.tuned.map(|c| TunedOutcome {
         saliency: small_saliency(&c.params),
         suites: evaluate_all(&small.arch, &c.params),

@@ -5,8 +5,7 @@
 //! vision code and the paper's formula use 1 (`[train] group_weight = "one"`).
 
 use crate::linalg::Real;
-use crate::policy::Adam;
-use std::ops::Range;
+use crate::policy::{Adam, MemoryGroups};
 
 pub use crate::scenario::{GroupWeight, Penalty};
 
@@ -221,79 +220,81 @@ pub fn add_gradient<R: Real>(
     }
 }
 
-/// The penalty as a learner composes it, on the rows of the memory layer `W_m` (the
-/// parameters `rows` of the flat vector, `cols` wide): a learner adds
-/// [`GroupLasso::add_subgradient`] to its gradient, and brackets its optimiser's step
-/// with [`GroupLasso::before_step`] and [`GroupLasso::after_step`], which take the
-/// proximal step of the proximal variants.
+/// The penalty as a learner composes it, on the memory units' groups (row k of `W_m`
+/// for today's memory): a learner adds [`GroupLasso::add_subgradient`] to its
+/// gradient, and brackets its optimiser's step with [`GroupLasso::before_step`] and
+/// [`GroupLasso::after_step`], which take the proximal step of the proximal variants.
+/// Every row-wise routine above runs on the groups gathered as one matrix.
 #[derive(Clone, Debug)]
 pub struct GroupLasso {
     /// Its weight; 0: no penalty at all.
     pub lambda: f64,
     /// In the gradient, or as a proximal step after the optimiser's.
     pub penalty: Penalty,
-    /// The factor of each row norm besides lambda.
+    /// The factor of each group norm besides lambda.
     pub group_weight: GroupWeight,
-    /// Where `W_m` lies in the flat parameters.
-    pub rows: Range<usize>,
-    /// Its width (the group size g).
-    pub cols: usize,
-    /// The dead rows' gradient sums of `penalty = "proximal-adam-averaged"` (part of a
-    /// run's progress).
+    /// Which parameters form each memory unit's group.
+    pub groups: MemoryGroups,
+    /// The dead groups' gradient sums of `penalty = "proximal-adam-averaged"` (part of
+    /// a run's progress).
     pub dead_rows: Option<DeadRows>,
 }
 
 impl GroupLasso {
-    /// The penalty `lambda w ||W_m||_{2,1}` on the `memory_dim x cols` matrix at `rows`.
+    /// The penalty `lambda w sum_k ||group_k||_2` on `groups`.
     pub fn new(
         lambda: f64,
         penalty: Penalty,
         group_weight: GroupWeight,
-        rows: Range<usize>,
-        (memory_dim, cols): (usize, usize),
+        groups: MemoryGroups,
     ) -> Self {
-        let dead_rows =
-            (penalty == Penalty::ProximalAdamAveraged).then(|| DeadRows::new(memory_dim, cols));
+        let dead_rows = (penalty == Penalty::ProximalAdamAveraged)
+            .then(|| DeadRows::new(groups.units(), groups.size()));
         GroupLasso {
             lambda,
             penalty,
             group_weight,
-            rows,
-            cols,
+            groups,
             dead_rows,
         }
     }
 
-    /// `lambda w ||W_m||_{2,1}` at `params`.
+    /// `lambda w sum_k ||group_k||` at `params`.
     pub fn value<R: Real>(&self, params: &[R]) -> f64 {
-        self.lambda * weighted(&params[self.rows.clone()], self.cols, self.group_weight)
+        let g = &self.groups;
+        self.lambda * weighted(&g.gather(params), g.size(), self.group_weight)
+    }
+
+    /// `sqrt(g) sum_k ||group_k||` at `params`, without lambda: the `group_lasso` curve.
+    pub fn curve<R: Real>(&self, params: &[R]) -> f64 {
+        value(&self.groups.gather(params), self.groups.size())
     }
 
     /// With `penalty = "subgradient"`: adds its gradient at `params` to `grad`.
     pub fn add_subgradient<R: Real>(&self, params: &[R], grad: &mut [R]) {
         if self.penalty == Penalty::Subgradient {
-            let wm = self.rows.clone();
+            let g = &self.groups;
+            let mut dg = g.gather(grad);
             add_gradient(
-                &params[wm.clone()],
-                self.cols,
+                &g.gather(params),
+                g.size(),
                 self.lambda,
                 self.group_weight,
-                &mut grad[wm],
+                &mut dg,
             );
+            g.scatter(&dg, grad);
         }
     }
 
     /// What [`GroupLasso::after_step`] needs of the parameters before the optimiser's
-    /// step (`W_m`, where dead rows are kept).
+    /// step (the groups, where dead ones are kept).
     pub fn before_step<R: Real>(&self, params: &[R]) -> Option<Vec<R>> {
-        self.dead_rows
-            .as_ref()
-            .map(|_| params[self.rows.clone()].to_vec())
+        self.dead_rows.as_ref().map(|_| self.groups.gather(params))
     }
 
     /// After Adam's step on `params` (from `before`, with the cost gradient `grad`):
     /// the proximal step with Adam's step size (`"proximal"`), or in Adam's metric
-    /// (`"proximal-adam"`, and `"proximal-adam-averaged"` holding dead rows at zero
+    /// (`"proximal-adam"`, and `"proximal-adam-averaged"` holding dead groups at zero
     /// while the mean of their gradients is within reach); nothing for the
     /// subgradient, nor when lambda is 0.
     pub fn after_step<R: Real>(
@@ -303,22 +304,27 @@ impl GroupLasso {
         adam: &Adam<R>,
         before: Option<Vec<R>>,
     ) {
-        let (cols, wm) = (self.cols, self.rows.clone());
-        let tau = self.lambda * self.group_weight.factor(cols);
+        let g = &self.groups;
+        let size = g.size();
+        let tau = self.lambda * self.group_weight.factor(size);
         match self.penalty {
             _ if self.lambda == 0.0 => {}
             Penalty::Subgradient => {}
             Penalty::Proximal => {
                 // The penalty's proximal step with Adam's step size (docs/measures.md).
                 let threshold = adam.learning_rate * tau;
-                prox(&mut params[wm], cols, threshold);
+                let mut w = g.gather(params);
+                prox(&mut w, size, threshold);
+                g.scatter(&w, params);
             }
             Penalty::ProximalAdam | Penalty::ProximalAdamAveraged => {
-                let d = adam.metric(wm.clone());
-                prox_scaled(&mut params[wm.clone()], &d, cols, tau);
+                let d: Vec<f64> = g.ranges().flat_map(|r| adam.metric(r.clone())).collect();
+                let mut w = g.gather(params);
+                prox_scaled(&mut w, &d, size, tau);
                 if let (Some(dead), Some(before)) = (&mut self.dead_rows, &before) {
-                    dead.hold(before, &mut params[wm.clone()], &grad[wm], tau);
+                    dead.hold(before, &mut w, &g.gather(grad), tau);
                 }
+                g.scatter(&w, params);
             }
         }
     }

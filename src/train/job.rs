@@ -14,7 +14,7 @@ use super::reinforce::{LearnerConfig, Reinforce};
 use super::stop::StopFlag;
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::policy::saliency::{effective_dimension, saliency};
+use crate::policy::saliency::effective_dimension;
 use crate::policy::{ActionHead, Architecture};
 use crate::scenario::{Method, Scenario, TrainConfig};
 use rand::{Rng, SeedableRng};
@@ -231,7 +231,7 @@ impl<K: Trainable> Observer<K::Batch, f32, K::Head> for Log<'_, K> {
         learner: &impl Learner<f32, K::Head>,
         env: &mut K::Batch,
     ) {
-        let sal = saliency(learner.memory_weights(), learner.arch().memory_inputs());
+        let sal = learner.arch().memory_saliency(learner.params());
         let dims = effective_dimension(&sal, self.cutoff);
         let c = &mut self.checkpoint;
         let end = EpochEnd {

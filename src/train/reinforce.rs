@@ -127,8 +127,7 @@ impl<R: Real, H: ActionHead> Reinforce<R, H> {
             config.lambda,
             config.penalty,
             config.group_weight,
-            arch.memory_weights(),
-            (arch.memory_dim, arch.memory_inputs()),
+            arch.memory_groups(),
         );
         Reinforce {
             adam: Adam::new(arch.num_params, config.learning_rate),
@@ -260,7 +259,7 @@ impl<R: Real, H: ActionHead> Learner<R, H> for Reinforce<R, H> {
         env: &mut E,
         rng: &mut impl Rng,
     ) -> Result<EpochStats, NonFinite> {
-        let group_lasso = group_lasso::value(self.memory_weights(), self.arch.memory_inputs());
+        let group_lasso = self.penalty.curve(&self.params);
         // Line 2: N trajectories with actions sampled from the policy.
         self.roll_out(env, Actions::Sample(rng));
         // Line 3: the gradient of the sampled objective.

@@ -9,7 +9,7 @@ pub mod report;
 pub use key::training_key;
 pub use outcome::{JobOutcome, CURVES, FIDELITY_EPISODES};
 
-use crate::analysis::{effective_dimension, greedy_episode, machine_fidelity, saliency};
+use crate::analysis::{effective_dimension, greedy_episode, machine_fidelity};
 use crate::env::grid::{GridBatch, ACTION_NAMES, OBS_DIM};
 use crate::error::Result;
 use crate::policy::paper::{grid_initial_memory, grid_network_over};
@@ -157,7 +157,7 @@ impl ScenarioKind for Grid {
         let (grid, arch) = (run.cfg, run.arch);
         let params = &trained.checkpoint.params;
         let initial = grid_initial_memory(arch.memory_dim);
-        let sal = saliency(&params[arch.memory_weights()], arch.memory_inputs());
+        let sal = arch.memory_saliency(params);
         let greedy = greedy_episode(grid, arch, params, &initial);
         let minimal = greedy.machine.minimise();
         let fidelity = machine_fidelity(
