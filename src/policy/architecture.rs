@@ -57,19 +57,46 @@ pub enum Encoder {
     Cnn(Box<Cnn>),
 }
 
-/// The network's stages, named, as indices into [`Architecture::layers`]: the
-/// encoder in front, then the recurrent cell (hidden layers and the memory layer,
-/// whose incoming rows the group-LASSO penalises), then the head. Everything that
-/// means "the memory layer" or "the head" (the penalty, saliency, pruning, BPTT's
-/// carry) goes through these, never through a layer's position.
+/// The recurrent block between the encoder and the head, one variant per kind of
+/// memory: each says which dense layers it runs and which parameters form a memory
+/// unit's group ([`Architecture::memory_groups`]). A gated cell is a sibling variant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Memory {
+    /// The paper's block: dense layers over `[y_t; m_{t-1}]`, the last the bias-free
+    /// memory layer `W_m`, `m_t = act(W_m h)`; unit k's group is row k of `W_m`.
+    Paper {
+        /// Its layers in [`Architecture::layers`], the memory layer last.
+        layers: std::ops::Range<usize>,
+    },
+}
+
+impl Memory {
+    /// The memory layer `W_m`: its output is `m_t`.
+    pub fn memory_layer(&self) -> usize {
+        match self {
+            Memory::Paper { layers } => layers.end - 1,
+        }
+    }
+
+    /// The block's layers (hidden layers, then the memory layer).
+    pub fn layers(&self) -> std::ops::Range<usize> {
+        match self {
+            Memory::Paper { layers } => layers.clone(),
+        }
+    }
+}
+
+/// The network's stages, held as data: the encoder in front, the recurrent block
+/// (whose units' groups the group-LASSO penalises), the readout and the head, the dense
+/// ones as indices into [`Architecture::layers`]. Everything that means "the memory
+/// layer" or "the head" (the penalty, saliency, pruning, BPTT's carry) goes through
+/// these, never through a layer's position.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stages {
-    /// The encoder in front of the cell.
+    /// The encoder in front of the memory.
     pub encoder: Encoder,
-    /// The cell's layers: `[y_t; m_{t-1}]` goes into the first, the last is the memory.
-    pub cell: std::ops::Range<usize>,
-    /// The memory layer `W_m` (no bias): its output is `m_t`.
-    pub memory: usize,
+    /// The recurrent block.
+    pub memory: Memory,
     /// Dense layers between the memory and the head (the authors' vision network has
     /// one, 128 ReLU); empty: the head reads the memory.
     pub readout: std::ops::Range<usize>,
@@ -152,8 +179,7 @@ impl Architecture {
             memory_dim,
             stages: Stages {
                 encoder: Encoder::Identity,
-                cell: 0..head,
-                memory: head - 1,
+                memory: Memory::Paper { layers: 0..head },
                 readout: head..head,
                 head,
             },
@@ -203,8 +229,7 @@ impl Architecture {
             ..head
         });
         offset += head.outputs;
-        let memory = self.stages.memory;
-        self.stages.cell = 0..memory + 1;
+        let memory = self.memory_layer();
         self.stages.readout = memory + 1..self.layers.len() - 1;
         self.stages.head = self.layers.len() - 1;
         self.num_params = offset;
@@ -258,7 +283,7 @@ impl Architecture {
 
     /// Index of the memory layer (the one whose weights are `W_m`).
     pub fn memory_layer(&self) -> usize {
-        self.stages.memory
+        self.stages.memory.memory_layer()
     }
 
     /// Index of the head layer.
@@ -268,7 +293,7 @@ impl Architecture {
 
     /// The cell's layers (hidden layers, then the memory layer).
     pub fn cell(&self) -> &[Layer] {
-        &self.layers[self.stages.cell.clone()]
+        &self.layers[self.stages.memory.layers()]
     }
 
     /// Every layer before the head: the cell, then the readout.
@@ -311,8 +336,12 @@ impl Architecture {
     /// Each memory unit's parameter group, what the penalty and saliency act on: row k
     /// of `W_m` (every step's matrix side by side) for unit k.
     pub fn memory_groups(&self) -> super::MemoryGroups {
-        let l = &self.layers[self.memory_layer()];
-        super::MemoryGroups::rows(l.weight_offset, l.outputs, l.inputs * l.steps)
+        match &self.stages.memory {
+            Memory::Paper { .. } => {
+                let l = &self.layers[self.memory_layer()];
+                super::MemoryGroups::rows(l.weight_offset, l.outputs, l.inputs * l.steps)
+            }
+        }
     }
 
     /// The saliency of every memory unit of the policy `params` (paper section 4.3):

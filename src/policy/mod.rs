@@ -22,7 +22,7 @@ pub mod saliency;
 pub mod tape;
 
 pub use adam::Adam;
-pub use architecture::{Activation, Architecture, Encoder, Layer, Stages};
+pub use architecture::{Activation, Architecture, Encoder, Layer, Memory, Stages};
 pub use bptt::{backward, observation_gradient, Truncation, Workspace};
 pub use forward::forward_step;
 pub use groups::MemoryGroups;
