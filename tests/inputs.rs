@@ -315,6 +315,7 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
         (&["run", "good.toml", "--epochs", "0"][..], "--epochs"),
         (&["memory-search", "good.toml", "--epochs", "0"], "--epochs"),
         (&["bench", "--reps", "0", "--no-torch"], "--reps"),
+        (&["inspect", "nowhere.ckpt", "--curves", "0"], "--curves"),
     ] {
         let (code, err) = amr(args, d);
         assert_eq!(code, 2, "{args:?}: {err}");

@@ -318,9 +318,6 @@ pub fn list(a: ListArgs) -> Result<()> {
 
 /// `amr bench`: the performance figures.
 pub fn bench(a: BenchArgs) -> Result<()> {
-    if a.reps == 0 {
-        return Err(Error::Usage("--reps must be at least 1".into()));
-    }
     crate::bench::run(&crate::bench::BenchOptions {
         reps: a.reps,
         scenarios: a.scenarios,
@@ -370,9 +367,6 @@ fn with_seeds_and_epochs(
             .set("first_seed", seeds.start as i64);
     }
     if let Some(e) = epochs {
-        if e == 0 {
-            return Err(Error::Usage("--epochs must be at least 1".into()));
-        }
         o = o.set("train.epochs", e as i64);
     }
     Ok(o)
@@ -437,9 +431,6 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
     use crate::train::checkpoint::{Checkpoint, Progress};
     let scenario = a.commands.as_deref().map(scenario::load).transpose()?;
     let inputs = a.inputs.as_deref().map(scenario::load).transpose()?;
-    if a.curves == Some(0) {
-        return Err(Error::Usage("--curves must be at least 1".into()));
-    }
     for path in &a.checkpoints {
         // Not "unusable, delete it": there is nothing to delete (a finished run's
         // progress file is gone, its .ckpt is beside it).

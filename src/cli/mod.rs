@@ -89,7 +89,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
     pub seeds: Option<Seeds>,
     /// Override the scenario's train.epochs.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
     pub epochs: Option<usize>,
     /// Threads (0: one per core): job workers, then row shards within a job when jobs are
     /// fewer than threads (README, Determinism).
@@ -186,7 +186,7 @@ pub struct MemorySearchArgs {
     #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
     pub seeds: Option<Seeds>,
     /// Override the scenario's train.epochs.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
     pub epochs: Option<usize>,
     /// Folder for the recordings of every size (default: searches/NAME).
     #[arg(long, value_name = "DIR")]
@@ -224,7 +224,7 @@ pub struct ListArgs {
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Timed repetitions after one warm-up (at least 1).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = at_least_one)]
     pub reps: usize,
     /// Folder with maze.toml and grid.toml.
     #[arg(long, default_value = "scenarios")]
@@ -282,7 +282,7 @@ pub struct InspectArgs {
     pub inputs: Option<PathBuf>,
     /// Also print every training curve the checkpoint stores (return, success,
     /// penalty, dimensions, ...) as the mean over each of N equal stretches of epochs.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
     pub curves: Option<usize>,
 }
 
@@ -309,5 +309,15 @@ pub fn exit_code(e: &Error) -> u8 {
         Error::NonFinite { .. } | Error::Recording(_) | Error::Write { .. } => 1,
         Error::Interrupted { signal, .. } => signals::exit_code(*signal),
         _ => 2,
+    }
+}
+
+/// A count that must be at least 1 (`--epochs`, `--reps`, `--curves`): refused by clap,
+/// with the flag named, before any command runs.
+fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("must be at least 1, got 0".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}")),
     }
 }
