@@ -322,6 +322,23 @@ fn the_binary_exits_non_zero_and_writes_no_recording() {
         assert_mentions(&err, &[flag, "at least 1"]);
     }
 
+    // Flags that contradict each other, or a tolerance that is no fraction, are refused
+    // before the scenario is read.
+    for (args, words) in [
+        (
+            &["run", "good.toml", "--partial", "--retrain"][..],
+            &["--partial", "--retrain"][..],
+        ),
+        (
+            &["memory-search", "good.toml", "--tolerance", "nan"],
+            &["--tolerance", ">= 0"],
+        ),
+    ] {
+        let (code, err) = amr(args, d);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_mentions(&err, words);
+    }
+
     // An output that is a directory fails before any training, naming the flag.
     std::fs::create_dir(d.join("taken.rrd")).unwrap();
     let started = std::time::Instant::now();

@@ -44,11 +44,6 @@ pub fn run(a: RunArgs) -> Result<()> {
             a.scenario.display()
         )));
     }
-    if a.partial && a.retrain {
-        return Err(Error::Usage(
-            "--partial evaluates the policies already trained and --retrain trains them anew: give one of them".into(),
-        ));
-    }
     signals::install_handlers();
     let options = RunOptions {
         verbosity: Verbosity::of_flag(a.quiet),
@@ -220,12 +215,6 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
 /// `amr memory-search`: PG's smallest memory by bisection, beside one AMR-PG run.
 pub fn memory_search(a: MemorySearchArgs) -> Result<()> {
     use crate::memory_search;
-    if !(a.tolerance.is_finite() && a.tolerance >= 0.0) {
-        return Err(Error::Usage(format!(
-            "--tolerance {}: must be a fraction >= 0, e.g. 0.05",
-            a.tolerance
-        )));
-    }
     let o = with_seeds_and_epochs(Overrides::new(), a.seeds, a.epochs)?;
     let s = scenario::load_with(&a.scenario, &o)?;
     if s.mode == scenario::Mode::Evaluate {

@@ -106,7 +106,7 @@ pub struct RunArgs {
     pub no_train: bool,
     /// Evaluate the policies already trained and name the ones still missing, training
     /// none (the results of a study in progress).
-    #[arg(long, conflicts_with = "no_train")]
+    #[arg(long, conflicts_with_all = ["no_train", "retrain"])]
     pub partial: bool,
     /// Folder of trained-policy checkpoints (default: the scenario's `checkpoints`).
     #[arg(long, value_name = "DIR")]
@@ -180,7 +180,7 @@ pub struct MemorySearchArgs {
     /// Scenario file, e.g. scenarios/grid.toml.
     pub scenario: PathBuf,
     /// Allowed cost increase over the full size, as a fraction.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, value_parser = fraction)]
     pub tolerance: f64,
     /// Seeds per size: a count N or a range A..B (default: the scenario's).
     #[arg(long, value_name = "N|A..B", value_parser = Seeds::parse)]
@@ -318,6 +318,15 @@ fn at_least_one(text: &str) -> Result<usize, String> {
     match text.parse::<usize>() {
         Ok(0) => Err("must be at least 1, got 0".into()),
         Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}")),
+    }
+}
+
+/// A fraction >= 0 (`--tolerance`).
+fn fraction(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(x) => Err(format!("must be a fraction >= 0, e.g. 0.05, got {x}")),
         Err(e) => Err(format!("{e}")),
     }
 }
