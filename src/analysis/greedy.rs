@@ -7,7 +7,7 @@ use crate::env::Env;
 use crate::linalg::argmax;
 use crate::policy::{Architecture, Categorical, Tape};
 use crate::scenario::GridConfig;
-use crate::train::{rollout, Actions, Rollouts};
+use crate::train::{rollout, Actions, Actor, Rollouts};
 use rand::rngs::StdRng;
 
 /// One greedy episode, read as a Moore machine.
@@ -41,13 +41,15 @@ pub fn greedy_episode(
     let mut y = [0.0f32; OBS_DIM];
     rollout(
         &mut env,
-        &Categorical {
-            n: ACTION_NAMES.len(),
+        &Actor {
+            head: &Categorical {
+                n: ACTION_NAMES.len(),
+            },
+            arch,
+            params,
+            initial_memory: initial,
         },
-        arch,
-        params,
         &mut tape,
-        initial,
         Actions::<StdRng, usize>::Greedy,
         &mut out,
         |_, e| {
@@ -108,13 +110,15 @@ pub fn machine_fidelity(
     let mut y = [0.0f32; OBS_DIM];
     rollout(
         &mut env,
-        &Categorical {
-            n: ACTION_NAMES.len(),
+        &Actor {
+            head: &Categorical {
+                n: ACTION_NAMES.len(),
+            },
+            arch,
+            params,
+            initial_memory: &initial.repeat(samples),
         },
-        arch,
-        params,
         &mut tape,
-        &initial.repeat(samples),
         Actions::<StdRng, usize>::Replay(&actions),
         &mut out,
         |_, e| {

@@ -14,5 +14,5 @@ pub mod stop;
 pub use fit::{fit, Fitted, Observer};
 pub use learner::{EpochStats, Learner, NonFinite, OptimiserState, PhaseTimes};
 pub use reinforce::{LearnerConfig, Reinforce, Returns};
-pub use rollout::{rollout, Actions, Rollouts};
+pub use rollout::{rollout, Actions, Actor, Rollouts};
 pub use stop::StopFlag;

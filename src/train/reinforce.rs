@@ -18,7 +18,7 @@
 
 use super::group_lasso;
 use super::learner::{EpochStats, Learner, NonFinite, OptimiserState, PhaseTimes};
-use super::rollout::{rollout, Actions, Rollouts};
+use super::rollout::{rollout, Actions, Actor, Rollouts};
 use crate::env::Env;
 use crate::linalg::Real;
 use crate::policy::{backward, ActionHead, Adam, Architecture, Tape, Truncation, Workspace};
@@ -182,11 +182,13 @@ impl<R: Real, H: ActionHead> Reinforce<R, H> {
     ) {
         rollout(
             env,
-            &self.head,
-            &self.arch,
-            &self.params,
+            &Actor {
+                head: &self.head,
+                arch: &self.arch,
+                params: &self.params,
+                initial_memory: &self.batch_memory,
+            },
             &mut self.tape,
-            &self.batch_memory,
             actions,
             &mut self.rollouts,
             |_, _| {},

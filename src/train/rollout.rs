@@ -78,6 +78,19 @@ fn lap(clock: &mut Instant) -> Duration {
     d
 }
 
+/// The policy that acts: its action head, network and parameters, and every
+/// episode's memory before the first step (`m_{-1}`, `batch x memory_dim`).
+pub struct Actor<'a, R, H> {
+    /// The action distribution.
+    pub head: &'a H,
+    /// The network.
+    pub arch: &'a Architecture,
+    /// Its flat parameters.
+    pub params: &'a [R],
+    /// `m_{-1}` of every episode of the batch.
+    pub initial_memory: &'a [R],
+}
+
 /// Runs every episode of `env` for its horizon, recording the forward pass on `tape`
 /// (whose shards run in parallel; actions are drawn afterwards, in episode order, so
 /// the draws do not depend on the number of shards). Episodes that are over are
@@ -86,18 +99,20 @@ fn lap(clock: &mut Instant) -> Duration {
 /// `after_step` sees the environment after `reset` (with `t = 0`) and after each
 /// step `t + 1`, so callers can take snapshots (paths, sensor rays) without the
 /// trainer knowing about them.
-#[allow(clippy::too_many_arguments)]
 pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
     env: &mut E,
-    head: &H,
-    arch: &Architecture,
-    params: &[R],
+    actor: &Actor<'_, R, H>,
     tape: &mut Tape<R>,
-    initial_memory: &[R],
     mut actions: Actions<G, E::Action>,
     out: &mut Rollouts<E::Action, R>,
     mut after_step: impl FnMut(usize, &E),
 ) {
+    let Actor {
+        head,
+        arch,
+        params,
+        initial_memory,
+    } = *actor;
     let n = env.batch();
     let od = env.obs_dim();
     assert_eq!(n, out.batch);

@@ -150,7 +150,7 @@ fn visited_gradient(
     params: &[f32],
 ) -> Result<(Vec<f64>, usize)> {
     use crate::env::Env;
-    use crate::train::{rollout, Actions, Rollouts};
+    use crate::train::{rollout, Actions, Actor, Rollouts};
     let Some(suite) = cfg.suites.iter().find(|x| x.name == "testing") else {
         return Err(Error::Usage(format!(
             "{} has no `testing` suite",
@@ -173,11 +173,13 @@ fn visited_gradient(
     let horizon = cfg.horizon;
     rollout(
         &mut env,
-        &crate::policy::paper::maze_head(cfg.robot.mean_scale),
-        arch,
-        params,
+        &Actor {
+            head: &crate::policy::paper::maze_head(cfg.robot.mean_scale),
+            arch,
+            params,
+            initial_memory: &vec![0.0; n * arch.memory_dim],
+        },
         &mut tape,
-        &vec![0.0; n * arch.memory_dim],
         Actions::<rand::rngs::StdRng, f64>::Greedy,
         &mut out,
         |t, e| {

@@ -14,7 +14,7 @@ use crate::policy::paper::maze_head;
 use crate::policy::{Architecture, Tape};
 use crate::scenario::{EvalActions, MazeConfig, PathRuleKind, SuiteConfig};
 use crate::train::checkpoint;
-use crate::train::{rollout, Actions, Rollouts};
+use crate::train::{rollout, Actions, Actor, Rollouts};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
@@ -62,11 +62,13 @@ pub fn evaluate(
     };
     rollout(
         &mut env,
-        &maze_head(cfg.robot.mean_scale),
-        arch,
-        params,
+        &Actor {
+            head: &maze_head(cfg.robot.mean_scale),
+            arch,
+            params,
+            initial_memory: &vec![0.0; n * arch.memory_dim],
+        },
         &mut tape,
-        &vec![0.0; n * arch.memory_dim],
         actions,
         &mut out,
         |_, e| {

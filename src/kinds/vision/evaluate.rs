@@ -10,7 +10,7 @@ use crate::policy::saliency::frame_gradient;
 use crate::policy::{Architecture, Tape};
 use crate::scenario::{EvalActions, SuiteStarts, VisionConfig, VisionSuite};
 use crate::train::checkpoint;
-use crate::train::{rollout, Actions, Rollouts};
+use crate::train::{rollout, Actions, Actor, Rollouts};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
@@ -57,11 +57,13 @@ pub fn evaluate(
     };
     rollout(
         &mut env,
-        &head(cfg),
-        arch,
-        params,
+        &Actor {
+            head: &head(cfg),
+            arch,
+            params,
+            initial_memory: &vec![0.0; n * arch.memory_dim],
+        },
         &mut tape,
-        &vec![0.0; n * arch.memory_dim],
         actions,
         &mut out,
         |t, e| {
