@@ -7,7 +7,7 @@ use amr::env::vision::geodesic::DistanceField;
 use amr::env::vision::render::{Camera, Frame, Scene};
 use amr::env::vision::{Drive, Pose, Reward, VisionSetup, VisionWorld};
 use amr::policy::cnn::{Cnn, CnnSpec, TowerSplit};
-use amr::policy::conv::ConvSpec;
+use amr::policy::conv::{ConvSpec, Frames};
 use amr::policy::Activation;
 use amr::scenario::world::{Apartment, DepthEncoding, Footprint, Furniture, Rect, Room, Texture};
 use rand::rngs::StdRng;
@@ -388,10 +388,12 @@ fn the_encoder_gradient_matches_finite_differences_for_weights_and_pixels() {
         let mut d_frames = vec![0.0; frames.len()];
         cnn.backward(
             &params,
-            &frames,
-            &y,
-            &weights,
-            n,
+            Frames {
+                frames: &frames,
+                features: &y,
+                d_features: &weights,
+                n,
+            },
             &mut work,
             &mut grad,
             Some(&mut d_frames),
@@ -469,10 +471,12 @@ fn the_encoder_gives_the_same_bits_on_any_number_of_threads() {
             let mut d_frames = vec![0.0f32; frames.len()];
             cnn.backward(
                 &params,
-                &frames,
-                &y,
-                &d_y,
-                n,
+                Frames {
+                    frames: &frames,
+                    features: &y,
+                    d_features: &d_y,
+                    n,
+                },
                 &mut work,
                 &mut grad,
                 Some(&mut d_frames),
@@ -481,7 +485,18 @@ fn the_encoder_gives_the_same_bits_on_any_number_of_threads() {
             // Without the frames' gradient (as training runs it) the first layer's
             // weight gradient is built in blocks of rows: the same bits.
             let mut alone = vec![0.0f32; params.len()];
-            cnn.backward(&params, &frames, &y, &d_y, n, &mut work, &mut alone, None);
+            cnn.backward(
+                &params,
+                Frames {
+                    frames: &frames,
+                    features: &y,
+                    d_features: &d_y,
+                    n,
+                },
+                &mut work,
+                &mut alone,
+                None,
+            );
             assert!(
                 alone
                     .iter()

@@ -8,6 +8,7 @@ use super::{secs, summary, BenchOptions};
 use crate::env::vision::{draw_starts, VisionBatch, VisionSetup, VisionWorld};
 use crate::error::{Error, Result};
 use crate::kinds::vision::{architecture, training::head};
+use crate::policy::conv::Frames;
 use crate::policy::Architecture;
 use crate::scenario::{self, EnvConfig, Scenario, VisionConfig};
 use crate::train::job::{learner_config, JobRng};
@@ -59,7 +60,18 @@ fn time_encoder(arch: &Architecture, frames: usize, reps: usize) -> (f64, f64) {
         let t = Instant::now();
         cnn.forward(&params, &x, frames, &mut work, &mut y);
         let f = secs(t.elapsed());
-        cnn.backward(&params, &x, &y, &dy, frames, &mut work, &mut grad, None);
+        cnn.backward(
+            &params,
+            Frames {
+                frames: &x,
+                features: &y,
+                d_features: &dy,
+                n: frames,
+            },
+            &mut work,
+            &mut grad,
+            None,
+        );
         if rep > 0 {
             fwd.push(f);
             both.push(secs(t.elapsed()));

@@ -4,6 +4,7 @@
 
 use super::architecture::Architecture;
 use super::cnn::{Cnn, CnnWork};
+use super::conv::Frames;
 use super::layer::activation_backward;
 use super::tape::{Tape, Weights};
 use crate::linalg::rows::{
@@ -156,13 +157,18 @@ pub fn backward<R: Real>(
                     let w = arch.layers[li].outputs;
                     &tape.output(arch, li, t)[(rows.start + r) * w..(rows.start + r + 1) * w]
                 };
+                let step = StepBack {
+                    arch,
+                    w,
+                    t,
+                    out: &out,
+                    gradient,
+                };
                 if !needs_packing(skip, live_k) {
                     let all = 0..live_k.len();
-                    backward_chain(arch, w, t, &out, all, hg_k, &mut dz_k, carry_k, gradient);
+                    backward_chain(&step, all, hg_k, &mut dz_k, carry_k);
                 } else {
-                    backward_live_rows(
-                        arch, w, t, &out, live_k, hg_k, &mut dz_k, carry_k, gradient, pack_k,
-                    );
+                    backward_live_rows(&step, live_k, hg_k, &mut dz_k, carry_k, pack_k);
                 }
             },
         );
@@ -222,7 +228,18 @@ fn encoder_gradient<R: Real>(
             false => &frames[..n * raw],
         };
         let (f, df) = (&feats[..n * nobs], &d_feats[..n * nobs]);
-        cnn.backward(&tape.weights.params, x, f, df, n, &mut work, grad, None);
+        cnn.backward(
+            &tape.weights.params,
+            Frames {
+                frames: x,
+                features: f,
+                d_features: df,
+                n,
+            },
+            &mut work,
+            grad,
+            None,
+        );
     }
     ws.encoder = Some((dy, work));
 }
@@ -258,21 +275,34 @@ pub fn observation_gradient<R: Real>(
     }
 }
 
+/// One step of BPTT as every block of rows runs it: the network and its weights, the
+/// step `t`, the tape's cached outputs (`out(l, r)`: layer `l`'s output of the shard's
+/// row `r`) and how far the gradient flows back.
+struct StepBack<'a, R, F> {
+    arch: &'a Architecture,
+    w: &'a Weights<R>,
+    t: usize,
+    out: &'a F,
+    gradient: Truncation,
+}
+
 /// Step `t` of BPTT for a block of rows: from the head gradient and the carry to every
 /// cell layer's `dz`, and the new carry `dL/dm_{t-1}`. Row `j` of the block is row
-/// `rows[j]` of the shard, whose cached output of layer `l` is `out(l, rows[j])`.
-#[allow(clippy::too_many_arguments)]
-fn backward_chain<'o, R: Real>(
-    arch: &Architecture,
-    w: &Weights<R>,
-    t: usize,
-    out: &impl Fn(usize, usize) -> &'o [R],
+/// `rows[j]` of the shard.
+fn backward_chain<'o, R: Real, F: Fn(usize, usize) -> &'o [R]>(
+    step: &StepBack<'_, R, F>,
     rows: impl Iterator<Item = usize> + Clone,
     head_grad: &[R],
     dz: &mut [&mut [R]],
     carry: &mut [R],
-    gradient: Truncation,
 ) {
+    let StepBack {
+        arch,
+        w,
+        t,
+        out,
+        gradient,
+    } = *step;
     let n = carry.len() / arch.memory_dim;
     // The head sits on the trunk's last layer: the memory, or the readout's last.
     let hl = arch.head_layer();
@@ -306,19 +336,15 @@ fn backward_chain<'o, R: Real>(
 /// gradient and carry are packed into `pack`, run through [`backward_chain`] as one
 /// block, and their `dz` and new carry unpacked; finished rows get zero, which is
 /// what the full block computes for them.
-#[allow(clippy::too_many_arguments)]
-fn backward_live_rows<'o, R: Real>(
-    arch: &Architecture,
-    w: &Weights<R>,
-    t: usize,
-    out: &impl Fn(usize, usize) -> &'o [R],
+fn backward_live_rows<'o, R: Real, F: Fn(usize, usize) -> &'o [R]>(
+    step: &StepBack<'_, R, F>,
     live: &[bool],
     head_grad: &[R],
     dz: &mut [&mut [R]],
     carry: &mut [R],
-    gradient: Truncation,
     pack: &mut [R],
 ) {
+    let (arch, gradient) = (step.arch, step.gradient);
     let n = live_rows(live).count();
     let (hd, nmem) = (arch.head_dim(), arch.memory_dim);
     let trunk = arch.trunk();
@@ -328,17 +354,7 @@ fn backward_live_rows<'o, R: Real>(
     if n > 0 {
         pack_rows(head_grad, live, hd, hg_p);
         pack_rows(carry, live, nmem, carry_p);
-        backward_chain(
-            arch,
-            w,
-            t,
-            out,
-            live_rows(live),
-            hg_p,
-            &mut dz_p,
-            carry_p,
-            gradient,
-        );
+        backward_chain(step, live_rows(live), hg_p, &mut dz_p, carry_p);
     }
     for ((d_p, d), l) in dz_p.iter().zip(dz.iter_mut()).zip(trunk) {
         unpack_rows(d_p, live, l.outputs, d);

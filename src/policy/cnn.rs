@@ -7,7 +7,7 @@
 //! the same places, the same products, bit for bit.
 
 use super::activation::Activation;
-use super::conv::{ConvSpec, ConvStack, ShapeError, StackWork};
+use super::conv::{ConvSpec, ConvStack, Frames, ShapeError, StackWork};
 use super::init::Init;
 use super::patches::Dense;
 use crate::linalg::{Mat, PackedB, Real, Threads};
@@ -311,25 +311,24 @@ impl Cnn {
     /// [`Cnn::forward`] on these `frames` with these `features`: adds the parameter
     /// gradient into `grad[self.params]` and, if asked, writes the gradient with
     /// respect to the frames.
-    #[allow(clippy::too_many_arguments)]
     pub fn backward<R: Real>(
         &self,
         params: &[R],
-        frames: &[R],
-        features: &[R],
-        d_features: &[R],
-        n: usize,
+        batch: Frames<'_, R>,
         work: &mut CnnWork<R>,
         grad: &mut [R],
         mut d_frames: Option<&mut [R]>,
     ) {
+        let Frames {
+            frames,
+            features,
+            d_features,
+            n,
+        } = batch;
         let Some(join) = &self.join else {
             return self.towers[0].stack.backward(
                 params,
-                frames,
-                features,
-                d_features,
-                n,
+                batch,
                 &mut work.stacks[0],
                 grad,
                 d_frames,
@@ -366,10 +365,12 @@ impl Cnn {
             let wants = d_in.is_some();
             t.stack.backward(
                 params,
-                input,
-                feats,
-                d_feats,
-                n,
+                Frames {
+                    frames: input,
+                    features: feats,
+                    d_features: d_feats,
+                    n,
+                },
                 &mut work.stacks[i],
                 grad,
                 d_in,

@@ -23,6 +23,20 @@ use crate::linalg::{gemm, gemm_packed, Mat, PackedB, Real, Threads};
 use rand::Rng;
 use rand_distr::{Distribution, Uniform};
 
+/// A batch of `n` frames through an encoder, as its backward pass reads it: the
+/// input, the features the forward pass gave and the gradient coming back to them.
+#[derive(Clone, Copy, Debug)]
+pub struct Frames<'a, R> {
+    /// The input, `n x input_dim`.
+    pub frames: &'a [R],
+    /// The forward pass's output, `n x outputs`.
+    pub features: &'a [R],
+    /// `dL/dfeatures`, `n x outputs`.
+    pub d_features: &'a [R],
+    /// Frames in the batch.
+    pub n: usize,
+}
+
 /// One convolution as a scenario describes it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ConvSpec {
@@ -378,18 +392,20 @@ impl ConvStack {
     /// features) through the encoder run by the last [`ConvStack::forward`] on these `frames`
     /// with these `features`: adds the parameter gradient into `grad[self.params]`
     /// and, if asked, writes the gradient with respect to the frames.
-    #[allow(clippy::too_many_arguments)]
     pub fn backward<R: Real>(
         &self,
         params: &[R],
-        frames: &[R],
-        features: &[R],
-        d_features: &[R],
-        n: usize,
+        batch: Frames<'_, R>,
         work: &mut StackWork<R>,
         grad: &mut [R],
         d_frames: Option<&mut [R]>,
     ) {
+        let Frames {
+            frames,
+            features,
+            d_features,
+            n,
+        } = batch;
         let StackWork {
             cols,
             acts,

@@ -135,17 +135,12 @@ fn cell_step<'t, R: Real>(
             fill_inputs(arch, obs_k, prev_k, 0..live_k.len(), x_k);
             layer_chain(arch, weights, t, x_k, &mut outs_k);
         } else {
-            forward_live_rows(
-                arch,
-                weights,
-                t,
-                obs_k,
-                prev_k,
-                live_k,
-                x_k,
-                &mut outs_k,
-                pack_k,
-            );
+            let inputs = StepInputs {
+                obs: obs_k,
+                prev: prev_k,
+                live: live_k,
+            };
+            forward_live_rows(arch, weights, t, inputs, x_k, &mut outs_k, pack_k);
         }
     });
     tape.steps += 1;
@@ -185,22 +180,29 @@ fn layer_chain<R: Real>(
     }
 }
 
+/// What one step of a block of rows reads: the observations, the memory carried in
+/// (`m_{t-1}`) and which episodes still run.
+#[derive(Clone, Copy)]
+struct StepInputs<'a, R> {
+    obs: &'a [R],
+    prev: &'a [R],
+    live: &'a [bool],
+}
+
 /// The forward step of a block where some episodes have finished: the live rows are
 /// packed into `pack`, computed as one block (a row's GEMM result does not depend on
 /// the other rows, so the values are those of the full block), and unpacked; finished
 /// rows are set to zero.
-#[allow(clippy::too_many_arguments)]
 fn forward_live_rows<R: Real>(
     arch: &Architecture,
     weights: &Weights<R>,
     t: usize,
-    obs: &[R],
-    prev: &[R],
-    live: &[bool],
+    inputs: StepInputs<'_, R>,
     x: &mut [R],
     outs: &mut [&mut [R]],
     pack: &mut [R],
 ) {
+    let StepInputs { obs, prev, live } = inputs;
     let n = live_rows(live).count();
     let nin = arch.input_dim();
     let (x_p, rest) = pack.split_at_mut(n * nin);

@@ -89,10 +89,12 @@ pub fn frame_gradient(
     let mut d_frame = vec![0.0f32; frame.len()];
     cnn.backward(
         params,
-        frame,
-        &features,
-        &dy,
-        1,
+        super::conv::Frames {
+            frames: frame,
+            features: &features,
+            d_features: &dy,
+            n: 1,
+        },
         &mut work,
         &mut scratch,
         Some(&mut d_frame),
