@@ -4,6 +4,7 @@
 //! trained policy, then report and record. A kind brings only what is its own through
 //! [`ScenarioKind`], whose hooks receive its typed section.
 
+pub use super::summary::Report;
 use super::{jobs, progress, run_jobs, Job, RunOptions, RunSummary, SeedResult};
 use super::{reduce, untrained};
 use crate::error::Result;
@@ -146,16 +147,6 @@ pub struct JobRun<'r, 't, K: ScenarioKind + 't> {
     pub spec: JobSpec<'r>,
     /// Row shards of its passes.
     pub shards: usize,
-}
-
-/// What a kind reports at the end of a run.
-pub struct Report {
-    /// The tables printed, in order.
-    pub tables: Vec<String>,
-    /// One verdict line per method (and more).
-    pub verdicts: Vec<String>,
-    /// The recording's summary.
-    pub markdown: String,
 }
 
 /// Trains (or loads), analyses, reports and records a validated scenario of kind `K`

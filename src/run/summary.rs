@@ -71,6 +71,16 @@ impl RunSummary {
     }
 }
 
+/// What a kind reports at the end of a run.
+pub struct Report {
+    /// The tables printed, in order.
+    pub tables: Vec<String>,
+    /// One verdict line per method (and more).
+    pub verdicts: Vec<String>,
+    /// The recording's summary.
+    pub markdown: String,
+}
+
 /// Writes the recording with `write` (timed), assembles the summary and prints the
 /// kind's `report` (only the results under `--quiet`, nothing when silent): the last
 /// step of the scenario driver.
@@ -78,7 +88,7 @@ pub fn finish(
     started: std::time::Instant,
     train_seconds: f64,
     results: Vec<SeedResult>,
-    report: super::driver::Report,
+    report: Report,
     options: &super::RunOptions,
     write: impl FnOnce(&[SeedResult]) -> Result<PathBuf>,
 ) -> Result<RunSummary> {
