@@ -2,7 +2,7 @@
 //! keys rejected by serde (its message names the key and the allowed ones).
 
 use super::maze::RawMaze;
-use super::{Border, FirstMemory, Method, Mode, Penalty};
+use super::{FirstMemory, Method, Mode, Penalty};
 use crate::policy::Truncation;
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -23,7 +23,7 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) first_seed: Option<u64>,
     #[serde(default)]
-    pub(super) grid: Option<RawGrid>,
+    pub(super) grid: Option<super::grid::RawGrid>,
     #[serde(default)]
     pub(super) vision: Option<super::vision::RawVision>,
     #[serde(default)]
@@ -34,19 +34,6 @@ pub(super) struct RawScenario {
     pub(super) analysis: RawAnalysis,
     #[serde(default)]
     pub(super) record: RawRecord,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawGrid {
-    pub(super) rows: Option<i32>,
-    pub(super) cols: Option<i32>,
-    pub(super) start: Option<[i32; 2]>,
-    pub(super) goal: Option<[i32; 2]>,
-    pub(super) horizon: Option<usize>,
-    #[serde(default)]
-    pub(super) obstacles: Vec<[i32; 2]>,
-    pub(super) border: Option<Border>,
 }
 
 #[derive(Deserialize, Default)]
