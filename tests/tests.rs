@@ -18,4 +18,5 @@ mod moore;
 mod optim;
 mod shipped;
 mod sweeps;
+mod tasks;
 mod vision;

@@ -11,6 +11,7 @@ pub mod physics;
 pub mod rays;
 pub mod robot;
 pub mod sensor;
+pub mod tasks;
 pub mod vision;
 
 pub use grid::{GridAction, GridBatch};

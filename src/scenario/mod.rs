@@ -11,6 +11,7 @@ mod policy;
 mod raw;
 mod renamed;
 mod table;
+mod tasks;
 mod vision;
 
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
@@ -23,6 +24,7 @@ pub use maze::{
     PathRuleKind, PixelSample, Range, RobotConfig, RoutesConfig, SensorConfig, SensorModel,
     StartConfig, SuiteConfig, WallConfig,
 };
+pub use tasks::{Task, SYMBOL_STEPS};
 
 pub use vision::{
     world, DriveConfig, RewardConfig, SuiteStarts, VisionCamera, VisionConfig, VisionHead,

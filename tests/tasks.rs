@@ -1,0 +1,186 @@
+//! The known-answer memory tasks: a hand-written machine with the known minimal number
+//! of carried states solves each, one with fewer states cannot, and the episodes are
+//! the documented ones (rewards, cut-off, determinism).
+
+use amr::env::tasks::{TaskBatch, DOWN, FORWARD, STEP_COST, UP};
+use amr::env::Env;
+use amr::scenario::{Task, SYMBOL_STEPS};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+/// A Mealy machine over carried states: `(state, observation's hot index, flag)` ->
+/// `(action, next state)`.
+type Machine<'a> = &'a dyn Fn(usize, usize, bool) -> (usize, usize);
+
+/// Runs `machine` from state 0 on every episode; returns the mean accuracy, the share of
+/// successes and the mean cost.
+fn run(batch: &mut TaskBatch, machine: Machine) -> (f64, f64, f64) {
+    let n = batch.batch();
+    let mut obs = vec![0.0f32; batch.obs_dim()];
+    let mut states = vec![0usize; n];
+    for t in 0..batch.horizon() {
+        for (i, state) in states.iter_mut().enumerate() {
+            batch.observe(i, &mut obs);
+            let hot = obs[..obs.len().min(4)]
+                .iter()
+                .position(|&v| v == 1.0)
+                .unwrap();
+            let flag = obs.len() == 5 && obs[4] == 1.0;
+            assert_eq!(flag, batch.task() == Task::RepeatFirst && t == 0);
+            let (u, next) = machine(*state, hot, flag);
+            batch.step(i, u);
+            *state = next;
+        }
+    }
+    assert!(
+        (0..n).all(|i| !batch.live(i)),
+        "every episode ends by the horizon"
+    );
+    let mean = |f: &dyn Fn(usize) -> f64| (0..n).map(f).sum::<f64>() / n as f64;
+    (
+        mean(&|i| batch.accuracy(i)),
+        mean(&|i| f64::from(u8::from(batch.at_goal(i)))),
+        mean(&|i| batch.cost(i)),
+    )
+}
+
+fn batch(task: Task, n: usize, seed: u64) -> TaskBatch {
+    TaskBatch::new(task, n, &mut StdRng::seed_from_u64(seed))
+}
+
+#[test]
+fn a_two_state_machine_solves_every_t_maze_and_a_memoryless_policy_half_of_it() {
+    // State = the cue seen at cell 0 (obs 0: up, 1: down); forward until the junction.
+    let remember: Machine = &|state, hot, _| match hot {
+        0 | 1 => (FORWARD, hot),
+        3 => (UP + state, state),
+        _ => (FORWARD, state),
+    };
+    for length in [5, 10, 20, 50, 100] {
+        let task = Task::TMaze { length };
+        let mut b = batch(task, 64, length as u64);
+        let (acc, success, cost) = run(&mut b, remember);
+        assert_eq!((acc, success), (1.0, 1.0), "length {length}");
+        // L steps forward, one choice: 0.01 (L + 1) - 1.
+        let best = STEP_COST * (length + 1) as f64 - 1.0;
+        assert!(
+            (cost - best).abs() < 1e-9,
+            "length {length}: {cost} vs {best}"
+        );
+    }
+    // Every memoryless policy (observation -> action) on both cues: at most half right.
+    let task = Task::TMaze { length: 5 };
+    let both = || TaskBatch::with_symbols(task, vec![vec![0], vec![1]]).unwrap();
+    let mut best: f64 = 0.0;
+    for code in 0..3usize.pow(4) {
+        let act = |hot: usize| (code / 3usize.pow(hot as u32)) % 3;
+        let (_, success, _) = run(&mut both(), &|_, hot, _| (act(hot), 0));
+        best = best.max(success);
+    }
+    assert_eq!(best, 0.5);
+}
+
+#[test]
+fn a_t_maze_episode_is_cut_after_2l_plus_10_steps_and_a_wrong_turn_costs_one() {
+    let task = Task::TMaze { length: 5 };
+    assert_eq!(task.horizon(), 20);
+    // Never leaves cell 0: cut at the horizon, 20 steps of 0.01.
+    let mut b = TaskBatch::with_symbols(task, vec![vec![0]]).unwrap();
+    let (_, success, cost) = run(&mut b, &|_, _, _| (UP, 0));
+    assert_eq!((success, b.steps_taken(0)), (0.0, 20));
+    assert!((cost - 0.2).abs() < 1e-9, "{cost}");
+    // The wrong turn at the junction: 6 steps of 0.01 and +1.
+    let mut b = TaskBatch::with_symbols(task, vec![vec![0]]).unwrap();
+    let (_, success, cost) = run(&mut b, &|_, hot, _| {
+        (if hot == 3 { DOWN } else { FORWARD }, 0)
+    });
+    assert_eq!((success, b.steps_taken(0)), (0.0, 6));
+    assert!((cost - 1.06).abs() < 1e-9, "{cost}");
+}
+
+/// Remembers the last `d` symbols in base 4 (4^d states) and answers the oldest.
+fn last_symbols(d: usize) -> impl Fn(usize, usize, bool) -> (usize, usize) {
+    let states = 4usize.pow(d as u32);
+    move |state, hot, _| {
+        let oldest = state / 4usize.pow(d as u32 - 1);
+        (oldest, (state * 4 + hot) % states)
+    }
+}
+
+#[test]
+fn repeat_previous_needs_four_to_the_delay_states() {
+    for d in [1, 2, 3] {
+        let task = Task::RepeatPrevious { delay: d };
+        assert_eq!(task.minimal_states(), 4usize.pow(d as u32));
+        let (acc, success, cost) = run(&mut batch(task, 200, d as u64), &last_symbols(d));
+        assert_eq!((acc, success), (1.0, 1.0), "delay {d}");
+        let best = -((SYMBOL_STEPS - d) as f64) / SYMBOL_STEPS as f64;
+        assert!((cost - best).abs() < 1e-9, "delay {d}: {cost}");
+        if d > 1 {
+            // With 4^(d-1) states the symbol d steps back is gone: chance, 1 in 4.
+            let (acc, success, _) = run(&mut batch(task, 400, 7), &last_symbols(d - 1));
+            assert!(
+                (acc - 0.25).abs() < 0.02,
+                "delay {d} with fewer states: {acc}"
+            );
+            assert_eq!(success, 0.0);
+        }
+    }
+}
+
+#[test]
+fn repeat_first_parity_and_counting_are_solved_by_their_minimal_machines() {
+    // Repeat-first: 4 states (the first symbol), the flag says when to store it.
+    let first: Machine = &|state, hot, flag| {
+        let s = if flag { hot } else { state };
+        (s, s)
+    };
+    let (acc, success, _) = run(&mut batch(Task::RepeatFirst, 100, 1), first);
+    assert_eq!((acc, success), (1.0, 1.0));
+    // Parity and counting modulo n: the count so far, n states.
+    for (task, n) in [
+        (Task::Parity, 2),
+        (Task::Count { modulo: 3 }, 3),
+        (Task::Count { modulo: 5 }, 5),
+    ] {
+        assert_eq!(task.minimal_states(), n);
+        let count: Machine = &|state, hot, _| {
+            let s = (state + hot) % n;
+            (s, s)
+        };
+        let (acc, success, cost) = run(&mut batch(task, 100, n as u64), count);
+        assert_eq!((acc, success), (1.0, 1.0), "{task:?}");
+        assert!(
+            (cost + 1.0).abs() < 1e-9,
+            "{task:?}: every step scored, {cost}"
+        );
+        // One state fewer loses count: wrong on some step of almost every episode.
+        let short: Machine = &|state, hot, _| {
+            let s = (state + hot) % (n - 1).max(1);
+            (s, s)
+        };
+        let (acc, success, _) = run(&mut batch(task, 100, 3), short);
+        assert!(
+            acc < 0.8 && success < 0.05,
+            "{task:?} with {} states: {acc}, {success}",
+            n - 1
+        );
+    }
+}
+
+#[test]
+fn the_same_seed_draws_the_same_episodes_and_reset_replays_them() {
+    let task = Task::RepeatPrevious { delay: 2 };
+    let a = batch(task, 8, 42);
+    let b = batch(task, 8, 42);
+    let c = batch(task, 8, 43);
+    assert!((0..8).all(|i| a.symbols(i) == b.symbols(i)));
+    assert!((0..8).any(|i| a.symbols(i) != c.symbols(i)));
+    let mut once = a.clone();
+    let first = run(&mut once, &last_symbols(2));
+    (0..8).for_each(|i| once.reset(i));
+    assert_eq!(run(&mut once, &last_symbols(2)), first);
+    // Symbols of the wrong length or outside the alphabet are refused by name.
+    let err = TaskBatch::with_symbols(Task::Parity, vec![vec![2; SYMBOL_STEPS]]).unwrap_err();
+    assert!(err.contains("episode 0"), "{err}");
+}
