@@ -1,10 +1,11 @@
 //! Analysis of trained policies: memory saliency and effective dimension, Moore
-//! machines from greedy rollouts, path classes, the blind phase of a run's curves and
+//! machines from greedy rollouts, Mealy machines of the carried memory, path classes, the blind phase of a run's curves and
 //! their summary table, summary statistics. Plain data in, plain data out.
 
 pub mod blind;
 pub mod curves;
 pub mod greedy;
+pub mod mealy;
 pub mod moore;
 pub mod prune;
 pub mod routes;
