@@ -184,3 +184,60 @@ fn the_same_seed_draws_the_same_episodes_and_reset_replays_them() {
     let err = TaskBatch::with_symbols(Task::Parity, vec![vec![2; SYMBOL_STEPS]]).unwrap_err();
     assert!(err.contains("episode 0"), "{err}");
 }
+
+/// A two-unit policy built by hand for the T-maze: unit 0 keeps the cue (`tanh(5 (cue
+/// up - cue down) + 10 m_0)`), unit 1 is +1 at the junction only; the head goes forward
+/// off the junction and turns by unit 0 on it.
+fn hand_built_t_maze_policy() -> (amr::policy::Architecture, Vec<f32>) {
+    use amr::policy::{Activation, Architecture};
+    let arch = Architecture::new(4, &[], 2, Activation::Tanh, 3);
+    let mut p = vec![0.0f32; arch.num_params];
+    let (memory, head) = (&arch.layers[0], &arch.layers[1]);
+    // Inputs [cue up, cue down, corridor, junction, m_0, m_1].
+    let w_m: [[f32; 6]; 2] = [
+        [5.0, -5.0, 0.0, 0.0, 10.0, 0.0],
+        [-5.0, -5.0, -5.0, 5.0, 0.0, 0.0],
+    ];
+    for (r, row) in w_m.iter().enumerate() {
+        let at = memory.weight_offset + r * 6;
+        p[at..at + 6].copy_from_slice(row);
+    }
+    // Logits of forward, up, down from [m_0, m_1].
+    let w_h: [[f32; 2]; 3] = [[0.0, -3.0], [3.0, 3.0], [-3.0, 3.0]];
+    for (r, row) in w_h.iter().enumerate() {
+        let at = head.weight_offset + r * 2;
+        p[at..at + 2].copy_from_slice(row);
+    }
+    (arch, p)
+}
+
+#[test]
+fn a_hand_built_t_maze_policy_carries_two_states_and_its_machine_acts_as_it_does() {
+    use amr::analysis::carried::{carried_machine, fidelity};
+    let task = Task::TMaze { length: 10 };
+    let (arch, params) = hand_built_t_maze_policy();
+    let mut episodes = batch(task, 16, 1);
+    let carried = carried_machine(&arch, &params, &mut episodes, &[0, 1], 0.5, 100_000);
+    assert!(
+        (0..16).all(|i| episodes.at_goal(i)),
+        "the policy solves the T-maze"
+    );
+    // Carried into a step: the initial zero memory and the two cues; the Moore view of
+    // m_t also tells the junction apart: 4 states.
+    assert_eq!(
+        (carried.minimised.count, carried.minimised.proven),
+        (2, true)
+    );
+    assert_eq!((carried.moore_states, carried.bits()), (4, 1));
+    assert_eq!(carried.machine.conflicts, 0);
+    assert!(carried.unsaturated < 0.01, "{}", carried.unsaturated);
+    let mut fresh = batch(task, 32, 2);
+    assert_eq!(fidelity(&arch, &params, &carried, &mut fresh), 1.0);
+    // Quantising only the cue unit loses nothing either; dropping it leaves a machine
+    // that cannot act on the cue: on fresh episodes it misses at the junction.
+    let cue_only = carried_machine(&arch, &params, &mut batch(task, 16, 1), &[0], 0.5, 100_000);
+    assert_eq!(cue_only.minimised.count, 2);
+    let blind = carried_machine(&arch, &params, &mut batch(task, 16, 1), &[1], 0.5, 100_000);
+    assert!(blind.machine.conflicts > 0);
+    assert!(fidelity(&arch, &params, &blind, &mut batch(task, 32, 2)) < 1.0);
+}

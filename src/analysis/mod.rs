@@ -3,6 +3,7 @@
 //! their summary table, summary statistics. Plain data in, plain data out.
 
 pub mod blind;
+pub mod carried;
 pub mod curves;
 pub mod greedy;
 pub mod mealy;
