@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod fit;
+pub mod gae;
 pub mod group_lasso;
 pub mod job;
 pub mod key;
