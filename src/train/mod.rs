@@ -8,6 +8,7 @@ pub mod group_lasso;
 pub mod job;
 pub mod key;
 pub mod learner;
+pub mod ppo_loss;
 pub mod reinforce;
 pub mod rollout;
 pub mod stop;
