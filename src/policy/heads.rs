@@ -18,7 +18,14 @@ pub trait ActionHead {
     fn log_prob<R: Real>(&self, z: &[R], u: Self::Action) -> R;
     /// `dz += scale * d log pi(u | z) / dz`.
     fn add_grad_log_prob<R: Real>(&self, z: &[R], u: Self::Action, scale: R, dz: &mut [R]);
+    /// The entropy of `pi(. | z)` (PPO's bonus).
+    fn entropy<R: Real>(&self, z: &[R]) -> f64;
+    /// `dz += scale * d entropy / dz`.
+    fn add_grad_entropy<R: Real>(&self, z: &[R], scale: R, dz: &mut [R]);
 }
+
+/// `ln(2 pi e) / 2`: a unit Gaussian's entropy.
+const GAUSSIAN_ENTROPY: f64 = 1.418_938_533_204_672_7;
 
 /// Softmax over `n` discrete actions.
 #[derive(Clone, Copy, Debug)]
@@ -70,6 +77,26 @@ impl ActionHead for Categorical {
             let p = (v - lse).exp();
             let onehot = if i == u { R::ONE } else { R::ZERO };
             *d += scale * (onehot - p);
+        }
+    }
+
+    fn entropy<R: Real>(&self, z: &[R]) -> f64 {
+        let lse = log_sum_exp(z).to_f64();
+        -z.iter()
+            .map(|v| {
+                let lp = v.to_f64() - lse;
+                lp.exp() * lp
+            })
+            .sum::<f64>()
+    }
+
+    /// `dH / dz_j = -p_j (log p_j + H)`.
+    fn add_grad_entropy<R: Real>(&self, z: &[R], scale: R, dz: &mut [R]) {
+        let lse = log_sum_exp(z).to_f64();
+        let h = self.entropy(z);
+        for (d, v) in dz.iter_mut().zip(z) {
+            let lp = v.to_f64() - lse;
+            *d += scale * R::from_f64(-lp.exp() * (lp + h));
         }
     }
 }
@@ -125,6 +152,15 @@ impl ActionHead for Gaussian {
         let dvar = -0.5 / var + 0.5 * d * d / (var * var);
         dz[0] += scale * R::from_f64(dmean * self.mean_scale);
         dz[1] += scale * R::from_f64(dvar * ev);
+    }
+
+    fn entropy<R: Real>(&self, z: &[R]) -> f64 {
+        GAUSSIAN_ENTROPY + 0.5 * self.mean_var(z).1.ln()
+    }
+
+    fn add_grad_entropy<R: Real>(&self, z: &[R], scale: R, dz: &mut [R]) {
+        let (_, var, ev) = self.mean_var(z);
+        dz[1] += scale * R::from_f64(0.5 / var * ev);
     }
 }
 
@@ -245,5 +281,77 @@ impl ActionHead for GaussianPair {
             dz[d] += scale * R::from_f64(diff / var * dmean);
             dz[d + 2] += scale * R::from_f64((-0.5 / var + 0.5 * diff * diff / (var * var)) * dvar);
         }
+    }
+
+    /// With `squashed`, the Gaussian's entropy before the squash (the squashed one has
+    /// no closed form; the squash adds a term that does not depend on `z` only per
+    /// sample).
+    fn entropy<R: Real>(&self, z: &[R]) -> f64 {
+        (0..2)
+            .map(|d| GAUSSIAN_ENTROPY + 0.5 * self.moments(z, d).1.ln())
+            .sum()
+    }
+
+    fn add_grad_entropy<R: Real>(&self, z: &[R], scale: R, dz: &mut [R]) {
+        for d in 0..2 {
+            let (_, var, _, dvar) = self.moments(z, d);
+            dz[d + 2] += scale * R::from_f64(0.5 / var * dvar);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Checks `add_grad_entropy` against central differences of `entropy` at `z`.
+    fn check_entropy_gradient(head: &impl ActionHead, z: &[f64]) {
+        let mut g = vec![0.0; z.len()];
+        head.add_grad_entropy(z, 1.0, &mut g);
+        for i in 0..z.len() {
+            let (mut a, mut b) = (z.to_vec(), z.to_vec());
+            a[i] += 1e-6;
+            b[i] -= 1e-6;
+            let numeric = (head.entropy(&a) - head.entropy(&b)) / 2e-6;
+            assert!(
+                (g[i] - numeric).abs() < 1e-7,
+                "z[{i}]: {} vs {numeric}",
+                g[i]
+            );
+        }
+    }
+
+    #[test]
+    fn every_heads_entropy_gradient_matches_finite_differences() {
+        let cat = Categorical { n: 4 };
+        check_entropy_gradient(&cat, &[0.3, -1.2, 0.8, 0.0]);
+        // Uniform logits: the entropy is ln n and flat.
+        assert!((cat.entropy(&[0.5f64; 4]) - 4f64.ln()).abs() < 1e-12);
+        let g = Gaussian {
+            mean_scale: 0.5,
+            min_variance: 0.01,
+        };
+        check_entropy_gradient(&g, &[0.4, -0.7]);
+        for squashed in [None, Some([-5.0, 2.0]), Some([-0.5, 0.1])] {
+            let pair = GaussianPair {
+                mean_scale: 0.8,
+                min_variance: 0.02,
+                tanh_mean: true,
+                squashed,
+            };
+            // The second log-std lies outside the narrow range: no gradient there.
+            check_entropy_gradient(&pair, &[0.2, -0.3, -0.4, 0.6]);
+        }
+        // A unit Gaussian (log var 0, no floor): ln(2 pi e) / 2.
+        let unit = Gaussian {
+            mean_scale: 1.0,
+            min_variance: 0.0,
+        };
+        assert!((unit.entropy(&[0.0f64, 0.0]) - GAUSSIAN_ENTROPY).abs() < 1e-15);
+        assert!(
+            (GAUSSIAN_ENTROPY - 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln())
+                .abs()
+                < 1e-15
+        );
     }
 }
