@@ -13,6 +13,7 @@ pub mod cnn;
 pub mod conv;
 pub mod forward;
 pub mod groups;
+pub mod gru;
 pub mod heads;
 pub mod init;
 pub mod layer;
