@@ -17,6 +17,7 @@ pub mod gru;
 pub mod heads;
 pub mod init;
 pub mod layer;
+pub mod lstm;
 pub mod paper;
 mod patches;
 pub mod saliency;
