@@ -2,6 +2,7 @@
 
 mod analysis;
 mod authors;
+mod cells;
 mod common;
 mod compare;
 mod fastmath;
