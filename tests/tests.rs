@@ -2,7 +2,6 @@
 
 mod analysis;
 mod authors;
-mod cells;
 mod common;
 mod compare;
 mod fastmath;
@@ -17,6 +16,7 @@ mod live;
 mod maze;
 mod moore;
 mod optim;
+mod pytorch;
 mod shipped;
 mod sweeps;
 mod tasks;

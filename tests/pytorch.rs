@@ -1,7 +1,8 @@
-//! The GRU and LSTM layers against PyTorch's `nn.GRU` / `nn.LSTM` on the same weights
-//! and batch (`benches/reference/torch_cells.py`): states and gradients to 1e-5. Run
-//! when the interpreter in `AMR_PYTHON` (default `python3`) imports torch; skipped with
-//! a message otherwise.
+//! Cross-checks against PyTorch, run when the interpreter in `AMR_PYTHON` (default
+//! `python3`) imports torch and skipped with a message otherwise: the GRU and LSTM
+//! layers against `nn.GRU` / `nn.LSTM` (`benches/reference/torch_cells.py`), and PPO's
+//! loss terms on head outputs against cleanrl's (`benches/reference/torch_ppo_loss.py`),
+//! values and gradients to 1e-5.
 
 use amr::policy::gru::Gru;
 use amr::policy::lstm::Lstm;
@@ -41,9 +42,9 @@ fn array(json: &str, key: &str) -> Vec<f64> {
         .collect()
 }
 
-fn torch(case: &str) -> String {
+fn torch(script: &str, case: &str) -> String {
     let mut child = Command::new(python())
-        .arg("benches/reference/torch_cells.py")
+        .arg(format!("benches/reference/{script}"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -105,7 +106,7 @@ fn gru_and_lstm_equal_pytorchs_states_and_gradients() {
     let tape = gru.forward(&p, &x, &h0, b, t);
     let (mut grad, mut dx) = (vec![0.0; p.len()], vec![0.0; x.len()]);
     let dh0 = gru.backward(&p, (&x, &tape), &w, Truncation::Full, (&mut grad, &mut dx));
-    let out = torch(&case("gru", &p));
+    let out = torch("torch_cells.py", &case("gru", &p));
     close(&tape.h[b * nh..], &array(&out, "h"), "GRU states");
     close(&grad, &array(&out, "grad"), "GRU parameter gradient");
     close(&dx, &array(&out, "dx"), "GRU dL/dx");
@@ -119,9 +120,92 @@ fn gru_and_lstm_equal_pytorchs_states_and_gradients() {
     let tape = lstm.forward(&p, &x, (&h0, &c0), b, t);
     let (mut grad, mut dx) = (vec![0.0; p.len()], vec![0.0; x.len()]);
     let (dh0, _) = lstm.backward(&p, (&x, &tape), &w, Truncation::Full, (&mut grad, &mut dx));
-    let out = torch(&case("lstm", &p));
+    let out = torch("torch_cells.py", &case("lstm", &p));
     close(&tape.h[b * nh..], &array(&out, "h"), "LSTM states");
     close(&grad, &array(&out, "grad"), "LSTM parameter gradient");
     close(&dx, &array(&out, "dx"), "LSTM dL/dx");
     close(&dh0, &array(&out, "dh0"), "LSTM dL/dh0");
+}
+
+#[test]
+fn ppos_loss_terms_and_gradients_equal_cleanrls() {
+    use amr::policy::{ActionHead, Categorical};
+    use amr::train::ppo_loss::{clipped_surrogate, value_loss};
+    if !has_torch() {
+        eprintln!(
+            "skipped: {} does not import torch (set AMR_PYTHON to one that does)",
+            python()
+        );
+        return;
+    }
+    let (n, na) = (24, 5);
+    let (clip, ent_coef, vf_coef) = (0.2, 0.01, 0.5);
+    let mut rng = StdRng::seed_from_u64(4);
+    let u = Uniform::new(-1.0, 1.0).unwrap();
+    let z: Vec<f64> = (0..n * na).map(|_| 2.0 * u.sample(&mut rng)).collect();
+    let head = Categorical { n: na };
+    let actions: Vec<usize> = (0..n).map(|k| (k * 7 + 3) % na).collect();
+    // Old log-probabilities spread so that some ratios leave the clip range each way.
+    let old_logp: Vec<f64> = (0..n)
+        .map(|k| head.log_prob(&z[k * na..(k + 1) * na], actions[k]) + 0.6 * u.sample(&mut rng))
+        .collect();
+    let adv: Vec<f64> = (0..n).map(|_| u.sample(&mut rng)).collect();
+    let v: Vec<f64> = (0..n).map(|_| u.sample(&mut rng)).collect();
+    let old_v: Vec<f64> = v.iter().map(|x| x + 0.4 * u.sample(&mut rng)).collect();
+    let returns: Vec<f64> = (0..n).map(|_| u.sample(&mut rng)).collect();
+    let counted = vec![true; n];
+
+    let mut dz = vec![0.0; n * na];
+    let s = clipped_surrogate(
+        &head,
+        &z,
+        &actions,
+        (&old_logp, &adv, &counted),
+        clip,
+        1.0,
+        &mut dz,
+    );
+    let mut dv = vec![0.0; n];
+    let vl = value_loss(
+        &v,
+        (&old_v, &returns, &counted),
+        Some(clip),
+        vf_coef,
+        &mut dv,
+    );
+    let mut entropy = 0.0;
+    for k in 0..n {
+        let zk = &z[k * na..(k + 1) * na];
+        entropy += head.entropy(zk) / n as f64;
+        head.add_grad_entropy(zk, -ent_coef / n as f64, &mut dz[k * na..(k + 1) * na]);
+    }
+    assert!(
+        s.clip_fraction > 0.1 && s.clip_fraction < 0.9,
+        "{}",
+        s.clip_fraction
+    );
+
+    let case = format!(
+        "{{\"n\":{n},\"actions_n\":{na},\"clip\":{clip},\"ent_coef\":{ent_coef},\"vf_coef\":{vf_coef},\"z\":{},\"v\":{},\"actions\":[{}],\"old_logp\":{},\"adv\":{},\"returns\":{},\"old_v\":{}}}",
+        list(&z),
+        list(&v),
+        actions.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(","),
+        list(&old_logp),
+        list(&adv),
+        list(&returns),
+        list(&old_v)
+    );
+    let out = torch("torch_ppo_loss.py", &case);
+    close(&[s.loss], &array(&out, "pg"), "policy loss");
+    close(&[vl], &array(&out, "v"), "value loss");
+    close(&[entropy], &array(&out, "entropy"), "entropy");
+    close(&[s.approx_kl], &array(&out, "approx_kl"), "approximate KL");
+    close(
+        &[s.clip_fraction],
+        &array(&out, "clipfrac"),
+        "clip fraction",
+    );
+    close(&dz, &array(&out, "dz"), "d loss / d z");
+    // Ours is the gradient of vf_coef * v_loss, as the total loss weighs it.
+    close(&dv, &array(&out, "dv"), "d loss / d v");
 }
