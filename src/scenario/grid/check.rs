@@ -1,52 +1,9 @@
-//! The grid section of a scenario file (paper section 5.1): the typed section, its
-//! raw form as written, its defaults and checks.
+//! Validation of the grid section: its defaults and checks.
 
-use super::check::{Checker, Defaults};
+use super::raw::RawGrid;
+use super::{Border, GridConfig};
 use crate::error::Result;
-use serde::Deserialize;
-
-/// Discrete navigation grid (paper section 5.1). Cells are 1-based `[row, col]`, rows grow downward.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct GridConfig {
-    /// Number of rows.
-    pub rows: i32,
-    /// Number of columns.
-    pub cols: i32,
-    /// Start cell `x0`.
-    pub start: [i32; 2],
-    /// Goal cell `g`.
-    pub goal: [i32; 2],
-    /// Number of actions per episode `T`.
-    pub horizon: usize,
-    /// Blocked cells.
-    pub obstacles: Vec<[i32; 2]>,
-    /// Whether leaving the drawn grid is a collision.
-    pub border: Border,
-}
-
-/// What happens at the edge of the grid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Border {
-    /// The robot may leave the drawn grid (the authors' code: an empty 20 x 20 map
-    /// whose edge an 8-step episode never reaches).
-    Open,
-    /// Stepping off the grid is a collision: the robot stays and is stopped.
-    Wall,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(in crate::scenario) struct RawGrid {
-    pub(in crate::scenario) rows: Option<i32>,
-    pub(in crate::scenario) cols: Option<i32>,
-    pub(in crate::scenario) start: Option<[i32; 2]>,
-    pub(in crate::scenario) goal: Option<[i32; 2]>,
-    pub(in crate::scenario) horizon: Option<usize>,
-    #[serde(default)]
-    pub(in crate::scenario) obstacles: Vec<[i32; 2]>,
-    pub(in crate::scenario) border: Option<Border>,
-}
+use crate::scenario::check::{Checker, Defaults};
 
 impl Defaults {
     const GRID_ROWS: i32 = 5;
@@ -58,7 +15,7 @@ impl Defaults {
 }
 
 impl Checker<'_> {
-    pub(super) fn grid(&self, g: RawGrid) -> Result<GridConfig> {
+    pub(in crate::scenario) fn grid(&self, g: RawGrid) -> Result<GridConfig> {
         let rows = g.rows.unwrap_or(Defaults::GRID_ROWS);
         let cols = g.cols.unwrap_or(Defaults::GRID_COLS);
         if rows < 1 || cols < 1 {
