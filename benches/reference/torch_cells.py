@@ -8,8 +8,12 @@ Output: {"h": h_1..h_T flat, "grad": d(sum w . h)/d params in the same order,
 """
 import json
 import sys
+import warnings
 
-import torch
+# torch warns at import when numpy is absent; nothing here needs numpy.
+warnings.filterwarnings("ignore", message="Failed to initialize NumPy")
+
+import torch  # noqa: E402
 
 
 def main():

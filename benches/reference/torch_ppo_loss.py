@@ -5,8 +5,12 @@ Output: the loss's terms and d loss / d z, d loss / d v, in float64.
 """
 import json
 import sys
+import warnings
 
-import torch
+# torch warns at import when numpy is absent; nothing here needs numpy.
+warnings.filterwarnings("ignore", message="Failed to initialize NumPy")
+
+import torch  # noqa: E402
 
 
 def main():
