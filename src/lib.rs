@@ -51,3 +51,27 @@ pub mod sweep;
 pub mod train;
 
 pub use error::{Error, Result};
+
+/// What the unit tests share.
+#[cfg(test)]
+pub(crate) mod testing {
+    /// Central differences of `f` at `x`, coordinate by coordinate (step 1e-6).
+    pub fn numeric_gradient(f: &dyn Fn(&[f64]) -> f64, x: &[f64]) -> Vec<f64> {
+        (0..x.len())
+            .map(|i| {
+                let (mut a, mut b) = (x.to_vec(), x.to_vec());
+                a[i] += 1e-6;
+                b[i] -= 1e-6;
+                (f(&a) - f(&b)) / 2e-6
+            })
+            .collect()
+    }
+
+    /// Asserts `ours` equals `numeric` to `tolerance`, naming the entry that does not.
+    pub fn assert_close(ours: &[f64], numeric: &[f64], tolerance: f64, what: &str) {
+        assert_eq!(ours.len(), numeric.len(), "{what}: lengths");
+        for (i, (a, b)) in ours.iter().zip(numeric).enumerate() {
+            assert!((a - b).abs() < tolerance, "{what}[{i}]: {a} vs {b}");
+        }
+    }
+}

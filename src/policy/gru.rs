@@ -16,10 +16,10 @@
 //! gates are 1/2, its candidate 0, and from a zero start it stays 0.
 
 use super::bptt::Truncation;
+use super::gated::{row_dot, sigmoid, Gates};
 use super::groups::MemoryGroups;
 use crate::linalg::Real;
 use rand::Rng;
-use rand_distr::{Distribution, Uniform};
 use std::ops::Range;
 
 /// A GRU of `inputs` inputs and `hidden` units.
@@ -45,78 +45,34 @@ pub struct GruTape<R> {
     steps: usize,
 }
 
-fn sigmoid<R: Real>(x: R) -> R {
-    R::ONE / (R::ONE + (-x).exp())
-}
-
 impl Gru {
+    fn layout(&self) -> Gates {
+        Gates {
+            gates: 3,
+            inputs: self.inputs,
+            hidden: self.hidden,
+        }
+    }
+
     /// Number of parameters: `3H (I + H + 2)`.
     pub fn num_params(&self) -> usize {
-        3 * self.hidden * (self.inputs + self.hidden + 2)
-    }
-
-    fn w_ih(&self) -> Range<usize> {
-        0..3 * self.hidden * self.inputs
-    }
-
-    fn w_hh(&self) -> Range<usize> {
-        let s = self.w_ih().end;
-        s..s + 3 * self.hidden * self.hidden
-    }
-
-    fn b_ih(&self) -> Range<usize> {
-        let s = self.w_hh().end;
-        s..s + 3 * self.hidden
-    }
-
-    fn b_hh(&self) -> Range<usize> {
-        let s = self.b_ih().end;
-        s..s + 3 * self.hidden
+        self.layout().num_params()
     }
 
     /// Unit k's parameters (at `offset` in a larger vector): row k of each gate's input
-    /// and recurrent matrices and entry k of each bias: `3 (I + H + 2)` of them.
+    /// and recurrent matrices and entry k of each bias, `3 (I + H + 2)` of them.
     pub fn unit_group(&self, offset: usize, k: usize) -> Vec<Range<usize>> {
-        let (i, h) = (self.inputs, self.hidden);
-        let mut g = Vec::with_capacity(12);
-        for gate in 0..3 {
-            let row = gate * h + k;
-            g.push(
-                offset + self.w_ih().start + row * i..offset + self.w_ih().start + (row + 1) * i,
-            );
-        }
-        for gate in 0..3 {
-            let row = gate * h + k;
-            g.push(
-                offset + self.w_hh().start + row * h..offset + self.w_hh().start + (row + 1) * h,
-            );
-        }
-        for bias in [self.b_ih(), self.b_hh()] {
-            for gate in 0..3 {
-                let at = offset + bias.start + gate * h + k;
-                g.push(at..at + 1);
-            }
-        }
-        g
+        self.layout().unit_group(offset, k)
     }
 
     /// Every unit's group (the incoming half of Wen et al.'s ISS).
     pub fn groups(&self, offset: usize) -> MemoryGroups {
-        MemoryGroups::new(
-            (0..self.hidden)
-                .map(|k| self.unit_group(offset, k))
-                .collect(),
-        )
-        .expect("every GRU unit owns as many parameters")
+        self.layout().groups(offset)
     }
 
     /// PyTorch's initialisation: every parameter `~ U(-1/sqrt(H), 1/sqrt(H))`.
     pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
-        let bound = 1.0 / (self.hidden as f64).sqrt();
-        let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
-        (0..self.num_params())
-            .map(|_| R::from_f64(u.sample(rng)))
-            .collect()
+        self.layout().init_params(rng)
     }
 
     /// Runs `steps` steps of `batch` sequences: `x` is `T x B x I`, `h0` is `B x H`.
@@ -128,14 +84,14 @@ impl Gru {
         batch: usize,
         steps: usize,
     ) -> GruTape<R> {
-        let (ni, nh) = (self.inputs, self.hidden);
+        let (ni, nh, layout) = (self.inputs, self.hidden, self.layout());
         assert_eq!(p.len(), self.num_params(), "GRU parameters");
         assert!(
             x.len() == steps * batch * ni && h0.len() == batch * nh,
             "GRU inputs"
         );
-        let (w_ih, w_hh) = (&p[self.w_ih()], &p[self.w_hh()]);
-        let (b_ih, b_hh) = (&p[self.b_ih()], &p[self.b_hh()]);
+        let (w_ih, w_hh) = (&p[layout.w_ih()], &p[layout.w_hh()]);
+        let (b_ih, b_hh) = (&p[layout.b_ih()], &p[layout.b_hh()]);
         let per = batch * nh;
         let mut tape = GruTape {
             h: vec![R::ZERO; (steps + 1) * per],
@@ -147,12 +103,6 @@ impl Gru {
             steps,
         };
         tape.h[..per].copy_from_slice(h0);
-        let dot = |w: &[R], row: usize, v: &[R]| -> R {
-            w[row * v.len()..(row + 1) * v.len()]
-                .iter()
-                .zip(v)
-                .fold(R::ZERO, |a, (&wi, &vi)| a + wi * vi)
-        };
         for t in 0..steps {
             for b in 0..batch {
                 let xb = &x[(t * batch + b) * ni..(t * batch + b + 1) * ni];
@@ -161,8 +111,8 @@ impl Gru {
                     let gate = |g: usize| {
                         let row = g * nh + k;
                         (
-                            dot(w_ih, row, xb) + b_ih[row],
-                            dot(w_hh, row, &hb) + b_hh[row],
+                            row_dot(w_ih, row, xb) + b_ih[row],
+                            row_dot(w_hh, row, &hb) + b_hh[row],
                         )
                     };
                     let ((xr, hr), (xz, hz), (xn, hn)) = (gate(0), gate(1), gate(2));
@@ -191,13 +141,14 @@ impl Gru {
         (grad, dx): (&mut [R], &mut [R]),
     ) -> Vec<R> {
         let (ni, nh, batch, steps) = (self.inputs, self.hidden, tape.batch, tape.steps);
+        let layout = self.layout();
         let per = batch * nh;
         assert!(
             dh.len() == steps * per && dx.len() == steps * batch * ni,
             "GRU gradients"
         );
-        let (w_ih, w_hh) = (&p[self.w_ih()], &p[self.w_hh()]);
-        let (gi, gh, gbi, gbh) = (self.w_ih(), self.w_hh(), self.b_ih(), self.b_hh());
+        let (w_ih, w_hh) = (&p[layout.w_ih()], &p[layout.w_hh()]);
+        let (gi, gh, gbi, gbh) = (layout.w_ih(), layout.w_hh(), layout.b_ih(), layout.b_hh());
         dx.iter_mut().for_each(|v| *v = R::ZERO);
         let mut carry = vec![R::ZERO; per];
         for t in (0..steps).rev() {
@@ -248,8 +199,10 @@ impl Gru {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::{assert_close, numeric_gradient as numeric};
     use rand::rngs::StdRng;
     use rand::SeedableRng;
+    use rand_distr::{Distribution, Uniform};
 
     /// `L = sum_t w_t . h_t` for fixed weights `w`: its `dL/dh_t` is `w_t`.
     fn loss(gru: &Gru, p: &[f64], x: &[f64], h0: &[f64], w: &[f64], b: usize, t: usize) -> f64 {
@@ -277,21 +230,7 @@ mod tests {
         let tape = gru.forward(&p, &x, &h0, b, t);
         let (mut grad, mut dx) = (vec![0.0; p.len()], vec![0.0; x.len()]);
         let dh0 = gru.backward(&p, (&x, &tape), &w, Truncation::Full, (&mut grad, &mut dx));
-        let numeric = |f: &dyn Fn(&[f64]) -> f64, v: &[f64]| -> Vec<f64> {
-            (0..v.len())
-                .map(|i| {
-                    let (mut a, mut c) = (v.to_vec(), v.to_vec());
-                    a[i] += 1e-6;
-                    c[i] -= 1e-6;
-                    (f(&a) - f(&c)) / 2e-6
-                })
-                .collect()
-        };
-        let close = |a: &[f64], n: &[f64], what: &str| {
-            for (i, (x, y)) in a.iter().zip(n).enumerate() {
-                assert!((x - y).abs() < 1e-7, "{what}[{i}]: {x} vs {y}");
-            }
-        };
+        let close = |a: &[f64], n: &[f64], what: &str| assert_close(a, n, 1e-7, what);
         close(
             &grad,
             &numeric(&|p| loss(&gru, p, &x, &h0, &w, b, t), &p),

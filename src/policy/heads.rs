@@ -303,22 +303,14 @@ impl ActionHead for GaussianPair {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::{assert_close, numeric_gradient};
 
     /// Checks `add_grad_entropy` against central differences of `entropy` at `z`.
     fn check_entropy_gradient(head: &impl ActionHead, z: &[f64]) {
         let mut g = vec![0.0; z.len()];
         head.add_grad_entropy(z, 1.0, &mut g);
-        for i in 0..z.len() {
-            let (mut a, mut b) = (z.to_vec(), z.to_vec());
-            a[i] += 1e-6;
-            b[i] -= 1e-6;
-            let numeric = (head.entropy(&a) - head.entropy(&b)) / 2e-6;
-            assert!(
-                (g[i] - numeric).abs() < 1e-7,
-                "z[{i}]: {} vs {numeric}",
-                g[i]
-            );
-        }
+        let numeric = numeric_gradient(&|z| head.entropy(z), z);
+        assert_close(&g, &numeric, 1e-7, "d entropy / dz");
     }
 
     #[test]

@@ -15,10 +15,10 @@
 //! and its output stay 0. The memory a step carries is `(h, c)`.
 
 use super::bptt::Truncation;
+use super::gated::{row_dot, sigmoid, Gates};
 use super::groups::MemoryGroups;
 use crate::linalg::Real;
 use rand::Rng;
-use rand_distr::{Distribution, Uniform};
 use std::ops::Range;
 
 /// An LSTM of `inputs` inputs and `hidden` units.
@@ -43,71 +43,34 @@ pub struct LstmTape<R> {
     steps: usize,
 }
 
-fn sigmoid<R: Real>(x: R) -> R {
-    R::ONE / (R::ONE + (-x).exp())
-}
-
 impl Lstm {
+    fn layout(&self) -> Gates {
+        Gates {
+            gates: 4,
+            inputs: self.inputs,
+            hidden: self.hidden,
+        }
+    }
+
     /// Number of parameters: `4H (I + H + 2)`.
     pub fn num_params(&self) -> usize {
-        4 * self.hidden * (self.inputs + self.hidden + 2)
+        self.layout().num_params()
     }
 
-    fn w_ih(&self) -> Range<usize> {
-        0..4 * self.hidden * self.inputs
-    }
-
-    fn w_hh(&self) -> Range<usize> {
-        let s = self.w_ih().end;
-        s..s + 4 * self.hidden * self.hidden
-    }
-
-    fn b_ih(&self) -> Range<usize> {
-        let s = self.w_hh().end;
-        s..s + 4 * self.hidden
-    }
-
-    fn b_hh(&self) -> Range<usize> {
-        let s = self.b_ih().end;
-        s..s + 4 * self.hidden
-    }
-
-    /// Unit k's parameters (at `offset` in a larger vector): `4 (I + H + 2)` of them.
+    /// Unit k's parameters (at `offset` in a larger vector): row k of each gate's input
+    /// and recurrent matrices and entry k of each bias, `4 (I + H + 2)` of them.
     pub fn unit_group(&self, offset: usize, k: usize) -> Vec<Range<usize>> {
-        let (ni, nh) = (self.inputs, self.hidden);
-        let mut g = Vec::with_capacity(16);
-        for (m, width) in [(self.w_ih(), ni), (self.w_hh(), nh)] {
-            for gate in 0..4 {
-                let row = gate * nh + k;
-                g.push(offset + m.start + row * width..offset + m.start + (row + 1) * width);
-            }
-        }
-        for bias in [self.b_ih(), self.b_hh()] {
-            for gate in 0..4 {
-                let at = offset + bias.start + gate * nh + k;
-                g.push(at..at + 1);
-            }
-        }
-        g
+        self.layout().unit_group(offset, k)
     }
 
     /// Every unit's group (the incoming half of Wen et al.'s ISS).
     pub fn groups(&self, offset: usize) -> MemoryGroups {
-        MemoryGroups::new(
-            (0..self.hidden)
-                .map(|k| self.unit_group(offset, k))
-                .collect(),
-        )
-        .expect("every LSTM unit owns as many parameters")
+        self.layout().groups(offset)
     }
 
     /// PyTorch's initialisation: every parameter `~ U(-1/sqrt(H), 1/sqrt(H))`.
     pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
-        let bound = 1.0 / (self.hidden as f64).sqrt();
-        let u = Uniform::new_inclusive(-bound, bound).expect("finite bound");
-        (0..self.num_params())
-            .map(|_| R::from_f64(u.sample(rng)))
-            .collect()
+        self.layout().init_params(rng)
     }
 
     /// Runs `steps` steps of `batch` sequences: `x` is `T x B x I`, `(h0, c0)` `B x H`.
@@ -119,11 +82,11 @@ impl Lstm {
         batch: usize,
         steps: usize,
     ) -> LstmTape<R> {
-        let (ni, nh) = (self.inputs, self.hidden);
+        let (ni, nh, layout) = (self.inputs, self.hidden, self.layout());
         assert_eq!(p.len(), self.num_params(), "LSTM parameters");
         assert!(x.len() == steps * batch * ni && h0.len() == batch * nh && c0.len() == batch * nh);
-        let (w_ih, w_hh) = (&p[self.w_ih()], &p[self.w_hh()]);
-        let (b_ih, b_hh) = (&p[self.b_ih()], &p[self.b_hh()]);
+        let (w_ih, w_hh) = (&p[layout.w_ih()], &p[layout.w_hh()]);
+        let (b_ih, b_hh) = (&p[layout.b_ih()], &p[layout.b_hh()]);
         let per = batch * nh;
         let zeros = || vec![R::ZERO; steps * per];
         let mut tape = LstmTape {
@@ -135,12 +98,6 @@ impl Lstm {
         };
         tape.h[..per].copy_from_slice(h0);
         tape.c[..per].copy_from_slice(c0);
-        let dot = |w: &[R], row: usize, v: &[R]| -> R {
-            w[row * v.len()..(row + 1) * v.len()]
-                .iter()
-                .zip(v)
-                .fold(R::ZERO, |a, (&wi, &vi)| a + wi * vi)
-        };
         for t in 0..steps {
             for b in 0..batch {
                 let xb = &x[(t * batch + b) * ni..(t * batch + b + 1) * ni];
@@ -148,7 +105,7 @@ impl Lstm {
                 for k in 0..nh {
                     let pre = |g: usize| {
                         let row = g * nh + k;
-                        dot(w_ih, row, xb) + b_ih[row] + dot(w_hh, row, &hb) + b_hh[row]
+                        row_dot(w_ih, row, xb) + b_ih[row] + row_dot(w_hh, row, &hb) + b_hh[row]
                     };
                     let (i, f) = (sigmoid(pre(0)), sigmoid(pre(1)));
                     let (g, o) = (pre(2).tanh(), sigmoid(pre(3)));
@@ -177,13 +134,14 @@ impl Lstm {
         (grad, dx): (&mut [R], &mut [R]),
     ) -> (Vec<R>, Vec<R>) {
         let (ni, nh, batch, steps) = (self.inputs, self.hidden, tape.batch, tape.steps);
+        let layout = self.layout();
         let per = batch * nh;
         assert!(
             dh.len() == steps * per && dx.len() == steps * batch * ni,
             "LSTM gradients"
         );
-        let (w_ih, w_hh) = (&p[self.w_ih()], &p[self.w_hh()]);
-        let (gi, gh, gbi, gbh) = (self.w_ih(), self.w_hh(), self.b_ih(), self.b_hh());
+        let (w_ih, w_hh) = (&p[layout.w_ih()], &p[layout.w_hh()]);
+        let (gi, gh, gbi, gbh) = (layout.w_ih(), layout.w_hh(), layout.b_ih(), layout.b_hh());
         dx.iter_mut().for_each(|v| *v = R::ZERO);
         let (mut carry_h, mut carry_c) = (vec![R::ZERO; per], vec![R::ZERO; per]);
         for t in (0..steps).rev() {
@@ -232,8 +190,10 @@ impl Lstm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::{assert_close, numeric_gradient as numeric};
     use rand::rngs::StdRng;
     use rand::SeedableRng;
+    use rand_distr::{Distribution, Uniform};
 
     /// `L = sum_t w_t . h_t`.
     fn loss(
@@ -253,21 +213,8 @@ mod tests {
             .sum()
     }
 
-    fn numeric(f: &dyn Fn(&[f64]) -> f64, v: &[f64]) -> Vec<f64> {
-        (0..v.len())
-            .map(|i| {
-                let (mut a, mut c) = (v.to_vec(), v.to_vec());
-                a[i] += 1e-6;
-                c[i] -= 1e-6;
-                (f(&a) - f(&c)) / 2e-6
-            })
-            .collect()
-    }
-
     fn close(a: &[f64], n: &[f64], what: &str) {
-        for (i, (x, y)) in a.iter().zip(n).enumerate() {
-            assert!((x - y).abs() < 1e-7, "{what}[{i}]: {x} vs {y}");
-        }
+        assert_close(a, n, 1e-7, what);
     }
 
     #[test]

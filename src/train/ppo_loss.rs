@@ -100,19 +100,7 @@ pub fn value_loss(
 mod tests {
     use super::*;
     use crate::policy::Categorical;
-
-    /// Central differences of `f` at `x`, coordinate by coordinate.
-    fn numeric(f: &dyn Fn(&[f64]) -> f64, x: &[f64]) -> Vec<f64> {
-        let h = 1e-6;
-        (0..x.len())
-            .map(|i| {
-                let (mut a, mut b) = (x.to_vec(), x.to_vec());
-                a[i] += h;
-                b[i] -= h;
-                (f(&a) - f(&b)) / (2.0 * h)
-            })
-            .collect()
-    }
+    use crate::testing::{assert_close, numeric_gradient as numeric};
 
     #[test]
     fn the_surrogates_gradient_matches_finite_differences_clipped_or_not() {
@@ -121,77 +109,41 @@ mod tests {
             0.3, -0.2, 0.5, 1.0, 0.1, -0.7, -0.4, 0.2, 0.9, 0.0, 0.0, 0.3,
         ];
         let actions = [0, 2, 1, 2];
-        // Old log-probabilities: step 0 near the new one (ratio inside the range),
-        // steps 1 and 2 far (ratio clipped on one side or the other), step 3 not counted.
+        let counted = [true, true, true, false];
+        // The surrogate at `z` with these old log-probabilities and advantages, its
+        // gradient into `dz`.
+        let surrogate = |old: &[f64], adv: &[f64], z: &[f64], dz: &mut [f64]| {
+            clipped_surrogate(&head, z, &actions, (old, adv, &counted), 0.2, 1.0, dz)
+        };
+        let check = |old: &[f64], adv: &[f64]| {
+            let mut dz = vec![0.0; 12];
+            let s = surrogate(old, adv, &z, &mut dz);
+            let loss = |z: &[f64]| surrogate(old, adv, z, &mut [0.0; 12]).loss;
+            assert_close(&dz, &numeric(&loss, &z), 1e-7, "d surrogate / dz");
+            (s, dz)
+        };
         let now: Vec<f64> = (0..4)
             .map(|k| head.log_prob(&z[k * 3..k * 3 + 3], actions[k]))
             .collect();
-        let old = [now[0] + 0.05, now[1] - 0.6, now[2] + 0.7, now[3]];
-        let adv = [1.5, 0.8, -1.2, 3.0];
-        let counted = [true, true, true, false];
-        let loss = |z: &[f64]| {
-            let mut scratch = vec![0.0; 12];
-            clipped_surrogate(
-                &head,
-                z,
-                &actions,
-                (&old, &adv, &counted),
-                0.2,
-                1.0,
-                &mut scratch,
-            )
-            .loss
-        };
-        let mut dz = vec![0.0; 12];
-        let s = clipped_surrogate(
-            &head,
-            &z,
-            &actions,
-            (&old, &adv, &counted),
-            0.2,
-            1.0,
-            &mut dz,
-        );
+        // Old log-probabilities: step 0 near the new one (ratio inside the range),
+        // steps 1 and 2 far (ratio clipped on one side or the other), step 3 not counted.
         // Step 1: ratio e^0.6 = 1.82 > 1.2 with A > 0: clipped, flat; step 2: ratio
         // e^-0.7 = 0.50 < 0.8 with A < 0: clipped, flat; step 0 inside: unclipped.
+        let (s, dz) = check(
+            &[now[0] + 0.05, now[1] - 0.6, now[2] + 0.7, now[3]],
+            &[1.5, 0.8, -1.2, 3.0],
+        );
         assert!((s.clip_fraction - 2.0 / 3.0).abs() < 1e-12);
         assert!(dz[3..12].iter().all(|&g| g == 0.0));
         assert!(dz[..3].iter().any(|&g| g != 0.0));
-        for (a, b) in dz.iter().zip(numeric(&loss, &z)) {
-            assert!((a - b).abs() < 1e-7, "{a} vs {b}");
-        }
+        assert!(s.approx_kl > 0.0);
         // Where the clipped branch is the smaller one the ratio is not cut off: a
         // ratio far above the range with A < 0 keeps its gradient.
-        let old = [now[0] - 0.9, now[1], now[2], now[3]];
-        let adv = [-1.0, 0.0, 0.0, 0.0];
-        let mut dz = vec![0.0; 12];
-        clipped_surrogate(
-            &head,
-            &z,
-            &actions,
-            (&old, &adv, &counted),
-            0.2,
-            1.0,
-            &mut dz,
+        let (_, dz) = check(
+            &[now[0] - 0.9, now[1], now[2], now[3]],
+            &[-1.0, 0.0, 0.0, 0.0],
         );
-        let loss = |z: &[f64]| {
-            let mut scratch = vec![0.0; 12];
-            clipped_surrogate(
-                &head,
-                z,
-                &actions,
-                (&old, &adv, &counted),
-                0.2,
-                1.0,
-                &mut scratch,
-            )
-            .loss
-        };
         assert!(dz[..3].iter().any(|&g| g != 0.0));
-        for (a, b) in dz.iter().zip(numeric(&loss, &z)) {
-            assert!((a - b).abs() < 1e-7, "{a} vs {b}");
-        }
-        assert!(s.approx_kl > 0.0);
     }
 
     #[test]
@@ -204,9 +156,7 @@ mod tests {
             let f = |v: &[f64]| value_loss(v, (&old, &ret, &counted), clip, 1.0, &mut [0.0; 4]);
             let mut dv = [0.0; 4];
             value_loss(&v, (&old, &ret, &counted), clip, 1.0, &mut dv);
-            for (a, b) in dv.iter().zip(numeric(&f, &v)) {
-                assert!((a - b).abs() < 1e-6, "{clip:?}: {a} vs {b}");
-            }
+            assert_close(&dv, &numeric(&f, &v), 1e-6, &format!("dv, clip {clip:?}"));
             assert_eq!(dv[3], 0.0);
         }
         // With the clip: v = 2 moved far from old = 1 toward a target of 0 and further:
