@@ -12,6 +12,8 @@
 //! treats an unvisited pair as a distinct output, which is always closed, and is
 //! marked as not proven minimal.
 
+use super::moore::relabel;
+
 /// One step of an episode as the machine reads it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MealyStep {
@@ -194,29 +196,17 @@ impl MealyMachine {
     /// every pair was visited.
     pub fn refined(&self) -> Minimised {
         let n = self.states;
-        let relabel = |keys: Vec<Vec<Option<usize>>>| -> Vec<usize> {
-            let mut seen: Vec<Vec<Option<usize>>> = Vec::new();
-            keys.into_iter()
-                .map(|k| match seen.iter().position(|s| *s == k) {
-                    Some(i) => i,
-                    None => {
-                        seen.push(k);
-                        seen.len() - 1
-                    }
-                })
-                .collect()
-        };
         let mut class = relabel(
             (0..n)
                 .map(|s| {
                     (0..self.observations)
                         .map(|o| self.step(s, o).map(|e| e.0))
-                        .collect()
+                        .collect::<Vec<_>>()
                 })
                 .collect(),
         );
         loop {
-            let keys = (0..n)
+            let keys: Vec<Vec<Option<usize>>> = (0..n)
                 .map(|s| {
                     let mut k = vec![Some(class[s])];
                     k.extend((0..self.observations).map(|o| self.step(s, o).map(|e| class[e.1])));

@@ -214,18 +214,6 @@ impl MooreMachine {
             s
         };
         // class[i] of nodes[i]; refine until the number of classes stops growing.
-        let relabel = |keys: Vec<String>| -> Vec<usize> {
-            let mut seen: Vec<String> = Vec::new();
-            keys.into_iter()
-                .map(|k| match seen.iter().position(|s| *s == k) {
-                    Some(i) => i,
-                    None => {
-                        seen.push(k);
-                        seen.len() - 1
-                    }
-                })
-                .collect()
-        };
         let mut class = relabel(nodes.iter().map(|&n| output(n)).collect());
         loop {
             let index = |n: Node| nodes.iter().position(|&m| m == n).expect("known node");
@@ -288,4 +276,19 @@ impl MooreMachine {
             transitions,
         }
     }
+}
+
+/// Each key's class: equal keys share one, numbered in order of first appearance
+/// (the step of partition refinement that names the classes of a round).
+pub(super) fn relabel<K: PartialEq>(keys: Vec<K>) -> Vec<usize> {
+    let mut seen: Vec<K> = Vec::new();
+    keys.into_iter()
+        .map(|k| match seen.iter().position(|s| *s == k) {
+            Some(i) => i,
+            None => {
+                seen.push(k);
+                seen.len() - 1
+            }
+        })
+        .collect()
 }

@@ -31,11 +31,6 @@ pub trait Learner<R: Real, H: ActionHead> {
     /// Resumes from a progress file's parameters and optimiser state, refusing a state
     /// of another shape (the message says what differs).
     fn restore(&mut self, params: &[R], state: OptimiserState<R>) -> Result<(), String>;
-
-    /// The memory layer's weights `W_m` (row-major, `memory_dim x inputs`).
-    fn memory_weights(&self) -> &[R] {
-        &self.params()[self.arch().memory_weights()]
-    }
 }
 
 /// The optimiser state of a learner, as a progress file holds it.
