@@ -46,6 +46,14 @@ struct Episode {
     chose_right: bool,
 }
 
+/// Symbols an episode draws: the T-maze's one cue, a symbol per step otherwise.
+fn symbols_per_episode(task: Task) -> usize {
+    match task {
+        Task::TMaze { .. } => 1,
+        _ => task.horizon(),
+    }
+}
+
 /// `N` episodes of one task.
 #[derive(Clone, Debug)]
 pub struct TaskBatch {
@@ -67,10 +75,7 @@ impl TaskBatch {
     /// Episodes of `task` with the given symbols (a cue per T-maze episode), so that a
     /// test or a saved suite replays them.
     pub fn with_symbols(task: Task, symbols: Vec<Vec<usize>>) -> Result<Self, String> {
-        let want = match task {
-            Task::TMaze { .. } => 1,
-            _ => task.horizon(),
-        };
+        let want = symbols_per_episode(task);
         let mut episodes = Vec::with_capacity(symbols.len());
         for (i, s) in symbols.into_iter().enumerate() {
             if s.len() != want || s.iter().any(|&x| x >= task.alphabet()) {
@@ -93,10 +98,7 @@ impl TaskBatch {
     /// Draws new symbols for every episode and rewinds them (an epoch's new batch).
     pub fn draw(&mut self, rng: &mut impl Rng) {
         let (task, k) = (self.task, self.task.alphabet());
-        let len = match task {
-            Task::TMaze { .. } => 1,
-            _ => task.horizon(),
-        };
+        let len = symbols_per_episode(task);
         for e in &mut self.episodes {
             e.symbols = (0..len).map(|_| rng.random_range(0..k)).collect();
         }
