@@ -4,6 +4,7 @@
 //! loss terms on head outputs against cleanrl's (`benches/reference/torch_ppo_loss.py`),
 //! values and gradients to 1e-5.
 
+use amr::policy::gated::Gated;
 use amr::policy::gru::Gru;
 use amr::policy::lstm::Lstm;
 use amr::policy::Truncation;

@@ -11,7 +11,7 @@ use std::ops::Range;
 
 /// The layout of a gated cell's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) struct Gates {
+pub struct Gates {
     /// Gates G (GRU 3, LSTM 4).
     pub gates: usize,
     /// Input width I.
@@ -85,6 +85,33 @@ impl Gates {
         (0..self.num_params())
             .map(|_| R::from_f64(u.sample(rng)))
             .collect()
+    }
+}
+
+/// A gated cell, known by its layout: what every such cell answers alike.
+pub trait Gated {
+    /// Its parameter layout.
+    fn layout(&self) -> Gates;
+
+    /// Number of parameters: `G H (I + H + 2)`.
+    fn num_params(&self) -> usize {
+        self.layout().num_params()
+    }
+
+    /// Unit k's parameters (at `offset` in a larger vector): row k of each gate's input
+    /// and recurrent matrices and entry k of each bias, `G (I + H + 2)` of them.
+    fn unit_group(&self, offset: usize, k: usize) -> Vec<Range<usize>> {
+        self.layout().unit_group(offset, k)
+    }
+
+    /// Every unit's group (the incoming half of Wen et al.'s ISS).
+    fn groups(&self, offset: usize) -> MemoryGroups {
+        self.layout().groups(offset)
+    }
+
+    /// PyTorch's initialisation: every parameter `~ U(-1/sqrt(H), 1/sqrt(H))`.
+    fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
+        self.layout().init_params(rng)
     }
 }
 

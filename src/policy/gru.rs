@@ -16,11 +16,8 @@
 //! gates are 1/2, its candidate 0, and from a zero start it stays 0.
 
 use super::bptt::Truncation;
-use super::gated::{row_dot, sigmoid, Gates};
-use super::groups::MemoryGroups;
+use super::gated::{row_dot, sigmoid, Gated, Gates};
 use crate::linalg::Real;
-use rand::Rng;
-use std::ops::Range;
 
 /// A GRU of `inputs` inputs and `hidden` units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,7 +42,7 @@ pub struct GruTape<R> {
     steps: usize,
 }
 
-impl Gru {
+impl Gated for Gru {
     fn layout(&self) -> Gates {
         Gates {
             gates: 3,
@@ -53,28 +50,9 @@ impl Gru {
             hidden: self.hidden,
         }
     }
+}
 
-    /// Number of parameters: `3H (I + H + 2)`.
-    pub fn num_params(&self) -> usize {
-        self.layout().num_params()
-    }
-
-    /// Unit k's parameters (at `offset` in a larger vector): row k of each gate's input
-    /// and recurrent matrices and entry k of each bias, `3 (I + H + 2)` of them.
-    pub fn unit_group(&self, offset: usize, k: usize) -> Vec<Range<usize>> {
-        self.layout().unit_group(offset, k)
-    }
-
-    /// Every unit's group (the incoming half of Wen et al.'s ISS).
-    pub fn groups(&self, offset: usize) -> MemoryGroups {
-        self.layout().groups(offset)
-    }
-
-    /// PyTorch's initialisation: every parameter `~ U(-1/sqrt(H), 1/sqrt(H))`.
-    pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
-        self.layout().init_params(rng)
-    }
-
+impl Gru {
     /// Runs `steps` steps of `batch` sequences: `x` is `T x B x I`, `h0` is `B x H`.
     pub fn forward<R: Real>(
         &self,

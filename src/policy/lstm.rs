@@ -15,11 +15,8 @@
 //! and its output stay 0. The memory a step carries is `(h, c)`.
 
 use super::bptt::Truncation;
-use super::gated::{row_dot, sigmoid, Gates};
-use super::groups::MemoryGroups;
+use super::gated::{row_dot, sigmoid, Gated, Gates};
 use crate::linalg::Real;
-use rand::Rng;
-use std::ops::Range;
 
 /// An LSTM of `inputs` inputs and `hidden` units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,7 +40,7 @@ pub struct LstmTape<R> {
     steps: usize,
 }
 
-impl Lstm {
+impl Gated for Lstm {
     fn layout(&self) -> Gates {
         Gates {
             gates: 4,
@@ -51,28 +48,9 @@ impl Lstm {
             hidden: self.hidden,
         }
     }
+}
 
-    /// Number of parameters: `4H (I + H + 2)`.
-    pub fn num_params(&self) -> usize {
-        self.layout().num_params()
-    }
-
-    /// Unit k's parameters (at `offset` in a larger vector): row k of each gate's input
-    /// and recurrent matrices and entry k of each bias, `4 (I + H + 2)` of them.
-    pub fn unit_group(&self, offset: usize, k: usize) -> Vec<Range<usize>> {
-        self.layout().unit_group(offset, k)
-    }
-
-    /// Every unit's group (the incoming half of Wen et al.'s ISS).
-    pub fn groups(&self, offset: usize) -> MemoryGroups {
-        self.layout().groups(offset)
-    }
-
-    /// PyTorch's initialisation: every parameter `~ U(-1/sqrt(H), 1/sqrt(H))`.
-    pub fn init_params<R: Real>(&self, rng: &mut impl Rng) -> Vec<R> {
-        self.layout().init_params(rng)
-    }
-
+impl Lstm {
     /// Runs `steps` steps of `batch` sequences: `x` is `T x B x I`, `(h0, c0)` `B x H`.
     pub fn forward<R: Real>(
         &self,

@@ -12,7 +12,7 @@ pub mod bptt;
 pub mod cnn;
 pub mod conv;
 pub mod forward;
-mod gated;
+pub mod gated;
 pub mod groups;
 pub mod gru;
 pub mod heads;
