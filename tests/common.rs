@@ -230,6 +230,10 @@ pub fn at_a_tiny_budget(s: &mut amr::scenario::Scenario) {
             m.training_mazes = m.training_mazes.min(2);
             m.test_mazes = m.test_mazes.min(2);
         }
+        EnvConfig::Tasks(t) => {
+            t.evaluate.episodes = t.evaluate.episodes.min(20);
+            t.evaluate.fresh_episodes = t.evaluate.fresh_episodes.min(20);
+        }
         EnvConfig::Vision(v) => {
             v.horizon = v.horizon.min(20);
             for suite in &mut v.suites {

@@ -60,6 +60,12 @@ fn with_evaluation_of(env: &EnvConfig, from: &EnvConfig) -> EnvConfig {
             first_tab: f.first_tab.clone(),
             ..m.clone()
         }),
+        (EnvConfig::Tasks(t), EnvConfig::Tasks(f)) => {
+            EnvConfig::Tasks(amr::scenario::TasksConfig {
+                evaluate: f.evaluate.clone(),
+                ..t.clone()
+            })
+        }
         (other, _) => other.clone(),
     }
 }
@@ -117,7 +123,7 @@ fn every_shipped_key_reads_back_as_a_scenario_with_the_same_training_settings() 
                 back.analysis.saliency_cutoff, s.analysis.saliency_cutoff,
                 "{at}"
             );
-            if !matches!(s.env, EnvConfig::Grid(_)) {
+            if !matches!(s.env, EnvConfig::Grid(_) | EnvConfig::Tasks(_)) {
                 assert_eq!(
                     (back.record.sample_every, back.record.sample_rollouts),
                     (s.record.sample_every, s.record.sample_rollouts),
@@ -149,6 +155,10 @@ fn what_does_not_shape_training_is_not_in_the_key() {
                 m.first_tab = Some("testing".into());
             }
             EnvConfig::Vision(v) => v.suites.clear(),
+            EnvConfig::Tasks(tasks) => {
+                tasks.evaluate.episodes += 1;
+                tasks.evaluate.threshold = 0.25;
+            }
             EnvConfig::Grid(_) => {}
         }
         if let Some(p) = t.env.prune_mut() {

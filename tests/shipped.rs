@@ -47,10 +47,18 @@ const SHIPPED: &[&str] = &[
     "sweeps/maze-quick-proximal-averaged-lambda.toml",
     "sweeps/maze-quick-proximal-lambda.toml",
     "sweeps/maze-sensor.toml",
+    "sweeps/tasks-penalty.toml",
+    "sweeps/tasks-repeat-previous.toml",
+    "sweeps/tasks-tmaze.toml",
     "sweeps/vision-authors-penalty.toml",
     "sweeps/vision-authors-seeds.toml",
     "sweeps/vision-quick-lambda.toml",
     "sweeps/vision-seeds.toml",
+    "tasks/count.toml",
+    "tasks/parity.toml",
+    "tasks/repeat-first.toml",
+    "tasks/repeat-previous.toml",
+    "tasks/tmaze.toml",
     "vision-quick.toml",
     "vision-widened-starts.toml",
     "vision.toml",
@@ -221,6 +229,51 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                     for metric in crate::common::MAZE_RESULT_METRICS {
                         out.push((format!("/results/{m}/{}/{metric}", suite.name), "seed"));
                     }
+                }
+            }
+        }
+        EnvConfig::Tasks(t) => {
+            out.push(("/machine_known".into(), "static"));
+            let parts: &[&str] = match t.task {
+                amr::scenario::Task::TMaze { .. } => &["corridor", "markers"],
+                _ => &["symbols", "rewarded"],
+            };
+            for p in parts {
+                out.push((format!("/world/map/{p}"), "static"));
+            }
+            for &m in &methods {
+                let run = format!("{m}/seed_00");
+                out.push((format!("/world/{run}/path"), "static"));
+                out.push((format!("/world/{run}/robot"), "step"));
+                out.push((format!("/memory/{run}/activation"), "static"));
+                out.push((format!("/memory/{run}/saliency"), "static"));
+                out.push((format!("/memory/{run}/saliency_over_epochs"), "epoch"));
+                out.push((format!("/machine/{run}"), "static"));
+                out.push((format!("/machine_minimal/{run}"), "static"));
+                out.push((format!("/charts/carried_states/{m}"), "static"));
+                for c in [
+                    "sampled_cost",
+                    "sampled_success",
+                    "group_lasso",
+                    "effective_dims",
+                ] {
+                    out.push((format!("/curves/{c}/{run}"), "epoch"));
+                    out.push((format!("/curves/{c}/{m}/mean"), "epoch"));
+                }
+                for r in [
+                    "success",
+                    "failure",
+                    "accuracy",
+                    "cost",
+                    "effective_dims",
+                    "carried_states",
+                    "moore_states",
+                    "bits",
+                    "machine_fidelity",
+                    "minimal_states",
+                    "found_minimum",
+                ] {
+                    out.push((format!("/results/{m}/{r}"), "seed"));
                 }
             }
         }

@@ -213,11 +213,20 @@ fn hand_built_t_maze_policy() -> (amr::policy::Architecture, Vec<f32>) {
 
 #[test]
 fn a_hand_built_t_maze_policy_carries_two_states_and_its_machine_acts_as_it_does() {
-    use amr::analysis::carried::{carried_machine, fidelity};
+    use amr::analysis::carried::{carried_machine, fidelity, greedy_pass, Reading};
     let task = Task::TMaze { length: 10 };
     let (arch, params) = hand_built_t_maze_policy();
     let mut episodes = batch(task, 16, 1);
-    let carried = carried_machine(&arch, &params, &mut episodes, &[0, 1], 0.5, 100_000);
+    let read = |units: &'static [usize], episodes: &mut TaskBatch| {
+        let reading = Reading {
+            units,
+            threshold: 0.5,
+            budget: 100_000,
+            from_step: task.warm_up(),
+        };
+        carried_machine(&greedy_pass(&arch, &params, episodes), &reading)
+    };
+    let carried = read(&[0, 1], &mut episodes);
     assert!(
         (0..16).all(|i| episodes.at_goal(i)),
         "the policy solves the T-maze"
@@ -235,9 +244,137 @@ fn a_hand_built_t_maze_policy_carries_two_states_and_its_machine_acts_as_it_does
     assert_eq!(fidelity(&arch, &params, &carried, &mut fresh), 1.0);
     // Quantising only the cue unit loses nothing either; dropping it leaves a machine
     // that cannot act on the cue: on fresh episodes it misses at the junction.
-    let cue_only = carried_machine(&arch, &params, &mut batch(task, 16, 1), &[0], 0.5, 100_000);
+    let cue_only = read(&[0], &mut batch(task, 16, 1));
     assert_eq!(cue_only.minimised.count, 2);
-    let blind = carried_machine(&arch, &params, &mut batch(task, 16, 1), &[1], 0.5, 100_000);
+    let blind = read(&[1], &mut batch(task, 16, 1));
     assert!(blind.machine.conflicts > 0);
     assert!(fidelity(&arch, &params, &blind, &mut batch(task, 32, 2)) < 1.0);
+}
+
+/// A `[tasks]` scenario file's text: `section` is the task's lines.
+fn scenario_text(section: &str, train: &str) -> String {
+    format!(
+        "name = \"tasks-test\"\ndescription = \"test\"\nseeds = 2\n[tasks]\n{section}\n[policy]\nmemory_dim = 6\n[train]\n{train}\nsave_checkpoints = false\n"
+    )
+}
+
+#[test]
+fn bad_task_sections_are_refused_before_any_work_naming_the_file_and_the_key() {
+    let path = std::path::Path::new("scenarios/tasks/bad.toml");
+    for (section, policy, key, words) in [
+        ("task = \"maze\"", "", "task", "expected one of `tmaze`"),
+        ("task = \"tmaze\"", "", "tasks.length", "1..=200"),
+        ("task = \"tmaze\"\nlength = 0", "", "tasks.length", "got 0"),
+        (
+            "task = \"tmaze\"\nlength = 201",
+            "",
+            "tasks.length",
+            "got 201",
+        ),
+        (
+            "task = \"parity\"\ndelay = 2",
+            "",
+            "tasks.delay",
+            "repeat-previous",
+        ),
+        (
+            "task = \"repeat-previous\"\ndelay = 5",
+            "",
+            "tasks.delay",
+            "1..=4",
+        ),
+        ("task = \"count\"\nmodulo = 1", "", "tasks.modulo", "2..=8"),
+        (
+            "task = \"count\"\nmodulo = 3\nlength = 4",
+            "",
+            "tasks.length",
+            "tmaze",
+        ),
+        (
+            "task = \"parity\"\n[tasks.evaluate]\nthreshold = 1.5",
+            "",
+            "tasks.evaluate.threshold",
+            "(0, 1)",
+        ),
+        (
+            "task = \"parity\"",
+            "memory_dim = 0",
+            "policy.memory_dim",
+            ">= 1",
+        ),
+    ] {
+        let text = format!(
+            "name = \"bad\"\ndescription = \"bad\"\n[tasks]\n{section}\n[policy]\n{policy}\n"
+        );
+        let err = amr::scenario::parse(&text, path)
+            .expect_err(section)
+            .to_string();
+        assert!(err.contains("scenarios/tasks/bad.toml"), "{err}");
+        assert!(err.contains(key) && err.contains(words), "{section}: {err}");
+    }
+}
+
+#[test]
+fn a_task_scenario_runs_end_to_end_and_gives_the_same_numbers_on_any_thread_count() {
+    use amr::kinds::run_scenario;
+    use amr::run::{RunOptions, Verbosity};
+    let dir = crate::common::TempDir::new("tasks-run");
+    let text = scenario_text(
+        "task = \"tmaze\"\nlength = 3\n[tasks.evaluate]\nepisodes = 8\nfresh_episodes = 8",
+        "epochs = 30\nrollouts = 16\nlearning_rate = 0.01\nlambda = 0.01",
+    );
+    let mut s = amr::scenario::parse(&text, &dir.path().join("t.toml")).unwrap();
+    let run = |threads: usize, s: &mut amr::scenario::Scenario| {
+        s.record.path = dir.path().join(format!("t{threads}.rrd"));
+        let options = RunOptions {
+            verbosity: Verbosity::Quiet,
+            threads,
+            ..Default::default()
+        };
+        run_scenario(s, &options).unwrap()
+    };
+    let one = run(1, &mut s);
+    let two = run(2, &mut s);
+    assert_eq!(one.results, two.results);
+    assert_eq!(one.results.len(), 4, "two methods, two seeds");
+    for r in &one.results {
+        let get = |k: &str| r.metrics.iter().find(|m| m.0 == k).unwrap().1;
+        assert_eq!(get("minimal_states"), 2.0);
+        assert!((0.0..=1.0).contains(&get("success")));
+        assert_eq!(get("failure"), 1.0 - get("success"));
+        assert!(get("carried_states") >= 1.0);
+        assert!((0.0..=1.0).contains(&get("machine_fidelity")));
+        // The minimum is only found by a policy that solves the task.
+        if get("found_minimum") == 1.0 {
+            assert!(get("success") >= 0.99 && get("carried_states") == 2.0);
+        }
+    }
+    let got = amr::record::reader::entities(&s.record.path).unwrap();
+    for e in [
+        "/machine_known",
+        "/world/map/corridor",
+        "/machine_minimal/amr/seed_01",
+    ] {
+        assert!(got.contains_key(e), "{e} missing: {:?}", got.keys());
+    }
+}
+
+/// The training key names the task and its difficulty as the file does, and nothing of
+/// the evaluation: reading a policy with another suite never retrains it.
+#[test]
+fn the_task_and_its_difficulty_shape_the_key_and_the_evaluation_does_not() {
+    let path = std::path::Path::new("k.toml");
+    let parse =
+        |section: &str| amr::scenario::parse(&scenario_text(section, "epochs = 5"), path).unwrap();
+    let key = |s: &amr::scenario::Scenario| amr::kinds::training_key(s, amr::scenario::Method::Amr);
+    let base = parse("task = \"count\"\nmodulo = 3");
+    let k = key(&base);
+    assert!(k.contains("tasks.task = \"count\"\n"), "{k}");
+    assert!(k.contains("tasks.modulo = 3\n"), "{k}");
+    assert_ne!(key(&base), key(&parse("task = \"count\"\nmodulo = 5")));
+    assert_ne!(key(&base), key(&parse("task = \"parity\"")));
+    let evaluated = parse(
+        "task = \"count\"\nmodulo = 3\n[tasks.evaluate]\nepisodes = 7\nseed = 3\nthreshold = 0.3",
+    );
+    assert_eq!(key(&base), key(&evaluated));
 }

@@ -907,16 +907,17 @@ fn evaluation_only_vision_runs_refuse_or_evaluate_the_trained_policies_alone() {
 /// penalty, so its key (and its shipped checkpoints) stay.
 #[test]
 fn the_group_weight_keys_amr_pg_alone() {
-    use amr::scenario::{EnvConfig, GroupWeight, Method};
+    use amr::scenario::{GroupWeight, Method};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    for file in ["vision.toml", "maze-quick.toml", "grid.toml"] {
+    for file in [
+        "vision.toml",
+        "maze-quick.toml",
+        "grid.toml",
+        "tasks/parity.toml",
+    ] {
         let mut s = amr::scenario::load(&root.join(file)).unwrap();
         s.train.group_weight = GroupWeight::default();
-        let key = |s: &amr::scenario::Scenario, m| match &s.env {
-            EnvConfig::Vision(c) => amr::kinds::vision::training_key(s, c, m),
-            EnvConfig::Maze(c) => amr::kinds::maze::training_key(s, c, m),
-            EnvConfig::Grid(c) => amr::kinds::grid::training_key(s, c, m),
-        };
+        let key = amr::kinds::training_key;
         let mut one = s.clone();
         one.train.group_weight = GroupWeight::One;
         assert_eq!(key(&s, Method::Pg), key(&one, Method::Pg), "{file}");

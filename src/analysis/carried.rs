@@ -1,6 +1,8 @@
 //! The carried memory of a trained policy on the known-answer tasks, as a machine:
 //! greedy episodes, each step's carried memory `m_{t-1}` quantised over the live units
-//! (+1 above `threshold`, -1 below `-threshold`, 0 between: an unsaturated unit), the
+//! (+1 above `threshold` times the unit's largest magnitude on the episodes, -1 below
+//! its negative, 0 between: an unsaturated unit; relative, because a penalised memory
+//! shrinks its units' range and a fixed level would read them all as 0), the
 //! table (state, observation) -> (action, next state) minimised with unvisited pairs as
 //! don't-cares ([`super::mealy`]), and its fidelity: on fresh episodes, the share of
 //! the network's steps whose action the machine, run on its own, also takes.
@@ -28,7 +30,9 @@ pub struct Carried {
     /// The quantised memories in id order, for [`fidelity`].
     keys: Vec<Vec<i8>>,
     units: Vec<usize>,
-    threshold: f32,
+    /// Each unit's level: `threshold` times its largest magnitude.
+    levels: Vec<f32>,
+    from_step: usize,
 }
 
 impl Carried {
@@ -46,21 +50,57 @@ impl Carried {
             .map(|(a, next)| (a, self.minimised.class[next]))
     }
 
+    /// The minimised machine's table: `(class, observation, action, next class)` for
+    /// every pair some member visited, in class then observation order.
+    pub fn transitions(&self) -> Vec<(usize, usize, usize, usize)> {
+        let mut out = Vec::new();
+        for class in 0..self.minimised.count {
+            for o in 0..OBSERVATIONS {
+                if let Some((a, next)) = self.step(class, o) {
+                    out.push((class, o, a, next));
+                }
+            }
+        }
+        out
+    }
+
     fn id(&self, key: &[i8]) -> Option<usize> {
         self.keys.iter().position(|k| k == key)
     }
 }
 
-/// One greedy pass over `episodes`: each step's observation id, action, carried and
-/// reached memories.
-struct Pass {
-    /// `[t * batch + i]`, live steps only meaningful.
-    observations: Vec<usize>,
-    actions: Vec<usize>,
-    live: Vec<bool>,
-    /// `m_t` per step and episode, `[(t * batch + i) * d ..]`.
-    memory: Vec<f32>,
+/// One greedy pass over a batch of episodes: each step's observation id, action,
+/// liveness and reached memory, indexed `[t * batch + i]`.
+#[derive(Clone, Debug)]
+pub struct GreedyPass {
+    /// Episodes.
+    pub batch: usize,
+    /// Steps of each.
+    pub horizon: usize,
+    /// Memory width.
+    pub memory_dim: usize,
+    /// The observation's id (its hot index; +4 under the repeat-first flag).
+    pub observations: Vec<usize>,
+    /// The action the step rewards, where it rewards one.
+    pub targets: Vec<Option<usize>>,
+    /// The greedy action.
+    pub actions: Vec<usize>,
+    /// Whether the episode was running at the step.
+    pub live: Vec<bool>,
+    /// `m_t` per step and episode, `[(t * batch + i) * memory_dim ..]`.
+    pub memory: Vec<f32>,
 }
+
+impl GreedyPass {
+    /// `m_t` of episode `i` at step `t`.
+    pub fn memory_at(&self, t: usize, i: usize) -> &[f32] {
+        let (d, k) = (self.memory_dim, t * self.batch + i);
+        &self.memory[k * d..(k + 1) * d]
+    }
+}
+
+/// Observation ids: a hot index of at most 4, doubled by the repeat-first flag.
+pub const OBSERVATIONS: usize = 8;
 
 /// The observation's id: its hot index, plus 4 under the repeat-first flag.
 fn observation_id(y: &[f32]) -> usize {
@@ -71,11 +111,14 @@ fn observation_id(y: &[f32]) -> usize {
     hot + if y.len() == 5 && y[4] == 1.0 { 4 } else { 0 }
 }
 
-fn greedy_pass(arch: &Architecture, params: &[f32], episodes: &mut TaskBatch) -> Pass {
+/// Runs the greedy policy `params` on every episode of `episodes` from a zero memory;
+/// the batch keeps each episode's end (its cost, success, accuracy).
+pub fn greedy_pass(arch: &Architecture, params: &[f32], episodes: &mut TaskBatch) -> GreedyPass {
     let (n, horizon, od) = (episodes.batch(), episodes.horizon(), episodes.obs_dim());
     let mut tape = Tape::new(arch, n, horizon);
     let mut out = Rollouts::new(n, horizon, od);
     let mut observations = vec![0; horizon * n];
+    let mut targets = vec![None; horizon * n];
     let mut y = vec![0.0f32; od];
     let head = Categorical {
         n: episodes.task().actions(),
@@ -98,6 +141,7 @@ fn greedy_pass(arch: &Architecture, params: &[f32], episodes: &mut TaskBatch) ->
                 for i in 0..n {
                     e.observe(i, &mut y);
                     observations[t * n + i] = observation_id(&y);
+                    targets[t * n + i] = e.target(i);
                 }
             }
         },
@@ -109,38 +153,53 @@ fn greedy_pass(arch: &Architecture, params: &[f32], episodes: &mut TaskBatch) ->
             memory.extend_from_slice(tape.memory_row(arch, t, i));
         }
     }
-    Pass {
+    GreedyPass {
+        batch: n,
+        horizon,
+        memory_dim: d,
         observations,
+        targets,
         actions: out.actions,
         live: out.live,
         memory,
     }
 }
 
-fn quantise(m: &[f32], units: &[usize], threshold: f32) -> Vec<i8> {
+fn quantise(m: &[f32], units: &[usize], levels: &[f32]) -> Vec<i8> {
     units
         .iter()
-        .map(|&u| match m[u] {
-            v if v > threshold => 1,
-            v if v < -threshold => -1,
+        .zip(levels)
+        .map(|(&u, &level)| match m[u] {
+            v if v > level => 1,
+            v if v < -level => -1,
             _ => 0,
         })
         .collect()
 }
 
-/// Reads the carried machine of the policy `params` off its greedy episodes on
-/// `episodes`, quantising the memory units `units` (the live ones) at `threshold`;
-/// `budget` bounds the minimisation's search.
-pub fn carried_machine(
-    arch: &Architecture,
-    params: &[f32],
-    episodes: &mut TaskBatch,
-    units: &[usize],
-    threshold: f32,
-    budget: usize,
-) -> Carried {
-    let (n, horizon, d) = (episodes.batch(), episodes.horizon(), arch.memory_dim);
-    let pass = greedy_pass(arch, params, episodes);
+/// How a carried memory becomes a machine.
+#[derive(Clone, Copy, Debug)]
+pub struct Reading<'a> {
+    /// The memory units quantised (the live ones).
+    pub units: &'a [usize],
+    /// The share of a unit's largest magnitude past which it counts as +1 or -1.
+    pub threshold: f32,
+    /// Partitions the minimisation may try.
+    pub budget: usize,
+    /// The first step whose carried state counts (`Task::warm_up`).
+    pub from_step: usize,
+}
+
+/// Reads the carried machine of the greedy `pass` as `reading` says: the states carried
+/// into steps `from_step..`, quantised over `units`.
+pub fn carried_machine(pass: &GreedyPass, reading: &Reading) -> Carried {
+    let (n, horizon, d) = (pass.batch, pass.horizon, pass.memory_dim);
+    let Reading {
+        units,
+        threshold,
+        budget,
+        from_step,
+    } = *reading;
     let mut keys: Vec<Vec<i8>> = Vec::new();
     let mut id = |k: Vec<i8>| match keys.iter().position(|x| *x == k) {
         Some(i) => i,
@@ -150,22 +209,36 @@ pub fn carried_machine(
         }
     };
     let zero = vec![0.0f32; d];
+    let mut largest = vec![0.0f32; units.len()];
+    for i in 0..n {
+        for t in (0..horizon).filter(|&t| pass.live[t * n + i]) {
+            let m = pass.memory_at(t, i);
+            for (l, &u) in largest.iter_mut().zip(units) {
+                *l = l.max(m[u].abs());
+            }
+        }
+    }
+    let levels: Vec<f32> = largest.iter().map(|l| threshold * l).collect();
     let mut steps = Vec::new();
     let mut reached = Vec::new();
     let (mut values, mut loose) = (0usize, 0usize);
     for i in 0..n {
-        for t in (0..horizon).filter(|&t| pass.live[t * n + i]) {
-            let m_t = &pass.memory[(t * n + i) * d..(t * n + i + 1) * d];
+        for t in (from_step..horizon).filter(|&t| pass.live[t * n + i]) {
+            let m_t = pass.memory_at(t, i);
             let prev = match t {
                 0 => &zero[..],
-                _ => &pass.memory[((t - 1) * n + i) * d..((t - 1) * n + i + 1) * d],
+                _ => pass.memory_at(t - 1, i),
             };
-            let next = id(quantise(m_t, units, threshold));
+            let next = id(quantise(m_t, units, &levels));
             reached.push(next);
             values += units.len();
-            loose += units.iter().filter(|&&u| m_t[u].abs() <= threshold).count();
+            loose += units
+                .iter()
+                .zip(&levels)
+                .filter(|&(&u, &l)| m_t[u].abs() <= l)
+                .count();
             steps.push(MealyStep {
-                state: id(quantise(prev, units, threshold)),
+                state: id(quantise(prev, units, &levels)),
                 observation: pass.observations[t * n + i],
                 action: pass.actions[t * n + i],
                 next,
@@ -174,7 +247,7 @@ pub fn carried_machine(
     }
     reached.sort_unstable();
     reached.dedup();
-    let machine = MealyMachine::from_steps(&steps, keys.len(), 8);
+    let machine = MealyMachine::from_steps(&steps, keys.len(), OBSERVATIONS);
     let minimised = machine.minimise(budget);
     Carried {
         machine,
@@ -183,33 +256,39 @@ pub fn carried_machine(
         unsaturated: loose as f64 / values.max(1) as f64,
         keys,
         units: units.to_vec(),
-        threshold,
+        levels,
+        from_step,
     }
 }
 
-/// On `fresh` episodes: the share of the network's live steps whose action the
-/// minimised machine takes, the machine run from the initial memory's state on its own
-/// transitions (a step it never visited counts as a miss, and it takes up the
-/// network's state again where that state is known).
+/// On `fresh` episodes: the share of the network's live steps (from the reading's
+/// first step on) whose action the minimised machine takes, the machine run from the
+/// class of the network's state at that step on its own transitions (a step it never
+/// visited counts as a miss, and it takes up the network's state again where that
+/// state is known).
 pub fn fidelity(
     arch: &Architecture,
     params: &[f32],
     carried: &Carried,
     fresh: &mut TaskBatch,
 ) -> f64 {
-    let (n, horizon, d) = (fresh.batch(), fresh.horizon(), arch.memory_dim);
     let pass = greedy_pass(arch, params, fresh);
+    let (n, horizon, d) = (pass.batch, pass.horizon, pass.memory_dim);
     let class_of = |m: &[f32]| {
         carried
-            .id(&quantise(m, &carried.units, carried.threshold))
+            .id(&quantise(m, &carried.units, &carried.levels))
             .map(|s| carried.minimised.class[s])
     };
-    let start = class_of(&vec![0.0f32; d]);
+    let zero = vec![0.0f32; d];
     let (mut same, mut total) = (0usize, 0usize);
     let mut memo: HashMap<(usize, usize), Option<(usize, usize)>> = HashMap::new();
     for i in 0..n {
-        let mut state = start;
-        for t in (0..horizon).filter(|&t| pass.live[t * n + i]) {
+        let from = carried.from_step;
+        let mut state = class_of(match from {
+            0 => &zero[..],
+            t => pass.memory_at(t - 1, i),
+        });
+        for t in (from..horizon).filter(|&t| pass.live[t * n + i]) {
             let k = t * n + i;
             let o = pass.observations[k];
             let step =
@@ -220,7 +299,7 @@ pub fn fidelity(
                     same += 1;
                     state = Some(next);
                 }
-                _ => state = class_of(&pass.memory[k * d..(k + 1) * d]),
+                _ => state = class_of(pass.memory_at(t, i)),
             }
         }
     }

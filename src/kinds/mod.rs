@@ -6,6 +6,7 @@
 
 pub mod grid;
 pub mod maze;
+pub mod tasks;
 pub mod vision;
 
 use crate::error::Result;
@@ -29,6 +30,7 @@ pub fn dispatch<F: OnKind>(env: &EnvConfig, f: F) -> F::Out {
         EnvConfig::Grid(cfg) => f.on(&grid::Grid, cfg),
         EnvConfig::Maze(cfg) => f.on(&maze::Maze, cfg),
         EnvConfig::Vision(cfg) => f.on(&vision::Vision, cfg),
+        EnvConfig::Tasks(cfg) => f.on(&tasks::Tasks, cfg),
     }
 }
 

@@ -19,10 +19,21 @@ pub struct LayoutSpec<'a> {
     pub seeds: &'a [u64],
     /// Training curves: `(metric key under curves/, view title)`.
     pub curves: &'a [(&'a str, &'a str)],
-    /// Whether runs have a recovered Moore machine to show.
-    pub machines: bool,
+    /// The machines runs have to show, if any.
+    pub machines: Option<MachineViews<'a>>,
     /// Per-seed results shown as bar charts in the overview: `(metric, title)`.
     pub result_bars: &'a [(&'a str, &'a str)],
+}
+
+/// The titles of a seed tab's machine views.
+#[derive(Clone, Copy)]
+pub struct MachineViews<'a> {
+    /// The machine read off the greedy policy.
+    pub found: &'a str,
+    /// The same minimised.
+    pub minimised: &'a str,
+    /// The machine the task is known to need, at [`paths::known_machine`], if any.
+    pub known: Option<&'a str>,
 }
 
 /// One time-series view per training-curve metric: `(metric key, title)`.
@@ -109,17 +120,24 @@ fn seed_tab(spec: &LayoutSpec, seed: u64) -> ContainerLike {
                     .with_origin(paths::saliency(m, seed))
                     .into(),
             ];
-            if spec.machines {
+            if let Some(titles) = spec.machines {
                 views.push(
-                    GraphView::new(format!("{who}: Moore machine"))
+                    GraphView::new(format!("{who}: {}", titles.found))
                         .with_origin(paths::machine(m, seed))
                         .into(),
                 );
                 views.push(
-                    GraphView::new(format!("{who}: minimised Moore machine"))
+                    GraphView::new(format!("{who}: {}", titles.minimised))
                         .with_origin(paths::minimal_machine(m, seed))
                         .into(),
                 );
+                if let Some(known) = titles.known {
+                    views.push(
+                        GraphView::new(known)
+                            .with_origin(paths::known_machine())
+                            .into(),
+                    );
+                }
             }
             Vertical::new(views).into()
         })

@@ -84,6 +84,11 @@ pub fn machine(method: Method, seed: u64) -> String {
     format!("machine/{}", run(method, seed))
 }
 
+/// The machine a task is known to need (one per recording): `machine_known`.
+pub fn known_machine() -> String {
+    "machine_known".to_owned()
+}
+
 /// A per-seed result as a static bar chart (bar k = k-th seed): `charts/memory_states/pg`.
 pub fn result_bars(metric: &str, method: Method) -> String {
     format!("charts/{metric}/{}", method.key())

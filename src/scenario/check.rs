@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 /// Every default of the schema. The keys shared by both environments take the
 /// paper's appendix values per environment; the rest are the same for both.
-pub(super) struct Defaults {
+pub(in crate::scenario) struct Defaults {
     pub(super) memory_dim: usize,
     epochs: usize,
     rollouts: usize,
@@ -59,6 +59,19 @@ impl Defaults {
         lambda: 0.5,
         saliency_every: 100,
         sample_every: 100,
+        checkpoint_every: 100,
+        save_checkpoints: true,
+    };
+    /// The known-answer tasks: small networks, seconds per job, saved so that a
+    /// run's analysis can be read again without training.
+    const TASKS: Defaults = Defaults {
+        memory_dim: 16,
+        epochs: 1000,
+        rollouts: 64,
+        learning_rate: 0.01,
+        lambda: 0.01,
+        saliency_every: 50,
+        sample_every: 50,
         checkpoint_every: 100,
         save_checkpoints: true,
     };
@@ -123,7 +136,12 @@ impl Checker<'_> {
         if raw.name.trim().is_empty() {
             return self.fail("name", "must not be empty");
         }
-        let given = [raw.grid.is_some(), raw.maze.is_some(), raw.vision.is_some()];
+        let given = [
+            raw.grid.is_some(),
+            raw.maze.is_some(),
+            raw.vision.is_some(),
+            raw.tasks.is_some(),
+        ];
         if given.iter().filter(|&&g| g).count() > 1 {
             let names: Vec<String> = super::SECTIONS
                 .into_iter()
@@ -136,16 +154,15 @@ impl Checker<'_> {
                 format!("give one environment section, not {}", names.join(" and ")),
             );
         }
-        let (env, d) = match (raw.grid, raw.maze, raw.vision) {
-            (Some(g), _, _) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
-            (_, Some(m), _) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
-            (_, _, Some(v)) => (EnvConfig::Vision(self.vision(v)?), Defaults::VISION),
-            (None, None, None) => {
-                return self.fail(
-                    "grid",
-                    "an environment section is required; allowed: [grid], [maze], [vision]",
-                )
-            }
+        let (env, d) = match (raw.grid, raw.maze, raw.vision, raw.tasks) {
+            (Some(g), ..) => (EnvConfig::Grid(self.grid(g)?), Defaults::GRID),
+            (_, Some(m), ..) => (EnvConfig::Maze(self.maze(m)?), Defaults::MAZE),
+            (_, _, Some(v), _) => (EnvConfig::Vision(self.vision(v)?), Defaults::VISION),
+            (.., Some(t)) => (EnvConfig::Tasks(self.tasks(t)?), Defaults::TASKS),
+            (None, None, None, None) => return self.fail(
+                "grid",
+                "an environment section is required; allowed: [grid], [maze], [vision], [tasks]",
+            ),
         };
         let count = raw.seeds.unwrap_or(Defaults::SEEDS) as usize;
         let seeds = Seeds {

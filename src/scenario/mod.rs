@@ -24,7 +24,7 @@ pub use maze::{
     PathRuleKind, PixelSample, Range, RobotConfig, RoutesConfig, SensorConfig, SensorModel,
     StartConfig, SuiteConfig, WallConfig,
 };
-pub use tasks::{Task, SYMBOL_STEPS};
+pub use tasks::{Task, TasksConfig, TasksEvaluate, SYMBOL_STEPS};
 
 pub use vision::{
     world, DriveConfig, RewardConfig, SuiteStarts, VisionCamera, VisionConfig, VisionHead,
@@ -78,7 +78,7 @@ impl Seeds {
 }
 
 /// The sections that select a kind, in the order of [`EnvConfig`]'s variants.
-pub const SECTIONS: [&str; 3] = ["grid", "maze", "vision"];
+pub const SECTIONS: [&str; 4] = ["grid", "maze", "vision", "tasks"];
 
 /// The environment a scenario runs in.
 // One value per scenario, read by reference: the maze variant's size costs nothing.
@@ -91,6 +91,8 @@ pub enum EnvConfig {
     Maze(MazeConfig),
     /// Indoor navigation on a first-person RGB-D camera.
     Vision(VisionConfig),
+    /// A memory task whose minimal memory is known.
+    Tasks(TasksConfig),
 }
 
 impl EnvConfig {
@@ -100,13 +102,14 @@ impl EnvConfig {
             EnvConfig::Grid(_) => "grid",
             EnvConfig::Maze(_) => "maze",
             EnvConfig::Vision(_) => "vision",
+            EnvConfig::Tasks(_) => "tasks",
         }
     }
 
     /// How trained policies are evaluated, for the kinds that evaluate on suites.
     pub fn evaluate(&self) -> Option<&EvaluateConfig> {
         match self {
-            EnvConfig::Grid(_) => None,
+            EnvConfig::Grid(_) | EnvConfig::Tasks(_) => None,
             EnvConfig::Maze(m) => Some(&m.evaluate),
             EnvConfig::Vision(v) => Some(&v.evaluate),
         }
@@ -115,7 +118,7 @@ impl EnvConfig {
     /// Hard memory reduction, for the kinds whose networks can be pruned.
     pub fn prune(&self) -> Option<&PruneConfig> {
         match self {
-            EnvConfig::Grid(_) => None,
+            EnvConfig::Grid(_) | EnvConfig::Tasks(_) => None,
             EnvConfig::Maze(m) => Some(&m.prune),
             EnvConfig::Vision(v) => Some(&v.prune),
         }
@@ -124,7 +127,7 @@ impl EnvConfig {
     /// [`EnvConfig::prune`], to change.
     pub fn prune_mut(&mut self) -> Option<&mut PruneConfig> {
         match self {
-            EnvConfig::Grid(_) => None,
+            EnvConfig::Grid(_) | EnvConfig::Tasks(_) => None,
             EnvConfig::Maze(m) => Some(&mut m.prune),
             EnvConfig::Vision(v) => Some(&mut v.prune),
         }

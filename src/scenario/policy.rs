@@ -30,6 +30,8 @@ impl Checker<'_> {
             (EnvConfig::Maze(_), Some(h)) => h,
             // The paper's vision cell: m_t = tanh([y_t; m_{t-1}] K), no hidden layer.
             (EnvConfig::Vision(_), h) => h.unwrap_or_default(),
+            // The tasks' cell: m_t = tanh(W_m [y_t; m_{t-1}]), unless a file adds layers.
+            (EnvConfig::Tasks(_), h) => h.unwrap_or_default(),
         };
         let encoder = match (env, p.encoder) {
             (EnvConfig::Vision(_), e) => {

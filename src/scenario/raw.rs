@@ -27,6 +27,8 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) vision: Option<super::vision::RawVision>,
     #[serde(default)]
+    pub(super) tasks: Option<super::tasks::RawTasks>,
+    #[serde(default)]
     pub(super) policy: RawPolicy,
     #[serde(default)]
     pub(super) train: RawTrain,

@@ -4,7 +4,7 @@
 use super::outcome::{JobOutcome, CURVES};
 use crate::analysis::{MooreMachine, Node};
 use crate::error::Result;
-use crate::record::blueprint::{layout, LayoutSpec};
+use crate::record::blueprint::{layout, LayoutSpec, MachineViews};
 use crate::record::style::{faded, method_color};
 use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
 use crate::run::summary::record_results;
@@ -29,7 +29,11 @@ pub fn record(
             methods: &scenario.train.methods,
             seeds: &seeds,
             curves: &CURVES,
-            machines: true,
+            machines: Some(MachineViews {
+                found: "Moore machine",
+                minimised: "minimised Moore machine",
+                known: None,
+            }),
             result_bars: &[("memory_states", "memory states per seed")],
         }),
         live,

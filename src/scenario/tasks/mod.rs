@@ -1,6 +1,42 @@
-//! The known-answer memory tasks (T-maze, repeat-previous, repeat-first, parity,
-//! counting) as data: which task, its difficulty, and what its answer is known to be.
-//! Not yet a section of a scenario file: `env::tasks` runs them.
+//! The `[tasks]` section of a scenario file: the known-answer memory tasks (T-maze,
+//! repeat-previous, repeat-first, parity, counting) as data (which task, its
+//! difficulty, what its answer is known to be) and how a trained policy is read
+//! (its fixed evaluation episodes, the quantisation of its memory). Typed here, as
+//! written in raw.rs, checked with its defaults in check.rs.
+
+mod check;
+mod raw;
+
+pub(super) use raw::RawTasks;
+
+/// A `[tasks]` section: the task and how its policies are evaluated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TasksConfig {
+    /// The task with its difficulty.
+    pub task: Task,
+    /// The evaluation episodes and the reading of the memory.
+    pub evaluate: TasksEvaluate,
+}
+
+/// `[tasks.evaluate]`: fixed seeded episodes, and how the carried memory becomes a
+/// machine.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TasksEvaluate {
+    /// Episodes of the evaluation suite, drawn from `seed`: success, accuracy and the
+    /// machine are read on them.
+    pub episodes: usize,
+    /// Fresh episodes, drawn from `seed + 1`, on which the machine's fidelity is
+    /// measured.
+    pub fresh_episodes: usize,
+    /// The suite's seed (the same episodes for every method and training seed).
+    pub seed: u64,
+    /// A live unit's value counts as +1 above this share of its largest magnitude on
+    /// the suite, -1 below its negative, and as unsaturated (a third level) between.
+    pub threshold: f32,
+    /// Partitions the minimisation may try before it settles for a closed one that is
+    /// not proven minimal.
+    pub budget: usize,
+}
 
 /// One task whose minimal memory is known.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -77,6 +113,37 @@ impl Task {
             Task::RepeatFirst => 4,
             Task::Parity => 2,
             Task::Count { modulo } => modulo,
+        }
+    }
+
+    /// The first step whose carried state counts in the machine: the delay of
+    /// repeat-previous (the states of its first steps hold a partial history no
+    /// later step needs), 0 for the others.
+    pub fn warm_up(&self) -> usize {
+        match *self {
+            Task::RepeatPrevious { delay } => delay,
+            _ => 0,
+        }
+    }
+
+    /// The task's name as `[tasks] task` spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Task::TMaze { .. } => "tmaze",
+            Task::RepeatPrevious { .. } => "repeat-previous",
+            Task::RepeatFirst => "repeat-first",
+            Task::Parity => "parity",
+            Task::Count { .. } => "count",
+        }
+    }
+
+    /// Its difficulty key and value (`length`, `delay`, `modulo`), if it has one.
+    pub fn difficulty(&self) -> Option<(&'static str, usize)> {
+        match *self {
+            Task::TMaze { length } => Some(("length", length)),
+            Task::RepeatPrevious { delay } => Some(("delay", delay)),
+            Task::Count { modulo } => Some(("modulo", modulo)),
+            Task::RepeatFirst | Task::Parity => None,
         }
     }
 
