@@ -59,6 +59,20 @@ pub fn search_metric(scenario: &Scenario, metric: &str) -> Option<String> {
     dispatch(&scenario.env, Metric(metric))
 }
 
+/// Row shards one job of `scenario`'s kind uses when `available` threads are free: 1
+/// for a kind whose networks are too small to split, so several of its jobs should
+/// run side by side instead.
+pub fn shards(scenario: &Scenario, available: usize) -> usize {
+    struct Shards(usize);
+    impl OnKind for Shards {
+        type Out = usize;
+        fn on<K: ScenarioKind>(self, kind: &K, _cfg: &K::Config) -> usize {
+            kind.shards(self.0)
+        }
+    }
+    dispatch(&scenario.env, Shards(available))
+}
+
 /// The report `ask` of `amr inspect` on `scenario`, refused by name where its kind has
 /// none.
 pub fn inspect(scenario: &Scenario, ask: &Inspect) -> Result<String> {

@@ -482,22 +482,67 @@ pub fn run(
         .expect("valid template")
         .progress_chars("=> "),
     );
+    let threads = crate::run::thread_split(options.threads, 1).1;
+    // A kind whose jobs do not split into row shards runs its jobs side by side, one
+    // thread each; the others run one job at a time over every thread.
+    let side_by_side = sweep
+        .cells
+        .first()
+        .is_some_and(|c| crate::kinds::shards(&c.scenario, threads) == 1);
+    let workers = if side_by_side { threads } else { 1 };
     // The jobs report nothing themselves: the sweep's bar is the one progress report.
     let quiet = crate::run::RunOptions {
         verbosity: crate::run::Verbosity::Silent,
+        threads: if side_by_side { 1 } else { options.threads },
         ..options.clone()
     };
-    for j in &jobs {
-        if !shard_path(sweep, out, j).exists() {
-            bar.set_message(format!(
-                "{}, {}, seed {}",
-                sweep.cells[j.cell].name,
-                j.method.label(),
-                j.seed
-            ));
-            run_job(sweep, j.index, out, &quiet)?;
+    let todo: Vec<&SweepJob> = jobs
+        .iter()
+        .filter(|j| !shard_path(sweep, out, j).exists())
+        .collect();
+    bar.inc((jobs.len() - todo.len()) as u64);
+    // Jobs that train the same policy (cells that differ in what only evaluates) write
+    // the same checkpoint: they go to one worker, in plan order.
+    let mut groups: Vec<Vec<&SweepJob>> = Vec::new();
+    let mut group_of: std::collections::HashMap<(String, u64), usize> = Default::default();
+    for j in todo {
+        let s = job_scenario(sweep, out, j);
+        let folder = crate::kinds::training_key(&s, j.method);
+        let g = *group_of.entry((folder, j.seed)).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(j);
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed: std::sync::Mutex<Option<crate::Error>> = std::sync::Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..workers.min(groups.len()) {
+            scope.spawn(|| loop {
+                let g = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if g >= groups.len() || failed.lock().is_ok_and(|f| f.is_some()) {
+                    break;
+                }
+                for j in &groups[g] {
+                    bar.set_message(format!(
+                        "{}, {}, seed {}",
+                        sweep.cells[j.cell].name,
+                        j.method.label(),
+                        j.seed
+                    ));
+                    if let Err(e) = run_job(sweep, j.index, out, &quiet) {
+                        if let Ok(mut f) = failed.lock() {
+                            f.get_or_insert(e);
+                        }
+                        return;
+                    }
+                    bar.inc(1);
+                }
+            });
         }
-        bar.inc(1);
+    });
+    if let Some(e) = failed.into_inner().ok().flatten() {
+        return Err(e);
     }
     bar.finish_and_clear();
     collect_to(sweep, out, options.live.as_deref())

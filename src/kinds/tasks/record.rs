@@ -59,6 +59,8 @@ pub fn record(
         }),
         live,
     )?;
+    // The T-maze's up arm up, the symbol strips' higher symbols higher.
+    rec.y_up(paths::WORLD)?;
     if let Some(first) = outcomes.first() {
         record_task(&rec, task, first)?;
     }
