@@ -139,13 +139,20 @@ pub fn search(
 
 /// The search as a table for people.
 pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
+    // What the kind bisects on: a cost, or (the tasks) the share of episodes failed.
+    let metric = crate::kinds::search_metric(scenario, "cost").unwrap_or_default();
+    let what = if metric.ends_with("cost") {
+        "cost"
+    } else {
+        metric.as_str()
+    };
     let mut t = format!(
-        "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's cost\n{:>8} {:>12} {:>8} {:>12}\n",
+        "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's {what}\n{:>8} {:>12} {:>8} {:>12}\n",
         scenario.name,
         scenario.seeds.count,
         100.0 * tolerance,
         "memory",
-        "PG cost",
+        format!("PG {what}"),
         "within",
         "training s"
     );
@@ -162,7 +169,7 @@ pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
     let total: f64 = s.probes.iter().map(|p| p.train_seconds).sum();
     let _ = writeln!(
         t,
-        "found: memory {} after {} PG runs, {:.1} s of training in all (summed over seeds)\nAMR-PG at memory {}: cost {:.4}, effective dimension {:.1} (mean over seeds), {:.1} s of training in one run",
+        "found: memory {} after {} PG runs, {:.1} s of training in all (summed over seeds)\nAMR-PG at memory {}: {what} {:.4}, effective dimension {:.1} (mean over seeds), {:.1} s of training in one run",
         s.found,
         s.probes.len(),
         total,

@@ -57,6 +57,7 @@ const SHIPPED: &[&str] = &[
     "tasks/count.toml",
     "tasks/parity.toml",
     "tasks/repeat-first.toml",
+    "tasks/repeat-previous-2.toml",
     "tasks/repeat-previous.toml",
     "tasks/tmaze.toml",
     "vision-quick.toml",

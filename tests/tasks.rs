@@ -378,3 +378,35 @@ fn the_task_and_its_difficulty_shape_the_key_and_the_evaluation_does_not() {
     );
     assert_eq!(key(&base), key(&evaluated));
 }
+
+/// Trained end to end at a budget of a second: on repeat-previous with delay 1, seed 1
+/// of PG and of AMR-PG solves the task, and the machine read off its carried memory is
+/// the known 4-state one, acting as the network on fresh episodes.
+#[test]
+fn trained_policies_on_repeat_previous_carry_the_known_four_state_machine() {
+    use amr::kinds::run_scenario;
+    use amr::run::{RunOptions, Verbosity};
+    let dir = crate::common::TempDir::new("tasks-trained");
+    let text = format!(
+        "name = \"rp\"\ndescription = \"t\"\nfirst_seed = 1\n[tasks]\ntask = \"repeat-previous\"\ndelay = 1\n[tasks.evaluate]\nepisodes = 40\nfresh_episodes = 40\n[policy]\nmemory_dim = 6\n[train]\nepochs = 300\nrollouts = 32\nlearning_rate = 0.01\nlambda = 0.03\nreturns = \"discounted\"\ndiscount = 0.9\nsave_checkpoints = false\n[record]\npath = \"{}\"\n",
+        dir.path().join("rp.rrd").display()
+    );
+    let s = amr::scenario::parse(&text, &dir.path().join("rp.toml")).unwrap();
+    let options = RunOptions {
+        verbosity: Verbosity::Quiet,
+        ..Default::default()
+    };
+    let summary = run_scenario(&s, &options).unwrap();
+    assert_eq!(summary.results.len(), 2);
+    for r in &summary.results {
+        let get = |k: &str| r.metrics.iter().find(|m| m.0 == k).unwrap().1;
+        let at = format!("{:?} seed {}", r.method, r.seed);
+        assert_eq!(get("success"), 1.0, "{at}");
+        assert_eq!(get("carried_states"), 4.0, "{at}");
+        assert_eq!(get("bits"), 2.0, "{at}");
+        assert!(get("machine_fidelity") >= 0.99, "{at}");
+        assert_eq!(get("found_minimum"), 1.0, "{at}");
+        // The Moore view also holds the symbol just shown: at least 4 x 4.
+        assert!(get("moore_states") >= 16.0, "{at}");
+    }
+}
