@@ -137,15 +137,20 @@ pub fn search(
     })
 }
 
+/// What the search compares, as its tables name it: `cost` (a suite's, for the
+/// maze), or the tasks' `failure` (the share of episodes not solved).
+pub fn bisected(scenario: &Scenario) -> String {
+    let metric = crate::kinds::search_metric(scenario, "cost").unwrap_or_default();
+    if metric.ends_with("cost") {
+        "cost".to_owned()
+    } else {
+        metric
+    }
+}
+
 /// The search as a table for people.
 pub fn render(scenario: &Scenario, tolerance: f64, s: &Search) -> String {
-    // What the kind bisects on: a cost, or (the tasks) the share of episodes failed.
-    let metric = crate::kinds::search_metric(scenario, "cost").unwrap_or_default();
-    let what = if metric.ends_with("cost") {
-        "cost"
-    } else {
-        metric.as_str()
-    };
+    let what = bisected(scenario);
     let mut t = format!(
         "memory search on {} ({} seeds): PG's smallest memory within {:.0} % of the full size's {what}\n{:>8} {:>12} {:>8} {:>12}\n",
         scenario.name,

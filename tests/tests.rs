@@ -16,6 +16,7 @@ mod live;
 mod maze;
 mod moore;
 mod optim;
+mod ppo;
 mod pytorch;
 mod shipped;
 mod sweeps;

@@ -240,9 +240,10 @@ pub fn memory_search(a: MemorySearchArgs) -> Result<()> {
         overrides: &o,
         out: &out,
     };
+    let what = memory_search::bisected(&s);
     let found = memory_search::search(&s, &sizes, a.tolerance, &options, |p| {
         eprintln!(
-            "memory {:>4}: PG cost {:.4} ({:.1} s of training, {:.1} s in this run){}",
+            "memory {:>4}: PG {what} {:.4} ({:.1} s of training, {:.1} s in this run){}",
             p.memory_dim,
             p.cost,
             p.train_seconds,

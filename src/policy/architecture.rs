@@ -189,6 +189,22 @@ impl Architecture {
         }
     }
 
+    /// The same network with one more head output after the action head's: a value
+    /// estimate read from the same memory (PPO's shared critic). The head is the last
+    /// layer of a network without an encoder, so its new row and bias come last.
+    pub fn with_value_output(mut self) -> Self {
+        assert!(
+            self.cnn().is_none() && self.stages.head + 1 == self.layers.len(),
+            "the value output goes on the last layer of a network without an encoder"
+        );
+        let head = &mut self.layers[self.stages.head];
+        head.outputs += 1;
+        let bias = head.weight_offset + head.inputs * head.outputs;
+        head.bias_offset = Some(bias);
+        self.num_params = bias + head.outputs;
+        self
+    }
+
     /// The same network, its parameters drawn by `init`.
     pub fn with_init(mut self, init: Init) -> Self {
         self.init = init;

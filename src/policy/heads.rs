@@ -34,6 +34,14 @@ pub struct Categorical {
     pub n: usize,
 }
 
+impl Categorical {
+    /// The logits: the first `n` entries of `z` (a network may add outputs after them,
+    /// as PPO's value).
+    fn logits<'z, R>(&self, z: &'z [R]) -> &'z [R] {
+        &z[..self.n]
+    }
+}
+
 fn log_sum_exp<R: Real>(z: &[R]) -> R {
     let max = z
         .iter()
@@ -51,6 +59,7 @@ impl ActionHead for Categorical {
     }
 
     fn sample<R: Real>(&self, z: &[R], rng: &mut impl Rng) -> usize {
+        let z = self.logits(z);
         let lse = log_sum_exp(z);
         let mut u: f64 = rng.random();
         for (i, &v) in z.iter().enumerate() {
@@ -64,14 +73,16 @@ impl ActionHead for Categorical {
     }
 
     fn mode<R: Real>(&self, z: &[R]) -> usize {
-        crate::linalg::argmax(z)
+        crate::linalg::argmax(self.logits(z))
     }
 
     fn log_prob<R: Real>(&self, z: &[R], u: usize) -> R {
+        let z = self.logits(z);
         z[u] - log_sum_exp(z)
     }
 
     fn add_grad_log_prob<R: Real>(&self, z: &[R], u: usize, scale: R, dz: &mut [R]) {
+        let (z, dz) = (self.logits(z), &mut dz[..self.n]);
         let lse = log_sum_exp(z);
         for (i, (d, &v)) in dz.iter_mut().zip(z).enumerate() {
             let p = (v - lse).exp();
@@ -81,6 +92,7 @@ impl ActionHead for Categorical {
     }
 
     fn entropy<R: Real>(&self, z: &[R]) -> f64 {
+        let z = self.logits(z);
         let lse = log_sum_exp(z).to_f64();
         -z.iter()
             .map(|v| {
@@ -92,6 +104,7 @@ impl ActionHead for Categorical {
 
     /// `dH / dz_j = -p_j (log p_j + H)`.
     fn add_grad_entropy<R: Real>(&self, z: &[R], scale: R, dz: &mut [R]) {
+        let (z, dz) = (self.logits(z), &mut dz[..self.n]);
         let lse = log_sum_exp(z).to_f64();
         let h = self.entropy(z);
         for (d, v) in dz.iter_mut().zip(z) {

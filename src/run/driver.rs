@@ -159,7 +159,7 @@ pub fn run<K: ScenarioKind>(
 ) -> Result<RunSummary> {
     let started = Instant::now();
     let world = kind.world(scenario, cfg)?;
-    let arch = kind.architecture(scenario, cfg);
+    let arch = job::network(&scenario.train, kind.architecture(scenario, cfg));
     fn spec_of<'s, K: ScenarioKind>(
         kind: &K,
         s: &'s Scenario,

@@ -125,6 +125,10 @@ pub fn header(scenario: &Scenario, extra: &str, verdicts: &[String], paper: &str
         scenario.seeds.start,
         scenario.seeds.start + scenario.seeds.count
     );
+    if tc.ppo.is_some() {
+        // The methods' rows are PPO (lambda 0) and AMR-PPO.
+        let _ = writeln!(md, "learner: PPO (PG rows: PPO; AMR-PG rows: AMR-PPO)\n");
+    }
     let _ = writeln!(md, "## Verdict\n");
     for v in verdicts {
         let _ = writeln!(md, "- {v}");

@@ -238,6 +238,27 @@ impl Checker<'_> {
                 "discounts the per-step returns: it needs train.returns = \"discounted\"",
             );
         }
+        let learner = t.learner.unwrap_or_default();
+        let rollouts = self.at_least("train.rollouts", t.rollouts.unwrap_or(d.rollouts), 2)?;
+        let ppo = self.ppo(learner, t.ppo, rollouts)?;
+        if ppo.is_some() {
+            if matches!(env, EnvConfig::Vision(_)) {
+                return self.fail(
+                    "train.learner",
+                    "\"ppo\" is not supported on [vision] yet (its value output needs a network without an encoder); allowed there: \"reinforce\"",
+                );
+            }
+            // What only REINFORCE's update reads.
+            for (key, given) in [
+                ("train.returns", t.returns.is_some()),
+                ("train.logprob_after_end", t.logprob_after_end.is_some()),
+                ("train.update_first_memory", t.update_first_memory.is_some()),
+            ] {
+                if given {
+                    return self.fail(key, "is a setting of train.learner = \"reinforce\"; PPO weighs each step by GAE (train.ppo.gamma, gae_lambda)");
+                }
+            }
+        }
         let discount = t.discount.unwrap_or(Defaults::DISCOUNT);
         if !(discount > 0.0 && discount <= 1.0) {
             return self.fail(
@@ -250,7 +271,8 @@ impl Checker<'_> {
             discount,
             epochs: self.at_least("train.epochs", t.epochs.unwrap_or(d.epochs), 1)?,
             // The baseline divides by the standard deviation over rollouts: it needs two.
-            rollouts: self.at_least("train.rollouts", t.rollouts.unwrap_or(d.rollouts), 2)?,
+            rollouts,
+            ppo,
             learning_rate: self.positive(
                 "train.learning_rate",
                 t.learning_rate.unwrap_or(d.learning_rate),

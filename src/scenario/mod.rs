@@ -8,6 +8,7 @@ mod files;
 mod grid;
 mod maze;
 mod policy;
+mod ppo;
 mod raw;
 mod renamed;
 mod table;
@@ -17,6 +18,7 @@ mod vision;
 pub use files::{from_table, load, load_with, merged_table, parse, set_key, Overrides};
 
 pub use evaluation::{EvalActions, EvaluateConfig, PruneConfig, PruneKeep};
+pub use ppo::{LearnerName, PpoConfig};
 
 pub use grid::{Border, GridConfig};
 pub use maze::{
@@ -236,6 +238,8 @@ pub struct TrainConfig {
     pub returns: ReturnsKind,
     /// gamma of `returns = "discounted"`.
     pub discount: f64,
+    /// PPO's settings where `[train] learner = "ppo"`; `None`: REINFORCE.
+    pub ppo: Option<PpoConfig>,
 }
 
 /// What weighs each step's log-probability in the update (`[train] returns`).

@@ -76,6 +76,8 @@ pub(super) struct RawTrain {
     pub(super) group_weight: Option<super::GroupWeight>,
     pub(super) returns: Option<super::ReturnsKind>,
     pub(super) discount: Option<f64>,
+    pub(super) learner: Option<super::LearnerName>,
+    pub(super) ppo: Option<super::ppo::RawPpo>,
 }
 
 #[derive(Deserialize, Default)]

@@ -276,7 +276,14 @@ pub fn seconds_per_epoch<K: Trainable>(kind: &K, spec: &JobSpec) -> Result<f64> 
         live: None,
     };
     let started = Instant::now();
-    train(kind, &spec, kind.architecture(), None, None, &ctl)?;
+    train(
+        kind,
+        &spec,
+        network(spec.train, kind.architecture()),
+        None,
+        None,
+        &ctl,
+    )?;
     Ok(started.elapsed().as_secs_f64())
 }
 
@@ -302,18 +309,46 @@ pub fn train<K: Trainable>(
     });
     let env = kind.batch(&mut rng);
     let initial = kind.initial_memory(&arch);
-    // The one learner today; `[train] learner` will choose here.
-    let learner = Reinforce::new(
-        arch,
-        params,
-        kind.head(),
-        spec.learner.clone(),
-        initial,
-        spec.train.rollouts,
-        env.horizon(),
-    )
-    .with_shards(ctl.shards);
-    train_with(kind, spec, learner, (env, rng), progress, ctl, started)
+    let (batch, horizon) = (spec.train.rollouts, env.horizon());
+    // `[train] learner`: REINFORCE (Algorithm 1), or PPO on the network with its value.
+    match &spec.train.ppo {
+        None => {
+            let learner = Reinforce::new(
+                arch,
+                params,
+                kind.head(),
+                spec.learner.clone(),
+                initial,
+                batch,
+                horizon,
+            )
+            .with_shards(ctl.shards);
+            train_with(kind, spec, learner, (env, rng), progress, ctl, started)
+        }
+        Some(ppo) => {
+            let learner = super::Ppo::new(
+                arch,
+                params,
+                kind.head(),
+                (spec.learner.clone(), ppo.clone()),
+                initial,
+                batch,
+                horizon,
+                spec.epochs,
+            )
+            .with_shards(ctl.shards);
+            train_with(kind, spec, learner, (env, rng), progress, ctl, started)
+        }
+    }
+}
+
+/// The network `spec`'s learner trains from the kind's: with PPO, one more head output
+/// (the value).
+pub fn network(train: &TrainConfig, arch: Architecture) -> Architecture {
+    match train.ppo {
+        None => arch,
+        Some(_) => arch.with_value_output(),
+    }
 }
 
 /// The rest of [`train`] for any learner: resume, the epochs between progress files, the
@@ -460,7 +495,8 @@ pub fn obtain<K: Trainable>(
         });
     }
     let progress = Progress::path(&path);
-    let checkpoint = train(kind, spec, kind.architecture(), None, Some(&progress), ctl)?;
+    let arch = network(spec.train, kind.architecture());
+    let checkpoint = train(kind, spec, arch, None, Some(&progress), ctl)?;
     checkpoint.save(&path)?;
     // The final checkpoint holds everything the progress did.
     let _ = std::fs::remove_file(&progress);
@@ -485,7 +521,14 @@ pub fn obtain_or_train<K: Trainable>(
     match dir {
         Some(dir) => obtain(kind, spec, dir, ctl),
         None => Ok(Trained {
-            checkpoint: train(kind, spec, kind.architecture(), None, None, ctl)?,
+            checkpoint: train(
+                kind,
+                spec,
+                network(spec.train, kind.architecture()),
+                None,
+                None,
+                ctl,
+            )?,
             fresh: true,
         }),
     }

@@ -197,6 +197,7 @@ fn train(key: &mut KeyText, t: &TrainConfig, method: Method) {
         penalty,
         returns,
         discount,
+        ppo,
         // The method's effective values, below.
         lambda: _,
         group_weight: _,
@@ -212,9 +213,16 @@ fn train(key: &mut KeyText, t: &TrainConfig, method: Method) {
     key.set("train.lambda", learner.lambda);
     key.set("train.group_weight", learner.group_weight);
     key.set("train.gradient", gradient);
+    key.set("train.penalty", penalty);
+    // REINFORCE's keys stay as they were; another learner writes its own lines instead
+    // of the ones only REINFORCE reads (its files refuse those).
+    if let Some(ppo) = ppo {
+        key.set("train.learner", crate::scenario::LearnerName::Ppo);
+        key.section("train.ppo", ppo);
+        return;
+    }
     key.set("train.logprob_after_end", logprob_after_end);
     key.set("train.update_first_memory", update_first_memory);
-    key.set("train.penalty", penalty);
     key.set("train.returns", returns);
     if *returns == ReturnsKind::Discounted {
         key.set("train.discount", discount);

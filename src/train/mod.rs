@@ -8,6 +8,7 @@ pub mod group_lasso;
 pub mod job;
 pub mod key;
 pub mod learner;
+pub mod ppo;
 pub mod ppo_loss;
 pub mod reinforce;
 pub mod rollout;
@@ -15,6 +16,7 @@ pub mod stop;
 
 pub use fit::{fit, Fitted, Observer};
 pub use learner::{EpochStats, Learner, NonFinite, OptimiserState, PhaseTimes};
+pub use ppo::{Ppo, PpoStats};
 pub use reinforce::{LearnerConfig, Reinforce, Returns};
 pub use rollout::{rollout, Actions, Actor, Rollouts};
 pub use stop::StopFlag;

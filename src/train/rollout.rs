@@ -42,6 +42,9 @@ pub struct Rollouts<A, R> {
     pub forward_time: Duration,
     obs: Vec<f32>,
     obs_r: Vec<R>,
+    /// Every step's observations as the network read them (`t * batch + n` rows), kept
+    /// only when asked for ([`Rollouts::keep_observations`]): what PPO replays.
+    history: Option<Vec<R>>,
 }
 
 impl<A: Copy + Default, R: Real> Rollouts<A, R> {
@@ -60,7 +63,19 @@ impl<A: Copy + Default, R: Real> Rollouts<A, R> {
             forward_time: Duration::ZERO,
             obs: vec![0.0; batch * obs_dim],
             obs_r: vec![R::ZERO; batch * obs_dim],
+            history: None,
         }
+    }
+
+    /// Keeps every step's observations from the next rollout on (`horizon` steps).
+    pub fn keep_observations(&mut self, horizon: usize) {
+        self.history = Some(vec![R::ZERO; horizon * self.obs_r.len()]);
+    }
+
+    /// Step `t`'s observations of every episode (`batch x obs_dim`), if kept.
+    pub fn observations(&self, t: usize) -> Option<&[R]> {
+        let w = self.obs_r.len();
+        self.history.as_ref().map(|h| &h[t * w..(t + 1) * w])
     }
 }
 
@@ -137,6 +152,10 @@ pub fn rollout<R: Real, E: Env, H: ActionHead<Action = E::Action>, G: Rng>(
             for (r, &v) in out.obs_r.iter_mut().zip(&out.obs) {
                 *r = R::from_f64(v as f64);
             }
+        }
+        if let Some(h) = out.history.as_mut() {
+            let w = out.obs_r.len();
+            h[t * w..(t + 1) * w].copy_from_slice(&out.obs_r);
         }
         for i in 0..n {
             out.live[t * n + i] = env.live(i);
