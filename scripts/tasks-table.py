@@ -7,13 +7,34 @@ states of the minimised machine, its fidelity, and the seeds that found the mini
     python3 scripts/tasks-table.py results/tasks-*.csv
 """
 import csv
+import os
 import statistics
 import sys
+import tomllib
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
 
-def label(row):
+def file_lambda(path):
+    """The lambda of the scenario behind a CSV without a lambda column: the file
+    `tasks-NAME.csv` came from (scenarios/tasks/NAME.toml, or the sweep's base)."""
+    name = os.path.basename(path).removesuffix(".csv").removeprefix("tasks-")
+    for candidate in (f"scenarios/tasks/{name}.toml", f"scenarios/sweeps/tasks-{name}.toml"):
+        full = os.path.join(ROOT, candidate)
+        while os.path.exists(full):
+            with open(full, "rb") as f:
+                t = tomllib.load(f)
+            if "lambda" in t.get("train", {}):
+                return t["train"]["lambda"]
+            if "base" not in t:
+                break
+            full = os.path.join(os.path.dirname(full), t["base"])
+    return float("nan")
+
+
+def label(row, path):
     """The method as the table names it: PG, or AMR-PG with its lambda and penalty."""
-    lam = float(row.get("train.lambda") or row.get("lambda") or "nan")
+    lam = float(row.get("train.lambda") or file_lambda(path))
     penalty = row.get("train.penalty", "")
     if row["method"] == "pg" or lam == 0.0:
         return "PG"
@@ -30,7 +51,7 @@ def task_of(path, row):
 
 def path_task(path):
     name = path.rsplit("/", 1)[-1].removesuffix(".csv").removeprefix("tasks-")
-    return {"penalty": "repeat-previous (penalties)"}.get(name, name)
+    return {"penalty": "repeat-previous delay=1 (penalties)", "count": "count modulo=3"}.get(name, name)
 
 
 def main(paths):
@@ -38,7 +59,7 @@ def main(paths):
     for path in paths:
         with open(path) as f:
             for row in csv.DictReader(f):
-                key = (task_of(path, row), label(row))
+                key = (task_of(path, row), label(row, path))
                 groups.setdefault(key, []).append(row)
     print("| task | method | minimum | solved | eff. dims | carried states | fidelity | found the minimum (seeds) |")
     print("|---|---|---:|---:|---:|---:|---:|---|")
