@@ -272,6 +272,7 @@ fn promised(s: &Scenario) -> Vec<(String, &'static str)> {
                     "carried_states",
                     "moore_states",
                     "bits",
+                    "reading_levels",
                     "machine_fidelity",
                     "minimal_states",
                     "found_minimum",

@@ -6,6 +6,12 @@
 //! table (state, observation) -> (action, next state) minimised with unvisited pairs as
 //! don't-cares ([`super::mealy`]), and its fidelity: on fresh episodes, the share of
 //! the network's steps whose action the machine, run on its own, also takes.
+//!
+//! Where that reading's minimised machine does not act as the network on the very
+//! episodes it was read from (it merged memories the network tells apart), each unit
+//! is read again on a finer grid, 5, 9 then 17 levels across its range, until one
+//! does; where none does, the coarse reading stays (a finer one that only agrees on
+//! more of the suite's steps has learnt the suite, and does worse on fresh episodes).
 
 use super::mealy::{MealyMachine, MealyStep, Minimised};
 use crate::env::tasks::TaskBatch;
@@ -27,12 +33,67 @@ pub struct Carried {
     pub moore_states: usize,
     /// Share of the live units' values, over every step, that were not saturated.
     pub unsaturated: f64,
+    /// Levels per unit of the reading the table was built on: 3 (the signs past the
+    /// threshold), 5, 9 or 17.
+    pub levels: usize,
     /// The quantised memories in id order, for [`fidelity`].
     keys: Vec<Vec<i8>>,
-    units: Vec<usize>,
-    /// Each unit's level: `threshold` times its largest magnitude.
-    levels: Vec<f32>,
+    quantiser: Quantiser,
     from_step: usize,
+}
+
+/// How finely a unit's value is read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Grain {
+    /// +1 past `threshold` times the unit's largest magnitude, -1 below its negative,
+    /// 0 between: 3 levels.
+    Signs,
+    /// `round(k v / largest)`: `2 k + 1` levels.
+    Bins(i8),
+}
+
+/// The reading of a memory vector as a key: which units, their ranges, the grain.
+#[derive(Clone, Debug)]
+struct Quantiser {
+    units: Vec<usize>,
+    largest: Vec<f32>,
+    threshold: f32,
+    grain: Grain,
+}
+
+impl Quantiser {
+    fn key(&self, m: &[f32]) -> Vec<i8> {
+        self.units
+            .iter()
+            .zip(&self.largest)
+            .map(|(&u, &largest)| {
+                let v = m[u];
+                match self.grain {
+                    Grain::Signs => {
+                        let level = self.threshold * largest;
+                        match v {
+                            v if v > level => 1,
+                            v if v < -level => -1,
+                            _ => 0,
+                        }
+                    }
+                    Grain::Bins(k) => {
+                        let x = if largest > 0.0 { v / largest } else { 0.0 };
+                        (x * f32::from(k))
+                            .round()
+                            .clamp(-f32::from(k), f32::from(k)) as i8
+                    }
+                }
+            })
+            .collect()
+    }
+
+    fn levels(&self) -> usize {
+        match self.grain {
+            Grain::Signs => 3,
+            Grain::Bins(k) => 2 * k as usize + 1,
+        }
+    }
 }
 
 impl Carried {
@@ -64,8 +125,20 @@ impl Carried {
         out
     }
 
-    fn id(&self, key: &[i8]) -> Option<usize> {
-        self.keys.iter().position(|k| k == key)
+    /// The class of memory `m`: its key's, or, for a key the episodes never showed,
+    /// the nearest one's (fewest level steps apart; the first of equals).
+    fn class_of(&self, m: &[f32]) -> usize {
+        let key = self.quantiser.key(m);
+        let distance = |k: &Vec<i8>| -> i32 {
+            k.iter()
+                .zip(&key)
+                .map(|(a, b)| (i32::from(*a) - i32::from(*b)).abs())
+                .sum()
+        };
+        let nearest = (0..self.keys.len())
+            .min_by_key(|&s| distance(&self.keys[s]))
+            .unwrap_or(0);
+        self.minimised.class[nearest]
     }
 }
 
@@ -165,18 +238,6 @@ pub fn greedy_pass(arch: &Architecture, params: &[f32], episodes: &mut TaskBatch
     }
 }
 
-fn quantise(m: &[f32], units: &[usize], levels: &[f32]) -> Vec<i8> {
-    units
-        .iter()
-        .zip(levels)
-        .map(|(&u, &level)| match m[u] {
-            v if v > level => 1,
-            v if v < -level => -1,
-            _ => 0,
-        })
-        .collect()
-}
-
 /// How a carried memory becomes a machine.
 #[derive(Clone, Copy, Debug)]
 pub struct Reading<'a> {
@@ -200,14 +261,6 @@ pub fn carried_machine(pass: &GreedyPass, reading: &Reading) -> Carried {
         budget,
         from_step,
     } = *reading;
-    let mut keys: Vec<Vec<i8>> = Vec::new();
-    let mut id = |k: Vec<i8>| match keys.iter().position(|x| *x == k) {
-        Some(i) => i,
-        None => {
-            keys.push(k);
-            keys.len() - 1
-        }
-    };
     let zero = vec![0.0f32; d];
     let mut largest = vec![0.0f32; units.len()];
     for i in 0..n {
@@ -218,88 +271,115 @@ pub fn carried_machine(pass: &GreedyPass, reading: &Reading) -> Carried {
             }
         }
     }
-    let levels: Vec<f32> = largest.iter().map(|l| threshold * l).collect();
-    let mut steps = Vec::new();
-    let mut reached = Vec::new();
+    // The share of unsaturated values, by the coarse reading's levels.
     let (mut values, mut loose) = (0usize, 0usize);
     for i in 0..n {
         for t in (from_step..horizon).filter(|&t| pass.live[t * n + i]) {
             let m_t = pass.memory_at(t, i);
-            let prev = match t {
-                0 => &zero[..],
-                _ => pass.memory_at(t - 1, i),
-            };
-            let next = id(quantise(m_t, units, &levels));
-            reached.push(next);
             values += units.len();
             loose += units
                 .iter()
-                .zip(&levels)
-                .filter(|&(&u, &l)| m_t[u].abs() <= l)
+                .zip(&largest)
+                .filter(|&(&u, &l)| m_t[u].abs() <= threshold * l)
                 .count();
-            steps.push(MealyStep {
-                state: id(quantise(prev, units, &levels)),
-                observation: pass.observations[t * n + i],
-                action: pass.actions[t * n + i],
-                next,
-            });
         }
     }
-    reached.sort_unstable();
-    reached.dedup();
-    let machine = MealyMachine::from_steps(&steps, keys.len(), OBSERVATIONS);
-    let minimised = machine.minimise(budget);
-    Carried {
-        machine,
-        minimised,
-        moore_states: reached.len(),
-        unsaturated: loose as f64 / values.max(1) as f64,
-        keys,
-        units: units.to_vec(),
-        levels,
-        from_step,
+    let grains = [Grain::Signs, Grain::Bins(2), Grain::Bins(4), Grain::Bins(8)];
+    let mut coarse: Option<Carried> = None;
+    for grain in grains {
+        let quantiser = Quantiser {
+            units: units.to_vec(),
+            largest: largest.clone(),
+            threshold,
+            grain,
+        };
+        let mut keys: Vec<Vec<i8>> = Vec::new();
+        let mut id = |k: Vec<i8>| match keys.iter().position(|x| *x == k) {
+            Some(i) => i,
+            None => {
+                keys.push(k);
+                keys.len() - 1
+            }
+        };
+        let mut steps = Vec::new();
+        let mut reached = Vec::new();
+        for i in 0..n {
+            for t in (from_step..horizon).filter(|&t| pass.live[t * n + i]) {
+                let prev = match t {
+                    0 => &zero[..],
+                    _ => pass.memory_at(t - 1, i),
+                };
+                let next = id(quantiser.key(pass.memory_at(t, i)));
+                reached.push(next);
+                steps.push(MealyStep {
+                    state: id(quantiser.key(prev)),
+                    observation: pass.observations[t * n + i],
+                    action: pass.actions[t * n + i],
+                    next,
+                });
+            }
+        }
+        reached.sort_unstable();
+        reached.dedup();
+        let machine = MealyMachine::from_steps(&steps, keys.len(), OBSERVATIONS);
+        let minimised = machine.minimise(budget);
+        let carried = Carried {
+            machine,
+            minimised,
+            moore_states: reached.len(),
+            unsaturated: loose as f64 / values.max(1) as f64,
+            levels: quantiser.levels(),
+            keys,
+            quantiser,
+            from_step,
+        };
+        if agreement(&carried, pass) == 1.0 {
+            return carried;
+        }
+        coarse.get_or_insert(carried);
     }
+    coarse.expect("one reading at least")
 }
 
 /// On `fresh` episodes: the share of the network's live steps (from the reading's
 /// first step on) whose action the minimised machine takes, the machine run from the
-/// class of the network's state at that step on its own transitions (a step it never
-/// visited counts as a miss, and it takes up the network's state again where that
-/// state is known).
+/// class of the network's state at that step on its own transitions. A step it never
+/// visited counts as a miss, and at a miss it takes up the class of the network's
+/// state again (a memory the suite never showed: the nearest one's).
 pub fn fidelity(
     arch: &Architecture,
     params: &[f32],
     carried: &Carried,
     fresh: &mut TaskBatch,
 ) -> f64 {
-    let pass = greedy_pass(arch, params, fresh);
+    agreement(carried, &greedy_pass(arch, params, fresh))
+}
+
+/// [`fidelity`] on a greedy pass already made.
+fn agreement(carried: &Carried, pass: &GreedyPass) -> f64 {
     let (n, horizon, d) = (pass.batch, pass.horizon, pass.memory_dim);
-    let class_of = |m: &[f32]| {
-        carried
-            .id(&quantise(m, &carried.units, &carried.levels))
-            .map(|s| carried.minimised.class[s])
-    };
     let zero = vec![0.0f32; d];
     let (mut same, mut total) = (0usize, 0usize);
     let mut memo: HashMap<(usize, usize), Option<(usize, usize)>> = HashMap::new();
     for i in 0..n {
         let from = carried.from_step;
-        let mut state = class_of(match from {
+        let mut state = carried.class_of(match from {
             0 => &zero[..],
             t => pass.memory_at(t - 1, i),
         });
         for t in (from..horizon).filter(|&t| pass.live[t * n + i]) {
             let k = t * n + i;
             let o = pass.observations[k];
-            let step =
-                state.and_then(|c| *memo.entry((c, o)).or_insert_with(|| carried.step(c, o)));
+            let step = *memo
+                .entry((state, o))
+                .or_insert_with(|| carried.step(state, o));
             total += 1;
             match step {
                 Some((a, next)) if a == pass.actions[k] => {
                     same += 1;
-                    state = Some(next);
+                    state = next;
                 }
-                _ => state = class_of(pass.memory_at(t, i)),
+                _ => state = carried.class_of(pass.memory_at(t, i)),
             }
         }
     }

@@ -89,6 +89,7 @@ impl crate::run::driver::Outcome for JobOutcome {
                 ("moore_states".into(), c.moore_states as f64),
                 ("bits".into(), f64::from(c.bits())),
                 ("machine_conflicts".into(), c.machine.conflicts as f64),
+                ("reading_levels".into(), c.levels as f64),
                 ("unsaturated".into(), c.unsaturated),
                 ("machine_fidelity".into(), self.fidelity),
                 ("minimal_states".into(), self.task.minimal_states() as f64),

@@ -28,7 +28,7 @@ pub fn tables(scenario: &Scenario, cfg: &TasksConfig, outcomes: &[JobOutcome]) -
             );
             let _ = writeln!(
                 t,
-                "{:>5}  {:>7}  {:>8}  {:>8}  {:>7}  {:>5}  {:>4}  {:>8}  {:>7}",
+                "{:>5}  {:>7}  {:>8}  {:>8}  {:>7}  {:>5}  {:>4}  {:>6}  {:>8}  {:>7}",
                 "seed",
                 "success",
                 "accuracy",
@@ -36,6 +36,7 @@ pub fn tables(scenario: &Scenario, cfg: &TasksConfig, outcomes: &[JobOutcome]) -
                 "carried",
                 "moore",
                 "bits",
+                "levels",
                 "fidelity",
                 "minimum"
             );
@@ -43,7 +44,7 @@ pub fn tables(scenario: &Scenario, cfg: &TasksConfig, outcomes: &[JobOutcome]) -
                 let c = &r.carried;
                 let _ = writeln!(
                     t,
-                    "{:>5}  {:>7.3}  {:>8.3}  {:>8}  {:>7}  {:>5}  {:>4}  {:>8.3}  {:>7}",
+                    "{:>5}  {:>7.3}  {:>8.3}  {:>8}  {:>7}  {:>5}  {:>4}  {:>6}  {:>8.3}  {:>7}",
                     r.job.seed,
                     r.success,
                     r.accuracy,
@@ -55,6 +56,7 @@ pub fn tables(scenario: &Scenario, cfg: &TasksConfig, outcomes: &[JobOutcome]) -
                     ),
                     c.moore_states,
                     c.bits(),
+                    c.levels,
                     r.fidelity,
                     if r.found_minimum() { "found" } else { "no" },
                 );
@@ -80,7 +82,7 @@ pub fn markdown(
     );
     let _ = writeln!(
         md,
-        "`carried`: states of the minimised machine over the quantised memory carried into a step (a Mealy machine; `?`: the search hit its budget, not proven minimal); `moore`: distinct quantised memories reached (they also hold the current observation); `minimum`: solved on >= 99 % of the suite, the known number of carried states, fidelity >= 0.99.\n"
+        "`carried`: states of the minimised machine over the quantised memory carried into a step (a Mealy machine; `?`: the search hit its budget, not proven minimal); `moore`: distinct quantised memories reached (they also hold the current observation); `levels`: per unit, of the reading the machine was built on (3: the signs past the threshold; 5, 9, 17: finer, where the coarser one's machine did not act as the network on every step of the suite and this one does); `minimum`: solved on >= 99 % of the suite, the known number of carried states, fidelity >= 0.99.\n"
     );
     for t in tables {
         let _ = writeln!(md, "```\n{t}```\n");
