@@ -137,6 +137,56 @@ pub fn header(scenario: &Scenario, extra: &str, verdicts: &[String], paper: &str
     md
 }
 
+/// Logs every job's training curves on the `epoch` timeline, faded, one legend entry
+/// per method, and each method's mean over its seeds on top; `curve` gives a job's
+/// curve by name.
+pub fn record_curves<O: AsRef<super::Job>>(
+    rec: &Recorder,
+    methods: &[Method],
+    outcomes: &[O],
+    (curves, epochs): (&[(&str, &str)], usize),
+    curve: impl Fn(&O, &str) -> Vec<f64>,
+) -> Result<()> {
+    let steps: Vec<i64> = (0..epochs as i64).collect();
+    for o in outcomes {
+        let (m, seed) = (o.as_ref().method, o.as_ref().seed);
+        for (metric, _) in curves {
+            rec.curve(
+                &paths::curve(metric, m, seed),
+                paths::EPOCH,
+                &steps,
+                &curve(o, metric),
+                &SeriesStyle {
+                    name: m.label().to_string(),
+                    color: crate::record::style::faded(method_color(m)),
+                    width: 1.0,
+                },
+            )?;
+        }
+    }
+    for &m in methods {
+        let mine = super::of_method(outcomes, m);
+        for (metric, _) in curves {
+            let all: Vec<Vec<f64>> = mine.iter().map(|o| curve(o, metric)).collect();
+            let mean: Vec<f64> = (0..epochs)
+                .map(|e| all.iter().map(|c| c[e]).sum::<f64>() / all.len() as f64)
+                .collect();
+            rec.curve(
+                &paths::curve_mean(metric, m),
+                paths::EPOCH,
+                &steps,
+                &mean,
+                &SeriesStyle {
+                    name: format!("{} mean over {} seeds", m.label(), mine.len()),
+                    color: method_color(m),
+                    width: 3.0,
+                },
+            )?;
+        }
+    }
+    Ok(())
+}
+
 /// Logs every per-seed metric of `results` at `results/{method}/{metric}` on the `seed`
 /// timeline (metric names may carry a `suite/` prefix); also as static bars over seeds
 /// for the metrics named in `bars`.

@@ -42,6 +42,36 @@ pub struct OptimiserState<R> {
     pub dead_rows: Option<(Vec<f64>, Vec<u64>)>,
 }
 
+impl<R: Real> OptimiserState<R> {
+    /// The state of `adam` and of `penalty`'s dead rows.
+    pub fn of(adam: &crate::policy::Adam<R>, penalty: &super::group_lasso::GroupLasso) -> Self {
+        let (m, v, steps) = adam.state();
+        OptimiserState {
+            adam: (m.to_vec(), v.to_vec(), steps),
+            dead_rows: penalty.dead_rows.as_ref().map(|d| {
+                let (sum, count) = d.state();
+                (sum.to_vec(), count.to_vec())
+            }),
+        }
+    }
+
+    /// Puts the state back into `adam` and `penalty`, refusing dead-row sums where the
+    /// penalty keeps none (or the other way round).
+    pub fn restore_into(
+        self,
+        adam: &mut crate::policy::Adam<R>,
+        penalty: &mut super::group_lasso::GroupLasso,
+    ) -> Result<(), String> {
+        let (m, v, steps) = self.adam;
+        adam.restore(m, v, steps);
+        match (&mut penalty.dead_rows, self.dead_rows) {
+            (None, None) => Ok(()),
+            (Some(dead), Some((sum, count))) => dead.restore(sum, count),
+            _ => Err("its dead-row sums do not match the scenario's penalty".into()),
+        }
+    }
+}
+
 /// The quantity that became NaN or infinite, which stops training.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NonFinite {

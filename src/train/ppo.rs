@@ -484,28 +484,13 @@ impl<R: Real, H: ActionHead> Learner<R, H> for Ppo<R, H> {
     }
 
     fn optimiser_state(&self) -> OptimiserState<R> {
-        let (m, v, steps) = self.adam.state();
-        OptimiserState {
-            adam: (m.to_vec(), v.to_vec(), steps),
-            dead_rows: self.penalty.dead_rows.as_ref().map(|d| {
-                let (sum, count) = d.state();
-                (sum.to_vec(), count.to_vec())
-            }),
-        }
+        OptimiserState::of(&self.adam, &self.penalty)
     }
 
-    /// Also counts the epochs done from Adam's steps (one per minibatch), so that the
-    /// step size anneals from where the job stopped.
     fn restore(&mut self, params: &[R], state: OptimiserState<R>) -> Result<(), String> {
         self.params.copy_from_slice(params);
-        let (m, v, steps) = state.adam;
         let per_epoch = (self.ppo.update_epochs * self.ppo.minibatches) as i32;
-        self.epochs.1 = (steps / per_epoch.max(1)) as usize;
-        self.adam.restore(m, v, steps);
-        match (&mut self.penalty.dead_rows, state.dead_rows) {
-            (None, None) => Ok(()),
-            (Some(dead), Some((sum, count))) => dead.restore(sum, count),
-            _ => Err("its dead-row sums do not match the scenario's penalty".into()),
-        }
+        self.epochs.1 = (state.adam.2 / per_epoch.max(1)) as usize;
+        state.restore_into(&mut self.adam, &mut self.penalty)
     }
 }

@@ -320,25 +320,12 @@ impl<R: Real, H: ActionHead> Learner<R, H> for Reinforce<R, H> {
     }
 
     fn optimiser_state(&self) -> OptimiserState<R> {
-        let (m, v, steps) = self.adam.state();
-        OptimiserState {
-            adam: (m.to_vec(), v.to_vec(), steps),
-            dead_rows: self.penalty.dead_rows.as_ref().map(|d| {
-                let (sum, count) = d.state();
-                (sum.to_vec(), count.to_vec())
-            }),
-        }
+        OptimiserState::of(&self.adam, &self.penalty)
     }
 
     fn restore(&mut self, params: &[R], state: OptimiserState<R>) -> Result<(), String> {
         self.params.copy_from_slice(params);
-        let (m, v, steps) = state.adam;
-        self.adam.restore(m, v, steps);
-        match (&mut self.penalty.dead_rows, state.dead_rows) {
-            (None, None) => Ok(()),
-            (Some(dead), Some((sum, count))) => dead.restore(sum, count),
-            _ => Err("its dead-row sums do not match the scenario's penalty".into()),
-        }
+        state.restore_into(&mut self.adam, &mut self.penalty)
     }
 }
 

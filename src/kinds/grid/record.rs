@@ -5,10 +5,10 @@ use super::outcome::{JobOutcome, CURVES};
 use crate::analysis::{MooreMachine, Node};
 use crate::error::Result;
 use crate::record::blueprint::{layout, LayoutSpec, MachineViews};
-use crate::record::style::{faded, method_color};
-use crate::record::{paths, GraphNode, Recorder, Rgb, SeriesStyle};
-use crate::run::summary::record_results;
-use crate::run::{of_method, SeedResult};
+use crate::record::style::method_color;
+use crate::record::{paths, GraphNode, Recorder, Rgb};
+use crate::run::summary::{record_curves, record_results};
+use crate::run::SeedResult;
 use crate::scenario::{GridConfig, Scenario};
 
 /// Writes the whole grid recording and moves it to its final name.
@@ -87,42 +87,14 @@ pub fn record(
         let minimal = run.minimal.as_machine(&run.greedy.machine);
         let (nodes, edges) = machine_graph(&minimal, color);
         rec.static_graph(&paths::minimal_machine(m, seed), &nodes, &edges)?;
-        let epochs: Vec<i64> = (0..scenario.train.epochs as i64).collect();
-        for (metric, _) in CURVES {
-            // One legend name per method: the plot legend groups series by name.
-            rec.curve(
-                &paths::curve(metric, m, seed),
-                paths::EPOCH,
-                &epochs,
-                run.curve(metric),
-                &SeriesStyle {
-                    name: m.label().to_string(),
-                    color: faded(color),
-                    width: 1.0,
-                },
-            )?;
-        }
     }
-    for &m in &scenario.train.methods {
-        let mine = of_method(outcomes, m);
-        let epochs: Vec<i64> = (0..scenario.train.epochs as i64).collect();
-        for (metric, _) in CURVES {
-            let mean: Vec<f64> = (0..epochs.len())
-                .map(|e| mine.iter().map(|r| r.curve(metric)[e]).sum::<f64>() / mine.len() as f64)
-                .collect();
-            rec.curve(
-                &paths::curve_mean(metric, m),
-                paths::EPOCH,
-                &epochs,
-                &mean,
-                &SeriesStyle {
-                    name: format!("{} mean over {} seeds", m.label(), mine.len()),
-                    color: method_color(m),
-                    width: 3.0,
-                },
-            )?;
-        }
-    }
+    record_curves(
+        &rec,
+        &scenario.train.methods,
+        outcomes,
+        (&CURVES, scenario.train.epochs),
+        |o, metric| o.curve(metric).to_vec(),
+    )?;
     record_results(&rec, &scenario.train.methods, results, &["memory_states"])?;
     rec.markdown(paths::SUMMARY, summary_md)?;
     rec.finish()
