@@ -59,8 +59,12 @@ pub fn record(
         }),
         live,
     )?;
-    // The T-maze's up arm up, the symbol strips' higher symbols higher.
-    rec.y_up(paths::WORLD)?;
+    // The T-maze's up arm up, the symbol strips' higher symbols higher: the views'
+    // origin is `world`, so the mirror goes on the subtrees below it.
+    rec.y_up(&paths::map())?;
+    for &m in &scenario.train.methods {
+        rec.y_up(&paths::world_method(m))?;
+    }
     if let Some(first) = outcomes.first() {
         record_task(&rec, task, first)?;
     }
