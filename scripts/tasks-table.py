@@ -51,7 +51,7 @@ def task_of(path, row):
 
 def path_task(path):
     name = path.rsplit("/", 1)[-1].removesuffix(".csv").removeprefix("tasks-")
-    return {"penalty": "repeat-previous delay=1 (penalties)", "count": "count modulo=3"}.get(name, name)
+    return {"penalty": "repeat-previous delay=1 (penalties)" }.get(name, name)
 
 
 def main(paths):

@@ -47,6 +47,7 @@ const SHIPPED: &[&str] = &[
     "sweeps/maze-quick-proximal-averaged-lambda.toml",
     "sweeps/maze-quick-proximal-lambda.toml",
     "sweeps/maze-sensor.toml",
+    "sweeps/tasks-count.toml",
     "sweeps/tasks-penalty.toml",
     "sweeps/tasks-repeat-previous.toml",
     "sweeps/tasks-tmaze-ppo.toml",
