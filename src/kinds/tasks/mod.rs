@@ -194,8 +194,6 @@ impl ScenarioKind for Tasks {
         let fidelity = fidelity(arch, params, &carried, &mut fresh);
         let shown = run.scenario.record.episodes.min(episodes.batch());
         let symbols: Vec<Vec<usize>> = (0..shown).map(|i| episodes.symbols(i).to_vec()).collect();
-        let mut first = suite_with(cfg, &symbols);
-        let trace = greedy_pass(arch, params, &mut first);
         Ok(JobOutcome {
             job: *job.job,
             task,
@@ -207,7 +205,7 @@ impl ScenarioKind for Tasks {
             cost,
             carried,
             fidelity,
-            trace,
+            trace: pass,
             symbols,
         })
     }
@@ -240,10 +238,4 @@ impl ScenarioKind for Tasks {
 /// method and training seed.
 fn suite(cfg: &TasksConfig, seed: u64, episodes: usize) -> TaskBatch {
     TaskBatch::new(cfg.task, episodes, &mut StdRng::seed_from_u64(seed))
-}
-
-/// The suite's first episodes again, for the recording.
-fn suite_with(cfg: &TasksConfig, symbols: &[Vec<usize>]) -> TaskBatch {
-    TaskBatch::with_symbols(cfg.task, symbols.to_vec())
-        .expect("symbols drawn for the same task replay")
 }

@@ -40,7 +40,7 @@ pub struct JobOutcome {
     pub carried: Carried,
     /// Share of fresh episodes' steps where the minimised machine acts as the network.
     pub fidelity: f64,
-    /// The greedy pass over the suite's first episodes, for the recording.
+    /// The greedy pass over the suite (the recording draws its first episode).
     pub trace: GreedyPass,
     /// Those episodes' symbols (the T-maze's: its cue).
     pub symbols: Vec<Vec<usize>>,
